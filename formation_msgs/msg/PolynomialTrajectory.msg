@@ -1,0 +1,36 @@
+# Time-parametrised reference of the virtual leader (SPEC section 3): a piecewise polynomial
+# sigma(t) = [x, y, z, yaw](t) over m segments. Any consumer can evaluate it exactly:
+#   find segment j with start_j <= t - t0 < start_j + durations[j] (start_j = sum of earlier
+#   durations), tau = t - t0 - start_j, then  x(t) = sum_k coefficients_x[j*(degree+1)+k] * tau^k
+#   (ascending powers of the segment-local time tau in seconds); likewise y, z, yaw.
+# Before t0 the leader is at rest at the first waypoint; after the last segment at rest at
+# the last waypoint.
+
+# stamp = t0, the mission start: trajectory time 0 (mission clock, see README); frame_id = map
+std_msgs/Header header
+
+# Polynomial degree k_n; each segment has degree + 1 coefficients per axis.
+uint32 degree
+
+# Segment durations T_1..T_m [s], all > 0.
+float64[] durations
+
+# Coefficients, segment-major, ascending powers of tau [m / s^k]; length m * (degree + 1).
+float64[] coefficients_x
+float64[] coefficients_y
+float64[] coefficients_z
+# Heading psi [rad, map frame, ENU: 0 = +x east, counter-clockwise], unwrapped (continuous).
+float64[] coefficients_yaw
+
+# Index (0-based) of the coverage lane each segment belongs to; transit segments between
+# lanes carry the index of the lane they lead to. Length m.
+uint32[] segment_lanes
+
+# Dense post-check of the solved trajectory (>= 50 samples per segment) [m/s], [m/s^2].
+float64 max_speed
+float64 max_acceleration
+# The limits the trajectory was solved for [m/s], [m/s^2].
+float64 speed_limit
+float64 acceleration_limit
+# Rounds of time stretching the optimiser needed to satisfy the limits (0 = first solve).
+uint32 stretch_rounds

@@ -1,0 +1,1 @@
+"""mission_manager: plans and supervises area surveillance and inspection by a camera formation."""

@@ -1,0 +1,77 @@
+"""Piecewise polynomials in segment-local time: the leader reference sigma(t) (paper eq. 1).
+
+Segment j covers [t_j, t_j + T_j); its coefficients are ascending powers of the local time
+tau = t - t_j. This is exactly the layout of formation_msgs/PolynomialTrajectory, so any
+consumer evaluates the reference the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PiecewisePolynomial:
+    """m segments of degree ``degree`` over ``n_axes`` axes.
+
+    ``coefficients`` has shape (m, degree + 1, n_axes). Before t = 0 the value is the start
+    point at rest, after the end the end point at rest.
+    """
+
+    durations: np.ndarray
+    coefficients: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.coefficients.ndim != 3 or self.coefficients.shape[0] != self.durations.shape[0]:
+            raise ValueError("coefficients must be (segments, degree + 1, axes)")
+        if not np.all(self.durations > 0.0):
+            raise ValueError("every segment duration must be > 0")
+
+    @property
+    def degree(self) -> int:
+        return self.coefficients.shape[1] - 1
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Start time t_j of every segment [s]."""
+        return np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+
+    @property
+    def duration(self) -> float:
+        return float(self.durations.sum())
+
+    def locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index and local time tau for every time t (clamped to the trajectory)."""
+        t = np.asarray(t, dtype=float)
+        starts = self.starts
+        seg = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
+        tau = np.clip(t - starts[seg], 0.0, self.durations[seg])
+        return seg, tau
+
+    def evaluate(self, t: np.ndarray | float, derivative: int = 0) -> np.ndarray:
+        """Value (or derivative) at times t, shape t.shape + (n_axes,)."""
+        t = np.asarray(t, dtype=float)
+        seg, tau = self.locate(t.ravel())
+        out = self.evaluate_local(seg, tau, derivative)
+        if derivative > 0:
+            outside = (t.ravel() < 0.0) | (t.ravel() > self.duration)
+            out[outside] = 0.0
+        return out.reshape(t.shape + (self.coefficients.shape[2],))
+
+    def evaluate_local(self, seg: np.ndarray, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """Derivative ``derivative`` of segments ``seg`` at local times ``tau`` (Horner), (k, n_axes)."""
+        deg = self.degree
+        if derivative > deg:
+            return np.zeros((len(seg), self.coefficients.shape[2]))
+        c = self.coefficients[seg]  # (k, deg + 1, axes)
+        powers = np.arange(derivative, deg + 1)
+        falling = np.ones(powers.size)
+        for d in range(derivative):
+            falling *= powers - d
+        out = c[:, deg, :] * falling[-1]
+        tau = tau[:, None]
+        for k in range(deg - 1, derivative - 1, -1):
+            out = out * tau + c[:, k, :] * falling[k - derivative]
+        return out

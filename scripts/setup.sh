@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Idempotent set-up from nothing: virtual environment with every pinned dependency
+# (requirements.txt), then a colcon build of formation_msgs and mission_manager.
+# Each step is skipped when its inputs have not changed since it last succeeded, so a
+# second run is a no-op in about a second.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+venv="$root/.venv"
+python=${PYTHON:-python3}
+
+stamp_of() { cat "$@" 2>/dev/null | sha256sum | cut -d' ' -f1; }
+
+# 1. Virtual environment with the pinned wheels.
+req_stamp=$(stamp_of requirements.txt)
+if [ ! -x "$venv/bin/python" ] || [ "$(cat "$venv/.requirements.sha256" 2>/dev/null)" != "$req_stamp" ]; then
+  echo "setup: installing pinned dependencies into .venv (about a minute)"
+  [ -x "$venv/bin/python" ] || "$python" -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.txt 2>&1 \
+    | grep -v "is ignored: it is neither a file nor a directory" || true
+  "$venv/bin/python" -m pip check >/dev/null
+  echo "$req_stamp" >"$venv/.requirements.sha256"
+fi
+
+# 2. colcon build of both packages (mission_manager with --symlink-install, so edits to the
+#    Python sources need no rebuild; only package metadata, interfaces, config and launch do).
+build_inputs=$(git ls-files -co --exclude-standard -- formation_msgs package.xml setup.py setup.cfg \
+  resource config launch colcon_defaults.yaml 2>/dev/null | sort)
+build_stamp=$( (echo "$req_stamp"; for f in $build_inputs; do echo "$f"; cat "$f"; done) | sha256sum | cut -d' ' -f1)
+if [ ! -f install/setup.bash ] || [ "$(cat install/.build.sha256 2>/dev/null)" != "$build_stamp" ]; then
+  echo "setup: colcon build (formation_msgs, mission_manager)"
+  export VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH"
+  export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+  "$venv/bin/colcon" --log-base log build --symlink-install \
+    --base-paths . formation_msgs \
+    --cmake-args -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF \
+    --event-handlers console_cohesion- summary+ >log/colcon-build.txt 2>&1 || {
+      cat log/colcon-build.txt; echo "setup: colcon build failed (log/colcon-build.txt)" >&2; exit 1; }
+  echo "$build_stamp" >install/.build.sha256
+fi
+echo "setup: ready (source scripts/env.sh to use the workspace)"
