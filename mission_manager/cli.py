@@ -1,2 +1,95 @@
-def main() -> None:
-    print("placeholder")
+"""``mission-plan``: the offline planner on a parameter YAML, no ROS graph needed.
+
+    mission-plan config/scenario2_small.yaml --json out/plan.json [--sample-dt 1.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from .core.config import load_parameters, mission_config
+from .core.errors import MissionError
+from .core.plan import MissionPlan, plan_mission
+
+
+def plan_to_json(plan: MissionPlan) -> dict:
+    """The JSON document of SPEC section 7."""
+    cov, traj = plan.coverage, plan.trajectory
+    return {
+        "lanes": len(cov.lanes),
+        "waypoints": cov.waypoints.round(6).tolist(),
+        "path_length_m": cov.path_length,
+        "duration_s": traj.duration,
+        "paper_time_s": cov.duration_at(plan.config.trajectory.cruise_speed),
+        "solve_time_s": plan.solve_time,
+        "max_speed_mps": traj.max_speed,
+        "max_acceleration_mps2": traj.max_acceleration,
+        "trajectory_segments": len(traj.polynomial.durations),
+        "stretch_rounds": traj.stretch_rounds,
+        "cut_rounds": traj.cut_rounds,
+        "coverage_length_m": plan.config.swath,
+        "lane_axis_yaw_rad": traj.lane_axis_yaw,
+        "polygon": plan.config.polygon.tolist(),
+        "agents": [
+            {
+                "id": a.id,
+                "coverage_length_m": a.coverage_length,
+                "footprint_width_m": a.footprint_width,
+                "altitude_m": a.altitude,
+                "gsd_m": a.gsd,
+                "samples": a.samples.round(4).tolist(),
+            }
+            for a in plan.agents
+        ],
+    }
+
+
+def summary(plan: MissionPlan) -> str:
+    """Human-readable summary of a plan."""
+    cfg, cov, traj = plan.config, plan.coverage, plan.trajectory
+    a = plan.agents[0]
+    lines = [
+        f"lanes              {len(cov.lanes)}",
+        f"waypoints          {len(cov.waypoints)} (spacing {cov.spacing:.2f} m)",
+        f"coverage length L  {cfg.swath:.2f} m, l_i {a.coverage_length:.2f} m over {cfg.fleet_size} UAVs",
+        f"altitude           {a.altitude:.2f} m, GSD {a.gsd * 1000:.2f} mm/px",
+        f"distance           {cov.path_length / 1000:.2f} km",
+        f"time               {cov.duration_at(cfg.trajectory.cruise_speed) / 3600:.2f} h at cruise "
+        f"{cfg.trajectory.cruise_speed:g} m/s; trajectory {traj.duration / 3600:.2f} h",
+        f"dense check        max speed {traj.max_speed:.3f} m/s (limit {cfg.trajectory.max_speed:g}), "
+        f"max acceleration {traj.max_acceleration:.3f} m/s^2 (limit {cfg.trajectory.max_acceleration:g})",
+        f"solver             {len(traj.polynomial.durations)} segments, {traj.cut_rounds} cut rounds, "
+        f"{traj.cuts} cuts, {traj.stretch_rounds} stretching rounds",
+        f"solve time         {plan.solve_time:.3f} s",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mission-plan", description=__doc__.splitlines()[0])
+    parser.add_argument("config", type=Path, help="ROS 2 parameter YAML (config/*.yaml)")
+    parser.add_argument("--json", type=Path, help="write the plan as JSON here")
+    parser.add_argument("--sample-dt", type=float, default=1.0, help="agent sample period [s]")
+    args = parser.parse_args(argv)
+    if not (math.isfinite(args.sample_dt) and args.sample_dt > 0):
+        parser.error(f"--sample-dt {args.sample_dt}: must be > 0")
+    try:
+        config = mission_config(load_parameters(args.config))
+        plan = plan_mission(config, args.sample_dt)
+    except (MissionError, OSError) as exc:
+        print(f"mission-plan: {exc}", file=sys.stderr)
+        return 2
+    print(summary(plan))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(plan_to_json(plan)))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

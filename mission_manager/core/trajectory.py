@@ -172,12 +172,17 @@ def select_knots(plan: CoveragePlan, settings: TrajectorySettings) -> tuple[np.n
 class _KnotProblem:
     """Free knot derivatives z of a two-axis (along, across) Hermite trajectory."""
 
-    def __init__(self, pos: np.ndarray, durations: np.ndarray, fixed: np.ndarray, r: int) -> None:
+    def __init__(
+        self, pos: np.ndarray, durations: np.ndarray, fixed: np.ndarray, r: int,
+        fixed_values: np.ndarray | None = None,
+    ) -> None:
         self.r = r
         self.n_local = 2 * r + 2
         self.durations = durations
         n_knots = len(pos)
         self.values = np.zeros((n_knots, 2, r + 1))
+        if fixed_values is not None:
+            self.values[:, :, 1:] = np.where(fixed, fixed_values, 0.0)
         self.values[:, :, 0] = pos
         free = np.ones((n_knots, 2, r + 1), dtype=bool)
         free[:, :, 0] = False
@@ -427,9 +432,11 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
     pos = np.stack([along, across], axis=1)
     fixed = np.zeros((len(knots), 2, r), dtype=bool)
     fixed[0] = fixed[-1] = True  # start and end at rest
-    run_ends = np.flatnonzero(merged)
-    fixed[run_ends, 1, :] = True      # merged straight runs: no cross-track motion at their ends
-    fixed[run_ends + 1, 1, :] = True
+    # Merged straight runs are flown at constant speed: at both ends the cross-track
+    # derivatives are zero and the along-track velocity is the run's mean, so the run's single
+    # segment is an exact straight line at cruise speed through every dropped waypoint.
+    runs = np.flatnonzero(merged)
+    fixed[runs] = fixed[runs + 1] = True
     timings["allocation"] = time.perf_counter() - t0
 
     tol = 1e-6
@@ -438,7 +445,11 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
     cut_rounds = n_cuts = 0
     for stretch in range(settings.max_stretch_rounds + 1):
         ta = time.perf_counter()
-        problem = _KnotProblem(pos, durations, fixed, r)
+        values = np.zeros((len(knots), 2, r))
+        run_speed = np.diff(along)[runs] / durations[runs]
+        values[runs, 0, 0] = run_speed
+        values[runs + 1, 0, 0] = run_speed
+        problem = _KnotProblem(pos, durations, fixed, r, values)
         tb = time.perf_counter()
         z, offending, rounds, cuts = _solve_with_cuts(problem, settings, tol)
         tc = time.perf_counter()
