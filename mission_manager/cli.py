@@ -1,6 +1,6 @@
 """``mission-plan``: the offline planner on a parameter YAML, no ROS graph needed.
 
-    mission-plan config/scenario2_small.yaml --json out/plan.json [--sample-dt 1.0]
+mission-plan config/scenario2_small.yaml --json out/plan.json [--sample-dt 1.0]
 """
 
 from __future__ import annotations

@@ -70,9 +70,7 @@ class Camera:
         return gsd * self.image_width_px
 
 
-def formation_coverage_length(
-    camera: Camera, fleet_size: int, coverage_length: float = 0.0, gsd: float = 0.0
-) -> float:
+def formation_coverage_length(camera: Camera, fleet_size: int, coverage_length: float = 0.0, gsd: float = 0.0) -> float:
     """Formation coverage length L = sum of l_i, from exactly one of L or the surveillance GSD.
 
     The user states image quality either as L directly or as a GSD; with N UAVs in surveillance

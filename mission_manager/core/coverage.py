@@ -51,11 +51,11 @@ class Lane:
     """One pass of the boustrophedon: a strip of width L centred ``offset`` across track."""
 
     index: int
-    offset: float                 # centre line, cross-track coordinate in the sweep frame [m]
-    direction: int                # +1 flown along the sweep direction, -1 against it
+    offset: float  # centre line, cross-track coordinate in the sweep frame [m]
+    direction: int  # +1 flown along the sweep direction, -1 against it
     intervals: tuple[tuple[float, float], ...]  # along-track extents of polygon ∩ strip [m]
-    first: int                    # index of the lane's first waypoint
-    count: int                    # number of waypoints on the lane
+    first: int  # index of the lane's first waypoint
+    count: int  # number of waypoints on the lane
 
 
 @dataclass(frozen=True)
@@ -64,12 +64,12 @@ class CoveragePlan:
 
     polygon: np.ndarray
     frame: SweepFrame
-    swath: float                  # L, lane spacing [m]
-    spacing: float                # Delta, waypoint spacing along lanes [m]
+    swath: float  # L, lane spacing [m]
+    spacing: float  # Delta, waypoint spacing along lanes [m]
     lanes: tuple[Lane, ...]
-    waypoints: np.ndarray         # (M, 2) map frame [m]
-    headings: np.ndarray          # (M,) direction of travel of each waypoint's lane [rad]
-    lane_of: np.ndarray           # (M,) lane index of each waypoint
+    waypoints: np.ndarray  # (M, 2) map frame [m]
+    headings: np.ndarray  # (M,) direction of travel of each waypoint's lane [rad]
+    lane_of: np.ndarray  # (M,) lane index of each waypoint
 
     @property
     def path_length(self) -> float:
@@ -128,7 +128,7 @@ def strip_intervals(
     order = np.argsort(lo)
     lo, hi = lo[order], hi[order]
     merged: list[list[float]] = [[float(lo[0]), float(hi[0])]]
-    for s, e in zip(lo[1:], hi[1:]):
+    for s, e in zip(lo[1:], hi[1:], strict=True):
         if s <= merged[-1][1] + tol:
             merged[-1][1] = max(merged[-1][1], float(e))
         else:

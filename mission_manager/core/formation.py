@@ -57,8 +57,8 @@ class FormationState:
     """s = [p_0, l_1..l_N] at time t."""
 
     time: float
-    leader: np.ndarray      # p_0, map frame (3,)
-    lengths: np.ndarray     # l_i (N,)
+    leader: np.ndarray  # p_0, map frame (3,)
+    lengths: np.ndarray  # l_i (N,)
 
 
 @dataclass(frozen=True)
@@ -66,16 +66,16 @@ class Offsets:
     """Everything a follower's controller needs at one instant (formation_msgs/FormationOffsets)."""
 
     formation_yaw: float
-    leader: np.ndarray           # p_0 (3,)
-    lengths: np.ndarray          # l_i
-    widths: np.ndarray           # w_i
-    altitudes: np.ndarray        # h_i
+    leader: np.ndarray  # p_0 (3,)
+    lengths: np.ndarray  # l_i
+    widths: np.ndarray  # w_i
+    altitudes: np.ndarray  # h_i
     gsd: np.ndarray
     assigned: np.ndarray
-    chain: np.ndarray            # delta_{i-1,i} in F (N, 3)
-    positions: np.ndarray        # p_i map frame (N, 3)
-    shift: float                 # p_shift along x of F [m]
-    swath: float                 # l_alpha^s = L
+    chain: np.ndarray  # delta_{i-1,i} in F (N, 3)
+    positions: np.ndarray  # p_i map frame (N, 3)
+    shift: float  # p_shift along x of F [m]
+    swath: float  # l_alpha^s = L
 
     @property
     def length_unassigned(self) -> float:
@@ -118,9 +118,7 @@ def shift(lengths: np.ndarray, swath: float, side: int) -> float:
     return line_start(lengths, swath, side) + 0.5 * float(lengths.sum())
 
 
-def offsets(
-    state: FormationState, layout: Layout, camera: Camera, formation_yaw: float, swath: float
-) -> Offsets:
+def offsets(state: FormationState, layout: Layout, camera: Camera, formation_yaw: float, swath: float) -> Offsets:
     """Chain offsets delta (eqs. 10-13), altitudes and absolute positions for a state."""
     lengths = state.lengths
     alt = np.asarray(camera.altitude(lengths), dtype=float)

@@ -50,11 +50,11 @@ class MissionContext:
     frame: SweepFrame
     camera: Camera
     fleet_size: int
-    swath: float                 # L
-    min_altitude: float = 0.0    # 0 = no bound
-    max_altitude: float = 0.0    # 0 = no bound
-    gap_rule: bool = True        # False: the paper's eq. (9) (may leave a gap inside the swath)
-    lead_distance: float = 0.0   # > 0: start the transition this far before the area
+    swath: float  # L
+    min_altitude: float = 0.0  # 0 = no bound
+    max_altitude: float = 0.0  # 0 = no bound
+    gap_rule: bool = True  # False: the paper's eq. (9) (may leave a gap inside the swath)
+    lead_distance: float = 0.0  # > 0: start the transition this far before the area
 
 
 @dataclass(frozen=True)
@@ -62,11 +62,11 @@ class LeaderProgress:
     """Where the leader reference is: its lane and along-track position."""
 
     time: float
-    along: float                 # along-track coordinate in the sweep frame [m]
-    lane_offset: float           # cross-track coordinate of the lane centre line [m]
-    lane_direction: int          # +1 along the sweep direction, -1 against it
+    along: float  # along-track coordinate in the sweep frame [m]
+    lane_offset: float  # cross-track coordinate of the lane centre line [m]
+    lane_direction: int  # +1 along the sweep direction, -1 against it
     lane: int
-    formation_yaw: float         # psi_f now (lane axis, or the heading in 'heading' mode)
+    formation_yaw: float  # psi_f now (lane axis, or the heading in 'heading' mode)
     finished: bool = False
 
 
@@ -77,12 +77,12 @@ class Inspection:
     id: int
     center: np.ndarray
     length: float
-    side: int                    # eta
-    offset: float                # d: signed cross-track distance lane centre -> area centre [m]
+    side: int  # eta
+    offset: float  # d: signed cross-track distance lane centre -> area centre [m]
     assigned_ids: tuple[int, ...]
     lane: int
     direction: int
-    near_edge: float             # along-track coordinates of the area's edges, in travel order
+    near_edge: float  # along-track coordinates of the area's edges, in travel order
     far_edge: float
     layout: Layout
 
@@ -97,7 +97,9 @@ def _reject(reason: str) -> None:
     raise InspectionRejected(reason)
 
 
-def _assigned_block(request: InspectionRequest, n: int, side: int, near_share: float, far_share: float) -> tuple[int, int]:
+def _assigned_block(
+    request: InspectionRequest, n: int, side: int, near_share: float, far_share: float
+) -> tuple[int, int]:
     """0-based first index and size of the contiguous assigned block along +x of F."""
     if request.agent_ids:
         ids = sorted(request.agent_ids)
@@ -173,10 +175,10 @@ def plan_inspection(
 
     side = 1 if d >= 0.0 else -1
     dist = abs(d)
-    far_share = dist - length / 2.0 + L / 2.0                     # far edge -> area
+    far_share = dist - length / 2.0 + L / 2.0  # far edge -> area
     near_share = max(0.0, L / 2.0 - (dist + length / 2.0)) if context.gap_rule else 0.0
     first, size = _assigned_block(request, n, side, near_share, far_share)
-    low, high = first, n - first - size                           # agents left / right of the block
+    low, high = first, n - first - size  # agents left / right of the block
     n_far, n_near = (low, high) if side > 0 else (high, low)
     if n_far < 1:
         _reject(
@@ -207,18 +209,25 @@ def plan_inspection(
     if context.max_altitude > 0.0 and altitudes.max() > context.max_altitude:
         i = int(np.argmax(altitudes))
         _reject(
-            f"agent {i + 1} would fly at {altitudes[i]:.1f} m, above limits.max_altitude = "
-            f"{context.max_altitude:.1f} m"
+            f"agent {i + 1} would fly at {altitudes[i]:.1f} m, above limits.max_altitude = {context.max_altitude:.1f} m"
         )
     if context.min_altitude > 0.0 and altitudes.min() < context.min_altitude:
         i = int(np.argmin(altitudes))
         _reject(
-            f"agent {i + 1} would fly at {altitudes[i]:.1f} m, below limits.min_altitude = "
-            f"{context.min_altitude:.1f} m"
+            f"agent {i + 1} would fly at {altitudes[i]:.1f} m, below limits.min_altitude = {context.min_altitude:.1f} m"
         )
     ids = tuple(range(first + 1, first + size + 1))
     return Inspection(
-        inspection_id, center, length, side, d, ids, progress.lane, direction, near, far,
+        inspection_id,
+        center,
+        length,
+        side,
+        d,
+        ids,
+        progress.lane,
+        direction,
+        near,
+        far,
         Layout(targets, assigned, side),
     )
 

@@ -23,7 +23,7 @@ class AgentFlight:
     footprint_width: float
     altitude: float
     gsd: float
-    samples: np.ndarray          # (k, 5): t, x, y, z, yaw
+    samples: np.ndarray  # (k, 5): t, x, y, z, yaw
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class MissionPlan:
     coverage: CoveragePlan
     trajectory: LeaderTrajectory
     agents: tuple[AgentFlight, ...]
-    solve_time: float            # wall time of coverage + trajectory + formation [s]
+    solve_time: float  # wall time of coverage + trajectory + formation [s]
 
 
 def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt: float) -> tuple[AgentFlight, ...]:
@@ -43,7 +43,7 @@ def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt
     yaw = np.asarray(formation_yaw(trajectory, t, config.formation_frame), dtype=float)
     layout = surveillance_layout(config.fleet_size, config.swath)
     lengths = layout.targets
-    x = -0.5 * lengths.sum() + np.cumsum(lengths) - 0.5 * lengths      # centres in F, shift 0
+    x = -0.5 * lengths.sum() + np.cumsum(lengths) - 0.5 * lengths  # centres in F, shift 0
     h = np.asarray(config.camera.altitude(lengths), dtype=float)
     flights = []
     for i in range(config.fleet_size):
@@ -52,8 +52,12 @@ def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt
         samples = np.column_stack([t, xy, np.full(len(t), h[i]), yaw])
         flights.append(
             AgentFlight(
-                i + 1, float(lengths[i]), float(config.camera.footprint_width(lengths[i])),
-                float(h[i]), float(config.camera.gsd(lengths[i])), samples,
+                i + 1,
+                float(lengths[i]),
+                float(config.camera.footprint_width(lengths[i])),
+                float(h[i]),
+                float(config.camera.gsd(lengths[i])),
+                samples,
             )
         )
     return tuple(flights)

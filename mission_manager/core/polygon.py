@@ -15,9 +15,7 @@ def polygon_from_flat(flat: Sequence[float]) -> np.ndarray:
     """Vertices (m, 2) from the parameter form ``[x1, y1, x2, y2, ...]`` (map frame, metres)."""
     values = np.asarray(list(flat), dtype=float)
     if values.ndim != 1 or values.size % 2:
-        raise InvalidPolygon(
-            f"area.polygon has {values.size} numbers: it must be flat pairs [x1, y1, x2, y2, ...]"
-        )
+        raise InvalidPolygon(f"area.polygon has {values.size} numbers: it must be flat pairs [x1, y1, x2, y2, ...]")
     return validate_polygon(values.reshape(-1, 2))
 
 
@@ -41,17 +39,16 @@ def validate_polygon(vertices: np.ndarray) -> np.ndarray:
     pts = pts[keep]
     if len(pts) < 3:
         raise InvalidPolygon(f"polygon has {len(pts)} distinct vertices: at least 3 are needed")
-    scale = max(float(np.ptp(pts, axis=0).max()), 1.0)
-    if abs(signed_area(pts)) <= _EPS * scale * scale:
-        raise InvalidPolygon("polygon has zero area: its vertices are collinear")
     crossing = _first_self_intersection(pts)
     if crossing is not None:
         i, j = crossing
         m = len(pts)
         raise InvalidPolygon(
-            f"polygon is self-intersecting: edge {i + 1}-{(i + 1) % m + 1} crosses "
-            f"edge {j + 1}-{(j + 1) % m + 1}"
+            f"polygon is self-intersecting: edge {i + 1}-{(i + 1) % m + 1} crosses edge {j + 1}-{(j + 1) % m + 1}"
         )
+    scale = max(float(np.ptp(pts, axis=0).max()), 1.0)
+    if abs(signed_area(pts)) <= _EPS * scale * scale:
+        raise InvalidPolygon("polygon has zero area: its vertices are collinear")
     return pts
 
 
@@ -71,12 +68,11 @@ def _first_self_intersection(pts: np.ndarray) -> tuple[int, int] | None:
     a, b = edges(pts)
     m = len(pts)
     d = b - a
+
     # Orientation of every end point of edge j against every edge i, all pairs at once.
     def orient(p0: np.ndarray, p1: np.ndarray, q: np.ndarray) -> np.ndarray:
         e = p1 - p0
-        return e[:, None, 0] * (q[None, :, 1] - p0[:, None, 1]) - e[:, None, 1] * (
-            q[None, :, 0] - p0[:, None, 0]
-        )
+        return e[:, None, 0] * (q[None, :, 1] - p0[:, None, 1]) - e[:, None, 1] * (q[None, :, 0] - p0[:, None, 0])
 
     tol = _EPS * max(float(np.abs(pts).max()), 1.0) * max(float(np.linalg.norm(d, axis=1).max()), 1.0)
     o1 = orient(a, b, a)  # o1[i, j]: side of a_j relative to edge i

@@ -58,7 +58,7 @@ class PiecewisePolynomial:
         if derivative > 0:
             outside = (t.ravel() < 0.0) | (t.ravel() > self.duration)
             out[outside] = 0.0
-        return out.reshape(t.shape + (self.coefficients.shape[2],))
+        return out.reshape((*t.shape, self.coefficients.shape[2]))
 
     def evaluate_local(self, seg: np.ndarray, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
         """Derivative ``derivative`` of segments ``seg`` at local times ``tau`` (Horner), (k, n_axes)."""

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,21 +48,19 @@ class TrajectorySettings:
     cruise_speed: float = 10.0
     max_speed: float = 12.0
     max_acceleration: float = 2.5
-    altitude: float = 0.0             # z of the leader reference [m]
-    samples_per_segment: int = 50     # dense check: at least this many per segment
-    check_interval: float = 1.0       # ... and at most this far apart [s]
+    altitude: float = 0.0  # z of the leader reference [m]
+    samples_per_segment: int = 50  # dense check: at least this many per segment
+    check_interval: float = 1.0  # ... and at most this far apart [s]
     merge_collinear: bool = True
-    keep_segments: int = 2            # waypoint segments kept at each lane end when merging
-    cut_margin: float = 0.02          # cuts sit at (1 - margin) of the limit
+    keep_segments: int = 2  # waypoint segments kept at each lane end when merging
+    cut_margin: float = 0.02  # cuts sit at (1 - margin) of the limit
     max_cut_rounds: int = 30
     max_stretch_rounds: int = 8
     stretch_factor: float = 1.3
 
     def __post_init__(self) -> None:
         if int(self.degree) != self.degree or self.degree < 5 or self.degree % 2 == 0:
-            raise InvalidLimits(
-                f"trajectory degree = {self.degree!r}: must be odd and >= 5 (Hermite form 2r + 1)"
-            )
+            raise InvalidLimits(f"trajectory degree = {self.degree!r}: must be odd and >= 5 (Hermite form 2r + 1)")
         positive = ("cruise_speed", "max_speed", "max_acceleration", "check_interval", "stretch_factor")
         for name in positive:
             value = getattr(self, name)
@@ -69,8 +68,7 @@ class TrajectorySettings:
                 raise InvalidLimits(f"limits.{name} = {value!r}: must be finite and > 0")
         if self.cruise_speed > self.max_speed:
             raise InvalidLimits(
-                f"limits.cruise_speed = {self.cruise_speed} m/s exceeds limits.max_speed = "
-                f"{self.max_speed} m/s"
+                f"limits.cruise_speed = {self.cruise_speed} m/s exceeds limits.max_speed = {self.max_speed} m/s"
             )
         if self.stretch_factor <= 1.0:
             raise InvalidLimits(f"stretch_factor = {self.stretch_factor}: must be > 1")
@@ -91,14 +89,14 @@ class TrajectorySettings:
 class LeaderTrajectory:
     """The virtual leader's reference sigma(t) = [x, y, z, psi](t) and how it was obtained."""
 
-    polynomial: PiecewisePolynomial    # axes x, y, z, psi (map frame)
-    segment_lanes: np.ndarray          # (m,) lane each segment is on or leads to
-    knot_waypoints: np.ndarray         # (m + 1,) waypoint index of each knot
-    waypoint_times: np.ndarray         # (M,) time the leader passes each waypoint [s]
-    lane_axis_yaw: float               # map-frame angle of the sweep direction [rad]
-    max_speed: float                   # dense check maxima [m/s], [m/s^2]
+    polynomial: PiecewisePolynomial  # axes x, y, z, psi (map frame)
+    segment_lanes: np.ndarray  # (m,) lane each segment is on or leads to
+    knot_waypoints: np.ndarray  # (m + 1,) waypoint index of each knot
+    waypoint_times: np.ndarray  # (M,) time the leader passes each waypoint [s]
+    lane_axis_yaw: float  # map-frame angle of the sweep direction [rad]
+    max_speed: float  # dense check maxima [m/s], [m/s^2]
     max_acceleration: float
-    jerk_cost: float                   # sum_j int ||x'''||^2 dt over the plane [m^2/s^5]
+    jerk_cost: float  # sum_j int ||x'''||^2 dt over the plane [m^2/s^5]
     stretch_rounds: int
     cut_rounds: int
     cuts: int
@@ -173,7 +171,11 @@ class _KnotProblem:
     """Free knot derivatives z of a two-axis (along, across) Hermite trajectory."""
 
     def __init__(
-        self, pos: np.ndarray, durations: np.ndarray, fixed: np.ndarray, r: int,
+        self,
+        pos: np.ndarray,
+        durations: np.ndarray,
+        fixed: np.ndarray,
+        r: int,
         fixed_values: np.ndarray | None = None,
     ) -> None:
         self.r = r
@@ -346,18 +348,24 @@ def _solve_with_cuts(
         c_q = np.concatenate([np.ones(iv.size, int), np.full(ia.size, 2)])
         vec = np.concatenate([vel[iv], acc[ia]])
         normal = vec / np.linalg.norm(vec, axis=1)[:, None]
-        bound = (1.0 - settings.cut_margin) * np.concatenate(
-            [np.full(iv.size, settings.max_speed), np.full(ia.size, settings.max_acceleration)]
-        )
+        # A speed cut below the cruise speed would make straight runs infeasible: keep the
+        # margin within half the gap between cruise and the limit.
+        gap = 0.5 * (settings.max_speed - settings.cruise_speed) / settings.max_speed
+        v_bound = settings.max_speed * (1.0 - min(settings.cut_margin, gap))
+        a_bound = settings.max_acceleration * (1.0 - settings.cut_margin)
+        bound = np.concatenate([np.full(iv.size, v_bound), np.full(ia.size, a_bound)])
         g, h = problem.cut_matrix(c_seg, c_s, c_q, normal, bound)
         g_blocks.append(g)
         h_blocks.append(h)
         n_cuts += len(h)
-        solution = qpsolvers.solve_problem(
-            qpsolvers.Problem(problem.P, problem.q, sp.vstack(g_blocks).tocsc(), np.concatenate(h_blocks)),
-            solver="clarabel",
-            verbose=False,
-        )
+        with warnings.catch_warnings():
+            # qpsolvers warns on Clarabel's AlmostSolved; the dense check that follows decides.
+            warnings.simplefilter("ignore", UserWarning)
+            solution = qpsolvers.solve_problem(
+                qpsolvers.Problem(problem.P, problem.q, sp.vstack(g_blocks).tocsc(), np.concatenate(h_blocks)),
+                solver="clarabel",
+                verbose=False,
+            )
         if not solution.found or solution.x is None:
             return None, offending, rounds + 1, n_cuts
         z = solution.x

@@ -1,0 +1,52 @@
+"""Small factories shared by the tests (no ROS needed for any of them)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mission_manager.core.camera import Camera
+from mission_manager.core.coverage import plan_coverage
+from mission_manager.core.trajectory import TrajectorySettings
+
+PAPER_CAMERA = Camera(math.radians(42.0), 0.42, 1920, 1080)
+
+
+def rectangle(width: float = 1000.0, height: float = 600.0) -> np.ndarray:
+    return np.array([[0.0, 0.0], [width, 0.0], [width, height], [0.0, height]])
+
+
+def rotated(poly: np.ndarray, angle: float, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return poly @ np.array([[c, s], [-s, c]]) + np.array(shift)
+
+
+def l_shape() -> np.ndarray:
+    """A concave L: a strip through the notch meets the polygon in two intervals."""
+    return np.array([[0, 0], [1200, 0], [1200, 400], [500, 400], [500, 1000], [0, 1000]], float)
+
+
+def u_shape() -> np.ndarray:
+    """A U whose arms make lanes with two intervals (transit over the notch)."""
+    return np.array([[0, 0], [1500, 0], [1500, 900], [1100, 900], [1100, 300], [400, 300], [400, 900], [0, 900]], float)
+
+
+def thin() -> np.ndarray:
+    """Much thinner than one swath."""
+    return np.array([[0, 0], [2000, 0], [2000, 30], [0, 30]], float)
+
+
+def small_plan(polygon: np.ndarray | None = None, swath: float = 200.0, spacing: float = 100.0):
+    return plan_coverage(rectangle(800.0, 500.0) if polygon is None else polygon, swath, spacing)
+
+
+def slack() -> TrajectorySettings:
+    """Limits far above anything the allocation produces."""
+    return TrajectorySettings(max_speed=1e4, max_acceleration=1e4, cruise_speed=10.0, merge_collinear=False)
+
+
+@pytest.fixture
+def camera() -> Camera:
+    return PAPER_CAMERA

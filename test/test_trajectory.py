@@ -1,0 +1,189 @@
+"""Trajectory optimiser: through every waypoint, continuous, within limits on a dense re-check,
+and equal to independent minimum-jerk references when the limits do not bind."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from mission_manager.core import trajectory as tr
+from mission_manager.core.errors import InvalidLimits, TrajectoryInfeasible
+from mission_manager.core.polynomial import PiecewisePolynomial
+from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
+
+from conftest import l_shape, rectangle, rotated, slack, small_plan, u_shape
+from reference_minjerk import min_jerk_coefficients
+
+
+def dense_times(poly: PiecewisePolynomial, per_segment: int = 400) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, per_segment)
+    return (poly.starts[:, None] + poly.durations[:, None] * s[None, :]).ravel()
+
+
+def continuity_jump(poly: PiecewisePolynomial, q: int) -> float:
+    m = len(poly.durations)
+    seg = np.arange(m - 1)
+    left = poly.evaluate_local(seg, poly.durations[:-1], q)
+    right = poly.evaluate_local(seg + 1, np.zeros(m - 1), q)
+    return float(np.abs(left - right).max())
+
+
+PLANS = {
+    "rectangle": lambda: small_plan(),
+    "rotated-L": lambda: small_plan(rotated(l_shape(), 0.4, (300, -100)), 180.0, 70.0),
+    "U": lambda: small_plan(u_shape(), 150.0, 60.0),
+}
+
+
+@pytest.mark.parametrize("name", PLANS)
+@pytest.mark.parametrize("merge", [True, False])
+@pytest.mark.parametrize("degree", [5, 7])
+def test_through_every_waypoint_continuous_and_within_limits(name, merge, degree):
+    plan = PLANS[name]()
+    settings = TrajectorySettings(degree=degree, merge_collinear=merge, max_speed=11.0, max_acceleration=1.5)
+    traj = optimise_trajectory(plan, settings)
+    at = traj.sample(traj.waypoint_times)["position"][:, :2]
+    assert np.abs(at - plan.waypoints).max() < 1e-6
+    assert np.all(np.diff(traj.waypoint_times) > 0)
+    r = (degree - 1) // 2
+    for q in range(r + 1):
+        assert continuity_jump(traj.polynomial, q) < 1e-6 * max(1.0, 10.0 ** (1 - q) * 100)
+    # Independent re-check, 8x denser than the optimiser's own.
+    t = dense_times(traj.polynomial)
+    s = traj.sample(t)
+    speed = np.linalg.norm(s["velocity"][:, :2], axis=1)
+    accel = np.linalg.norm(s["acceleration"][:, :2], axis=1)
+    assert speed.max() <= settings.max_speed * (1 + 1e-5)
+    assert accel.max() <= settings.max_acceleration * (1 + 1e-5)
+    assert traj.max_speed == pytest.approx(speed.max(), rel=1e-2)
+    # At rest at both ends.
+    for q in (1, 2, 3):
+        ends = traj.polynomial.evaluate(np.array([0.0, traj.duration]), q)[:, :3]
+        if q <= r:
+            assert np.abs(ends).max() < 1e-9
+
+
+def test_slack_limits_equal_independent_sparse_kkt_optimum():
+    plan = small_plan(rotated(u_shape(), 0.2), 150.0, 60.0)
+    settings = slack()
+    traj = optimise_trajectory(plan, settings)
+    assert traj.cuts == 0 and traj.stretch_rounds == 0
+    poly = traj.polynomial
+    along, across = plan.frame.to_local(plan.waypoints)
+    cost = 0.0
+    ref_axes = []
+    for values in (along, across):
+        coeffs, c = min_jerk_coefficients(values, poly.durations, settings.degree, settings.order)
+        ref_axes.append(coeffs)
+        cost += c
+    ref = PiecewisePolynomial(poly.durations, np.stack(ref_axes, axis=2))
+    t = dense_times(poly, 20)
+    ours = np.stack(plan.frame.to_local(poly.evaluate(t)[:, :2]), axis=1)
+    assert np.abs(ours - ref.evaluate(t)).max() < 1e-6
+    assert traj.jerk_cost == pytest.approx(cost, rel=1e-6)
+
+
+def test_small_problem_matches_dense_solve():
+    pts = np.array([[0, 0], [40, 10], [90, -5], [120, 30], [150, 30]], float)
+    plan = dataclasses.replace(small_plan(), waypoints=pts, headings=np.zeros(5), lane_of=np.zeros(5, int), lanes=())
+    settings = dataclasses.replace(slack(), degree=5)
+    traj = optimise_trajectory(plan, settings)
+    poly = traj.polynomial
+    along, across = plan.frame.to_local(pts)
+    for axis, values in enumerate((along, across)):
+        coeffs, _ = min_jerk_coefficients(values, poly.durations, 5, 2, dense=True)
+        t = dense_times(poly, 30)
+        mine = plan.frame.to_local(poly.evaluate(t)[:, :2])[axis]
+        theirs = PiecewisePolynomial(poly.durations, coeffs[:, :, None]).evaluate(t)[:, 0]
+        assert np.abs(mine - theirs).max() < 1e-6
+
+
+def test_binding_limits_cost_more_than_the_unconstrained_optimum():
+    plan = small_plan(rectangle(900, 600), 200.0, 60.0)
+    tight = TrajectorySettings(merge_collinear=False, max_speed=11.0, max_acceleration=0.6)
+    traj = optimise_trajectory(plan, tight)
+    assert traj.cuts > 0
+    along, across = plan.frame.to_local(plan.waypoints)
+    free_cost = sum(
+        min_jerk_coefficients(v, traj.polynomial.durations, tight.degree, tight.order)[1] for v in (along, across)
+    )
+    assert traj.jerk_cost > free_cost * (1 + 1e-6)
+
+
+def test_infeasible_limits_are_stretched_and_reported():
+    plan = small_plan(rectangle(600, 400), 200.0, 50.0)
+    settings = TrajectorySettings(cruise_speed=10.0, max_speed=10.0, max_acceleration=0.4, merge_collinear=False)
+    traj = optimise_trajectory(plan, settings)
+    assert traj.stretch_rounds >= 1
+    s = traj.sample(dense_times(traj.polynomial))
+    assert np.linalg.norm(s["acceleration"][:, :2], axis=1).max() <= 0.4 * (1 + 1e-5)
+
+
+def test_gives_up_with_a_clear_error_after_bounded_rounds():
+    plan = small_plan(rectangle(600, 400), 200.0, 50.0)
+    settings = TrajectorySettings(max_speed=10.0, max_acceleration=0.05, max_stretch_rounds=0)
+    with pytest.raises(TrajectoryInfeasible, match="stretching rounds"):
+        optimise_trajectory(plan, settings)
+
+
+def test_heading_follows_lanes_unwrapped_and_smooth():
+    plan = small_plan(rectangle(800, 800), 200.0, 100.0)
+    traj = optimise_trajectory(plan, TrajectorySettings())
+    t = dense_times(traj.polynomial, 100)
+    yaw = traj.sample(t)["yaw"]
+    assert np.abs(np.diff(yaw)).max() < 0.2  # no 2 pi jumps
+    at_wp = traj.sample(traj.waypoint_times)["yaw"]
+    assert np.allclose(np.cos(at_wp - plan.headings), 1.0, atol=1e-9)
+    assert continuity_jump(dataclasses.replace(traj.polynomial), 2) < 1e-9
+
+
+def test_merge_keeps_lane_middles_straight_at_cruise_speed():
+    plan = small_plan(rectangle(3000, 600), 200.0, 50.0)
+    traj = optimise_trajectory(plan, TrajectorySettings(merge_collinear=True))
+    assert len(traj.polynomial.durations) < len(plan.waypoints) / 5
+    long_seg = int(np.argmax(traj.polynomial.durations))
+    s = np.linspace(0, traj.polynomial.durations[long_seg], 50)
+    v = traj.polynomial.evaluate_local(np.full(50, long_seg), s, 1)[:, :2]
+    assert np.linalg.norm(v, axis=1) == pytest.approx(10.0, rel=1e-9)
+
+
+def test_matrices_are_sparse_and_banded():
+    plan = small_plan(rectangle(2000, 1000), 100.0, 20.0)
+    knots = np.arange(len(plan.waypoints))
+    along, across = plan.frame.to_local(plan.waypoints)
+    r = 3
+    fixed = np.zeros((len(knots), 2, r), bool)
+    fixed[0] = fixed[-1] = True
+    problem = tr._KnotProblem(
+        np.stack([along, across], 1), tr.allocate_times(plan.waypoints, TrajectorySettings()), fixed, r
+    )
+    assert sp.issparse(problem.P)
+    rows, cols = problem.P.nonzero()
+    assert np.abs(rows - cols).max() <= 4 * r
+    assert problem.P.nnz < 20 * problem.n_free * r
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"degree": 6}, "odd"),
+        ({"degree": 3}, "odd"),
+        ({"max_speed": 5.0}, "cruise_speed"),
+        ({"max_acceleration": 0.0}, "max_acceleration"),
+        ({"cruise_speed": float("nan")}, "cruise_speed"),
+    ],
+)
+def test_bad_settings_rejected(kwargs, match):
+    with pytest.raises(InvalidLimits, match=match):
+        TrajectorySettings(**kwargs)
+
+
+def test_time_allocation_slows_at_turns_and_ends():
+    pts = np.array([[0, 0], [100, 0], [200, 0], [300, 0], [300, 100], [200, 100]], float)
+    t = tr.allocate_times(pts, TrajectorySettings())
+    assert t[1] == pytest.approx(10.0)  # straight at cruise
+    assert t[0] > 10.0 and t[-1] > 10.0  # from / to rest
+    assert t[3] > 10.0  # around the corner
+    assert math.isfinite(t.sum())
