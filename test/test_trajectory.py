@@ -102,7 +102,7 @@ def test_small_problem_matches_dense_solve():
 
 def test_binding_limits_cost_more_than_the_unconstrained_optimum():
     plan = small_plan(rectangle(900, 600), 200.0, 60.0)
-    tight = TrajectorySettings(merge_collinear=False, max_speed=11.0, max_acceleration=0.6)
+    tight = TrajectorySettings(merge_collinear=False, max_speed=10.0, max_acceleration=0.5)
     traj = optimise_trajectory(plan, tight)
     assert traj.cuts > 0
     along, across = plan.frame.to_local(plan.waypoints)
@@ -112,18 +112,24 @@ def test_binding_limits_cost_more_than_the_unconstrained_optimum():
     assert traj.jerk_cost > free_cost * (1 + 1e-6)
 
 
+def tight_l_shape():
+    # No speed headroom above cruise on a concave path: the allocation alone cannot meet it.
+    plan = small_plan(rotated(l_shape(), 0.4), 180.0, 70.0)
+    return plan, TrajectorySettings(cruise_speed=10.0, max_speed=10.0, max_acceleration=2.5, merge_collinear=False)
+
+
 def test_infeasible_limits_are_stretched_and_reported():
-    plan = small_plan(rectangle(600, 400), 200.0, 50.0)
-    settings = TrajectorySettings(cruise_speed=10.0, max_speed=10.0, max_acceleration=0.4, merge_collinear=False)
+    plan, settings = tight_l_shape()
     traj = optimise_trajectory(plan, settings)
     assert traj.stretch_rounds >= 1
     s = traj.sample(dense_times(traj.polynomial))
-    assert np.linalg.norm(s["acceleration"][:, :2], axis=1).max() <= 0.4 * (1 + 1e-5)
+    assert np.linalg.norm(s["velocity"][:, :2], axis=1).max() <= 10.0 * (1 + 1e-5)
+    assert np.linalg.norm(s["acceleration"][:, :2], axis=1).max() <= 2.5 * (1 + 1e-5)
 
 
 def test_gives_up_with_a_clear_error_after_bounded_rounds():
-    plan = small_plan(rectangle(600, 400), 200.0, 50.0)
-    settings = TrajectorySettings(max_speed=10.0, max_acceleration=0.05, max_stretch_rounds=0)
+    plan, settings = tight_l_shape()
+    settings = dataclasses.replace(settings, max_stretch_rounds=0)
     with pytest.raises(TrajectoryInfeasible, match="stretching rounds"):
         optimise_trajectory(plan, settings)
 

@@ -65,13 +65,13 @@ class PiecewisePolynomial:
         deg = self.degree
         if derivative > deg:
             return np.zeros((len(seg), self.coefficients.shape[2]))
-        c = self.coefficients[seg]  # (k, deg + 1, axes)
+        c = self.coefficients
         powers = np.arange(derivative, deg + 1)
         falling = np.ones(powers.size)
         for d in range(derivative):
             falling *= powers - d
-        out = c[:, deg, :] * falling[-1]
+        out = c[seg, deg, :] * falling[-1]
         tau = tau[:, None]
         for k in range(deg - 1, derivative - 1, -1):
-            out = out * tau + c[:, k, :] * falling[k - derivative]
+            out = out * tau + c[seg, k, :] * falling[k - derivative]
         return out

@@ -28,6 +28,7 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import qpsolvers
@@ -121,38 +122,75 @@ class LeaderTrajectory:
 # Time allocation and knot selection
 
 
-def allocate_times(xy: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
-    """Segment durations from length and cruise speed, slower at turns, start and end.
+def _arcs(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Chord d, turn angle phi and radius of every segment seen as a circular arc.
 
-    Each waypoint gets a passing speed: cruise on straight runs, sqrt(a_max * d / (2 theta))
-    at a turn of angle theta between segments of length >= d, zero at the ends. A segment then
-    takes the longer of the trapezoidal time 2 d / (v_a + v_b) and the time 2 |v_b - v_a| / a_max
-    to change speed at half the acceleration limit.
+    The kink at each waypoint is shared between its two segments in proportion to their
+    lengths: the turn is flown where there is room (a lane's short last segment stays straight,
+    the long transit to the next lane carries the whole U-turn).
     """
     seg = np.diff(xy, axis=0)
     d = np.linalg.norm(seg, axis=1)
     if np.any(d <= 0.0):
         raise TrajectoryInfeasible("two consecutive waypoints coincide: every segment needs length > 0")
     u = seg / d[:, None]
-    cos_t = np.clip(np.einsum("ij,ij->i", u[:-1], u[1:]), -1.0, 1.0)
-    theta = np.arccos(cos_t)
-    d_near = np.minimum(d[:-1], d[1:])
-    v_turn = np.sqrt(settings.max_acceleration * d_near / (2.0 * np.maximum(theta, 1e-12)))
-    v = np.concatenate([[0.0], np.minimum(settings.cruise_speed, v_turn), [0.0]])
+    kink = np.arccos(np.clip(np.einsum("ij,ij->i", u[:-1], u[1:]), -1.0, 1.0))
+    share = d[:-1] / (d[:-1] + d[1:])
+    phi = np.zeros(len(d))
+    phi[:-1] += kink * share
+    phi[1:] += kink * (1.0 - share)
+    half = 0.5 * np.minimum(phi, math.pi)
+    with np.errstate(divide="ignore"):
+        radius = np.where(half > 1e-6, d / (2.0 * np.sin(half)), np.inf)
+    return d, phi, radius
+
+
+def speed_profile(xy: np.ndarray, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
+    """Passing speed at every waypoint and the arc length of every segment.
+
+    Speeds are cruise where possible, zero at the ends, and on a turning segment at most what
+    the lateral acceleration a_max / 2 allows on its radius. They are then made reachable from
+    their neighbours at a_max / 2 in both directions (v_b^2 <= v_a^2 + a_max s), a min-plus
+    recurrence that ``minimum.accumulate`` solves without a Python loop.
+    """
+    d, phi, radius = _arcs(xy)
+    arc = d.copy()
+    bent = np.isfinite(radius)
+    arc[bent] = radius[bent] * phi[bent]
+    seg_cap = np.minimum(settings.cruise_speed, np.sqrt(0.5 * settings.max_acceleration * radius))
+    cap = np.concatenate([[0.0], np.minimum(seg_cap[:-1], seg_cap[1:]), [0.0]]) ** 2
+    gain = settings.max_acceleration * arc
+    fwd = np.concatenate([[0.0], np.cumsum(gain)])
+    w = fwd + np.minimum.accumulate(cap - fwd)
+    bwd = np.concatenate([np.cumsum(gain[::-1])[::-1], [0.0]])
+    w = np.minimum(w, bwd + np.minimum.accumulate((w - bwd)[::-1])[::-1])
+    return np.sqrt(np.maximum(w, 0.0)), arc
+
+
+def allocate_times(xy: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
+    """Segment durations: arc length over the mean of the end speeds (constant acceleration);
+    the paper's d / cruise on straight runs."""
+    v, arc = speed_profile(xy, settings)
     va, vb = v[:-1], v[1:]
-    t_trap = 2.0 * d / np.maximum(va + vb, 1e-9)
-    t_acc = 2.0 * np.abs(vb - va) / settings.max_acceleration
-    t_rest = 2.0 * np.sqrt(2.0 * d / settings.max_acceleration)  # both ends at rest
     both_rest = (va + vb) <= 1e-9
-    return np.where(both_rest, t_rest, np.maximum(t_trap, t_acc))
+    t_rest = 2.0 * np.sqrt(2.0 * arc / settings.max_acceleration)  # a lone segment from rest to rest
+    return np.where(both_rest, t_rest, 2.0 * arc / np.maximum(va + vb, 1e-12))
 
 
 def select_knots(plan: CoveragePlan, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
-    """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs."""
+    """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs.
+
+    A lane's waypoint is dropped only if its neighbours on the same lane are flown at cruise
+    speed (the whole run is then one constant-speed segment) and it is more than
+    ``keep_segments`` from the lane's ends.
+    """
     m_total = len(plan.waypoints)
     if not settings.merge_collinear:
         return np.arange(m_total), np.zeros(m_total - 1, dtype=bool)
-    keep = np.zeros(m_total, dtype=bool)
+    v, _ = speed_profile(plan.waypoints, settings)
+    at_cruise = v >= settings.cruise_speed * (1.0 - 1e-12)
+    keep = ~(at_cruise & np.roll(at_cruise, 1) & np.roll(at_cruise, -1))
+    keep[[0, -1]] = True
     k = settings.keep_segments
     for lane in plan.lanes:
         lo, hi = lane.first, lane.first + lane.count - 1
@@ -197,18 +235,34 @@ class _KnotProblem:
         self.orders = hermite.state_orders(r)
         self._assemble_cost()
 
+    @cached_property
+    def _powers(self) -> np.ndarray:
+        """T^k for k = -7 .. 2r + 2 by repeated products (column k + 7): no float pow."""
+        t = self.durations
+        lo, hi = 7, 2 * self.r + 2
+        table = np.empty((len(t), lo + hi + 1))
+        table[:, lo] = 1.0
+        for k in range(1, hi + 1):
+            table[:, lo + k] = table[:, lo + k - 1] * t
+        inv = 1.0 / t
+        for k in range(1, lo + 1):
+            table[:, lo - k] = table[:, lo - k + 1] * inv
+        return table
+
+    def _pow(self, expo: np.ndarray) -> np.ndarray:
+        return self._powers[:, np.asarray(expo) + 7]
+
     def _scale(self, q: int) -> np.ndarray:
         """T^(d_i - q) per segment and local state: physical d^q/dt^q from phi rows."""
-        return self.durations[:, None] ** (self.orders[None, :] - q)
+        return self._pow(self.orders - q)
 
     def _local_values(self) -> np.ndarray:
         return np.concatenate([self.values[:-1], self.values[1:]], axis=2)
 
     def _assemble_cost(self) -> None:
         kmat = hermite.cost_matrix(self.r)
-        t = self.durations
         expo = self.orders[:, None] + self.orders[None, :] - 5
-        h = kmat[None, :, :] * t[:, None, None] ** expo[None, :, :]  # (m, n, n)
+        h = kmat[None, :, :] * self._pow(expo.ravel()).reshape(-1, *expo.shape)  # (m, n, n)
         self.segment_hessian = h
         gi = self.seg_index  # (m, 2, n)
         vals = self._local_values()
@@ -224,13 +278,17 @@ class _KnotProblem:
             cols_.append(cc)
             data_.append(2.0 * h[pair])
             fixed_vals = np.where(fi, 0.0, vals[:, axis, :])
-            contrib = 2.0 * np.einsum("mij,mj->mi", h, fixed_vals)
-            np.add.at(lin, g[fi], contrib[fi])
+            contrib = 2.0 * np.matmul(h, fixed_vals[:, :, None])[:, :, 0]
+            lin += np.bincount(g[fi], weights=contrib[fi], minlength=self.n_free)
         self.P_rows = np.concatenate(rows_)
         self.P_cols = np.concatenate(cols_)
         self.P_data = np.concatenate(data_)
         self.q = lin
-        self.P = sp.csc_matrix((self.P_data, (self.P_rows, self.P_cols)), shape=(self.n_free,) * 2)
+
+    @cached_property
+    def P(self) -> sp.csc_matrix:
+        """Hessian of 1/2 z^T P z + q^T z (sparse; only built when the QP needs it)."""
+        return sp.csc_matrix((self.P_data, (self.P_rows, self.P_cols)), shape=(self.n_free,) * 2)
 
     def solve_unconstrained(self) -> np.ndarray:
         """Banded Cholesky solve of P z = -q (P is SPD and banded in knot order)."""
@@ -239,8 +297,8 @@ class _KnotProblem:
         below = self.P_rows >= self.P_cols
         rr, cc, dd = self.P_rows[below], self.P_cols[below], self.P_data[below]
         bw = int((rr - cc).max())
-        ab = np.zeros((bw + 1, self.n_free))
-        np.add.at(ab, (rr - cc, cc), dd)
+        flat = np.bincount((rr - cc) * self.n_free + cc, weights=dd, minlength=(bw + 1) * self.n_free)
+        ab = flat.reshape(bw + 1, self.n_free)
         return scipy.linalg.solveh_banded(ab, -self.q, lower=True, check_finite=False)
 
     def states(self, z: np.ndarray) -> np.ndarray:
@@ -253,14 +311,13 @@ class _KnotProblem:
     def coefficients(self, states: np.ndarray) -> np.ndarray:
         """Polynomial coefficients in local time tau, (m, 2r + 2, 2)."""
         local = np.concatenate([states[:-1], states[1:]], axis=2)  # (m, 2, n)
-        scaled = local * self.durations[:, None, None] ** self.orders[None, None, :]
-        cs = np.einsum("kn,man->mka", hermite.basis(self.r), scaled)
-        powers = np.arange(self.n_local)
-        return cs / self.durations[:, None, None] ** powers[None, :, None]
+        scaled = local * self._pow(self.orders)[:, None, :]
+        cs = np.matmul(scaled, hermite.basis(self.r).T).transpose(0, 2, 1)  # (m, k, axes)
+        return cs * self._pow(-np.arange(self.n_local))[:, :, None]
 
     def cost(self, states: np.ndarray) -> float:
         local = np.concatenate([states[:-1], states[1:]], axis=2)
-        return float(np.einsum("man,mnk,mak->", local, self.segment_hessian, local))
+        return float((np.matmul(local, self.segment_hessian) * local).sum())
 
     def cut_matrix(
         self, seg: np.ndarray, s: np.ndarray, q: np.ndarray, normal: np.ndarray, bound: np.ndarray
