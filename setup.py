@@ -25,6 +25,11 @@ setup(
     entry_points={
         "console_scripts": [
             "mission-plan = mission_manager.cli:main",
+            "coverage_planner = mission_manager.nodes.coverage_planner:main",
+            "trajectory_optimiser = mission_manager.nodes.trajectory_optimiser:main",
+            "distance_computer = mission_manager.nodes.distance_computer:main",
+            "mode_supervisor = mission_manager.nodes.mode_supervisor:main",
+            "bringup = mission_manager.nodes.bringup:main",
         ],
     },
 )

@@ -1,8 +1,9 @@
-"""Small factories shared by the tests (no ROS needed for any of them)."""
+"""Factories shared by the tests, and the fixtures of the DDS tests (rclpy, started processes)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,3 +51,40 @@ def slack() -> TrajectorySettings:
 @pytest.fixture
 def camera() -> Camera:
     return PAPER_CAMERA
+
+
+def pytest_configure(config) -> None:
+    """Keep DDS on this machine and on a domain of this run's own, before rclpy starts."""
+    import os
+
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
+    os.environ.setdefault("ROS_HOME", str(Path(__file__).resolve().parents[1] / "log" / "ros"))
+
+
+@pytest.fixture(scope="session")
+def rclpy_context():
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def probe(rclpy_context, request):
+    """A test-side rclpy node (wall clock)."""
+    from rclpy.node import Node
+
+    node = Node("probe_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
+    yield node
+    node.destroy_node()
+
+
+@pytest.fixture
+def graph(tmp_path):
+    from dds import Graph
+
+    g = Graph(tmp_path)
+    yield g
+    g.stop()

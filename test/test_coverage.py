@@ -130,3 +130,14 @@ def test_bad_swath_or_spacing_rejected():
         plan_coverage(rectangle(), 0.0, 10.0)
     with pytest.raises(InvalidQuality, match="spacing"):
         plan_coverage(rectangle(), 100.0, float("nan"))
+
+
+def test_lanes_rebuilt_from_received_waypoints_match_the_plan():
+    from mission_manager.core.coverage import plan_from_waypoints
+
+    plan = plan_coverage(rotated(u_shape(), 1.1, (30, 40)), 150.0, 55.0)
+    rebuilt = plan_from_waypoints(plan.waypoints, plan.headings)
+    assert np.array_equal(rebuilt.lane_of, plan.lane_of)
+    assert [lane.count for lane in rebuilt.lanes] == [lane.count for lane in plan.lanes]
+    assert rebuilt.swath == pytest.approx(150.0)
+    assert rebuilt.frame.yaw == pytest.approx(plan.frame.yaw)

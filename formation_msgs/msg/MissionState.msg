@@ -23,5 +23,13 @@ float64 inspection_length        # side of the square inspection area, across tr
 uint32[] assigned_ids            # 1-based ids of the assigned UAVs
 int8 inspection_side             # eta: +1 right of the direction of travel, -1 left, 0 none
 
+# What the formation should converge to (the distance computer integrates towards it):
+# target coverage length l_i^d per agent [m] (index i - 1), which agents are assigned, and the
+# side eta the line's far edge is anchored to (+1: its left end stays at -L/2, -1: its right
+# end at +L/2, 0: centred). Surveillance: all L / N, none assigned.
+float64[] target_coverage_lengths
+bool[] target_assigned
+int8 formation_side
+
 # Why the last inspection request was rejected (empty if the last one was accepted).
 string last_rejection

@@ -26,6 +26,14 @@ float64[] coefficients_yaw
 # lanes carry the index of the lane they lead to. Length m.
 uint32[] segment_lanes
 
+# Map-frame angle of the lane axis: the direction lane 0 is flown in (the sweep direction).
+# Lanes alternate: even lanes are flown along it, odd lanes against it. +y of the formation
+# frame in the default formation.frame = lane_axis.
+float64 lane_axis_yaw
+# Spacing of the lane centre lines, i.e. the formation coverage length L the waypoints were
+# planned for [m] (0 for a single lane).
+float64 lane_spacing
+
 # Dense post-check of the solved trajectory (>= 50 samples per segment) [m/s], [m/s^2].
 float64 max_speed
 float64 max_acceleration

@@ -152,6 +152,16 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         nodes=(TRAJECTORY,),
     ),
     ParamSpec(
+        "trajectory.start_delay",
+        0.0,
+        "mission start = reception of the waypoints plus this delay (the trajectory's start stamp)",
+        "s",
+        0.0,
+        3600.0,
+        nodes=(TRAJECTORY,),
+    ),
+    ParamSpec("trajectory.path_dt", 1.0, "sample period of mission/leader_path", "s", 0.01, 600.0, nodes=(TRAJECTORY,)),
+    ParamSpec(
         "formation.frame",
         "lane_axis",
         "frame the offsets rotate with: lane_axis (fixed "

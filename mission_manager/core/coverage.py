@@ -62,7 +62,7 @@ class Lane:
 class CoveragePlan:
     """The ordered waypoints W = (w_1 ... w_M) and what they were planned for."""
 
-    polygon: np.ndarray
+    polygon: np.ndarray | None  # None when rebuilt from received waypoints
     frame: SweepFrame
     swath: float  # L, lane spacing [m]
     spacing: float  # Delta, waypoint spacing along lanes [m]
@@ -188,3 +188,36 @@ def plan_coverage(polygon: np.ndarray, swath: float, spacing: float) -> Coverage
     headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
     headings = np.arctan2(np.sin(headings), np.cos(headings))
     return CoveragePlan(poly, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
+
+
+def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6) -> CoveragePlan:
+    """Rebuild the lane structure of a received waypoint list (e.g. a nav_msgs/Path).
+
+    Lanes are the runs of consecutive waypoints with the same heading; the sweep direction is
+    the first lane's heading. Everything downstream of the coverage planner needs only this, so
+    the trajectory optimiser works on any boustrophedon path, ours or a user's.
+    """
+    xy = np.asarray(xy, dtype=float)
+    headings = np.asarray(headings, dtype=float)
+    if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) != len(headings):
+        raise InvalidPolygon(f"waypoints must be (M, 2) with M headings, got {xy.shape} and {headings.shape}")
+    if len(xy) == 0 or not (np.isfinite(xy).all() and np.isfinite(headings).all()):
+        raise InvalidPolygon("waypoints must be a non-empty list of finite positions and headings")
+    turn = np.abs(np.angle(np.exp(1j * np.diff(headings)))) > tol
+    lane_of = np.concatenate([[0], np.cumsum(turn)])
+    yaw = float(headings[0])
+    along_axis = np.array([math.cos(yaw), math.sin(yaw)])
+    frame = SweepFrame(xy[0].copy(), along_axis, np.array([-along_axis[1], along_axis[0]]))
+    a, c = frame.to_local(xy)
+    firsts = np.flatnonzero(np.concatenate([[True], turn]))
+    counts = np.diff(np.concatenate([firsts, [len(xy)]]))
+    lanes = []
+    for i, (first, count) in enumerate(zip(firsts, counts, strict=True)):
+        seg = slice(first, first + count)
+        direction = 1 if math.cos(float(headings[first]) - yaw) > 0 else -1
+        lo, hi = float(a[seg].min()), float(a[seg].max())
+        lanes.append(Lane(i, float(np.mean(c[seg])), direction, ((lo, hi),), int(first), int(count)))
+    spacing = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1))) if len(xy) > 1 else 0.0
+    offsets = np.array([lane.offset for lane in lanes])
+    swath = float(np.median(np.abs(np.diff(offsets)))) if len(lanes) > 1 else 0.0
+    return CoveragePlan(None, frame, swath, spacing, tuple(lanes), xy, headings, lane_of)

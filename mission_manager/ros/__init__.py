@@ -1,0 +1,1 @@
+"""The thin ROS shell: message conversions, QoS profiles and parameter declarations."""

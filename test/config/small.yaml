@@ -1,0 +1,20 @@
+# A small, fast mission for the DDS tests: 1.2 km x 0.6 km, L = 200 m, 5 UAVs.
+/**:
+  ros__parameters:
+    area:
+      polygon: [0.0, 0.0, 1200.0, 0.0, 1200.0, 600.0, 0.0, 600.0]
+    fleet:
+      size: 5
+    quality:
+      coverage_length: 200.0
+      gsd: 0.0
+    limits:
+      cruise_speed: 10.0
+      max_speed: 12.0
+      max_acceleration: 2.5
+    formation:
+      k_alpha: 2.0
+      k_beta: 2.0
+      rate: 20.0
+    supervisor:
+      rate: 20.0
