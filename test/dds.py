@@ -44,7 +44,7 @@ class Graph:
             cmd += ["--params-file", str(params)]
         for a in ros_args:
             cmd += ["-p", a]
-        log = open(self.log_dir / f"{name}.log", "w")  # noqa: SIM115 - closed with the process
+        log = open(self.log_dir / f"{name}.log", "w")  # closed with the process
         proc = subprocess.Popen(
             cmd, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy(), start_new_session=True
         )

@@ -38,7 +38,6 @@ def _value(kind: str, seed: float, current):
         return f"value-{seed}"
     if kind.startswith("uint") or kind.startswith("int") or kind in ("octet", "char"):
         return int(seed * 4) % 100 + 1
-    module, _, name = kind.partition("/")
     cls = current.__class__ if current is not None else _message_class(kind)
     return fill(cls(), seed * 2.0)
 

@@ -179,7 +179,6 @@ def ahead(mission, distance: float, across: float) -> Point:
     yaw = off.formation_yaw
     state = mission.latest["state"]
     direction = 1 if state.lane % 2 == 0 else -1
-    ref, t0 = msg_to_reference(mission.latest["trajectory"])
     x, y = off.leader_position.x, off.leader_position.y
     return Point(
         x=x + direction * distance * math.cos(yaw) + across * math.sin(yaw),

@@ -29,8 +29,8 @@ FRAME = "map"
 
 
 def to_time(seconds: float) -> TimeMsg:
-    sec = math.floor(seconds)
-    return TimeMsg(sec=int(sec), nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+    sec, nanosec = divmod(round(seconds * 1e9), 1_000_000_000)
+    return TimeMsg(sec=sec, nanosec=nanosec)
 
 
 def from_time(stamp: TimeMsg) -> float:
