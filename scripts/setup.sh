@@ -29,6 +29,7 @@ build_inputs=$(git ls-files -co --exclude-standard -- formation_msgs package.xml
 build_stamp=$( (echo "$req_stamp"; for f in $build_inputs; do echo "$f"; cat "$f"; done) | sha256sum | cut -d' ' -f1)
 if [ ! -f install/setup.bash ] || [ "$(cat install/.build.sha256 2>/dev/null)" != "$build_stamp" ]; then
   echo "setup: colcon build (formation_msgs, mission_manager)"
+  mkdir -p log
   export VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH"
   export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
