@@ -30,6 +30,9 @@ setup(
             "distance_computer = mission_manager.nodes.distance_computer:main",
             "mode_supervisor = mission_manager.nodes.mode_supervisor:main",
             "bringup = mission_manager.nodes.bringup:main",
+            "fleet_simulator = mission_manager.nodes.fleet_simulator:main",
+            "coverage_monitor = mission_manager.nodes.coverage_monitor:main",
+            "mission-demo = mission_manager.demo.run:main",
         ],
     },
 )

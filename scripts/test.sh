@@ -9,8 +9,11 @@ cd "$root"
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( 10 + ($$ + RANDOM) % 90 ))}
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_HOME="$root/log/ros"
+# colcon's setup scripts read unset variables: source them without -u.
+set +u
 # shellcheck disable=SC1091
 source scripts/env.sh
+set -u
 echo "test: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
 ruff check .
 ruff format --check .

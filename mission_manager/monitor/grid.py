@@ -1,0 +1,192 @@
+"""A raster of the surveillance area that accumulates camera footprints.
+
+Every cell centre inside the polygon is a sample point of the area. A footprint is the
+rectangle l x w on the ground below a camera at altitude h (l = 2 h tan(alpha/2) across the
+camera's x axis, w = 2 h tan(beta/2) along its heading); the ground swept between two
+consecutive poses is the convex hull of the two rectangles. For each point the grid keeps the
+finest ground sample distance it was imaged at; per instant it counts points seen by more than
+one camera (simultaneous overlap).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
+    """Corners (4, 2) of a footprint centred at (x, y): ``width`` along the heading ``yaw``,
+    ``length`` across it."""
+    along = np.array([math.cos(yaw), math.sin(yaw)])
+    across = np.array([math.sin(yaw), -math.cos(yaw)])
+    hl, hw = length / 2.0, width / 2.0
+    c = np.array([x, y])
+    return np.array([c + hl * across + hw * along, c - hl * across + hw * along,
+                     c - hl * across - hw * along, c + hl * across - hw * along])
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise hull of a few points (monotone chain)."""
+    pts = np.unique(np.round(points, 9), axis=0)
+    if len(pts) <= 2:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def half(seq):
+        out: list[np.ndarray] = []
+        for p in seq:
+            while len(out) >= 2 and np.cross(out[-1] - out[-2], p - out[-2]) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def inside_convex(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Points (x, y) inside (or on) the counter-clockwise convex polygon ``poly``."""
+    ok = np.ones(x.shape, dtype=bool)
+    n = len(poly)
+    for k in range(n):
+        ax, ay = poly[k]
+        bx, by = poly[(k + 1) % n]
+        ok &= (bx - ax) * (y - ay) - (by - ay) * (x - ax) >= -1e-9
+    return ok
+
+
+def inside_polygon(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Even-odd test for any simple polygon."""
+    inside = np.zeros(x.shape, dtype=bool)
+    n = len(poly)
+    for k in range(n):
+        ax, ay = poly[k]
+        bx, by = poly[(k + 1) % n]
+        if ay == by:
+            continue
+        crosses = (ay > y) != (by > y)
+        xc = ax + (y - ay) * (bx - ax) / (by - ay)
+        inside ^= crosses & (x < xc)
+    return inside
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    horizontal_fov: float
+    vertical_fov: float
+    image_width_px: int
+
+    def footprint(self, altitude: float) -> tuple[float, float]:
+        """(l across track, w along track) at ``altitude``."""
+        h = max(altitude, 0.0)
+        return 2.0 * h * math.tan(self.horizontal_fov / 2.0), 2.0 * h * math.tan(self.vertical_fov / 2.0)
+
+    def gsd(self, altitude: float) -> float:
+        return self.footprint(altitude)[0] / self.image_width_px
+
+
+class CoverageGrid:
+    def __init__(self, polygon: np.ndarray, camera: CameraModel, cell: float | None = None, max_cells: int = 4_000_000) -> None:
+        self.polygon = np.asarray(polygon, dtype=float)
+        self.camera = camera
+        lo, hi = self.polygon.min(axis=0), self.polygon.max(axis=0)
+        if cell is None:
+            cell = max(0.5, math.sqrt(float(np.prod(hi - lo)) / max_cells))
+        self.cell = cell
+        self.origin = lo
+        self.shape = (int(math.ceil((hi[1] - lo[1]) / cell)) + 1, int(math.ceil((hi[0] - lo[0]) / cell)) + 1)
+        ys = lo[1] + (np.arange(self.shape[0]) + 0.5) * cell
+        xs = lo[0] + (np.arange(self.shape[1]) + 0.5) * cell
+        self.xs, self.ys = xs, ys
+        gx, gy = np.meshgrid(xs, ys)
+        self.mask = inside_polygon(self.polygon, gx, gy)
+        self.best_gsd = np.full(self.shape, np.inf)
+        self.overlap_max = 0.0       # largest area seen by 2+ cameras at one instant [m^2]
+        self.overlap_sum = 0.0       # sum over instants of that area [m^2 x instants]
+        self.instants = 0
+        self._last: dict[int, tuple[np.ndarray, float]] = {}
+
+    @property
+    def cell_area(self) -> float:
+        return self.cell * self.cell
+
+    def _window(self, poly: np.ndarray) -> tuple[slice, slice]:
+        lo = np.floor((poly.min(axis=0) - self.origin) / self.cell).astype(int)
+        hi = np.ceil((poly.max(axis=0) - self.origin) / self.cell).astype(int) + 1
+        return (slice(max(lo[1], 0), min(hi[1], self.shape[0])), slice(max(lo[0], 0), min(hi[0], self.shape[1])))
+
+    def _stamp(self, poly: np.ndarray, gsd: float) -> tuple[tuple[slice, slice], np.ndarray] | None:
+        rows, cols = self._window(poly)
+        if rows.start >= rows.stop or cols.start >= cols.stop:
+            return None
+        gx, gy = np.meshgrid(self.xs[cols], self.ys[rows])
+        hit = inside_convex(poly, gx, gy)
+        view = self.best_gsd[rows, cols]
+        np.minimum(view, np.where(hit, gsd, np.inf), out=view)
+        return (rows, cols), hit
+
+    def add(self, agent: int, x: float, y: float, z: float, yaw: float) -> None:
+        """One pose of camera ``agent``: image the ground swept since its previous pose."""
+        length, width = self.camera.footprint(z)
+        rect = rectangle(x, y, yaw, length, width)
+        gsd = self.camera.gsd(z)
+        prev = self._last.get(agent)
+        if prev is None:
+            poly = convex_hull(rect)
+        else:
+            prev_rect, prev_gsd = prev
+            poly = convex_hull(np.vstack([prev_rect, rect]))
+            gsd = max(gsd, prev_gsd)   # the coarser of the two ends: conservative
+        self._last[agent] = (rect, self.camera.gsd(z))
+        if length > 0 and width > 0:
+            self._stamp(poly, gsd)
+
+    def add_instant(self, poses: np.ndarray) -> None:
+        """Poses (N, 4: x, y, z, yaw) of every camera at one instant: measure the overlap."""
+        polys = []
+        for x, y, z, yaw in poses:
+            length, width = self.camera.footprint(z)
+            if length > 0 and width > 0:
+                polys.append(convex_hull(rectangle(x, y, yaw, length, width)))
+        if not polys:
+            return
+        rows, cols = self._window(np.vstack(polys))
+        if rows.start >= rows.stop or cols.start >= cols.stop:
+            return
+        gx, gy = np.meshgrid(self.xs[cols], self.ys[rows])
+        counts = np.zeros(gx.shape, dtype=np.int16)
+        for poly in polys:
+            counts += inside_convex(poly, gx, gy)
+        area = float(((counts > 1) & self.mask[rows, cols]).sum()) * self.cell_area
+        self.overlap_max = max(self.overlap_max, area)
+        self.overlap_sum += area
+        self.instants += 1
+
+    def summary(self, gsd_required: float, inspection: np.ndarray | None = None, inspection_gsd: float | None = None) -> dict:
+        inside = self.mask
+        total = float(inside.sum()) * self.cell_area
+        imaged = np.isfinite(self.best_gsd) & inside
+        fine = (self.best_gsd <= gsd_required * (1 + 1e-9)) & inside
+        out = {
+            "cell_m": self.cell,
+            "polygon_area_m2": total,
+            "imaged_fraction": float(imaged.sum()) / max(float(inside.sum()), 1.0),
+            "gap_area_m2": float((inside & ~imaged).sum()) * self.cell_area,
+            "gap_fraction": float((inside & ~imaged).sum()) / max(float(inside.sum()), 1.0),
+            "area_at_required_gsd_fraction": float(fine.sum()) / max(float(inside.sum()), 1.0),
+            "required_gsd_m": gsd_required,
+            "overlap_max_m2": self.overlap_max,
+            "overlap_mean_m2": self.overlap_sum / max(self.instants, 1),
+        }
+        if inspection is not None and inspection_gsd is not None:
+            gx, gy = np.meshgrid(self.xs, self.ys)
+            area = inside_polygon(np.asarray(inspection), gx, gy)
+            n = max(float(area.sum()), 1.0)
+            out["inspection_area_m2"] = float(area.sum()) * self.cell_area
+            out["inspection_gsd_m"] = inspection_gsd
+            out["inspection_fraction_at_gsd"] = float((area & (self.best_gsd <= inspection_gsd * (1 + 1e-6))).sum()) / n
+            best = self.best_gsd[area]
+            out["inspection_best_gsd_max_m"] = float(best.max()) if best.size else math.inf
+        return out

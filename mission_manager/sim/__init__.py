@@ -1,0 +1,1 @@
+"""Fleet simulation for the demo: point-mass quadcopters tracking their setpoints (no rclpy)."""

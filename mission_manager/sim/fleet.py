@@ -1,0 +1,60 @@
+"""N quadcopters as point masses with second-order tracking of their position setpoints.
+
+    a = omega^2 (p_sp - p) + 2 zeta omega (v_sp - v),   |a| <= a_max,   |v| <= v_max
+
+v_sp is the setpoint's velocity, estimated from consecutive setpoints (what a position
+controller with trajectory feed-forward does), so a setpoint moving at constant velocity is
+tracked without lag. Integrated with semi-implicit Euler on a fixed step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    omega: float = 1.5            # natural frequency [rad/s]
+    zeta: float = 1.0             # damping ratio
+    max_speed: float = 25.0       # [m/s]
+    max_acceleration: float = 8.0  # [m/s^2]
+
+
+def _clip_norm(v: np.ndarray, limit: float) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(n > limit, v * (limit / np.maximum(n, 1e-12)), v)
+
+
+class Fleet:
+    """State of every UAV: position (N, 3), velocity (N, 3), yaw (N,)."""
+
+    def __init__(self, size: int, gains: TrackingGains) -> None:
+        self.gains = gains
+        self.position = np.zeros((size, 3))
+        self.velocity = np.zeros((size, 3))
+        self.yaw = np.zeros(size)
+        self.spawned = np.zeros(size, dtype=bool)
+        self._sp = np.zeros((size, 3))
+        self._sp_vel = np.zeros((size, 3))
+        self._sp_time = np.full(size, np.nan)
+
+    def set_setpoint(self, i: int, position: np.ndarray, yaw: float, stamp: float) -> None:
+        """New setpoint of UAV i (0-based); the first one spawns the UAV there at rest."""
+        if not self.spawned[i]:
+            self.position[i] = position
+            self.spawned[i] = True
+        elif np.isfinite(self._sp_time[i]) and stamp > self._sp_time[i]:
+            self._sp_vel[i] = (position - self._sp[i]) / (stamp - self._sp_time[i])
+        self._sp[i] = position
+        self._sp_time[i] = stamp
+        self.yaw[i] = yaw
+
+    def step(self, dt: float) -> None:
+        g = self.gains
+        live = self.spawned[:, None]
+        acc = g.omega**2 * (self._sp - self.position) + 2.0 * g.zeta * g.omega * (self._sp_vel - self.velocity)
+        acc = _clip_norm(acc, g.max_acceleration)
+        self.velocity = np.where(live, _clip_norm(self.velocity + acc * dt, g.max_speed), 0.0)
+        self.position = np.where(live, self.position + self.velocity * dt, self.position)
