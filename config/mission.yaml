@@ -41,3 +41,14 @@
       lead_distance: 0.0
     supervisor:
       rate: 10.0
+    monitor:
+      summary_period: 60.0
+    demo:
+      speed_up: 100.0        # simulated seconds per wall second (at most)
+      timeout: 1800.0
+      inspection:               # requested by a real call of mission/request_inspection
+        time: 300.0            # mission time of the request [s]
+        ahead: 500.0            # area centre this far ahead of the leader on its lane [m]
+        offset: 202.5         # ... and this far right of the lane centre line [m]
+        length: 135.0          # l_insp [m]
+        count: 5

@@ -1,9 +1,11 @@
 """fleet_simulator: N point-mass quadcopters tracking uav_<i>/setpoint; owns simulated time.
 
-Publishes /clock (every other node runs with use_sim_time) and uav_<i>/pose (map frame). Time
+Publishes /clock (every other node runs with use_sim_time) and uav_<i>/pose (map frame). Until
+every UAV has received its first setpoint (it spawns there), and every pose topic has
+`sim.pose_subscribers` subscribers, time runs at real speed; then it
 advances by `sim.period` per wall tick of `sim.period / sim.speed_up`, in physics steps of
-`sim.step`. Once setpoints flow, it runs in lock-step: it waits for the setpoints of the last
-tick before advancing, so a slow machine slows the simulation instead of degrading it.
+`sim.step`, in lock-step: it waits for the setpoints of the last tick before advancing, so a
+slow machine slows the simulation instead of degrading it.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ PARAMS: dict[str, tuple[Any, str]] = {
     "sim.zeta": (1.0, "tracking damping ratio"),
     "sim.max_speed": (25.0, "UAV speed bound [m/s]"),
     "sim.max_acceleration": (8.0, "UAV acceleration bound [m/s^2]"),
+    "sim.pose_subscribers": (0, "hold time at real speed until every uav_<i>/pose has this many subscribers"),
     "sim.stall_timeout": (2.0, "wall seconds to wait for setpoints before running on without them [s]"),
 }
 
@@ -45,6 +48,7 @@ class FleetSimulator(Node):
         self._n = int(p["fleet.size"])
         self._period, self._step = float(p["sim.period"]), float(p["sim.step"])
         self._stall = float(p["sim.stall_timeout"])
+        self._pose_subscribers = int(p["sim.pose_subscribers"])
         gains = TrackingGains(float(p["sim.omega"]), float(p["sim.zeta"]), float(p["sim.max_speed"]), float(p["sim.max_acceleration"]))
         self._fleet = Fleet(self._n, gains)
         self._time = float(p["sim.start_time"])
@@ -54,7 +58,8 @@ class FleetSimulator(Node):
         self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", STREAM) for i in range(1, self._n + 1)]
         for i in range(self._n):
             self.create_subscription(PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM)
-        self.create_timer(self._period / float(p["sim.speed_up"]), self._tick)
+        self._wall_period = self._period / float(p["sim.speed_up"])
+        self.create_timer(self._wall_period, self._tick)
         self.get_logger().info(f"simulating {self._n} UAVs at up to {p['sim.speed_up']:g}x real time")
 
     @staticmethod
@@ -71,14 +76,22 @@ class FleetSimulator(Node):
 
     def _tick(self) -> None:
         fleet = self._fleet
-        if fleet.spawned.all():
+        ready = fleet.spawned.all() and all(
+            pub.get_subscription_count() >= self._pose_subscribers for pub in self._pose_pubs
+        )
+        if ready:
             caught_up = np.all(self._setpoint_stamp >= self._time - 1e-6)
             if not caught_up and time.monotonic() - self._last_progress < self._stall:
                 return  # lock-step: wait for the setpoints of the last tick
-        substeps = max(1, round(self._period / self._step))
+            advance = self._period
+        else:
+            # Until every UAV has its first setpoint (and its pose its subscribers) the graph is
+            # still starting: real time, so the mission does not run away before all are there.
+            advance = self._wall_period
+        substeps = max(1, round(advance / self._step))
         for _ in range(substeps):
-            fleet.step(self._period / substeps)
-        self._time += self._period
+            fleet.step(advance / substeps)
+        self._time += advance
         self._last_progress = time.monotonic()
         self._clock_pub.publish(Clock(clock=to_time(self._time)))
         for i, pub in enumerate(self._pose_pubs):

@@ -1,0 +1,54 @@
+# Scenario 2, large inspection area (Tables III/IV: L = 500 m, l_insp = 270 m), over the same surveillance area as mission.yaml.
+# One file feeds every node (/**) and `mission-plan`.
+# Units: metres, radians, seconds; frame: map (REP-103 ENU).
+/**:
+  ros__parameters:
+    area:
+      polygon: [0.0, 0.0, 6200.0, 0.0, 6600.0, 5400.0, 2800.0, 6400.0, -300.0, 4800.0]
+    camera:
+      horizontal_fov: 0.7330382858376184   # 42 deg: what the paper's tables were computed with
+      vertical_fov: 0.42
+      image_width_px: 1920
+      image_height_px: 1080
+    fleet:
+      size: 7
+    quality:
+      coverage_length: 500.0   # L [m]; 0 to use quality.gsd
+      gsd: 0.0                 # [m/px]; 0 to use quality.coverage_length
+    grid:
+      waypoint_spacing: 0.0    # 0 = along-track footprint w at the surveillance altitude
+    limits:
+      cruise_speed: 10.0
+      max_speed: 12.0
+      max_acceleration: 2.5
+      min_altitude: 0.0
+      max_altitude: 0.0
+    trajectory:
+      degree: 7
+      samples_per_segment: 50
+      merge_collinear: true
+      keep_segments: 2
+      max_stretch_rounds: 8
+    formation:
+      frame: lane_axis
+      gap_rule: true
+      k_p: 2.0
+      k_alpha: 0.5
+      k_beta: 0.5
+      leader_feedforward: true
+      rate: 20.0
+    inspection:
+      lead_distance: 0.0
+    supervisor:
+      rate: 10.0
+    monitor:
+      summary_period: 60.0
+    demo:
+      speed_up: 100.0        # simulated seconds per wall second (at most)
+      timeout: 1800.0
+      inspection:               # requested by a real call of mission/request_inspection
+        time: 300.0            # mission time of the request [s]
+        ahead: 500.0            # area centre this far ahead of the leader on its lane [m]
+        offset: 135.0         # ... and this far right of the lane centre line [m]
+        length: 270.0          # l_insp [m]
+        count: 5
