@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon as PolygonPatch
 
-from ..monitor.grid import CameraModel, rectangle  # noqa: E402
+from ..monitor.grid import CameraModel, rectangle
 
 
 def _tables(run: dict) -> str:
@@ -42,11 +42,11 @@ def _tables(run: dict) -> str:
             "",
             f"Request at mission time {insp['mission_time_s']:.0f} s on lane {insp['lane']}: centre "
             f"({insp['center'][0]:.1f}, {insp['center'][1]:.1f}) m, l_insp = {insp['length']:.1f} m, "
-            f"agents {insp['assigned_ids']}. Service answer: \"{insp['message']}\".",
+            f'agents {insp["assigned_ids"]}. Service answer: "{insp["message"]}".',
             "",
         ]
     elif insp:
-        rows += ["## Inspection", "", f"Request rejected: \"{insp.get('message', '')}\"", ""]
+        rows += ["## Inspection", "", f'Request rejected: "{insp.get("message", "")}"', ""]
     return "\n".join(rows)
 
 
@@ -83,18 +83,22 @@ def _figures(out: Path, run: dict) -> list[str]:
     n = run["fleet_size"]
     tracks = [data[f"uav_{i}"] for i in range(1, n + 1)]
     leader = np.asarray(run["leader"])
-    insp = (run.get("inspection") or {})
+    insp = run.get("inspection") or {}
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-    camera = CameraModel(run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"])
+    camera = CameraModel(
+        run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"]
+    )
     for i, tr in enumerate(tracks):
         if len(tr) == 0:
             continue
         ax.plot(tr[:, 1] / 1000, tr[:, 2] / 1000, lw=0.5, color=plt.cm.viridis(i / max(n - 1, 1)))
         step = max(1, len(tr) // 150)
-        for t, x, y, z, yaw in tr[::step]:
+        for _t, x, y, z, yaw in tr[::step]:
             length, width = camera.footprint(z)
-            ax.add_patch(PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue"))
+            ax.add_patch(
+                PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue")
+            )
     ax.plot(leader[:, 0] / 1000, leader[:, 1] / 1000, "r--", lw=0.8, label="virtual leader")
     if insp.get("accepted"):
         sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])

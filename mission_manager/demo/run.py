@@ -27,9 +27,9 @@ NODES = ("coverage_monitor", "coverage_planner", "trajectory_optimiser", "distan
 DEMO_DEFAULTS: dict[str, Any] = {
     "demo.speed_up": 100.0,
     "demo.timeout": 900.0,
-    "demo.inspection.time": 0.0,     # mission time of the request [s]; 0 = no inspection
+    "demo.inspection.time": 0.0,  # mission time of the request [s]; 0 = no inspection
     "demo.inspection.ahead": 400.0,  # centre this far ahead of the leader on its lane [m]
-    "demo.inspection.offset": 0.0,   # centre this far right of the lane centre line [m]
+    "demo.inspection.offset": 0.0,  # centre this far right of the lane centre line [m]
     "demo.inspection.length": 135.0,
     "demo.inspection.count": 5,
 }
@@ -58,7 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     return session.run(args.config.resolve(), out, env, args.speed_up)
 
 
-def start_processes(config: Path, out: Path, env: dict[str, str], speed_up: float, fleet: int) -> list[tuple[str, subprocess.Popen]]:
+def start_processes(
+    config: Path, out: Path, env: dict[str, str], speed_up: float, fleet: int
+) -> list[tuple[str, subprocess.Popen]]:
     from ament_index_python.packages import get_package_prefix
 
     lib = Path(get_package_prefix("mission_manager")) / "lib" / "mission_manager"
@@ -68,13 +70,19 @@ def start_processes(config: Path, out: Path, env: dict[str, str], speed_up: floa
     # The monitor must see every pose: the simulator holds real time until it has subscribed.
     sim_args = ["-p", f"sim.speed_up:={speed_up}", "-p", f"fleet.size:={fleet}", "-p", "sim.pose_subscribers:=1"]
     plan = [("fleet_simulator", sim_args)] + [
-        (name, ["-p", "use_sim_time:=true"] + (["-p", f"monitor.output:={out / 'monitor'}"] if name == "coverage_monitor" else []))
+        (
+            name,
+            ["-p", "use_sim_time:=true"]
+            + (["-p", f"monitor.output:={out / 'monitor'}"] if name == "coverage_monitor" else []),
+        )
         for name in NODES
     ]
     for name, extra in plan:
         cmd = [str(lib / name), "--ros-args", "--params-file", str(config), *extra]
         log = open(logs / f"{name}.log", "w")  # closed when the process ends
-        procs.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)))
+        procs.append(
+            (name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True))
+        )
     return procs
 
 
@@ -95,8 +103,10 @@ def ahead_of(offsets, lane: int, distance: float, across: float) -> tuple[float,
     yaw = offsets.formation_yaw
     direction = 1 if lane % 2 == 0 else -1
     x, y = offsets.leader_position.x, offsets.leader_position.y
-    return (x + direction * distance * math.cos(yaw) + across * math.sin(yaw),
-            y + direction * distance * math.sin(yaw) - across * math.cos(yaw))
+    return (
+        x + direction * distance * math.cos(yaw) + across * math.sin(yaw),
+        y + direction * distance * math.sin(yaw) - across * math.cos(yaw),
+    )
 
 
 def write_json(path: Path, data: dict) -> None:

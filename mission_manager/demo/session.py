@@ -45,9 +45,13 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
 
     node.create_subscription(FormationOffsets, "formation/offsets", on_offsets, STREAM)
     node.create_subscription(MissionState, "mission/state", lambda m: seen.__setitem__("state", m), LATCHED)
-    node.create_subscription(String, "monitor/summary", lambda m: seen.__setitem__("summary", json.loads(m.data)), LATCHED)
+    node.create_subscription(
+        String, "monitor/summary", lambda m: seen.__setitem__("summary", json.loads(m.data)), LATCHED
+    )
     node.create_subscription(PathMsg, "mission/waypoints", lambda m: seen.__setitem__("waypoints", m), LATCHED)
-    node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", lambda m: seen.__setitem__("trajectory", m), LATCHED)
+    node.create_subscription(
+        PolynomialTrajectory, "mission/leader_trajectory", lambda m: seen.__setitem__("trajectory", m), LATCHED
+    )
     client = node.create_client(RequestInspection, "mission/request_inspection")
     request_at = float(demo["demo.inspection.time"])
     answer = None
@@ -68,9 +72,22 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
             state = seen.get("state")
             if state is None:
                 continue
-            if request_at > 0 and answer is None and state.mode == MissionState.MODE_SURVEILLANCE and state.elapsed >= request_at and "offsets" in seen:
-                cx, cy = ahead_of(seen["offsets"], state.lane, float(demo["demo.inspection.ahead"]), float(demo["demo.inspection.offset"]))
-                req = RequestInspection.Request(length=float(demo["demo.inspection.length"]), count=int(demo["demo.inspection.count"]))
+            if (
+                request_at > 0
+                and answer is None
+                and state.mode == MissionState.MODE_SURVEILLANCE
+                and state.elapsed >= request_at
+                and "offsets" in seen
+            ):
+                cx, cy = ahead_of(
+                    seen["offsets"],
+                    state.lane,
+                    float(demo["demo.inspection.ahead"]),
+                    float(demo["demo.inspection.offset"]),
+                )
+                req = RequestInspection.Request(
+                    length=float(demo["demo.inspection.length"]), count=int(demo["demo.inspection.count"])
+                )
                 req.center.x, req.center.y = cx, cy
                 if client.wait_for_service(timeout_sec=5.0):
                     future = client.call_async(req)
@@ -78,11 +95,21 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
                         rclpy.spin_once(node, timeout_sec=0.05)
                     answer = future.result()
                     request_record = {
-                        "mission_time_s": state.elapsed, "lane": state.lane, "center": [cx, cy], "length": req.length,
-                        "count": req.count, "accepted": answer.accepted, "message": answer.message,
-                        "assigned_ids": list(answer.assigned_ids), "altitudes": list(answer.altitudes), "gsd": list(answer.gsd),
+                        "mission_time_s": state.elapsed,
+                        "lane": state.lane,
+                        "center": [cx, cy],
+                        "length": req.length,
+                        "count": req.count,
+                        "accepted": answer.accepted,
+                        "message": answer.message,
+                        "assigned_ids": list(answer.assigned_ids),
+                        "altitudes": list(answer.altitudes),
+                        "gsd": list(answer.gsd),
                     }
-                    print(f"demo: inspection request at mission time {state.elapsed:.0f} s -> {answer.message}", flush=True)
+                    print(
+                        f"demo: inspection request at mission time {state.elapsed:.0f} s -> {answer.message}",
+                        flush=True,
+                    )
             if "offsets" in seen and state.mode != MissionState.MODE_IDLE:
                 off = seen["offsets"]
                 if not altitude_log or state.elapsed - altitude_log[-1][0] >= 5.0:
@@ -91,8 +118,11 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
             if elapsed_wall - last_line >= 2.0:
                 last_line = elapsed_wall
                 covered = summary.get("imaged_fraction", 0.0) * 100
-                print(f"sim {state.elapsed:8.0f} s / {state.duration:.0f} s | mode {MODES.get(state.mode, '?'):12s} | lane {state.lane:3d} "
-                      f"| covered {covered:7.3f} % | wall {elapsed_wall:5.0f} s", flush=True)
+                print(
+                    f"sim {state.elapsed:8.0f} s / {state.duration:.0f} s | mode {MODES.get(state.mode, '?'):12s} | lane {state.lane:3d} "
+                    f"| covered {covered:7.3f} % | wall {elapsed_wall:5.0f} s",
+                    flush=True,
+                )
             if state.mode == MissionState.MODE_COMPLETE and summary.get("final"):
                 status = 0
                 break
@@ -111,8 +141,11 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         "wall_time_s": wall,
         "speed_up": speed,
         "fleet_size": cfg.fleet_size,
-        "camera": {"horizontal_fov": cfg.camera.horizontal_fov, "vertical_fov": cfg.camera.vertical_fov,
-                   "image_width_px": cfg.camera.image_width_px},
+        "camera": {
+            "horizontal_fov": cfg.camera.horizontal_fov,
+            "vertical_fov": cfg.camera.vertical_fov,
+            "image_width_px": cfg.camera.image_width_px,
+        },
         "coverage_length_m": cfg.swath,
         "per_agent_length_m": cfg.surveillance_length,
         "gsd_m": float(cfg.camera.gsd(cfg.surveillance_length)),
@@ -124,8 +157,12 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         "max_acceleration_mps2": seen["trajectory"].max_acceleration,
         "lane_axis_yaw": ref.lane_axis_yaw,
         "inspection": request_record,
-        "inspection_offsets": None if steady is None else {
-            "coverage_lengths": list(steady.coverage_lengths), "gsd": list(steady.gsd), "assigned": list(steady.assigned),
+        "inspection_offsets": None
+        if steady is None
+        else {
+            "coverage_lengths": list(steady.coverage_lengths),
+            "gsd": list(steady.gsd),
+            "assigned": list(steady.assigned),
             "altitudes": list(steady.altitudes),
         },
         "altitude_log": altitude_log,
@@ -136,5 +173,8 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
     report.write(out, run_info)
     print(f"demo: done in {wall:.0f} s wall; report {out / 'report.md'}", flush=True)
     mon = seen["summary"]
-    print(f"demo: imaged {mon['imaged_fraction'] * 100:.3f} % of the polygon, gap {mon['gap_area_m2']:.1f} m^2", flush=True)
+    print(
+        f"demo: imaged {mon['imaged_fraction'] * 100:.3f} % of the polygon, gap {mon['gap_area_m2']:.1f} m^2",
+        flush=True,
+    )
     return 0 if math.isfinite(wall) else 1

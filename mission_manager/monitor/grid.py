@@ -23,8 +23,14 @@ def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np
     across = np.array([math.sin(yaw), -math.cos(yaw)])
     hl, hw = length / 2.0, width / 2.0
     c = np.array([x, y])
-    return np.array([c + hl * across + hw * along, c - hl * across + hw * along,
-                     c - hl * across - hw * along, c + hl * across - hw * along])
+    return np.array(
+        [
+            c + hl * across + hw * along,
+            c - hl * across + hw * along,
+            c - hl * across - hw * along,
+            c + hl * across - hw * along,
+        ]
+    )
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -88,7 +94,9 @@ class CameraModel:
 
 
 class CoverageGrid:
-    def __init__(self, polygon: np.ndarray, camera: CameraModel, cell: float | None = None, max_cells: int = 4_000_000) -> None:
+    def __init__(
+        self, polygon: np.ndarray, camera: CameraModel, cell: float | None = None, max_cells: int = 4_000_000
+    ) -> None:
         self.polygon = np.asarray(polygon, dtype=float)
         self.camera = camera
         lo, hi = self.polygon.min(axis=0), self.polygon.max(axis=0)
@@ -96,15 +104,15 @@ class CoverageGrid:
             cell = max(0.5, math.sqrt(float(np.prod(hi - lo)) / max_cells))
         self.cell = cell
         self.origin = lo
-        self.shape = (int(math.ceil((hi[1] - lo[1]) / cell)) + 1, int(math.ceil((hi[0] - lo[0]) / cell)) + 1)
+        self.shape = (math.ceil((hi[1] - lo[1]) / cell) + 1, math.ceil((hi[0] - lo[0]) / cell) + 1)
         ys = lo[1] + (np.arange(self.shape[0]) + 0.5) * cell
         xs = lo[0] + (np.arange(self.shape[1]) + 0.5) * cell
         self.xs, self.ys = xs, ys
         gx, gy = np.meshgrid(xs, ys)
         self.mask = inside_polygon(self.polygon, gx, gy)
         self.best_gsd = np.full(self.shape, np.inf)
-        self.overlap_max = 0.0       # largest area seen by 2+ cameras at one instant [m^2]
-        self.overlap_sum = 0.0       # sum over instants of that area [m^2 x instants]
+        self.overlap_max = 0.0  # largest area seen by 2+ cameras at one instant [m^2]
+        self.overlap_sum = 0.0  # sum over instants of that area [m^2 x instants]
         self.instants = 0
         self._last: dict[int, tuple[np.ndarray, float]] = {}
 
@@ -138,7 +146,7 @@ class CoverageGrid:
         else:
             prev_rect, prev_gsd = prev
             poly = convex_hull(np.vstack([prev_rect, rect]))
-            gsd = max(gsd, prev_gsd)   # the coarser of the two ends: conservative
+            gsd = max(gsd, prev_gsd)  # the coarser of the two ends: conservative
         self._last[agent] = (rect, self.camera.gsd(z))
         if length > 0 and width > 0:
             self._stamp(poly, gsd)
@@ -164,7 +172,9 @@ class CoverageGrid:
         self.overlap_sum += area
         self.instants += 1
 
-    def summary(self, gsd_required: float, inspection: np.ndarray | None = None, inspection_gsd: float | None = None) -> dict:
+    def summary(
+        self, gsd_required: float, inspection: np.ndarray | None = None, inspection_gsd: float | None = None
+    ) -> dict:
         inside = self.mask
         total = float(inside.sum()) * self.cell_area
         imaged = np.isfinite(self.best_gsd) & inside

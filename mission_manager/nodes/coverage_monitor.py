@@ -50,8 +50,12 @@ class CoverageMonitor(Node):
             self.declare_parameter(name, default, _descriptor(name, text))
         p = {name: self.get_parameter(name).value for name in PARAMS}
         self._n = int(p["fleet.size"])
-        camera = CameraModel(float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"]))
-        coverage_length = float(p["quality.coverage_length"]) or float(p["quality.gsd"]) * camera.image_width_px * self._n
+        camera = CameraModel(
+            float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"])
+        )
+        coverage_length = (
+            float(p["quality.coverage_length"]) or float(p["quality.gsd"]) * camera.image_width_px * self._n
+        )
         self._required_gsd = coverage_length / self._n / camera.image_width_px
         polygon = np.asarray(p["area.polygon"], dtype=float).reshape(-1, 2)
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None)
@@ -92,11 +96,24 @@ class CoverageMonitor(Node):
 
     def _on_state(self, msg: MissionState) -> None:
         if msg.mode == MissionState.MODE_INSPECTION and msg.inspection_id not in self._inspections and msg.assigned_ids:
-            square = rectangle(msg.inspection_center.x, msg.inspection_center.y, self._lane_yaw, msg.inspection_length, msg.inspection_length)
+            square = rectangle(
+                msg.inspection_center.x,
+                msg.inspection_center.y,
+                self._lane_yaw,
+                msg.inspection_length,
+                msg.inspection_length,
+            )
             gsd = msg.inspection_length / len(msg.assigned_ids) / self._camera.image_width_px
-            self._inspections[msg.inspection_id] = {"square": square, "gsd": gsd, "center": [msg.inspection_center.x, msg.inspection_center.y],
-                                                     "length": msg.inspection_length, "assigned_ids": list(msg.assigned_ids)}
-            self.get_logger().info(f"watching inspection {msg.inspection_id}: {msg.inspection_length:.1f} m at {gsd * 1000:.2f} mm/px")
+            self._inspections[msg.inspection_id] = {
+                "square": square,
+                "gsd": gsd,
+                "center": [msg.inspection_center.x, msg.inspection_center.y],
+                "length": msg.inspection_length,
+                "assigned_ids": list(msg.assigned_ids),
+            }
+            self.get_logger().info(
+                f"watching inspection {msg.inspection_id}: {msg.inspection_length:.1f} m at {gsd * 1000:.2f} mm/px"
+            )
         if msg.mode == MissionState.MODE_COMPLETE and not self._written:
             self._write()
 
@@ -105,8 +122,15 @@ class CoverageMonitor(Node):
         out["inspections"] = []
         for k, insp in sorted(self._inspections.items()):
             s = self._grid.summary(self._required_gsd, insp["square"], insp["gsd"])
-            out["inspections"].append({"id": k, "center": insp["center"], "length": insp["length"], "assigned_ids": insp["assigned_ids"],
-                                       **{key: s[key] for key in s if key.startswith("inspection_")}})
+            out["inspections"].append(
+                {
+                    "id": k,
+                    "center": insp["center"],
+                    "length": insp["length"],
+                    "assigned_ids": insp["assigned_ids"],
+                    **{key: s[key] for key in s if key.startswith("inspection_")},
+                }
+            )
         out["samples"] = int(sum(len(t) for t in self._tracks))
         out["sim_time"] = max((t[-1][0] for t in self._tracks if t), default=0.0)
         return out

@@ -49,7 +49,9 @@ class FleetSimulator(Node):
         self._period, self._step = float(p["sim.period"]), float(p["sim.step"])
         self._stall = float(p["sim.stall_timeout"])
         self._pose_subscribers = int(p["sim.pose_subscribers"])
-        gains = TrackingGains(float(p["sim.omega"]), float(p["sim.zeta"]), float(p["sim.max_speed"]), float(p["sim.max_acceleration"]))
+        gains = TrackingGains(
+            float(p["sim.omega"]), float(p["sim.zeta"]), float(p["sim.max_speed"]), float(p["sim.max_acceleration"])
+        )
         self._fleet = Fleet(self._n, gains)
         self._time = float(p["sim.start_time"])
         self._setpoint_stamp = np.full(self._n, -np.inf)
@@ -57,7 +59,9 @@ class FleetSimulator(Node):
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
         self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", STREAM) for i in range(1, self._n + 1)]
         for i in range(self._n):
-            self.create_subscription(PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM)
+            self.create_subscription(
+                PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
+            )
         self._wall_period = self._period / float(p["sim.speed_up"])
         self.create_timer(self._wall_period, self._tick)
         self.get_logger().info(f"simulating {self._n} UAVs at up to {p['sim.speed_up']:g}x real time")

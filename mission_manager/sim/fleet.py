@@ -16,9 +16,9 @@ import numpy as np
 
 @dataclass(frozen=True)
 class TrackingGains:
-    omega: float = 1.5            # natural frequency [rad/s]
-    zeta: float = 1.0             # damping ratio
-    max_speed: float = 25.0       # [m/s]
+    omega: float = 1.5  # natural frequency [rad/s]
+    zeta: float = 1.0  # damping ratio
+    max_speed: float = 25.0  # [m/s]
     max_acceleration: float = 8.0  # [m/s^2]
 
 
