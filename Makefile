@@ -3,13 +3,17 @@
 SHELL := /bin/bash
 SCENARIO ?= mission
 
-.PHONY: setup test plan bench clean
+.PHONY: setup test demo plan bench clean
 
 setup:
 	./scripts/setup.sh
 
 test:
 	./scripts/test.sh
+
+# The main job: fly a scenario of config/ in simulation over DDS; report in out/<scenario>/.
+demo: setup
+	source scripts/env.sh && mission-demo config/$(SCENARIO).yaml --out out/$(SCENARIO)
 
 # The offline planner on a scenario of config/: summary on stdout, JSON in out/.
 plan: setup

@@ -33,6 +33,10 @@ def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np
     )
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise hull of a few points (monotone chain)."""
     pts = np.unique(np.round(points, 9), axis=0)
@@ -43,7 +47,7 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     def half(seq):
         out: list[np.ndarray] = []
         for p in seq:
-            while len(out) >= 2 and np.cross(out[-1] - out[-2], p - out[-2]) <= 0:
+            while len(out) >= 2 and _cross(out[-1] - out[-2], p - out[-2]) <= 0:
                 out.pop()
             out.append(p)
         return out
@@ -172,31 +176,37 @@ class CoverageGrid:
         self.overlap_sum += area
         self.instants += 1
 
-    def summary(
-        self, gsd_required: float, inspection: np.ndarray | None = None, inspection_gsd: float | None = None
-    ) -> dict:
+    def area_mask(self, polygon: np.ndarray) -> tuple[tuple[slice, slice], np.ndarray]:
+        """Cells of the grid inside ``polygon`` (a window and its mask), computed once per area."""
+        rows, cols = self._window(np.asarray(polygon, dtype=float))
+        gx, gy = np.meshgrid(self.xs[cols], self.ys[rows])
+        return (rows, cols), inside_polygon(np.asarray(polygon, dtype=float), gx, gy) & self.mask[rows, cols]
+
+    def summary(self, gsd_required: float) -> dict:
         inside = self.mask
-        total = float(inside.sum()) * self.cell_area
+        n = max(float(inside.sum()), 1.0)
         imaged = np.isfinite(self.best_gsd) & inside
         fine = (self.best_gsd <= gsd_required * (1 + 1e-9)) & inside
-        out = {
+        return {
             "cell_m": self.cell,
-            "polygon_area_m2": total,
-            "imaged_fraction": float(imaged.sum()) / max(float(inside.sum()), 1.0),
+            "polygon_area_m2": float(inside.sum()) * self.cell_area,
+            "imaged_fraction": float(imaged.sum()) / n,
             "gap_area_m2": float((inside & ~imaged).sum()) * self.cell_area,
-            "gap_fraction": float((inside & ~imaged).sum()) / max(float(inside.sum()), 1.0),
-            "area_at_required_gsd_fraction": float(fine.sum()) / max(float(inside.sum()), 1.0),
+            "gap_fraction": float((inside & ~imaged).sum()) / n,
+            "area_at_required_gsd_fraction": float(fine.sum()) / n,
             "required_gsd_m": gsd_required,
             "overlap_max_m2": self.overlap_max,
             "overlap_mean_m2": self.overlap_sum / max(self.instants, 1),
         }
-        if inspection is not None and inspection_gsd is not None:
-            gx, gy = np.meshgrid(self.xs, self.ys)
-            area = inside_polygon(np.asarray(inspection), gx, gy)
-            n = max(float(area.sum()), 1.0)
-            out["inspection_area_m2"] = float(area.sum()) * self.cell_area
-            out["inspection_gsd_m"] = inspection_gsd
-            out["inspection_fraction_at_gsd"] = float((area & (self.best_gsd <= inspection_gsd * (1 + 1e-6))).sum()) / n
-            best = self.best_gsd[area]
-            out["inspection_best_gsd_max_m"] = float(best.max()) if best.size else math.inf
-        return out
+
+    def area_summary(self, area: tuple[tuple[slice, slice], np.ndarray], gsd: float) -> dict:
+        """How much of an area (from ``area_mask``, e.g. an inspection square within the
+        polygon) was imaged at or below ``gsd``."""
+        (rows, cols), mask = area
+        best = self.best_gsd[rows, cols][mask]
+        return {
+            "inspection_area_m2": float(mask.sum()) * self.cell_area,
+            "inspection_gsd_m": gsd,
+            "inspection_fraction_at_gsd": float((best <= gsd * (1 + 1e-6)).sum()) / max(float(best.size), 1.0),
+            "inspection_best_gsd_max_m": float(best.max()) if best.size else math.inf,
+        }

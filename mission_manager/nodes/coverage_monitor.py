@@ -24,7 +24,7 @@ from formation_msgs.msg import MissionState, PolynomialTrajectory
 
 from ..monitor.grid import CameraModel, CoverageGrid, rectangle
 from ..ros.conversions import from_time, quaternion_yaw
-from ..ros.qos import LATCHED, STREAM
+from ..ros.qos import LATCHED, POSES
 from ._main import run
 
 NAME = "coverage_monitor"
@@ -68,9 +68,10 @@ class CoverageMonitor(Node):
         self._lane_yaw = 0.0
         self._inspections: dict[int, dict] = {}
         self._written = False
+        self._missed = 0
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
         for i in range(self._n):
-            self.create_subscription(PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), STREAM)
+            self.create_subscription(PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), POSES)
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.create_timer(float(p["monitor.summary_period"]), self._publish)
@@ -82,7 +83,12 @@ class CoverageMonitor(Node):
         t = from_time(msg.header.stamp)
         p = msg.pose.position
         yaw = quaternion_yaw(msg.pose.orientation)
-        self._tracks[i].append((t, p.x, p.y, p.z, yaw))
+        track = self._tracks[i]
+        if len(track) >= 2:
+            period = track[1][0] - track[0][0]
+            if period > 0 and t - track[-1][0] > 1.5 * period:
+                self._missed += round((t - track[-1][0]) / period) - 1
+        track.append((t, p.x, p.y, p.z, yaw))
         self._grid.add(i, p.x, p.y, p.z, yaw)
         slot = self._instant.setdefault(t, {})
         slot[i] = (p.x, p.y, p.z, yaw)
@@ -105,7 +111,7 @@ class CoverageMonitor(Node):
             )
             gsd = msg.inspection_length / len(msg.assigned_ids) / self._camera.image_width_px
             self._inspections[msg.inspection_id] = {
-                "square": square,
+                "mask": self._grid.area_mask(square),
                 "gsd": gsd,
                 "center": [msg.inspection_center.x, msg.inspection_center.y],
                 "length": msg.inspection_length,
@@ -121,17 +127,18 @@ class CoverageMonitor(Node):
         out = self._grid.summary(self._required_gsd)
         out["inspections"] = []
         for k, insp in sorted(self._inspections.items()):
-            s = self._grid.summary(self._required_gsd, insp["square"], insp["gsd"])
+            s = self._grid.area_summary(insp["mask"], insp["gsd"])
             out["inspections"].append(
                 {
                     "id": k,
                     "center": insp["center"],
                     "length": insp["length"],
                     "assigned_ids": insp["assigned_ids"],
-                    **{key: s[key] for key in s if key.startswith("inspection_")},
+                    **s,
                 }
             )
         out["samples"] = int(sum(len(t) for t in self._tracks))
+        out["missed_samples"] = int(self._missed)
         out["sim_time"] = max((t[-1][0] for t in self._tracks if t), default=0.0)
         return out
 

@@ -19,7 +19,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from ..ros.conversions import from_time, header, quaternion_yaw, to_time, yaw_quaternion
-from ..ros.qos import STREAM
+from ..ros.qos import POSES, STREAM
 from ..sim.fleet import Fleet, TrackingGains
 from ._main import run
 
@@ -57,7 +57,7 @@ class FleetSimulator(Node):
         self._setpoint_stamp = np.full(self._n, -np.inf)
         self._last_progress = time.monotonic()
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", STREAM) for i in range(1, self._n + 1)]
+        self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES) for i in range(1, self._n + 1)]
         for i in range(self._n):
             self.create_subscription(
                 PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
