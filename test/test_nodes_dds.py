@@ -277,3 +277,32 @@ def test_bad_parameters_rejected_and_plan_kept(mission):
     assert result.successful, result.reason
     mission.spin_until(lambda: mission.counts["waypoints"] > before, 10, "the new plan")
     assert len(mission.latest["waypoints"].poses) > len(old.poses)
+
+
+def test_bad_waypoints_keep_the_previous_trajectory(mission):
+    # The trajectory of the latest waypoints first (an earlier test may just have replanned).
+    mission.spin_until(
+        lambda: (
+            from_time(mission.latest["trajectory"].header.stamp) >= from_time(mission.latest["waypoints"].header.stamp)
+        ),
+        20,
+        "the trajectory of the latest waypoints",
+    )
+    before = mission.latest["trajectory"]
+    bad = Path()
+    bad.header.frame_id = "map"
+    for x in (0.0, 100.0, 100.0):  # two consecutive waypoints coincide
+        pose = PoseStamped()
+        pose.pose.position.x, pose.pose.position.z = x, 50.0
+        pose.pose.orientation.w = 1.0
+        bad.poses.append(pose)
+    pub = mission.node.create_publisher(Path, "mission/waypoints", LATCHED)
+    mission.spin_until(lambda: pub.get_subscription_count() > 0, 10, "the optimiser's subscription")
+    pub.publish(bad)
+    mission.spin_until(lambda: "keeping the previous one" in mission.graph.log("trajectory_optimiser"), 10, "the error")
+    assert "coincide" in mission.graph.log("trajectory_optimiser")
+    deadline = time.monotonic() + 1.0
+    mission.spin_until(lambda: time.monotonic() > deadline, 5, "a pause")
+    assert mission.latest["trajectory"] is before
+    assert mission.graph.alive()["trajectory_optimiser"]
+    mission.node.destroy_publisher(pub)

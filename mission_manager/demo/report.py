@@ -113,38 +113,44 @@ def _figures(out: Path, run: dict) -> list[str]:
     fig.savefig(out / "paths.png", dpi=130)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    t0 = min(tr[0, 0] for tr in tracks if len(tr))
-    for i, tr in enumerate(tracks):
-        if len(tr):
-            ax.plot(tr[:, 0] - t0, tr[:, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
+    start = run["mission_start_s"]
     log = run.get("altitude_log") or []
     insp_t = [t for t, mode, _ in log if mode == 2]
-    if insp_t:
-        ax.axvspan(min(insp_t), max(insp_t), color="tab:orange", alpha=0.15, label="inspection")
-    ax.set_xlabel("time (s)")
+    span = (min(insp_t), max(insp_t)) if insp_t else None
+    _altitude_plot(out / "altitude.png", tracks, start, None, span, "Altitude of every UAV (simulated)")
+    if span is None:
+        return ["paths.png", "altitude.png"]
+    window = (span[0] - 60.0, span[1] + 90.0)
+    _altitude_plot(out / "altitude_inspection.png", tracks, start, window, span, "The inspection dip")
+    return ["paths.png", "altitude.png", "altitude_inspection.png"]
+
+
+def _altitude_plot(
+    path: Path,
+    tracks: list[np.ndarray],
+    start: float,
+    window: tuple[float, float] | None,
+    span: tuple[float, float] | None,
+    title: str,
+) -> None:
+    """Altitude against mission time of every track, the inspection span shaded."""
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    n = len(tracks)
+    for i, tr in enumerate(tracks):
+        t = tr[:, 0] - start if len(tr) else np.zeros(0)
+        sel = np.ones(len(t), bool) if window is None else (t >= window[0]) & (t <= window[1])
+        ax.plot(
+            t[sel], tr[sel, 3] if len(tr) else t, lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1))
+        )
+    if span is not None:
+        ax.axvspan(*span, color="tab:orange", alpha=0.15, label="inspection")
+    ax.set_xlabel("mission time (s)")
     ax.set_ylabel("altitude (m)")
-    ax.set_title("Altitude of every UAV (simulated)")
+    ax.set_title(title)
     ax.legend(fontsize=7, ncol=4)
     fig.tight_layout()
-    fig.savefig(out / "altitude.png", dpi=130)
+    fig.savefig(path, dpi=130)
     plt.close(fig)
-    if insp_t:
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        lo, hi = min(insp_t) - 60, max(insp_t) + 90
-        for i, tr in enumerate(tracks):
-            sel = (tr[:, 0] - t0 >= lo) & (tr[:, 0] - t0 <= hi)
-            ax.plot(tr[sel, 0] - t0, tr[sel, 3], lw=1.2, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
-        ax.axvspan(min(insp_t), max(insp_t), color="tab:orange", alpha=0.15)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("altitude (m)")
-        ax.set_title("The inspection dip")
-        ax.legend(fontsize=7, ncol=4)
-        fig.tight_layout()
-        fig.savefig(out / "altitude_inspection.png", dpi=130)
-        plt.close(fig)
-        return ["paths.png", "altitude.png", "altitude_inspection.png"]
-    return ["paths.png", "altitude.png"]
 
 
 def write(out: Path, run: dict) -> Path:

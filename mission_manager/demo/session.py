@@ -133,7 +133,7 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         rclpy.try_shutdown()
     if status != 0:
         return status
-    ref, _ = msg_to_reference(seen["trajectory"])
+    ref, mission_start = msg_to_reference(seen["trajectory"])
     wp = np.array([[p.pose.position.x, p.pose.position.y] for p in seen["waypoints"].poses])
     steady = inspection_offsets[-1] if inspection_offsets else None
     run_info = {
@@ -153,6 +153,7 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         "path_length_m": float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum()),
         "paper_time_s": float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum()) / cfg.trajectory.cruise_speed,
         "trajectory_duration_s": ref.duration,
+        "mission_start_s": mission_start,
         "max_speed_mps": seen["trajectory"].max_speed,
         "max_acceleration_mps2": seen["trajectory"].max_acceleration,
         "lane_axis_yaw": ref.lane_axis_yaw,

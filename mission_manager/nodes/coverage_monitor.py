@@ -23,6 +23,7 @@ from std_msgs.msg import String
 from formation_msgs.msg import MissionState, PolynomialTrajectory
 
 from ..monitor.grid import CameraModel, CoverageGrid, rectangle
+from ..ros import params
 from ..ros.conversions import from_time, quaternion_yaw
 from ..ros.qos import LATCHED, POSES
 from ._main import run
@@ -46,9 +47,7 @@ PARAMS: dict[str, tuple[Any, str]] = {
 class CoverageMonitor(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
-        for name, (default, text) in PARAMS.items():
-            self.declare_parameter(name, default, _descriptor(name, text))
-        p = {name: self.get_parameter(name).value for name in PARAMS}
+        p = params.declare_plain(self, PARAMS)
         self._n = int(p["fleet.size"])
         camera = CameraModel(
             float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"])
@@ -163,12 +162,6 @@ class CoverageMonitor(Node):
             f"mission complete: {summary['imaged_fraction'] * 100:.3f} % imaged, gap {summary['gap_area_m2']:.1f} m^2; "
             f"written {self._output.with_suffix('.json')}"
         )
-
-
-def _descriptor(name: str, text: str):
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    return ParameterDescriptor(name=name, description=text, read_only=True)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -102,7 +102,8 @@ class DistanceComputer(Node):
             )
         self._last = (ref, yaw)
         off = formation.offsets(self._state, self._layout, cfg.camera, yaw, cfg.swath)
-        mode = Mode.COMPLETE if t >= self._reference.duration else self._mode
+        # With a trajectory the formation flies: surveillance until the supervisor says otherwise.
+        mode = Mode.COMPLETE if t >= self._reference.duration else max(self._mode, Mode.SURVEILLANCE)
         self._offsets_pub.publish(offsets_to_msg(off, mode, now, poly.evaluate(t, 1)[:3]))
         for pub, sp in zip(self._setpoint_pubs, setpoints(off, now), strict=True):
             pub.publish(sp)

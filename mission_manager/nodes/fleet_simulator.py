@@ -18,6 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from ..ros import params
 from ..ros.conversions import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..ros.qos import POSES, STREAM
 from ..sim.fleet import Fleet, TrackingGains
@@ -42,9 +43,7 @@ PARAMS: dict[str, tuple[Any, str]] = {
 class FleetSimulator(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
-        for name, (default, text) in PARAMS.items():
-            self.declare_parameter(name, default, self._descriptor(name, text))
-        p = {name: self.get_parameter(name).value for name in PARAMS}
+        p = params.declare_plain(self, PARAMS)
         self._n = int(p["fleet.size"])
         self._period, self._step = float(p["sim.period"]), float(p["sim.step"])
         self._stall = float(p["sim.stall_timeout"])
@@ -65,12 +64,6 @@ class FleetSimulator(Node):
         self._wall_period = self._period / float(p["sim.speed_up"])
         self.create_timer(self._wall_period, self._tick)
         self.get_logger().info(f"simulating {self._n} UAVs at up to {p['sim.speed_up']:g}x real time")
-
-    @staticmethod
-    def _descriptor(name: str, text: str):
-        from rcl_interfaces.msg import ParameterDescriptor
-
-        return ParameterDescriptor(name=name, description=text, read_only=True)
 
     def _on_setpoint(self, i: int, msg: PoseStamped) -> None:
         p = msg.pose.position

@@ -66,3 +66,10 @@ def on_change(node: Node, name: str, validate: Callable[[dict[str, Any]], None])
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(callback)
+
+
+def declare_plain(node: Node, table: dict[str, tuple[Any, str]]) -> dict[str, Any]:
+    """Declare read-only parameters {name: (default, description)} of the demo's own nodes."""
+    for name, (default, text) in table.items():
+        node.declare_parameter(name, default, ParameterDescriptor(name=name, description=text, read_only=True))
+    return {name: node.get_parameter(name).value for name in table}
