@@ -1,6 +1,12 @@
 """Planning-core benchmark: coverage, QP assembly, constrained solve, unconstrained reference,
 dense check, for real coverage paths of 10^2 .. 10^5 waypoints.
 
+Columns: `qp solve` is the constrained solve (unconstrained banded solve, cuts, dual/primal QP
+rounds) without the cut loop's own dense checks, which are `loop chk`; `uncon.ref` is the
+unconstrained minimum-jerk spline through every waypoint (one banded solve, no merge); `check`
+is the final dense post-check; `total` is coverage planning plus the whole trajectory
+optimisation.
+
     python bench/bench_plan.py [--sizes 100 1000 10000 100000] [--repeat 3]
 
 The same polygon and swath as config/mission.yaml; the waypoint spacing is chosen so the path
@@ -54,7 +60,8 @@ def run(size: int, merge: bool, repeat: int) -> dict[str, float]:
         "segments": len(traj.polynomial.durations),
         "coverage": t_cov,
         "assembly": tm["assembly"],
-        "solve": tm["solve"],
+        "solve": tm["solve"] - tm.get("loop_checks", 0.0),
+        "loop_checks": tm.get("loop_checks", 0.0),
         "reference": t_ref,
         "check": tm["check"],
         "total": t_cov + t_traj,
@@ -70,15 +77,15 @@ def run(size: int, merge: bool, repeat: int) -> dict[str, float]:
 def table(rows: list[dict[str, float]], title: str) -> None:
     print(f"\n{title}")
     head = (
-        f"{'M':>7} {'segs':>6} {'coverage':>9} {'assembly':>9} {'solve':>8} {'uncon.ref':>9} {'check':>8} "
-        f"{'total':>8} {'solve/ref':>9} {'(solve+asm)/ref':>15} {'cuts':>5} {'rnds':>4} {'str':>3} "
+        f"{'M':>7} {'segs':>6} {'coverage':>9} {'assembly':>9} {'qp solve':>8} {'loop chk':>8} {'uncon.ref':>9} {'check':>8} "
+        f"{'total':>8} {'qp/ref':>9} {'(qp+asm)/ref':>15} {'cuts':>5} {'rnds':>4} {'str':>3} "
         f"{'vmax':>6} {'amax':>5} {'peakMB':>7}"
     )
     print(head)
     print("-" * len(head))
     for r in rows:
         print(
-            f"{r['M']:>7d} {r['segments']:>6d} {r['coverage']:>9.4f} {r['assembly']:>9.4f} {r['solve']:>8.4f} "
+            f"{r['M']:>7d} {r['segments']:>6d} {r['coverage']:>9.4f} {r['assembly']:>9.4f} {r['solve']:>8.4f} {r['loop_checks']:>8.4f} "
             f"{r['reference']:>9.4f} {r['check']:>8.4f} {r['total']:>8.4f} {r['solve'] / r['reference']:>9.2f} "
             f"{(r['solve'] + r['assembly']) / r['reference']:>15.2f} {r['cuts']:>5d} {r['rounds']:>4d} "
             f"{r['stretch']:>3d} {r['vmax']:>6.2f} {r['amax']:>5.2f} {r['peak_mb']:>7.1f}"

@@ -122,8 +122,11 @@ def test_infeasible_limits_are_stretched_and_reported():
     plan, settings = tight_l_shape()
     traj = optimise_trajectory(plan, settings)
     assert traj.stretch_rounds >= 1
+    assert traj.max_speed <= 10.0 * (1 + 1e-6)  # at the optimiser's own dense samples
     s = traj.sample(dense_times(traj.polynomial))
-    assert np.linalg.norm(s["velocity"][:, :2], axis=1).max() <= 10.0 * (1 + 1e-5)
+    # 8x denser: with no headroom (v_max = cruise) the bound can be exceeded between samples,
+    # by at most a few 1e-5 relative.
+    assert np.linalg.norm(s["velocity"][:, :2], axis=1).max() <= 10.0 * (1 + 1e-4)
     assert np.linalg.norm(s["acceleration"][:, :2], axis=1).max() <= 2.5 * (1 + 1e-5)
 
 

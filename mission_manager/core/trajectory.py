@@ -204,6 +204,11 @@ def select_knots(plan: CoveragePlan, settings: TrajectorySettings) -> tuple[np.n
 # --------------------------------------------------------------------------------------------
 # The knot-state problem
 
+# The QP goes through its dual while it has at most _DUAL_CUTS cuts and P^-1 G' at most
+# _DUAL_LIMIT entries (160 MB); past that the sparse primal QP goes to Clarabel as it is.
+_DUAL_CUTS = 400
+_DUAL_LIMIT = 20_000_000
+
 
 class _KnotProblem:
     """Free knot derivatives z of a two-axis (along, across) Hermite trajectory."""
@@ -290,16 +295,52 @@ class _KnotProblem:
         """Hessian of 1/2 z^T P z + q^T z (sparse; only built when the QP needs it)."""
         return sp.csc_matrix((self.P_data, (self.P_rows, self.P_cols)), shape=(self.n_free,) * 2)
 
-    def solve_unconstrained(self) -> np.ndarray:
-        """Banded Cholesky solve of P z = -q (P is SPD and banded in knot order)."""
-        if self.n_free == 0:
-            return np.zeros(0)
+    @cached_property
+    def _cholesky(self) -> np.ndarray:
+        """Banded Cholesky factor of P (lower form): P is SPD and banded in knot order."""
         below = self.P_rows >= self.P_cols
         rr, cc, dd = self.P_rows[below], self.P_cols[below], self.P_data[below]
         bw = int((rr - cc).max())
         flat = np.bincount((rr - cc) * self.n_free + cc, weights=dd, minlength=(bw + 1) * self.n_free)
-        ab = flat.reshape(bw + 1, self.n_free)
-        return scipy.linalg.solveh_banded(ab, -self.q, lower=True, check_finite=False)
+        return scipy.linalg.cholesky_banded(flat.reshape(bw + 1, self.n_free), lower=True, check_finite=False)
+
+    def solve_p(self, rhs: np.ndarray) -> np.ndarray:
+        """P^-1 rhs (one or several right-hand sides) with the banded factor."""
+        return scipy.linalg.cho_solve_banded((self._cholesky, True), rhs, check_finite=False)
+
+    def solve_unconstrained(self) -> np.ndarray:
+        """The unconstrained optimum z0 = -P^-1 q: one banded Cholesky solve."""
+        if self.n_free == 0:
+            return np.zeros(0)
+        return self.solve_p(-self.q)
+
+    def solve_with_cuts(self, g: sp.csr_matrix, h: np.ndarray, z0: np.ndarray) -> np.ndarray | None:
+        """min 1/2 z'Pz + q'z subject to G z <= h (None if infeasible), by qpsolvers + Clarabel.
+
+        With few cuts k the QP is solved exactly through its dual in the k multipliers:
+        z = z0 - P^-1 G' lambda, where lambda >= 0 minimises 1/2 lambda' (G P^-1 G') lambda -
+        lambda' (G z0 - h). P^-1 G' costs k banded solves, so the whole solve stays linear in the
+        number of waypoints. With many cuts (``_DUAL_CUTS``, ``_DUAL_LIMIT``) the sparse primal QP
+        is handed to Clarabel instead.
+        """
+        k = g.shape[0]
+        with warnings.catch_warnings():
+            # qpsolvers warns on Clarabel's AlmostSolved; the dense check that follows decides.
+            warnings.simplefilter("ignore", UserWarning)
+            if k <= _DUAL_CUTS and k * self.n_free <= _DUAL_LIMIT:
+                y = self.solve_p(g.T.toarray())
+                m = np.asarray(g @ y)
+                m = 0.5 * (m + m.T)
+                dual = qpsolvers.solve_problem(
+                    qpsolvers.Problem(sp.csc_matrix(m), -(g @ z0 - h), lb=np.zeros(k)), solver="clarabel", verbose=False
+                )
+                if not dual.found or dual.x is None:
+                    return None
+                return z0 - y @ np.maximum(dual.x, 0.0)
+            primal = qpsolvers.solve_problem(
+                qpsolvers.Problem(self.P, self.q, g.tocsc(), h), solver="clarabel", verbose=False
+            )
+        return primal.x if primal.found and primal.x is not None else None
 
     def states(self, z: np.ndarray) -> np.ndarray:
         """Physical knot states (knots, 2, r + 1) for free derivatives z."""
@@ -379,18 +420,21 @@ def _worst_per_segment(seg: np.ndarray, excess: np.ndarray) -> np.ndarray:
 
 
 def _solve_with_cuts(
-    problem: _KnotProblem, settings: TrajectorySettings, tol: float
+    problem: _KnotProblem, settings: TrajectorySettings, tol: float, clock: dict[str, float]
 ) -> tuple[np.ndarray | None, np.ndarray, int, int]:
-    """Cutting-plane loop; returns (z or None, offending segments, rounds, cuts)."""
-    z = problem.solve_unconstrained()
+    """Cutting-plane loop; returns (z or None, offending segments, rounds, cuts). The time spent
+    in its dense checks is added to ``clock["loop_checks"]``."""
+    z0 = z = problem.solve_unconstrained()
     g_blocks: list[sp.csr_matrix] = []
     h_blocks: list[np.ndarray] = []
     offending = np.zeros(0, dtype=int)
     n_cuts = 0
     for rounds in range(settings.max_cut_rounds + 1):
+        t_check = time.perf_counter()
         coeffs = problem.coefficients(problem.states(z))
         poly = PiecewisePolynomial(problem.durations, coeffs)
         seg, s, _, vel, acc = dense_check(poly, settings)
+        clock["loop_checks"] = clock.get("loop_checks", 0.0) + time.perf_counter() - t_check
         speed = np.linalg.norm(vel, axis=1)
         accel = np.linalg.norm(acc, axis=1)
         iv = _worst_per_segment(seg, speed - settings.max_speed * (1.0 + tol))
@@ -415,17 +459,9 @@ def _solve_with_cuts(
         g_blocks.append(g)
         h_blocks.append(h)
         n_cuts += len(h)
-        with warnings.catch_warnings():
-            # qpsolvers warns on Clarabel's AlmostSolved; the dense check that follows decides.
-            warnings.simplefilter("ignore", UserWarning)
-            solution = qpsolvers.solve_problem(
-                qpsolvers.Problem(problem.P, problem.q, sp.vstack(g_blocks).tocsc(), np.concatenate(h_blocks)),
-                solver="clarabel",
-                verbose=False,
-            )
-        if not solution.found or solution.x is None:
+        z = problem.solve_with_cuts(sp.vstack(g_blocks).tocsr(), np.concatenate(h_blocks), z0)
+        if z is None:
             return None, offending, rounds + 1, n_cuts
-        z = solution.x
     return None, offending, settings.max_cut_rounds, n_cuts
 
 
@@ -516,7 +552,7 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
         values[runs + 1, 0, 0] = run_speed
         problem = _KnotProblem(pos, durations, fixed, r, values)
         tb = time.perf_counter()
-        z, offending, rounds, cuts = _solve_with_cuts(problem, settings, tol)
+        z, offending, rounds, cuts = _solve_with_cuts(problem, settings, tol, timings)
         tc = time.perf_counter()
         assembly += tb - ta
         solve += tc - tb
@@ -537,7 +573,7 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
         grow[np.clip(offending + 1, None, len(durations) - 1)] = True
         durations = np.where(grow, durations * settings.stretch_factor, durations)
     timings["assembly"] = assembly
-    timings["solve"] = solve
+    timings["solve"] = solve  # includes the loop's dense checks, timings["loop_checks"]
 
     tc = time.perf_counter()
     states = problem.states(z)
