@@ -39,6 +39,12 @@ class LeaderReference:
         return self.polynomial.duration
 
 
+def mission_time(ref: Reference, now: float, start: float) -> float:
+    """Time on the leader reference at clock time ``now`` for a mission started at ``start``:
+    0 before the start, the duration after the end (the reference holds its end points)."""
+    return min(max(0.0, now - start), ref.polynomial.duration)
+
+
 def reference_frame(ref: Reference) -> SweepFrame:
     """A sweep frame of the reference: origin at its start, along the lane axis, across to the
     right of it (F's +x)."""

@@ -20,7 +20,7 @@ from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTraject
 from ..core import formation
 from ..core.config import DISTANCE, MissionConfig, mission_config
 from ..core.modes import Mode
-from ..core.progress import LeaderReference, formation_yaw
+from ..core.progress import LeaderReference, formation_yaw, mission_time
 from ..ros import params
 from ..ros.conversions import footprints, layout_from_state, msg_to_reference, offsets_to_msg, setpoints
 from ..ros.qos import LATCHED, STREAM
@@ -88,7 +88,7 @@ class DistanceComputer(Node):
             return
         cfg = self._config
         now = self.get_clock().now().nanoseconds * 1e-9
-        t = min(max(0.0, now - self._start), self._reference.duration)
+        t = mission_time(self._reference, now, self._start)
         poly = self._reference.polynomial
         ref = poly.evaluate(t)[:3]
         yaw = float(formation_yaw(self._reference, t, cfg.formation_frame))

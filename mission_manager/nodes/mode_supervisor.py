@@ -21,7 +21,7 @@ from formation_msgs.srv import RequestInspection
 from ..core.config import SUPERVISOR, MissionConfig, mission_config
 from ..core.errors import InspectionRejected
 from ..core.modes import MissionContext, Supervisor
-from ..core.progress import LeaderReference, leader_progress, reference_frame
+from ..core.progress import LeaderReference, leader_progress, mission_time, reference_frame
 from ..ros import params
 from ..ros.conversions import msg_to_reference, request_from_msg, state_to_msg
 from ..ros.qos import LATCHED
@@ -71,7 +71,7 @@ class ModeSupervisor(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _progress(self):
-        t = min(max(0.0, self._now() - self._start), self._reference.duration)
+        t = mission_time(self._reference, self._now(), self._start)
         return leader_progress(self._reference, t, self._config.formation_frame, self._supervisor.context.frame)
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
