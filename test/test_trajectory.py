@@ -196,3 +196,13 @@ def test_time_allocation_slows_at_turns_and_ends():
     assert t[0] > 10.0 and t[-1] > 10.0  # from / to rest
     assert t[3] > 10.0  # around the corner
     assert math.isfinite(t.sum())
+
+
+def test_one_pass_derivatives_equal_separate_evaluation():
+    plan = small_plan(u_shape(), 150.0, 60.0)
+    poly = optimise_trajectory(plan, TrajectorySettings(merge_collinear=False)).polynomial
+    seg = np.repeat(np.arange(len(poly.durations)), 7)
+    tau = np.tile(np.linspace(0, 1, 7), len(poly.durations)) * poly.durations[seg]
+    together = poly.evaluate_derivatives(seg, tau, (0, 1, 2, 3))
+    for q, value in enumerate(together):
+        assert value == pytest.approx(poly.evaluate_local(seg, tau, q), rel=1e-12, abs=1e-9)

@@ -60,6 +60,24 @@ class PiecewisePolynomial:
             out[outside] = 0.0
         return out.reshape((*t.shape, self.coefficients.shape[2]))
 
+    def evaluate_derivatives(
+        self, seg: np.ndarray, tau: np.ndarray, derivatives: tuple[int, ...], axes: slice = slice(None)
+    ) -> list[np.ndarray]:
+        """Several derivatives of segments ``seg`` at local times ``tau`` in one Horner pass:
+        each coefficient is gathered once for all of them (the dense check's hot path)."""
+        deg = self.degree
+        c = self.coefficients[:, :, axes]
+        tau = tau[:, None]
+        k_all = np.arange(deg + 1)
+        factors = {q: np.prod([k_all - d for d in range(q)], axis=0) if q else np.ones(deg + 1) for q in derivatives}
+        outs = {q: np.zeros((len(seg), c.shape[2])) for q in derivatives}
+        for k in range(deg, -1, -1):
+            ck = c[seg, k, :]
+            for q in derivatives:
+                if k >= q:
+                    outs[q] = outs[q] * tau + ck * factors[q][k]
+        return [outs[q] for q in derivatives]
+
     def evaluate_local(self, seg: np.ndarray, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
         """Derivative ``derivative`` of segments ``seg`` at local times ``tau`` (Horner), (k, n_axes)."""
         deg = self.degree

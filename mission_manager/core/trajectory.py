@@ -399,8 +399,7 @@ def dense_check(
     """Samples (seg, s) with their velocity and acceleration vectors (planar axes)."""
     seg, s = _dense_samples(poly.durations, settings)
     tau = s * poly.durations[seg]
-    vel = poly.evaluate_local(seg, tau, 1)[:, :2]
-    acc = poly.evaluate_local(seg, tau, 2)[:, :2]
+    vel, acc = poly.evaluate_derivatives(seg, tau, (1, 2), slice(0, 2))
     return seg, s, tau, vel, acc
 
 
