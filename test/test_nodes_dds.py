@@ -19,6 +19,7 @@ from visualization_msgs.msg import MarkerArray
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 from mission_manager.core.config import load_parameters, mission_config
+from mission_manager.demo.run import ahead_of
 from mission_manager.ros.conversions import from_time, msg_to_reference, to_time
 from mission_manager.ros.qos import LATCHED, STREAM
 
@@ -175,15 +176,8 @@ def test_late_joiner_receives_the_plans(mission, rclpy_context):
 
 def ahead(mission, distance: float, across: float) -> Point:
     """A point ``distance`` ahead of the leader on its lane and ``across`` to the right of the lane axis."""
-    off = mission.last()
-    yaw = off.formation_yaw
-    state = mission.latest["state"]
-    direction = 1 if state.lane % 2 == 0 else -1
-    x, y = off.leader_position.x, off.leader_position.y
-    return Point(
-        x=x + direction * distance * math.cos(yaw) + across * math.sin(yaw),
-        y=y + direction * distance * math.sin(yaw) - across * math.cos(yaw),
-    )
+    x, y = ahead_of(mission.last(), mission.latest["state"].lane, distance, across)
+    return Point(x=x, y=y)
 
 
 def test_inspection_descends_spreads_tiles_and_returns(mission):

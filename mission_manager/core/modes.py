@@ -111,6 +111,8 @@ def _assigned_block(
         if ids[-1] - ids[0] + 1 != len(ids):
             _reject(f"agent_ids {ids} are not contiguous: the assigned UAVs must be neighbours in the line")
         first, size = ids[0] - 1, len(ids)
+        if size >= n:
+            _reject(f"agent_ids assign all {n} UAVs: at least one must stay unassigned to close the gap")
     else:
         size = int(request.count)
         if size < 1:
@@ -129,8 +131,6 @@ def _assigned_block(
             n_near = 0
         n_low = n_near if side < 0 else free - n_near  # agents left of the block along +x
         first = n_low
-    if size >= n:
-        _reject(f"agent_ids assign all {n} UAVs: at least one must stay unassigned to close the gap")
     return first, size
 
 
@@ -252,10 +252,11 @@ class Supervisor:
         self.inspection = None
         self.layout = surveillance_layout(self.context.fleet_size, self.context.swath, self.layout.side)
 
-    def request(self, request: InspectionRequest, progress: LeaderProgress) -> Inspection:
-        """Accept a request (mode INSPECTION) or raise InspectionRejected; nothing changes on rejection."""
+    def request(self, request: InspectionRequest, progress: LeaderProgress | None) -> Inspection:
+        """Accept a request (mode INSPECTION) or raise InspectionRejected; nothing changes on
+        rejection but ``last_rejection``. ``progress`` is None only while no mission runs."""
         try:
-            if self.mode is Mode.IDLE:
+            if self.mode is Mode.IDLE or progress is None:
                 _reject("no mission is running yet: the leader trajectory has not arrived")
             if self.mode is Mode.COMPLETE or progress.finished:
                 _reject("the mission is complete: nothing left to inspect")

@@ -9,7 +9,7 @@ import numpy as np
 
 from .config import MissionConfig
 from .coverage import CoveragePlan, plan_coverage
-from .formation import rotate, surveillance_layout
+from .formation import footprint_intervals, rotate, surveillance_layout
 from .progress import formation_yaw
 from .trajectory import LeaderTrajectory, optimise_trajectory
 
@@ -43,7 +43,7 @@ def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt
     yaw = np.asarray(formation_yaw(trajectory, t, config.formation_frame), dtype=float)
     layout = surveillance_layout(config.fleet_size, config.swath)
     lengths = layout.targets
-    x = -0.5 * lengths.sum() + np.cumsum(lengths) - 0.5 * lengths  # centres in F, shift 0
+    x = footprint_intervals(lengths, config.swath, layout.side).mean(axis=1)  # centres in F
     h = np.asarray(config.camera.altitude(lengths), dtype=float)
     flights = []
     for i in range(config.fleet_size):

@@ -110,11 +110,10 @@ class LeaderTrajectory:
     def sample(self, t: np.ndarray | float) -> dict[str, np.ndarray]:
         """Position (k, 3), velocity (k, 3), acceleration (k, 3), jerk (k, 3) and yaw (k,)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = {
-            name: self.polynomial.evaluate(t, q)[:, :3]
-            for q, name in enumerate(("position", "velocity", "acceleration", "jerk"))
-        }
-        out["yaw"] = self.polynomial.evaluate(t, 0)[:, 3]
+        pose = self.polynomial.evaluate(t, 0)
+        out = {"position": pose[:, :3], "yaw": pose[:, 3]}
+        for q, name in enumerate(("velocity", "acceleration", "jerk"), start=1):
+            out[name] = self.polynomial.evaluate(t, q)[:, :3]
         return out
 
 
@@ -170,25 +169,27 @@ def speed_profile(xy: np.ndarray, settings: TrajectorySettings) -> tuple[np.ndar
 def allocate_times(xy: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
     """Segment durations: arc length over the mean of the end speeds (constant acceleration);
     the paper's d / cruise on straight runs."""
-    v, arc = speed_profile(xy, settings)
+    return _durations(*speed_profile(xy, settings), settings)
+
+
+def _durations(v: np.ndarray, arc: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
     va, vb = v[:-1], v[1:]
     both_rest = (va + vb) <= 1e-9
     t_rest = 2.0 * np.sqrt(2.0 * arc / settings.max_acceleration)  # a lone segment from rest to rest
     return np.where(both_rest, t_rest, 2.0 * arc / np.maximum(va + vb, 1e-12))
 
 
-def select_knots(plan: CoveragePlan, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
+def select_knots(plan: CoveragePlan, settings: TrajectorySettings, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs.
 
     A lane's waypoint is dropped only if its neighbours on the same lane are flown at cruise
     speed (the whole run is then one constant-speed segment) and it is more than
-    ``keep_segments`` from the lane's ends.
+    ``keep_segments`` from the lane's ends. ``speeds`` is the waypoints' speed profile.
     """
     m_total = len(plan.waypoints)
     if not settings.merge_collinear:
         return np.arange(m_total), np.zeros(m_total - 1, dtype=bool)
-    v, _ = speed_profile(plan.waypoints, settings)
-    at_cruise = v >= settings.cruise_speed * (1.0 - 1e-12)
+    at_cruise = speeds >= settings.cruise_speed * (1.0 - 1e-12)
     keep = ~(at_cruise & np.roll(at_cruise, 1) & np.roll(at_cruise, -1))
     keep[[0, -1]] = True
     k = settings.keep_segments
@@ -261,8 +262,15 @@ class _KnotProblem:
         """T^(d_i - q) per segment and local state: physical d^q/dt^q from phi rows."""
         return self._pow(self.orders - q)
 
+    @staticmethod
+    def segment_states(states: np.ndarray) -> np.ndarray:
+        """End states of every segment (m, axes, 2r + 2) from knot states (knots, axes, r + 1)."""
+        return np.concatenate([states[:-1], states[1:]], axis=2)
+
+    @cached_property
     def _local_values(self) -> np.ndarray:
-        return np.concatenate([self.values[:-1], self.values[1:]], axis=2)
+        """Fixed values (positions, pinned derivatives) at every segment's end states."""
+        return self.segment_states(self.values)
 
     def _assemble_cost(self) -> None:
         kmat = hermite.cost_matrix(self.r)
@@ -270,7 +278,7 @@ class _KnotProblem:
         h = kmat[None, :, :] * self._pow(expo.ravel()).reshape(-1, *expo.shape)  # (m, n, n)
         self.segment_hessian = h
         gi = self.seg_index  # (m, 2, n)
-        vals = self._local_values()
+        vals = self._local_values
         rows_, cols_, data_ = [], [], []
         lin = np.zeros(self.n_free)
         for axis in range(2):
@@ -350,14 +358,14 @@ class _KnotProblem:
         return out
 
     def coefficients(self, states: np.ndarray) -> np.ndarray:
-        """Polynomial coefficients in local time tau, (m, 2r + 2, 2)."""
-        local = np.concatenate([states[:-1], states[1:]], axis=2)  # (m, 2, n)
+        """Polynomial coefficients in local time tau, (m, 2r + 2, axes)."""
+        local = self.segment_states(states)  # (m, axes, n)
         scaled = local * self._pow(self.orders)[:, None, :]
         cs = np.matmul(scaled, hermite.basis(self.r).T).transpose(0, 2, 1)  # (m, k, axes)
         return cs * self._pow(-np.arange(self.n_local))[:, :, None]
 
     def cost(self, states: np.ndarray) -> float:
-        local = np.concatenate([states[:-1], states[1:]], axis=2)
+        local = self.segment_states(states)
         return float((np.matmul(local, self.segment_hessian) * local).sum())
 
     def cut_matrix(
@@ -370,7 +378,7 @@ class _KnotProblem:
             sel = q == order
             if sel.any():
                 phi[sel] = hermite.rows(self.r, s[sel], order) * self._scale(order)[seg[sel]]
-        vals = self._local_values()[seg]  # (c, 2, n)
+        vals = self._local_values[seg]  # (c, 2, n)
         g = self.seg_index[seg]  # (c, 2, n)
         coef = phi[:, None, :] * normal[:, :, None]  # (c, 2, n)
         free = g >= 0
@@ -395,12 +403,11 @@ def _dense_samples(durations: np.ndarray, settings: TrajectorySettings) -> tuple
 
 def dense_check(
     poly: PiecewisePolynomial, settings: TrajectorySettings
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Samples (seg, s) with their velocity and acceleration vectors (planar axes)."""
     seg, s = _dense_samples(poly.durations, settings)
-    tau = s * poly.durations[seg]
-    vel, acc = poly.evaluate_derivatives(seg, tau, (1, 2), slice(0, 2))
-    return seg, s, tau, vel, acc
+    vel, acc = poly.evaluate_derivatives(seg, s * poly.durations[seg], (1, 2), slice(0, 2))
+    return seg, s, vel, acc
 
 
 def _worst_per_segment(seg: np.ndarray, excess: np.ndarray) -> np.ndarray:
@@ -428,11 +435,16 @@ def _solve_with_cuts(
     h_blocks: list[np.ndarray] = []
     offending = np.zeros(0, dtype=int)
     n_cuts = 0
+    # A speed cut below the cruise speed would make straight runs infeasible: keep the margin
+    # within half the gap between cruise and the limit.
+    gap = 0.5 * (settings.max_speed - settings.cruise_speed) / settings.max_speed
+    v_bound = settings.max_speed * (1.0 - min(settings.cut_margin, gap))
+    a_bound = settings.max_acceleration * (1.0 - settings.cut_margin)
     for rounds in range(settings.max_cut_rounds + 1):
         t_check = time.perf_counter()
         coeffs = problem.coefficients(problem.states(z))
         poly = PiecewisePolynomial(problem.durations, coeffs)
-        seg, s, _, vel, acc = dense_check(poly, settings)
+        seg, s, vel, acc = dense_check(poly, settings)
         clock["loop_checks"] = clock.get("loop_checks", 0.0) + time.perf_counter() - t_check
         speed = np.linalg.norm(vel, axis=1)
         accel = np.linalg.norm(acc, axis=1)
@@ -448,11 +460,6 @@ def _solve_with_cuts(
         c_q = np.concatenate([np.ones(iv.size, int), np.full(ia.size, 2)])
         vec = np.concatenate([vel[iv], acc[ia]])
         normal = vec / np.linalg.norm(vec, axis=1)[:, None]
-        # A speed cut below the cruise speed would make straight runs infeasible: keep the
-        # margin within half the gap between cruise and the limit.
-        gap = 0.5 * (settings.max_speed - settings.cruise_speed) / settings.max_speed
-        v_bound = settings.max_speed * (1.0 - min(settings.cut_margin, gap))
-        a_bound = settings.max_acceleration * (1.0 - settings.cut_margin)
         bound = np.concatenate([np.full(iv.size, v_bound), np.full(ia.size, a_bound)])
         g, h = problem.cut_matrix(c_seg, c_s, c_q, normal, bound)
         g_blocks.append(g)
@@ -495,14 +502,14 @@ def _passage_times(
         seg = np.searchsorted(knots, inner) - 1
         target, _ = plan.frame.to_local(plan.waypoints[inner])
         c = coeffs_along[seg]
-        a0 = c[:, 0]
-        rising = np.polyval(c[:, ::-1].T, durations[seg]) >= a0
 
         def along(tau: np.ndarray) -> np.ndarray:
             out = c[:, -1].copy()
             for k in range(c.shape[1] - 2, -1, -1):
                 out = out * tau + c[:, k]
             return out
+
+        rising = along(durations[seg]) >= c[:, 0]
 
         lo, hi = np.zeros(inner.size), durations[seg].copy()
         for _ in range(60):
@@ -524,8 +531,9 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     r = settings.order
-    knots, merged = select_knots(plan, settings)
-    base = allocate_times(plan.waypoints, settings)
+    speeds, arc = speed_profile(plan.waypoints, settings)
+    knots, merged = select_knots(plan, settings, speeds)
+    base = _durations(speeds, arc, settings)
     cum = np.concatenate([[0.0], np.cumsum(base)])
     durations = np.diff(cum[knots])
     along, across = plan.frame.to_local(plan.waypoints[knots])
@@ -577,13 +585,11 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
     tc = time.perf_counter()
     states = problem.states(z)
     plane = problem.coefficients(states)  # (m, n, 2) along / across
-    heading = _headings(plan, knots)
+    # Heading: the lane direction at every knot with zero derivatives, same Hermite form.
     psi_states = np.zeros((len(knots), 1, r + 1))
-    psi_states[:, 0, 0] = heading
-    psi_local = np.concatenate([psi_states[:-1], psi_states[1:]], axis=2)[:, 0, :]
-    n_loc = 2 * r + 2
-    psi_coeffs = np.einsum("kn,mn->mk", hermite.basis(r), psi_local) / durations[:, None] ** np.arange(n_loc)
-    coeffs = np.zeros((len(durations), n_loc, 4))
+    psi_states[:, 0, 0] = _headings(plan, knots)
+    psi_coeffs = problem.coefficients(psi_states)[:, :, 0]
+    coeffs = np.zeros((len(durations), 2 * r + 2, 4))
     frame = plan.frame
     for axis in range(2):
         coeffs[:, :, axis] = plane[:, :, 0] * frame.along[axis] + plane[:, :, 1] * frame.across[axis]
@@ -591,7 +597,7 @@ def optimise_trajectory(plan: CoveragePlan, settings: TrajectorySettings) -> Lea
     coeffs[:, 0, 2] = settings.altitude
     coeffs[:, :, 3] = psi_coeffs
     poly = PiecewisePolynomial(durations, coeffs)
-    _, _, _, vel, acc = dense_check(poly, settings)
+    _, _, vel, acc = dense_check(poly, settings)
     lanes = plan.lane_of[knots[1:]]
     times = _passage_times(plan, knots, plane[:, :, 0], durations)
     timings["check"] = time.perf_counter() - tc

@@ -135,6 +135,7 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         return status
     ref, mission_start = msg_to_reference(seen["trajectory"])
     wp = np.array([[p.pose.position.x, p.pose.position.y] for p in seen["waypoints"].poses])
+    path_length = float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
     steady = inspection_offsets[-1] if inspection_offsets else None
     run_info = {
         "config": str(config),
@@ -150,8 +151,8 @@ def run(config: Path, out: Path, env: dict[str, str], speed_up: float | None) ->
         "per_agent_length_m": cfg.surveillance_length,
         "gsd_m": float(cfg.camera.gsd(cfg.surveillance_length)),
         "altitude_m": cfg.surveillance_altitude,
-        "path_length_m": float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum()),
-        "paper_time_s": float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum()) / cfg.trajectory.cruise_speed,
+        "path_length_m": path_length,
+        "paper_time_s": path_length / cfg.trajectory.cruise_speed,
         "trajectory_duration_s": ref.duration,
         "mission_start_s": mission_start,
         "max_speed_mps": seen["trajectory"].max_speed,

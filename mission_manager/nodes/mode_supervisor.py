@@ -88,13 +88,9 @@ class ModeSupervisor(Node):
 
     def _on_request(self, request: RequestInspection.Request, response: RequestInspection.Response):
         try:
-            req = request_from_msg(request)
             progress = self._progress() if self._reference is not None else None
-            if progress is None:
-                raise InspectionRejected("no mission is running yet: the leader trajectory has not arrived")
-            insp = self._supervisor.request(req, progress)
+            insp = self._supervisor.request(request_from_msg(request), progress)
         except InspectionRejected as exc:
-            self._supervisor.last_rejection = str(exc)
             response.accepted = False
             response.message = str(exc)
             self.get_logger().warning(f"inspection request rejected: {exc}")
