@@ -25,10 +25,11 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from reference import unconstrained_reference
 
 from mission_manager.core.config import load_parameters, mission_config
 from mission_manager.core.coverage import plan_coverage
-from mission_manager.core.trajectory import optimise_trajectory, unconstrained_reference
+from mission_manager.core.trajectory import optimise_trajectory
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "mission.yaml"
 

@@ -1,6 +1,6 @@
 # Scenario 2, large inspection area (Tables III/IV: L = 500 m, l_insp = 270 m), over the same surveillance area as mission.yaml.
-# One file feeds every node (/**) and `mission-plan`.
-# Units: metres, radians, seconds; frame: map (REP-103 ENU).
+# One file feeds every node (/**) and `mission-plan`. Units: metres, radians, seconds;
+# frame: map (REP-103 ENU).
 /**:
   ros__parameters:
     area:
@@ -15,14 +15,20 @@
     quality:
       coverage_length: 500.0   # L [m]; 0 to use quality.gsd
       gsd: 0.0                 # [m/px]; 0 to use quality.coverage_length
+      max_gsd: 0.0             # 0 = no bound
     grid:
       waypoint_spacing: 0.0    # 0 = along-track footprint w at the surveillance altitude
     limits:
       cruise_speed: 10.0
       max_speed: 12.0
       max_acceleration: 2.5
-      min_altitude: 0.0
-      max_altitude: 0.0
+      min_altitude: 10.0
+      # the paper's numbers need 162.8 m (the inspection's 2 unassigned UAVs)
+      max_altitude: 170.0
+      max_climb_rate: 3.0
+      max_descent_rate: 2.0
+      max_agent_speed: 15.0
+      max_agent_acceleration: 4.0
     trajectory:
       degree: 7
       samples_per_segment: 50
@@ -32,23 +38,28 @@
     formation:
       frame: lane_axis
       gap_rule: true
-      k_p: 2.0
-      k_alpha: 0.5
-      k_beta: 0.5
-      leader_feedforward: true
+      transition: smooth
       rate: 20.0
     inspection:
-      lead_distance: 0.0
+      lead_distance: 20.0     # reach the inspection layout 20 m before the area (settling margin)
+    mission:
+      autostart: false         # the demo starts the mission with an ExecuteMission goal
     supervisor:
       rate: 10.0
+      stream_timeout: 0.5
     monitor:
       summary_period: 60.0
     demo:
       speed_up: 100.0        # simulated seconds per wall second (at most)
       timeout: 1800.0
+      min_imaged: 0.999      # exit non-zero below this imaged fraction
+      pause:                 # mission/pause at this mission time, mission/resume after the duration
+        time: 600.0
+        duration: 60.0
       inspection:               # requested by a real call of mission/request_inspection
         time: 300.0            # mission time of the request [s]
-        ahead: 500.0            # area centre this far ahead of the leader on its lane [m]
+        ahead: 1500.0          # area centre this far ahead of the leader on its lane [m]; the
+                               # transition is timed by the climb and descent limits
         offset: 135.0         # ... and this far right of the lane centre line [m]
         length: 270.0          # l_insp [m]
         count: 5

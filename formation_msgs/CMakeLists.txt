@@ -6,13 +6,16 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FormationOffsets.msg"
+  "msg/MissionGeometry.msg"
   "msg/MissionState.msg"
   "msg/PolynomialTrajectory.msg"
   "srv/RequestInspection.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+  "action/ExecuteMission.action"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )
 
 # ROS 2 wheels from PyPI export include directories of the machine they were built on

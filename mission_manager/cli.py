@@ -1,6 +1,9 @@
 """``mission-plan``: the offline planner on a parameter YAML, no ROS graph needed.
 
-mission-plan config/scenario2_small.yaml --json out/plan.json [--sample-dt 1.0]
+    mission-plan config/mission.yaml --json out/plan.json [--sample-dt 1.0]
+
+Exit status 0 with a plan, 2 when the configuration cannot give one (the reason on stderr:
+a bad or unknown parameter, no polygon, a plan outside the envelope, ...).
 """
 
 from __future__ import annotations
@@ -20,9 +23,11 @@ def plan_to_json(plan: MissionPlan) -> dict:
     """The JSON document of SPEC section 7."""
     cov, traj = plan.coverage, plan.trajectory
     return {
+        "plan_id": plan.flight.plan_id,
         "lanes": len(cov.lanes),
         "waypoints": cov.waypoints.round(6).tolist(),
         "path_length_m": cov.path_length,
+        "trajectory_length_m": traj.length,
         "duration_s": traj.duration,
         "paper_time_s": cov.duration_at(plan.config.trajectory.cruise_speed),
         "solve_time_s": plan.solve_time,
@@ -41,6 +46,8 @@ def plan_to_json(plan: MissionPlan) -> dict:
                 "footprint_width_m": a.footprint_width,
                 "altitude_m": a.altitude,
                 "gsd_m": a.gsd,
+                "max_speed_mps": a.max_speed,
+                "length_m": a.length,
                 "samples": a.samples.round(4).tolist(),
             }
             for a in plan.agents
@@ -57,7 +64,8 @@ def summary(plan: MissionPlan) -> str:
         f"waypoints          {len(cov.waypoints)} (spacing {cov.spacing:.2f} m)",
         f"coverage length L  {cfg.swath:.2f} m, l_i {a.coverage_length:.2f} m over {cfg.fleet_size} UAVs",
         f"altitude           {a.altitude:.2f} m, GSD {a.gsd * 1000:.2f} mm/px",
-        f"distance           {cov.path_length / 1000:.2f} km",
+        f"distance           {cov.path_length / 1000:.2f} km waypoint polyline (the paper's), "
+        f"{traj.length / 1000:.2f} km flown by the leader reference",
         f"time               {cov.duration_at(cfg.trajectory.cruise_speed) / 3600:.2f} h at cruise "
         f"{cfg.trajectory.cruise_speed:g} m/s; trajectory {traj.duration / 3600:.2f} h",
         f"dense check        max speed {traj.max_speed:.3f} m/s (limit {cfg.trajectory.max_speed:g}), "
@@ -65,6 +73,7 @@ def summary(plan: MissionPlan) -> str:
         f"solver             {len(traj.polynomial.durations)} segments, {traj.cut_rounds} cut rounds, "
         f"{traj.cuts} cuts, {traj.stretch_rounds} stretching rounds",
         f"solve time         {plan.solve_time:.3f} s",
+        f"plan id            {plan.flight.plan_id}",
     ]
     return "\n".join(lines)
 

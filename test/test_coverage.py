@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
@@ -15,15 +15,22 @@ from conftest import l_shape, rectangle, rotated, thin, u_shape
 
 
 def strips_union(plan) -> shapely.Geometry:
-    """The ground the formation's swath sweeps on the lanes (in map frame), from the plan only."""
-    f = plan.frame
+    """The ground the formation's swath sweeps along the waypoints (map frame), built from the
+    waypoints alone (not from the planner's lane intervals): each run of consecutive waypoints
+    on one lane lies on a straight line (checked), and the swath is the rectangle L wide from
+    its first to its last waypoint."""
     half = plan.swath / 2
     rects = []
-    for lane in plan.lanes:
-        for s, e in lane.intervals:
-            lo, hi = min(s, e), max(s, e)
-            corners = f.to_map(np.array([lo, hi, hi, lo]), np.array([-half, -half, half, half]) + lane.offset)
-            rects.append(Polygon(corners).buffer(1e-6))
+    for lane in np.unique(plan.lane_of):
+        pts = plan.waypoints[plan.lane_of == lane]
+        if len(pts) < 2:
+            continue
+        d = (pts[-1] - pts[0]) / np.linalg.norm(pts[-1] - pts[0])
+        n = np.array([-d[1], d[0]])
+        assert np.abs((pts - pts[0]) @ n).max() < 1e-6  # straight lane
+        along = (pts - pts[0]) @ d
+        a, b = pts[0] + along.min() * d, pts[0] + along.max() * d
+        rects.append(Polygon([a + n * half, b + n * half, b - n * half, a - n * half]).buffer(1e-6))
     return shapely.union_all(rects)
 
 
@@ -115,8 +122,7 @@ def star_polygons(draw):
 @settings(max_examples=60, deadline=None)
 @given(star_polygons(), st.floats(50, 800), st.floats(10, 300))
 def test_random_polygons_fully_covered(polygon, swath, spacing):
-    if not Polygon(polygon).is_valid or Polygon(polygon).area < 1.0:
-        return
+    assume(Polygon(polygon).is_valid and Polygon(polygon).area >= 1.0)
     plan = plan_coverage(polygon, swath, spacing)
     assert uncovered_fraction(polygon, plan) < 1e-7
     steps = np.linalg.norm(np.diff(plan.waypoints, axis=0), axis=1)

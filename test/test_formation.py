@@ -13,6 +13,7 @@ from mission_manager.core.formation import (
     initial_state,
     offsets,
     rotate,
+    shift,
     step,
     surveillance_layout,
 )
@@ -35,7 +36,7 @@ def test_surveillance_uniform_tiling_and_altitude():
     assert_tiles(footprint_intervals(state.lengths, 500.0, 0), -250.0, 250.0)
     assert off.altitudes == pytest.approx(np.full(7, 93.04), abs=0.01)
     assert off.gsd * 1000 == pytest.approx(np.full(7, 37.20), abs=0.01)
-    assert off.shift == 0.0
+    assert shift(state.lengths, 500.0, 0) == 0.0
     # Positions are the chain of offsets: p_i = p_{i-1} + R delta_{i-1,i}, across track only.
     across = np.array([math.sin(0.3), -math.cos(0.3)])
     rel = off.positions[:, :2] - state.leader[:2]
@@ -56,7 +57,7 @@ def test_chain_offsets_follow_paper_equations():
     assert off.chain[1:, 0] == pytest.approx((lengths[:-1] + lengths[1:]) / 2)  # eq. (12)
     assert off.chain[0, 2] == pytest.approx(lengths[0] / (2 * tan) - 50.0)  # eq. (13)
     assert off.chain[1:, 2] == pytest.approx(np.diff(lengths) / (2 * tan))
-    assert off.shift == pytest.approx((l_a + l_b) / 2 - 250.0)  # eq. (8), eta = +1
+    assert shift(lengths, 500.0, 1) == pytest.approx((l_a + l_b) / 2 - 250.0)  # eq. (8), eta = +1
 
 
 def test_rotation_maps_formation_axes_into_map():

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from mission_manager.core import trajectory as tr
+from mission_manager.core import timing
 from mission_manager.core.errors import InvalidLimits, TrajectoryInfeasible
+from mission_manager.core.knots import KnotConstraints, KnotProblem
 from mission_manager.core.polynomial import PiecewisePolynomial
 from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
 
@@ -39,13 +40,13 @@ PLANS = {
 
 @pytest.mark.parametrize("name", PLANS)
 @pytest.mark.parametrize("merge", [True, False])
-@pytest.mark.parametrize("degree", [5, 7])
+@pytest.mark.parametrize("degree", [5, 7, 9, 11])
 def test_through_every_waypoint_continuous_and_within_limits(name, merge, degree):
     plan = PLANS[name]()
     settings = TrajectorySettings(degree=degree, merge_collinear=merge, max_speed=11.0, max_acceleration=1.5)
     traj = optimise_trajectory(plan, settings)
     at = traj.sample(traj.waypoint_times)["position"][:, :2]
-    assert np.abs(at - plan.waypoints).max() < 1e-6
+    assert np.abs(at - plan.waypoints).max() < 1e-9 * max(1.0, np.abs(plan.waypoints).max())
     assert np.all(np.diff(traj.waypoint_times) > 0)
     r = (degree - 1) // 2
     for q in range(r + 1):
@@ -65,9 +66,10 @@ def test_through_every_waypoint_continuous_and_within_limits(name, merge, degree
             assert np.abs(ends).max() < 1e-9
 
 
-def test_slack_limits_equal_independent_sparse_kkt_optimum():
+@pytest.mark.parametrize("degree", [5, 7, 9, 11])
+def test_slack_limits_equal_independent_sparse_kkt_optimum(degree):
     plan = small_plan(rotated(u_shape(), 0.2), 150.0, 60.0)
-    settings = slack()
+    settings = dataclasses.replace(slack(), degree=degree)
     traj = optimise_trajectory(plan, settings)
     assert traj.cuts == 0 and traj.stretch_rounds == 0
     poly = traj.polynomial
@@ -81,8 +83,11 @@ def test_slack_limits_equal_independent_sparse_kkt_optimum():
     ref = PiecewisePolynomial(poly.durations, np.stack(ref_axes, axis=2))
     t = dense_times(poly, 20)
     ours = np.stack(plan.frame.to_local(poly.evaluate(t)[:, :2]), axis=1)
-    assert np.abs(ours - ref.evaluate(t)).max() < 1e-6
-    assert traj.jerk_cost == pytest.approx(cost, rel=1e-6)
+    # The reference's monomial KKT system loses digits at degree 11 (our optimum then has the
+    # lower cost of the two); below that both agree to a micrometre.
+    assert np.abs(ours - ref.evaluate(t)).max() < (1e-6 if degree <= 9 else 1e-4)
+    assert traj.jerk_cost == pytest.approx(cost, rel=1e-8)
+    assert traj.jerk_cost <= cost * (1 + 1e-10)
 
 
 def test_small_problem_matches_dense_solve():
@@ -163,10 +168,9 @@ def test_matrices_are_sparse_and_banded():
     knots = np.arange(len(plan.waypoints))
     along, across = plan.frame.to_local(plan.waypoints)
     r = 3
-    fixed = np.zeros((len(knots), 2, r), bool)
-    fixed[0] = fixed[-1] = True
-    problem = tr._KnotProblem(
-        np.stack([along, across], 1), tr.allocate_times(plan.waypoints, TrajectorySettings()), fixed, r
+    problem = KnotProblem(
+        KnotConstraints.at_rest_ends(np.stack([along, across], 1), r),
+        timing.allocate_times(plan.waypoints, TrajectorySettings()),
     )
     assert sp.issparse(problem.P)
     rows, cols = problem.P.nonzero()
@@ -191,7 +195,7 @@ def test_bad_settings_rejected(kwargs, match):
 
 def test_time_allocation_slows_at_turns_and_ends():
     pts = np.array([[0, 0], [100, 0], [200, 0], [300, 0], [300, 100], [200, 100]], float)
-    t = tr.allocate_times(pts, TrajectorySettings())
+    t = timing.allocate_times(pts, TrajectorySettings())
     assert t[1] == pytest.approx(10.0)  # straight at cruise
     assert t[0] > 10.0 and t[-1] > 10.0  # from / to rest
     assert t[3] > 10.0  # around the corner

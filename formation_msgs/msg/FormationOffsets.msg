@@ -9,16 +9,21 @@ uint8 MODE_SURVEILLANCE=1
 uint8 MODE_INSPECTION=2
 uint8 MODE_COMPLETE=3
 
-# stamp = time of the leader reference these offsets belong to; frame_id = map
+# stamp = time of the leader reference these offsets belong to (node clock); frame_id = map
 std_msgs/Header header
 uint8 mode                   # same values as MissionState.mode
+uint8 phase                  # MissionState.PHASE_* this tick was computed for
+string plan_id               # the plan these offsets belong to
+float64 mission_time         # tau these offsets were computed at [s]
+float64 time_rate            # r = d tau / dt [1]
+uint32 state_revision        # MissionState.revision these offsets were computed from
 
 # Map-frame angle of F's +y axis [rad]; also the yaw of every agent's setpoint.
 float64 formation_yaw
 
-# Formation state s = [p_0, l_alpha, l_beta] after the first-order dynamics.
+# Formation state s = [p_0, l_alpha, l_beta].
 geometry_msgs/Point leader_position    # p_0, map frame [m] (shifted by p_shift in inspection)
-geometry_msgs/Vector3 leader_velocity  # d sigma/dt of the reference, map frame [m/s]
+geometry_msgs/Vector3 leader_velocity  # d sigma/dt of the reference as flown (r d sigma/d tau), map frame [m/s]
 float64 length_unassigned    # l_alpha: swath covered by the unassigned UAVs [m]
 float64 length_assigned      # l_beta: swath covered by the assigned UAVs [m]
 float64 length_surveillance  # l_alpha^s: surveillance swath L [m]
@@ -32,4 +37,4 @@ float64[] footprint_widths   # w_i, footprint side along track [m]
 float64[] altitudes          # h_i above ground [m]
 float64[] gsd                # ground sample distance l_i / image width [m/px]
 bool[] assigned              # lambda_i: true if agent i inspects
-geometry_msgs/Point[] positions   # absolute camera centre positions p_i, map frame [m]
+geometry_msgs/Point[] positions   # absolute camera centre setpoints p_i, map frame [m]

@@ -3,11 +3,24 @@
 #   find segment j with start_j <= t - t0 < start_j + durations[j] (start_j = sum of earlier
 #   durations), tau = t - t0 - start_j, then  x(t) = sum_k coefficients_x[j*(degree+1)+k] * tau^k
 #   (ascending powers of the segment-local time tau in seconds); likewise y, z, yaw.
-# Before t0 the leader is at rest at the first waypoint; after the last segment at rest at
-# the last waypoint.
+# The time variable is the mission time tau (0 at the plan's start), owned by mode_supervisor
+# (MissionState). Before tau = 0 the leader is at rest at the first waypoint; after the last
+# segment at rest at the last waypoint. The plan is timeless: the same waypoints and settings
+# give a byte-identical message (stamp 0) and the same plan_id.
 
-# stamp = t0, the mission start: trajectory time 0 (mission clock, see README); frame_id = map
+# stamp = 0 (plans carry no time; see MissionState for the mission clock); frame_id = map
 std_msgs/Header header
+
+# Content hash (sha256, hex) of this plan: the polynomial, its lanes and limits, the formation
+# frame and the geometry. Commands name plans by it (ExecuteMission.plan_id).
+string plan_id
+
+# The mission geometry the waypoints were planned for (coverage_planner's mission/geometry).
+MissionGeometry geometry
+
+# Frame the formation offsets rotate with: "lane_axis" (fixed across lane changes) or
+# "heading" (the paper: the leader heading psi).
+string formation_frame
 
 # Polynomial degree k_n; each segment has degree + 1 coefficients per axis.
 uint32 degree
@@ -42,3 +55,10 @@ float64 speed_limit
 float64 acceleration_limit
 # Rounds of time stretching the optimiser needed to satisfy the limits (0 = first solve).
 uint32 stretch_rounds
+# Cruise speed the lanes are flown at [m/s].
+float64 cruise_speed
+# Length of the path the leader reference actually flies (dense) [m].
+float64 trajectory_length
+# Largest speed every agent's surveillance reference reaches over the plan (dense) [m/s], the
+# v_i of the setpoint continuity bound (SPEC section 8); index i - 1 for agent i.
+float64[] agent_max_speeds

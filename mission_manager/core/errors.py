@@ -1,29 +1,119 @@
-"""One exception type per kind of bad input; every message names the value and the rule."""
+"""One exception type per kind of bad input; every message names the value and the rule, and
+every type carries a stable ``code`` so callers (nodes, CLI, tests) can tell the rules apart."""
+
+from __future__ import annotations
+
+from enum import IntEnum
 
 
 class MissionError(ValueError):
     """Base of every input error of the planning core."""
 
+    code = "MISSION_ERROR"
+
+
+class InvalidParameter(MissionError):
+    """A parameter value of the wrong type or outside its range, or an unknown parameter name."""
+
+    code = "INVALID_PARAMETER"
+
 
 class InvalidCamera(MissionError):
     """Camera angles or resolution out of range."""
+
+    code = "INVALID_CAMERA"
 
 
 class InvalidQuality(MissionError):
     """Requested image quality (coverage length or GSD) unusable."""
 
+    code = "INVALID_QUALITY"
+
 
 class InvalidPolygon(MissionError):
     """Surveillance polygon malformed: too few vertices, non-finite, self-intersecting, no area."""
 
+    code = "INVALID_POLYGON"
+
 
 class InvalidLimits(MissionError):
-    """Speed, acceleration, altitude or trajectory settings out of range."""
+    """Speed, acceleration or trajectory settings out of range."""
+
+    code = "INVALID_LIMITS"
+
+
+class AboveMaxAltitude(InvalidLimits):
+    """A layout (the surveillance plan or an inspection) would put an agent above limits.max_altitude."""
+
+    code = "ABOVE_MAX_ALTITUDE"
+
+
+class BelowMinAltitude(InvalidLimits):
+    """A layout would put an agent below limits.min_altitude."""
+
+    code = "BELOW_MIN_ALTITUDE"
+
+
+class AboveMaxGsd(InvalidLimits):
+    """A layout would image coarser than quality.max_gsd."""
+
+    code = "ABOVE_MAX_GSD"
 
 
 class TrajectoryInfeasible(MissionError):
     """The trajectory optimiser could not meet the limits within its stretching rounds."""
 
+    code = "TRAJECTORY_INFEASIBLE"
+
+
+class AreaFileError(MissionError):
+    """A geographic area file (GeoJSON, KML, QGroundControl .plan) that cannot be used."""
+
+    code = "AREA_FILE"
+
+
+class Rejection(IntEnum):
+    """Why an inspection request is refused: one value per rule, equal to
+    formation_msgs/srv/RequestInspection CODE_* (a test checks they agree)."""
+
+    ACCEPTED = 0
+    NO_MISSION = 1
+    BUSY = 2
+    INVALID_VALUE = 3
+    TOO_LONG = 4
+    OUTSIDE_AREA = 5
+    NOT_ON_LANE = 6
+    NOT_AHEAD = 7
+    DUPLICATE_IDS = 8
+    UNKNOWN_IDS = 9
+    NOT_CONTIGUOUS = 10
+    ALL_ASSIGNED = 11
+    NONE_ASSIGNED = 12
+    NO_FAR_SIDE = 13
+    NEAR_SIDE_UNCOVERED = 14
+    WRONG_SIDE = 15
+    ABOVE_MAX_ALTITUDE = 16
+    BELOW_MIN_ALTITUDE = 17
+    ABOVE_MAX_GSD = 18
+    TOO_CLOSE = 19
+
 
 class InspectionRejected(MissionError):
-    """An inspection request that cannot be met; the message is the reason returned to the caller."""
+    """An inspection request that cannot be met; the message is the reason returned to the
+    caller, ``rule`` the machine-readable code."""
+
+    code = "INSPECTION_REJECTED"
+
+    def __init__(self, message: str, rule: Rejection) -> None:
+        super().__init__(message)
+        self.rule = rule
+
+
+class CommandRefused(MissionError):
+    """An execution command (goal, pause, resume, abort) that is not applicable now."""
+
+    code = "COMMAND_REFUSED"
+
+    def __init__(self, message: str, reason_code: int = 0) -> None:
+        super().__init__(message)
+        self.reason_code = reason_code

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
-
-FORMATION_FRAMES = ("lane_axis", "heading")
+from .errors import InspectionRejected, Rejection
 
 
 @dataclass(frozen=True)
@@ -39,6 +38,101 @@ class Layout:
 def surveillance_layout(fleet_size: int, swath: float, side: int = 0) -> Layout:
     """Surveillance: all agents unassigned, each covering L / N."""
     return Layout(np.full(fleet_size, swath / fleet_size), np.zeros(fleet_size, dtype=bool), side)
+
+
+def _reject(reason: str, rule: Rejection) -> None:
+    raise InspectionRejected(reason, rule)
+
+
+def _assigned_block(
+    agent_ids: tuple[int, ...], count: int, n: int, side: int, near_share: float, far_share: float
+) -> tuple[int, int]:
+    """0-based first index and size of the contiguous assigned block along +x of F."""
+    if agent_ids:
+        ids = sorted(agent_ids)
+        if len(set(ids)) != len(ids):
+            _reject(f"agent_ids {list(agent_ids)} name an agent twice", Rejection.DUPLICATE_IDS)
+        unknown = [i for i in ids if not 1 <= i <= n]
+        if unknown:
+            _reject(f"agent_ids {unknown} unknown: the fleet has agents 1..{n}", Rejection.UNKNOWN_IDS)
+        if ids[-1] - ids[0] + 1 != len(ids):
+            _reject(
+                f"agent_ids {ids} are not contiguous: the assigned UAVs must be neighbours in the line",
+                Rejection.NOT_CONTIGUOUS,
+            )
+        if len(ids) >= n:
+            _reject(
+                f"agent_ids assign all {n} UAVs: at least one must stay unassigned to close the gap",
+                Rejection.ALL_ASSIGNED,
+            )
+        return ids[0] - 1, len(ids)
+    size = int(count)
+    if size < 1:
+        _reject("neither agent_ids nor a count >= 1 given: nobody to assign", Rejection.NONE_ASSIGNED)
+    if size >= n:
+        _reject(
+            f"count = {size} would assign all {n} UAVs: at least one must stay unassigned to close the gap",
+            Rejection.ALL_ASSIGNED,
+        )
+    free = n - size
+    if near_share > 0.0:
+        if free < 2:
+            _reject(
+                f"the area lies inside the swath: closing the gaps on both sides needs 2 unassigned UAVs, "
+                f"assigning {size} of {n} leaves {free}",
+                Rejection.NEAR_SIDE_UNCOVERED,
+            )
+        n_near = int(np.clip(round(free * near_share / (near_share + far_share)), 1, free - 1))
+    else:
+        n_near = 0
+    return (n_near if side < 0 else free - n_near), size
+
+
+def inspection_layout(
+    offset: float, length: float, fleet_size: int, swath: float, agent_ids: tuple[int, ...], count: int, gap_rule: bool
+) -> Layout:
+    """The layout of an inspection of ``length`` whose centre lies ``offset`` = d across track
+    from the lane centre (paper eq. 9, with the gap rule). The assigned block covers the area at
+    length / |V_beta| each; the unassigned UAVs on the far side cover from the swath's far edge
+    to the area; with the gap rule and the area inside the swath, unassigned UAVs on the near
+    side cover the strip between the area and the near edge. Raises InspectionRejected (with
+    the rule) when the assignment cannot close the swath."""
+    n, L = fleet_size, swath
+    side = 1 if offset >= 0.0 else -1
+    dist = abs(offset)
+    far_share = dist - length / 2.0 + L / 2.0  # far edge -> area
+    near_share = max(0.0, L / 2.0 - (dist + length / 2.0)) if gap_rule else 0.0
+    first, size = _assigned_block(tuple(agent_ids), count, n, side, near_share, far_share)
+    low, high = first, n - first - size  # agents left / right of the block
+    n_far, n_near = (low, high) if side > 0 else (high, low)
+    if n_far < 1:
+        _reject(
+            f"the assigned UAVs {list(range(first + 1, first + size + 1))} leave nobody on the far side of the area "
+            "to cover the rest of the swath",
+            Rejection.NO_FAR_SIDE,
+        )
+    if near_share > 1e-9 and n_near < 1:
+        _reject(
+            f"the area lies inside the swath ({near_share:.1f} m left beyond it): assign a block with at least one "
+            "unassigned UAV on its inspection side, or let count choose",
+            Rejection.NEAR_SIDE_UNCOVERED,
+        )
+    if near_share <= 1e-9 and n_near > 0:
+        _reject(
+            f"agent_ids are not contiguous at the inspection side ({'right' if side > 0 else 'left'}): the area reaches "
+            f"the swath edge, so the assigned block must end at agent {n if side > 0 else 1}",
+            Rejection.WRONG_SIDE,
+        )
+    targets = np.empty(n)
+    assigned = np.zeros(n, dtype=bool)
+    assigned[first : first + size] = True
+    targets[assigned] = length / size
+    far_idx = np.arange(0, first) if side > 0 else np.arange(first + size, n)
+    near_idx = np.arange(first + size, n) if side > 0 else np.arange(0, first)
+    targets[far_idx] = far_share / max(n_far, 1)
+    if n_near:
+        targets[near_idx] = near_share / n_near
+    return Layout(targets, assigned, side)
 
 
 @dataclass(frozen=True)
@@ -74,7 +168,6 @@ class Offsets:
     assigned: np.ndarray
     chain: np.ndarray  # delta_{i-1,i} in F (N, 3)
     positions: np.ndarray  # p_i map frame (N, 3)
-    shift: float  # p_shift along x of F [m]
     swath: float  # l_alpha^s = L
 
     @property
@@ -139,7 +232,6 @@ def offsets(state: FormationState, layout: Layout, camera: Camera, formation_yaw
         assigned=layout.assigned,
         chain=chain,
         positions=positions,
-        shift=shift(lengths, swath, layout.side),
         swath=swath,
     )
 

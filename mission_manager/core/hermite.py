@@ -8,6 +8,7 @@ neighbouring knots: the minimum-jerk problem becomes a banded system.
 
 from __future__ import annotations
 
+from fractions import Fraction
 from functools import lru_cache
 from math import factorial
 
@@ -23,34 +24,67 @@ def falling(k: np.ndarray | int, q: int) -> np.ndarray:
     return out
 
 
+def _falling_int(k: int, q: int) -> int:
+    out = 1
+    for d in range(q):
+        out *= k - d
+    return out
+
+
+def _inverse(a: list[list[Fraction]]) -> list[list[Fraction]]:
+    """Exact inverse by Gauss-Jordan elimination on rationals (the matrices are 2r+2 square)."""
+    n = len(a)
+    m = [row[:] + [Fraction(int(i == j)) for j in range(n)] for i, row in enumerate(a)]
+    for col in range(n):
+        pivot = next(i for i in range(col, n) if m[i][col] != 0)
+        m[col], m[pivot] = m[pivot], m[col]
+        inv = 1 / m[col][col]
+        m[col] = [v * inv for v in m[col]]
+        for i in range(n):
+            if i != col and m[i][col] != 0:
+                f = m[i][col]
+                m[i] = [vi - f * vc for vi, vc in zip(m[i], m[col], strict=True)]
+    return [row[n:] for row in m]
+
+
+@lru_cache(maxsize=8)
+def _exact_basis(r: int) -> tuple[tuple[Fraction, ...], ...]:
+    n = 2 * r + 2
+    a = [[Fraction(0)] * n for _ in range(n)]
+    for d in range(r + 1):
+        a[d][d] = Fraction(factorial(d))
+        a[r + 1 + d] = [Fraction(_falling_int(k, d)) for k in range(n)]
+    return tuple(tuple(row) for row in _inverse(a))
+
+
 @lru_cache(maxsize=8)
 def basis(r: int) -> np.ndarray:
     """B (2r+2, 2r+2): polynomial coefficients (ascending powers of s) = B @ end states.
 
     End states are ordered [x(0), x'(0), ..., x^(r)(0), x(1), ..., x^(r)(1)] in normalised time.
+    Computed in exact rational arithmetic (its condition number grows fast with r: 5e8 at
+    r = 5), then rounded once.
     """
-    n = 2 * r + 2
-    k = np.arange(n)
-    a = np.zeros((n, n))
-    for d in range(r + 1):
-        a[d, d] = factorial(d)
-        a[r + 1 + d, :] = falling(k, d)
-    b = np.linalg.inv(a)
+    b = np.array([[float(v) for v in row] for row in _exact_basis(r)])
     b.setflags(write=False)
     return b
 
 
 @lru_cache(maxsize=8)
 def cost_matrix(r: int, q: int = 3) -> np.ndarray:
-    """K with int_0^1 (d^q x / ds^q)^2 ds = e^T K e for end states e in normalised time."""
+    """K with int_0^1 (d^q x / ds^q)^2 ds = e^T K e for end states e in normalised time
+    (exact rationals, rounded once)."""
     n = 2 * r + 2
-    k = np.arange(n)
-    f = falling(k, q)
-    expo = k[:, None] + k[None, :] - 2 * q + 1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        qmat = np.where((k[:, None] >= q) & (k[None, :] >= q), np.outer(f, f) / expo, 0.0)
-    b = basis(r)
-    out = b.T @ qmat @ b
+    qmat = [
+        [
+            Fraction(_falling_int(i, q) * _falling_int(j, q), i + j - 2 * q + 1) if i >= q and j >= q else Fraction(0)
+            for j in range(n)
+        ]
+        for i in range(n)
+    ]
+    b = _exact_basis(r)
+    qb = [[sum(qmat[i][k] * b[k][j] for k in range(n)) for j in range(n)] for i in range(n)]
+    out = np.array([[float(sum(b[k][i] * qb[k][j] for k in range(n))) for j in range(n)] for i in range(n)])
     out.setflags(write=False)
     return out
 

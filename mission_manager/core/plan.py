@@ -1,4 +1,5 @@
-"""The whole offline pipeline: parameters -> coverage -> trajectory -> formation (paper Fig. 2)."""
+"""The whole offline pipeline: parameters -> coverage -> trajectory -> formation (paper Fig. 2),
+and the flight plan every node receives (the trajectory with its geometry and its id)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,15 @@ import numpy as np
 
 from .config import MissionConfig
 from .coverage import CoveragePlan, plan_coverage
+from .errors import InvalidLimits
+from .feasibility import dense_samples
 from .formation import footprint_intervals, rotate, surveillance_layout
-from .progress import formation_yaw
-from .trajectory import LeaderTrajectory, optimise_trajectory
+from .geometry import MissionGeometry
+from .polynomial import PiecewisePolynomial
+from .progress import LeaderReference, formation_yaw
+from .reference import FlightPlan, plan_digest
+from .settings import TrajectorySettings
+from .trajectory import LeaderTrajectory, LineSwing, optimise_trajectory
 
 
 @dataclass(frozen=True)
@@ -23,6 +30,8 @@ class AgentFlight:
     footprint_width: float
     altitude: float
     gsd: float
+    max_speed: float  # v_i: the largest speed of its reference (dense) [m/s]
+    length: float  # length of its path (dense) [m]
     samples: np.ndarray  # (k, 5): t, x, y, z, yaw
 
 
@@ -31,22 +40,100 @@ class MissionPlan:
     config: MissionConfig
     coverage: CoveragePlan
     trajectory: LeaderTrajectory
+    flight: FlightPlan
     agents: tuple[AgentFlight, ...]
     solve_time: float  # wall time of coverage + trajectory + formation [s]
 
 
-def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt: float) -> tuple[AgentFlight, ...]:
+def line_swing(geometry: MissionGeometry, frame: str) -> LineSwing | None:
+    """The check of the line rotating with the heading (only in the paper's ``heading`` frame):
+    its ends sit L/2 either side of the leader in surveillance."""
+    if frame != "heading":
+        return None
+    env = geometry.envelope
+    return LineSwing(0.5 * geometry.swath, env.max_agent_speed, env.max_agent_acceleration)
+
+
+def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> None:
+    """The agents fly the leader's motion plus the formation's: their bounds must exceed the
+    leader's, or no formation change (nor a heading swing) fits."""
+    env = geometry.envelope
+    if env.max_agent_speed <= settings.max_speed:
+        raise InvalidLimits(
+            f"limits.max_agent_speed = {env.max_agent_speed:g} m/s must exceed the leader's limits.max_speed = "
+            f"{settings.max_speed:g} m/s: the agents fly the leader's motion plus the formation's"
+        )
+    if env.max_agent_acceleration <= settings.max_acceleration:
+        raise InvalidLimits(
+            f"limits.max_agent_acceleration = {env.max_agent_acceleration:g} m/s^2 must exceed the leader's "
+            f"limits.max_acceleration = {settings.max_acceleration:g} m/s^2"
+        )
+
+
+def agent_kinematics(
+    poly: PiecewisePolynomial, offsets_x: np.ndarray, frame: str, settings: TrajectorySettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """Largest speed and path length of every agent at across-track offsets ``offsets_x`` (in
+    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i, 0, 0]."""
+    seg, s = dense_samples(poly.durations, settings)
+    tau = s * poly.durations[seg]
+    v = poly.evaluate_local(seg, tau, 1)
+    dt = np.diff(poly.starts[seg] + tau)
+    same = seg[1:] == seg[:-1]
+    speeds, lengths = [], []
+    for x in offsets_x:
+        if frame == "heading":
+            psi = poly.evaluate_local(seg, tau, 0)[:, 3]
+            w = v[:, 3]
+            vel = v[:, :3] + np.stack([x * w * np.cos(psi), x * w * np.sin(psi), np.zeros_like(w)], axis=1)
+        else:
+            vel = v[:, :3]
+        speed = np.linalg.norm(vel, axis=1)
+        speeds.append(float(speed.max()))
+        lengths.append(float((0.5 * (speed[1:] + speed[:-1]) * dt)[same].sum()))
+    return np.array(speeds), np.array(lengths)
+
+
+def build_flight_plan(
+    trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
+) -> tuple[FlightPlan, np.ndarray]:
+    """The plan as published, and every agent's surveillance path length."""
+    reference = LeaderReference(trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw)
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
+    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)
+    speeds, lengths = agent_kinematics(trajectory.polynomial, x, frame, settings)
+    plan_id = plan_digest(
+        reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
+    )
+    plan = FlightPlan(
+        plan_id,
+        reference,
+        geometry,
+        frame,
+        settings.max_speed,
+        settings.max_acceleration,
+        settings.cruise_speed,
+        speeds,
+    )
+    return plan, lengths
+
+
+def surveillance_flights(
+    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, dt: float
+) -> tuple[AgentFlight, ...]:
     """Every agent's camera-centre track in surveillance (formation settled at L / N each)."""
-    t = np.arange(0.0, trajectory.duration + 0.5 * dt, dt)
-    t[-1] = min(t[-1], trajectory.duration)
-    sigma = trajectory.polynomial.evaluate(t)
-    yaw = np.asarray(formation_yaw(trajectory, t, config.formation_frame), dtype=float)
-    layout = surveillance_layout(config.fleet_size, config.swath)
+    ref = plan.reference
+    duration = ref.duration
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    t[-1] = min(t[-1], duration)
+    sigma = ref.polynomial.evaluate(t)
+    yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
     lengths = layout.targets
-    x = footprint_intervals(lengths, config.swath, layout.side).mean(axis=1)  # centres in F
-    h = np.asarray(config.camera.altitude(lengths), dtype=float)
+    x = footprint_intervals(lengths, geometry.swath, layout.side).mean(axis=1)  # centres in F
+    h = np.asarray(geometry.camera.altitude(lengths), dtype=float)
     flights = []
-    for i in range(config.fleet_size):
+    for i in range(geometry.fleet_size):
         offset = np.array([x[i], 0.0, 0.0])
         xy = sigma[:, :2] + rotate(yaw, np.broadcast_to(offset, (len(t), 3)))[:, :2]
         samples = np.column_stack([t, xy, np.full(len(t), h[i]), yaw])
@@ -54,9 +141,11 @@ def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt
             AgentFlight(
                 i + 1,
                 float(lengths[i]),
-                float(config.camera.footprint_width(lengths[i])),
+                float(geometry.camera.footprint_width(lengths[i])),
                 float(h[i]),
-                float(config.camera.gsd(lengths[i])),
+                float(geometry.camera.gsd(lengths[i])),
+                float(plan.agent_max_speeds[i]),
+                float(lengths_flown[i]),
                 samples,
             )
         )
@@ -64,9 +153,12 @@ def surveillance_flights(config: MissionConfig, trajectory: LeaderTrajectory, dt
 
 
 def plan_mission(config: MissionConfig, sample_dt: float = 1.0) -> MissionPlan:
-    """Coverage path, leader trajectory and the formation's surveillance flight."""
+    """Coverage path, leader trajectory, flight plan and the formation's surveillance flight."""
     start = time.perf_counter()
+    geometry = config.geometry
+    check_envelope(geometry, config.trajectory)
     coverage = plan_coverage(config.polygon, config.swath, config.spacing)
-    trajectory = optimise_trajectory(coverage, config.trajectory)
-    agents = surveillance_flights(config, trajectory, sample_dt)
-    return MissionPlan(config, coverage, trajectory, agents, time.perf_counter() - start)
+    trajectory = optimise_trajectory(coverage, config.trajectory, line_swing(geometry, config.formation_frame))
+    flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
+    agents = surveillance_flights(geometry, flight, lengths, sample_dt)
+    return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start)

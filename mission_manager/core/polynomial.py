@@ -78,6 +78,33 @@ class PiecewisePolynomial:
                     outs[q] = outs[q] * tau + ck * factors[q][k]
         return [outs[q] for q in derivatives]
 
+    def crossing_times(self, seg: np.ndarray, direction: np.ndarray, targets: np.ndarray, origin=None) -> np.ndarray:
+        """Time at which segment ``seg[k]`` reaches ``direction . (p - origin) = targets[k]`` on its
+        planar axes, for segments along which that coordinate is monotone (e.g. the straight
+        runs of a lane): bisection to machine precision, vectorised over the queries."""
+        seg = np.asarray(seg, dtype=int)
+        targets = np.asarray(targets, dtype=float)
+        direction = np.asarray(direction, dtype=float)
+        offset = 0.0 if origin is None else float(np.dot(direction, origin))
+        c = np.einsum("jka,a->jk", self.coefficients[seg][:, :, : direction.size], direction)
+        c[:, 0] -= offset
+
+        def value(tau: np.ndarray) -> np.ndarray:
+            out = c[:, -1].copy()
+            for k in range(c.shape[1] - 2, -1, -1):
+                out = out * tau + c[:, k]
+            return out
+
+        length = self.durations[seg]
+        rising = value(length) >= c[:, 0]
+        lo, hi = np.zeros(seg.size), length.copy()
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            below = (value(mid) < targets) == rising
+            lo = np.where(below, mid, lo)
+            hi = np.where(below, hi, mid)
+        return self.starts[seg] + 0.5 * (lo + hi)
+
     def evaluate_local(self, seg: np.ndarray, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
         """Derivative ``derivative`` of segments ``seg`` at local times ``tau`` (Horner), (k, n_axes)."""
         deg = self.degree

@@ -14,7 +14,6 @@ from typing import Protocol
 import numpy as np
 
 from .coverage import SweepFrame
-from .modes import LeaderProgress
 from .polynomial import PiecewisePolynomial
 
 
@@ -24,6 +23,19 @@ class Reference(Protocol):
     polynomial: PiecewisePolynomial
     segment_lanes: np.ndarray
     lane_axis_yaw: float
+
+
+@dataclass(frozen=True)
+class LeaderProgress:
+    """Where the leader reference is: its lane and along-track position."""
+
+    time: float
+    along: float  # along-track coordinate in the sweep frame [m]
+    lane_offset: float  # cross-track coordinate of the lane centre line [m]
+    lane_direction: int  # +1 along the sweep direction, -1 against it
+    lane: int
+    formation_yaw: float  # psi_f now (lane axis, or the heading in 'heading' mode)
+    finished: bool = False
 
 
 @dataclass(frozen=True)
@@ -37,12 +49,6 @@ class LeaderReference:
     @property
     def duration(self) -> float:
         return self.polynomial.duration
-
-
-def mission_time(ref: Reference, now: float, start: float) -> float:
-    """Time on the leader reference at clock time ``now`` for a mission started at ``start``:
-    0 before the start, the duration after the end (the reference holds its end points)."""
-    return min(max(0.0, now - start), ref.polynomial.duration)
 
 
 def reference_frame(ref: Reference) -> SweepFrame:
@@ -86,3 +92,43 @@ def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | No
         formation_yaw=float(formation_yaw(ref, t, frame)),
         finished=t >= poly.duration,
     )
+
+
+def lane_span(ref: Reference, lane: int) -> tuple[float, float]:
+    """Mission-time interval of the segments of ``lane`` (its transit from the previous lane
+    included)."""
+    poly = ref.polynomial
+    on = np.flatnonzero(np.asarray(ref.segment_lanes) == lane)
+    if on.size == 0:
+        return math.inf, math.inf
+    starts = poly.starts
+    return float(starts[on[0]]), float(starts[on[-1]] + poly.durations[on[-1]])
+
+
+def along_crossing(
+    ref: Reference, sweep: SweepFrame, lane: int, along: float, tau_from: float, step: float = 0.5
+) -> float:
+    """First mission time >= ``tau_from`` on ``lane`` at which the leader's along-track
+    coordinate reaches ``along`` in the lane's direction of travel (bracketed on samples
+    ``step`` apart, then bisected); inf when the lane pass ends first."""
+    _, end = lane_span(ref, lane)
+    if not math.isfinite(end) or tau_from >= end:
+        return math.inf
+    direction = 1 if lane % 2 == 0 else -1
+    t = np.append(np.arange(tau_from, end, step), end)
+    a, _ = sweep.to_local(ref.polynomial.evaluate(t)[:, :2])
+    ahead = direction * (a - along) >= 0.0
+    if ahead[0]:
+        return float(tau_from)
+    hit = np.flatnonzero(ahead)
+    if hit.size == 0:
+        return math.inf
+    lo, hi = float(t[hit[0] - 1]), float(t[hit[0]])
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        a_mid, _ = sweep.to_local(ref.polynomial.evaluate(np.array([mid]))[:, :2])
+        if direction * (float(a_mid[0]) - along) >= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return hi

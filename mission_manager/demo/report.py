@@ -1,7 +1,13 @@
-"""report.md and figures of a demo run, in the layout of the paper's tables I-IV and Figs. 5-6."""
+"""report.md and figures of a demo run, in the layout of the paper's tables I-IV and Figs. 5-6.
+
+Every coverage and envelope figure is measured from the monitor's record (simulated poses and
+the camera model); the inspection area is checked on the monitor's raster against the request
+the demo itself made. Plan figures (distances, planned agent lengths) come from the plan.
+"""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -11,42 +17,208 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 
-from ..monitor.grid import CameraModel, rectangle
+from ..core.formation import footprint_intervals, surveillance_layout
+from ..core.plan import agent_kinematics
+from ..monitor.grid import CameraModel, inside_polygon, rectangle
+from ..ros.conversions import msg_to_plan
+
+# --- what the report is made of -----------------------------------------------------------------
+
+
+def _track_figures(tracks: list[np.ndarray]) -> list[dict]:
+    """Per agent: flown length, altitude range and the largest climb and descent rates, from
+    the monitor's pose samples (finite differences)."""
+    out = []
+    for tr in tracks:
+        if len(tr) < 2:
+            out.append({"length_m": 0.0, "alt_min_m": math.nan, "alt_max_m": math.nan, "climb_mps": 0.0, "descent_mps": 0.0})
+            continue
+        dt = np.diff(tr[:, 0])
+        ok = dt > 0
+        rate = np.diff(tr[:, 3])[ok] / dt[ok]
+        out.append(
+            {
+                "length_m": float(np.linalg.norm(np.diff(tr[:, 1:4], axis=0), axis=1).sum()),
+                "alt_min_m": float(tr[:, 3].min()),
+                "alt_max_m": float(tr[:, 3].max()),
+                "climb_mps": float(max(rate.max(initial=0.0), 0.0)),
+                "descent_mps": float(max(-rate.min(initial=0.0), 0.0)),
+            }
+        )
+    return out
+
+
+def _inspection_coverage(data, insp: dict, width_px: int) -> dict:
+    """The requested square on the monitor's raster: the fraction imaged at or below the GSD
+    the request asks for (l_insp / assigned count / image width)."""
+    cell = float(data["cell"])
+    origin = np.asarray(data["origin"], dtype=float)
+    best = np.asarray(data["best_gsd"])
+    square = rectangle(insp["center"][0], insp["center"][1], insp["lane_axis_yaw"], insp["length"], insp["length"])
+    ys = origin[1] + (np.arange(best.shape[0]) + 0.5) * cell
+    xs = origin[0] + (np.arange(best.shape[1]) + 0.5) * cell
+    gx, gy = np.meshgrid(xs, ys)
+    inside = inside_polygon(square, gx, gy) & inside_polygon(np.asarray(data["polygon"]), gx, gy)
+    gsd = insp["length"] / max(len(insp.get("assigned_ids", [])), 1) / width_px
+    vals = best[inside]
+    return {
+        "area_m2": float(inside.sum()) * cell * cell,
+        "gsd_m": gsd,
+        "fraction_at_gsd": float((vals <= gsd * (1 + 1e-6)).sum()) / max(vals.size, 1),
+    }
+
+
+def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, out: Path) -> dict:
+    """The run's figures (run.json)."""
+    traj = rec.trajectory
+    plan = msg_to_plan(traj)
+    wp = np.array([[p.pose.position.x, p.pose.position.y] for p in rec.waypoints.poses])
+    path_length = float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
+    data = np.load(out / "monitor.npz")
+    tracks = [data[f"uav_{i}"] for i in range(1, cfg.fleet_size + 1)]
+    layout = surveillance_layout(cfg.fleet_size, cfg.swath)
+    x = footprint_intervals(layout.targets, cfg.swath, 0).mean(axis=1)
+    _, planned = agent_kinematics(plan.reference.polynomial, x, plan.formation_frame, cfg.trajectory)
+    insp = dict(rec.inspection)
+    if insp.get("accepted"):
+        insp["coverage"] = _inspection_coverage(data, insp, cfg.camera.image_width_px)
+    env = cfg.geometry.envelope
+    return {
+        "config": str(config),
+        "wall_time_s": wall,
+        "speed_up": speed,
+        "fleet_size": cfg.fleet_size,
+        "plan_id": plan.plan_id,
+        "camera": {
+            "horizontal_fov": cfg.camera.horizontal_fov,
+            "vertical_fov": cfg.camera.vertical_fov,
+            "image_width_px": cfg.camera.image_width_px,
+        },
+        "coverage_length_m": cfg.swath,
+        "per_agent_length_m": cfg.surveillance_length,
+        "gsd_m": float(cfg.camera.gsd(cfg.surveillance_length)),
+        "altitude_m": cfg.surveillance_altitude,
+        "path_length_m": path_length,
+        "trajectory_length_m": float(traj.trajectory_length),
+        "paper_time_s": path_length / cfg.trajectory.cruise_speed,
+        "trajectory_duration_s": plan.duration,
+        "max_speed_mps": traj.max_speed,
+        "max_acceleration_mps2": traj.max_acceleration,
+        "lane_axis_yaw": plan.reference.lane_axis_yaw,
+        "planned_agent_lengths_m": planned.tolist(),
+        "agents": _track_figures(tracks),
+        "envelope": {
+            "min_altitude": env.min_altitude,
+            "max_altitude": env.max_altitude,
+            "max_climb_rate": env.max_climb_rate,
+            "max_descent_rate": env.max_descent_rate,
+        },
+        "inspection": insp,
+        "pause": rec.pause,
+        "goal": rec.goal,
+        "continuity": rec.continuity.summary(),
+        "speed_log": rec.speed_log,
+        "altitude_log": rec.altitude_log,
+        "leader": plan.reference.polynomial.evaluate(np.linspace(0.0, plan.duration, 4000))[:, :2].tolist(),
+        "monitor": rec.summary,
+    }
+
+
+# --- the report ---------------------------------------------------------------------------------
 
 
 def _tables(run: dict) -> str:
-    insp = run.get("inspection") or {}
-    steady = run.get("inspection_offsets")
+    agents = run["agents"]
+    measured = sum(a["length_m"] for a in agents)
     rows = [
         "## Surveillance (the paper's Tables I / III)",
         "",
-        "| UAVs | L (m) | l_i (m) | GSD (mm/px) | Alt (m) | ΣDist (km) | ΣTime (h), d / cruise | trajectory (h) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| UAVs | L (m) | l_i (m) | GSD (mm/px) | Alt (m) | ΣDist (km), waypoints | leader flown (km) "
+        "| ΣTime (h), d / cruise | trajectory (h) |",
+        "|---|---|---|---|---|---|---|---|---|",
         f"| {run['fleet_size']} | {run['coverage_length_m']:.2f} | {run['per_agent_length_m']:.2f} | {run['gsd_m'] * 1000:.2f} | "
-        f"{run['altitude_m']:.2f} | {run['path_length_m'] / 1000:.2f} | {run['paper_time_s'] / 3600:.2f} | "
-        f"{run['trajectory_duration_s'] / 3600:.2f} |",
+        f"{run['altitude_m']:.2f} | {run['path_length_m'] / 1000:.2f} | {run['trajectory_length_m'] / 1000:.2f} | "
+        f"{run['paper_time_s'] / 3600:.2f} | {run['trajectory_duration_s'] / 3600:.2f} |",
+        "",
+        "ΣDist is the paper's distance, the waypoint polyline; the leader reference flies the U-turns as curves "
+        "and is longer. Per agent, the surveillance path of the plan and the path the simulated UAV flew "
+        f"(monitor tracks, joins and inspection moves included; fleet total {measured / 1000:.2f} km):",
+        "",
+        "| agent | " + " | ".join(str(i + 1) for i in range(len(agents))) + " |",
+        "|---|" + "---|" * len(agents),
+        "| planned (km) | " + " | ".join(f"{v / 1000:.2f}" for v in run["planned_agent_lengths_m"]) + " |",
+        "| flown (km) | " + " | ".join(f"{a['length_m'] / 1000:.2f}" for a in agents) + " |",
         "",
     ]
-    if insp.get("accepted") and steady:
-        lengths = np.asarray(steady["coverage_lengths"])
-        gsd = np.asarray(steady["gsd"])
-        assigned = np.asarray(steady["assigned"], dtype=bool)
+    insp = run.get("inspection") or {}
+    if insp.get("accepted"):
+        alt = np.asarray(insp["altitudes"])
+        gsd = np.asarray(insp["gsd"])
+        ids = set(insp["assigned_ids"])
+        assigned = np.array([i + 1 in ids for i in range(len(alt))])
+        lengths = gsd * run["camera"]["image_width_px"]
         ua = ", ".join(f"{v:.2f}" for v in lengths[~assigned])
         ug = ", ".join(f"{v * 1000:.2f}" for v in gsd[~assigned])
+        cov = insp["coverage"]
         rows += [
-            "## Inspection (the paper's Tables II / IV), as flown (formation/offsets at steady state)",
+            "## Inspection (the paper's Tables II / IV)",
             "",
-            "| ΣUAV assigned | assigned l_i (m) | assigned GSD (mm/px) | unassigned l_i (m) | unassigned GSD (mm/px) |",
-            "|---|---|---|---|---|",
-            f"| {int(assigned.sum())} | {lengths[assigned].mean():.2f} | {gsd[assigned].mean() * 1000:.2f} | {ua} | {ug} |",
+            "| ΣUAV assigned | assigned l_i (m) | assigned GSD (mm/px) | unassigned l_i (m) | unassigned GSD (mm/px) "
+            "| area imaged at its GSD |",
+            "|---|---|---|---|---|---|",
+            f"| {int(assigned.sum())} | {lengths[assigned].mean():.2f} | {gsd[assigned].mean() * 1000:.2f} | {ua} | {ug} | "
+            f"{cov['fraction_at_gsd'] * 100:.3f} % of {cov['area_m2']:.0f} m² |",
             "",
-            f"Request at mission time {insp['mission_time_s']:.0f} s on lane {insp['lane']}: centre "
-            f"({insp['center'][0]:.1f}, {insp['center'][1]:.1f}) m, l_insp = {insp['length']:.1f} m, "
-            f'agents {insp["assigned_ids"]}. Service answer: "{insp["message"]}".',
+            f"Requested at mission time {insp['mission_time_s']:.0f} s on lane {insp['lane']}: centre "
+            f"({insp['center'][0]:.1f}, {insp['center'][1]:.1f}) m, l_insp = {insp['length']:.1f} m, agents "
+            f"{insp['assigned_ids']}. The transition was timed by the envelope: it ran over mission time "
+            f"{insp['transition_start']:.1f}-{insp['transition_end']:.1f} s, the leader reached the area's near edge at "
+            f"{insp['near_edge_time']:.1f} s and passed its far edge at {insp['far_edge_time']:.1f} s. "
+            f'Service answer: "{insp["message"]}".',
             "",
         ]
     elif insp:
-        rows += ["## Inspection", "", f'Request rejected: "{insp.get("message", "")}"', ""]
+        rows += ["## Inspection", "", f'Request rejected (code {insp.get("code")}): "{insp.get("message", "")}"', ""]
+    return "\n".join(rows)
+
+
+def _execution(run: dict) -> str:
+    p = run.get("pause") or {}
+    c = run["continuity"]
+    env = run["envelope"]
+    rows = ["## Execution", ""]
+    if "paused_tau" in p:
+        rows += [
+            f"Started by an ExecuteMission goal; paused by mission/pause at mission time {p['requested_tau']:.1f} s "
+            f"(stopped at {p['paused_tau']:.1f} s, within the acceleration limit), resumed by mission/resume "
+            f"{p['resume_sent'] - p['paused_t']:.0f} s later. Goal result: {run['goal'].get('message', '')}.",
+            "",
+        ]
+    rows += [
+        f"Setpoint continuity (SPEC §8, every uav_<i>/setpoint message, {c['setpoints']} in all): "
+        f"{c['violations']} step(s) beyond ||p2 - p1|| <= v_i (t2 - t1) + 0.5 m.",
+        "",
+        "| agent | v_i (m/s) | largest step (m) | its bound (m) | setpoint climb / descent max (m/s) | setpoint altitudes (m) "
+        "| vehicle climb / descent max (m/s) | vehicle altitudes (m) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for i, a in enumerate(run["agents"], start=1):
+        s = c["agents"].get(str(i), {})
+        lo, hi = s.get("altitude_m", [math.nan, math.nan])
+        rows.append(
+            f"| {i} | {s.get('v_i_mps', 0):.2f} | {s.get('largest_step_m', 0):.3f} | {s.get('its_bound_m', 0):.3f} | "
+            f"{s.get('climb_mps', 0):.2f} / {s.get('descent_mps', 0):.2f} | {lo:.1f}-{hi:.1f} | "
+            f"{a['climb_mps']:.2f} / {a['descent_mps']:.2f} | {a['alt_min_m']:.1f}-{a['alt_max_m']:.1f} |"
+        )
+    rows += [
+        "",
+        f"Limits: climb {env['max_climb_rate']:g} m/s, descent {env['max_descent_rate']:g} m/s, altitude "
+        f"{env['min_altitude']:g}-{env['max_altitude']:g} m (0 = no bound). Setpoint figures are the product's output "
+        "(every tick); vehicle figures are measured by the monitor on the simulated poses (1 s finite differences): "
+        "the simulated vehicles' second-order tracking without acceleration feed-forward overshoots the setpoint's "
+        "climb rate by up to about a fifth when a transition accelerates.",
+        "",
+    ]
     return "\n".join(rows)
 
 
@@ -62,19 +234,16 @@ def _coverage(run: dict) -> str:
         f"| gap area | {m['gap_area_m2']:.1f} m² ({m['gap_fraction'] * 100:.4f} %) |",
         f"| imaged at ≤ surveillance GSD {m['required_gsd_m'] * 1000:.2f} mm/px | {m['area_at_required_gsd_fraction'] * 100:.3f} % |",
         f"| simultaneous overlap (max / mean over instants) | {m['overlap_max_m2']:.1f} m² / {m['overlap_mean_m2']:.1f} m² |",
-    ]
-    for insp in m.get("inspections", []):
-        rows.append(
-            f"| inspection {insp['id']}: area imaged at ≤ {insp['inspection_gsd_m'] * 1000:.2f} mm/px | "
-            f"{insp['inspection_fraction_at_gsd'] * 100:.3f} % of {insp['inspection_area_m2']:.0f} m² |"
-        )
-    rows += [
+        f"| pose samples missed | {m['missed_samples']} |",
         "",
         f"Leader dense check: max speed {run['max_speed_mps']:.3f} m/s, max acceleration {run['max_acceleration_mps2']:.3f} m/s². "
-        f"Wall time {run['wall_time_s']:.0f} s at up to {run['speed_up']:g}x real time.",
+        f"Wall time {run['wall_time_s']:.0f} s at up to {run['speed_up']:g}x real time. Plan {run['plan_id'][:12]}.",
         "",
     ]
     return "\n".join(rows)
+
+
+# --- figures ------------------------------------------------------------------------------------
 
 
 def _figures(out: Path, run: dict) -> list[str]:
@@ -86,9 +255,7 @@ def _figures(out: Path, run: dict) -> list[str]:
     insp = run.get("inspection") or {}
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-    camera = CameraModel(
-        run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"]
-    )
+    camera = CameraModel(run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"])
     for i, tr in enumerate(tracks):
         if len(tr) == 0:
             continue
@@ -96,9 +263,7 @@ def _figures(out: Path, run: dict) -> list[str]:
         step = max(1, len(tr) // 150)
         for _t, x, y, z, yaw in tr[::step]:
             length, width = camera.footprint(z)
-            ax.add_patch(
-                PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue")
-            )
+            ax.add_patch(PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue"))
     ax.plot(leader[:, 0] / 1000, leader[:, 1] / 1000, "r--", lw=0.8, label="virtual leader")
     if insp.get("accepted"):
         sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
@@ -113,38 +278,63 @@ def _figures(out: Path, run: dict) -> list[str]:
     fig.savefig(out / "paths.png", dpi=130)
     plt.close(fig)
 
-    start = run["mission_start_s"]
-    log = run.get("altitude_log") or []
-    insp_t = [t for t, mode, _ in log if mode == 2]
-    span = (min(insp_t), max(insp_t)) if insp_t else None
-    _altitude_plot(out / "altitude.png", tracks, start, None, span, "Altitude of every UAV (simulated)")
-    if span is None:
-        return ["paths.png", "altitude.png"]
-    window = (span[0] - 60.0, span[1] + 90.0)
-    _altitude_plot(out / "altitude_inspection.png", tracks, start, window, span, "The inspection dip")
-    return ["paths.png", "altitude.png", "altitude_inspection.png"]
+    figures = ["paths.png", "speed.png", "altitude.png"]
+    _speed_plot(out / "speed.png", run)
+    taus = np.array([row[1] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
+    times = np.array([row[0] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
+    span = None
+    if insp.get("accepted"):
+        span = (insp["transition_start"], insp["far_edge_time"])
+    _altitude_plot(out / "altitude.png", tracks, times, taus, None, span, "Altitude of every UAV (simulated)")
+    if span is not None:
+        window = (insp["transition_start"] - 60.0, insp["far_edge_time"] + 120.0)
+        _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
+        figures.append("altitude_inspection.png")
+    return figures
+
+
+def _speed_plot(path: Path, run: dict) -> None:
+    """Leader speed as flown (r |sigma'|) against node time, the pause shaded."""
+    log = np.asarray(run["speed_log"]) if run["speed_log"] else np.zeros((0, 4))
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    if len(log):
+        t0 = log[0, 0]
+        ax.plot(log[:, 0] - t0, log[:, 2], lw=1, color="tab:red", label="leader speed as flown")
+        p = run.get("pause") or {}
+        if "requested_t" in p and "resume_sent" in p:
+            ax.axvspan(p["requested_t"] - t0, p["resume_sent"] - t0, color="tab:grey", alpha=0.25, label="pause")
+            ax.set_xlim(max(0.0, p["requested_t"] - t0 - 120.0), p["resume_sent"] - t0 + 120.0)
+    ax.set_xlabel("time since the first setpoint (s)")
+    ax.set_ylabel("speed (m/s)")
+    ax.set_title("Pause and resume: the mission clock ramps within the acceleration limit")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
 
 
 def _altitude_plot(
     path: Path,
     tracks: list[np.ndarray],
-    start: float,
+    times: np.ndarray,
+    taus: np.ndarray,
     window: tuple[float, float] | None,
     span: tuple[float, float] | None,
     title: str,
 ) -> None:
-    """Altitude against mission time of every track, the inspection span shaded."""
+    """Altitude against mission time of every track (node time mapped to tau through the
+    offsets' log), the inspection span shaded."""
     fig, ax = plt.subplots(figsize=(8, 3.5))
     n = len(tracks)
     for i, tr in enumerate(tracks):
-        t = tr[:, 0] - start if len(tr) else np.zeros(0)
+        if len(tr) == 0 or len(times) < 2:
+            continue
+        t = np.interp(tr[:, 0], times, taus)
         sel = np.ones(len(t), bool) if window is None else (t >= window[0]) & (t <= window[1])
-        ax.plot(
-            t[sel], tr[sel, 3] if len(tr) else t, lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1))
-        )
+        ax.plot(t[sel], tr[sel, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
     if span is not None:
-        ax.axvspan(*span, color="tab:orange", alpha=0.15, label="inspection")
-    ax.set_xlabel("mission time (s)")
+        ax.axvspan(*span, color="tab:orange", alpha=0.15, label="inspection (transition to far edge)")
+    ax.set_xlabel("mission time τ (s)")
     ax.set_ylabel("altitude (m)")
     ax.set_title(title)
     ax.legend(fontsize=7, ncol=4)
@@ -155,7 +345,7 @@ def _altitude_plot(
 
 def write(out: Path, run: dict) -> Path:
     figures = _figures(out, run)
-    text = [f"# Mission report: {Path(run['config']).name}", "", _tables(run), _coverage(run), "## Figures", ""]
+    text = [f"# Mission report: {Path(run['config']).name}", "", _tables(run), _execution(run), _coverage(run), "## Figures", ""]
     text += [f"![{f}]({f})" for f in figures]
     path = out / "report.md"
     path.write_text("\n".join(text) + "\n")

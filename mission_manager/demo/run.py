@@ -4,8 +4,13 @@
 
 Starts the four mission_manager nodes, the fleet simulator and the coverage monitor as separate
 processes (the executables `ros2 run` would start), all on simulated time from the simulator;
-triggers the scenario's inspection with a real call of mission/request_inspection; prints a
-progress line until the mission is complete; then writes ``report.md`` and the figures.
+starts the mission with a real ExecuteMission goal, pauses and resumes it once, requests the
+scenario's inspection with a real call of mission/request_inspection, prints a progress line
+until the goal completes, then writes ``report.md`` and the figures.
+
+Exit status 0 only when the goal completed, no process died, the run finished within
+`demo.timeout`, the monitor measured at least `demo.min_imaged` of the area imaged, and every
+setpoint step kept within its continuity bound; otherwise 1 (2 for a configuration error).
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own.
 """
 
@@ -13,34 +18,45 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
-import random
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+
+from ..core.config import DEMO, load_parameters, mission_config, specs_for
+from ..core.errors import MissionError
+from .processes import ProcessGroup, environment
 
 NODES = ("coverage_monitor", "coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
-DEMO_DEFAULTS: dict[str, Any] = {
-    "demo.speed_up": 100.0,
-    "demo.timeout": 900.0,
-    "demo.inspection.time": 0.0,  # mission time of the request [s]; 0 = no inspection
-    "demo.inspection.ahead": 400.0,  # centre this far ahead of the leader on its lane [m]
-    "demo.inspection.offset": 0.0,  # centre this far right of the lane centre line [m]
-    "demo.inspection.length": 135.0,
-    "demo.inspection.count": 5,
-}
 
 
-def _environment(out: Path) -> dict[str, str]:
-    env = os.environ.copy()
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 99)))
-    env["ROS_HOME"] = str(out / "ros")
-    return env
+def demo_settings(values: dict) -> dict:
+    """The demo's own parameters with their schema defaults."""
+    return {spec.name: values.get(spec.name, spec.default) for spec in specs_for(DEMO)}
+
+
+def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: int, period: float) -> None:
+    """The simulator first (it owns /clock), then the monitor and the four nodes. Only the nodes
+    that keep time follow /clock (the supervisor owns tau, the distance computer streams on it);
+    plans are timeless and the monitor reads the poses' stamps. The setpoint rate matches the
+    simulated step (one setpoint per tick), the simulated fleet flies formation/offsets (every
+    agent's setpoint in one message a tick) and no RViz markers are drawn."""
+    group.start(
+        "fleet_simulator",
+        config,
+        [f"sim.speed_up:={speed_up}", f"fleet.size:={fleet}", "sim.pose_subscribers:=1", "sim.input:=offsets"],
+    )
+    for name in NODES:
+        extra = []
+        if name in ("distance_computer", "mode_supervisor"):
+            extra.append("use_sim_time:=true")
+        if name == "distance_computer":
+            extra += [f"formation.rate:={1.0 / period}", "formation.footprints:=false"]
+        if name == "coverage_monitor":
+            extra.append(f"monitor.output:={out / 'monitor'}")
+        if name == "mode_supervisor":
+            extra.append(f"mission.state_file:={out / 'mission_state.json'}")
+        group.start(name, config, extra)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,66 +67,74 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = (args.out or Path("out") / args.config.stem).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    env = _environment(out)
+    try:
+        values = load_parameters(args.config)
+        cfg = mission_config(values)
+    except (MissionError, OSError) as exc:
+        print(f"mission-demo: {exc}", file=sys.stderr)
+        return 2
+    settings = demo_settings(values)
+    env = environment(out)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID", "ROS_HOME")})
-    from . import session  # rclpy only after the environment is set
+    (out / "mission_state.json").unlink(missing_ok=True)  # a demo starts from nothing
+    speed = float(args.speed_up or settings["demo.speed_up"])
+    group = ProcessGroup(out / "logs", env)
+    for stale in (out / "logs").glob("*.log"):
+        stale.unlink()
+    import rclpy  # only after the environment is set
 
-    return session.run(args.config.resolve(), out, env, args.speed_up)
+    from . import report
+    from .session import DemoSession
 
-
-def start_processes(
-    config: Path, out: Path, env: dict[str, str], speed_up: float, fleet: int
-) -> list[tuple[str, subprocess.Popen]]:
-    from ament_index_python.packages import get_package_prefix
-
-    lib = Path(get_package_prefix("mission_manager")) / "lib" / "mission_manager"
-    procs = []
-    logs = out / "logs"
-    logs.mkdir(exist_ok=True)
-    # The monitor must see every pose: the simulator holds real time until it has subscribed.
-    sim_args = ["-p", f"sim.speed_up:={speed_up}", "-p", f"fleet.size:={fleet}", "-p", "sim.pose_subscribers:=1"]
-    plan = [("fleet_simulator", sim_args)] + [
-        (
-            name,
-            ["-p", "use_sim_time:=true"]
-            + (["-p", f"monitor.output:={out / 'monitor'}"] if name == "coverage_monitor" else []),
-        )
-        for name in NODES
-    ]
-    for name, extra in plan:
-        cmd = [str(lib / name), "--ros-args", "--params-file", str(config), *extra]
-        log = open(logs / f"{name}.log", "w")  # closed when the process ends
-        procs.append(
-            (name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True))
-        )
-    return procs
-
-
-def stop_processes(procs: list[tuple[str, subprocess.Popen]]) -> None:
-    for _, p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + 5
-    for _, p in procs:
-        try:
-            p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-
-
-def ahead_of(offsets, lane: int, distance: float, across: float) -> tuple[float, float]:
-    """A point ``distance`` ahead of the leader on its lane, ``across`` right of the lane axis."""
-    yaw = offsets.formation_yaw
-    direction = 1 if lane % 2 == 0 else -1
-    x, y = offsets.leader_position.x, offsets.leader_position.y
-    return (
-        x + direction * distance * math.cos(yaw) + across * math.sin(yaw),
-        y + direction * distance * math.sin(yaw) - across * math.cos(yaw),
-    )
-
-
-def write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2, default=float))
+    rclpy.init()
+    node = rclpy.create_node("mission_demo")
+    session = DemoSession(node, settings, cfg.fleet_size)
+    failures: list[str] = []
+    start(args.config.resolve(), out, group, speed, cfg.fleet_size, float(values.get("sim.period", 1.0)))
+    wall0 = time.monotonic()
+    last_line = 0.0
+    try:
+        while not session.finished():
+            rclpy.spin_once(node, timeout_sec=0.02)
+            session.step()
+            wall = time.monotonic() - wall0
+            if wall > float(settings["demo.timeout"]):
+                failures.append(f"timed out after {wall:.0f} s of wall time")
+                break
+            dead = group.dead()
+            if dead:
+                failures.append(f"process(es) {dead} exited early, see {out / 'logs'}")
+                break
+            if session.rec.state is not None and wall - last_line >= 2.0:
+                last_line = wall
+                print(session.progress_line(), flush=True)
+    finally:
+        wall = time.monotonic() - wall0
+        group.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    rec = session.rec
+    result = session.result
+    if result is not None and result.outcome != 1:
+        failures.append(f"the ExecuteMission goal ended with outcome {result.outcome}: {result.message}")
+    if not failures:
+        run = report.collect(rec, cfg, settings, args.config, wall, speed, out)
+        (out / "run.json").write_text(json.dumps(run, indent=2, default=float))
+        report.write(out, run)
+        print(f"demo: done in {wall:.0f} s wall; report {out / 'report.md'}", flush=True)
+        imaged = run["monitor"]["imaged_fraction"]
+        print(f"demo: imaged {imaged * 100:.3f} % of the polygon, gap {run['monitor']['gap_area_m2']:.1f} m^2", flush=True)
+        if imaged < float(settings["demo.min_imaged"]):
+            failures.append(f"imaged {imaged * 100:.3f} % < demo.min_imaged = {settings['demo.min_imaged'] * 100:g} %")
+        if rec.continuity.violations:
+            agent, step = rec.continuity.violations[0]
+            failures.append(
+                f"{len(rec.continuity.violations)} setpoint step(s) beyond the continuity bound, first: UAV {agent} "
+                f"{step.length:.2f} m > {step.bound:.2f} m at t = {step.stamp:.2f} s"
+            )
+    for line in failures:
+        print(f"demo: FAILED: {line}", flush=True)
+    return 1 if failures else 0
 
 
 if __name__ == "__main__":

@@ -1,25 +1,50 @@
-"""Entry-point boilerplate shared by every executable: init, spin, shut down cleanly."""
+"""Entry-point boilerplate shared by every executable: init, spin, shut down cleanly.
+
+A configuration error at start-up (a bad parameter value, an unknown parameter name) ends the
+executable with one line on stderr naming the parameter and the rule, and exit status 2 (what
+`ros2 launch` reports), instead of a traceback."""
 
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+
+EXIT_CONFIG = 2
 
 
 def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
     """Spin one node until Ctrl-C or shutdown (what `ros2 run` expects of an executable)."""
+    run_all([factory], args)
+
+
+def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
+    """Spin the nodes of ``factories`` in this process on one single-threaded executor (long
+    work, e.g. a trajectory solve, runs off the executor in the node itself)."""
     rclpy.init(args=sys.argv if args is None else args)
-    node = None
+    nodes: list[Node] = []
+    executor = SingleThreadedExecutor()
+    status = 0
     try:
-        node = factory()
-        rclpy.spin(node)
+        for factory in factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        executor.spin()
+    except ValueError as exc:
+        if not hasattr(exc, "code"):  # only the core's MissionError types and InvalidParameter
+            raise
+        name = getattr(factory, "NAME", getattr(factory, "__name__", "node"))
+        print(f"{name}: configuration error: {exc}", file=sys.stderr, flush=True)
+        status = EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        executor.shutdown()
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
+    if status:
+        sys.exit(status)

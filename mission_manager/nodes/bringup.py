@@ -1,16 +1,13 @@
-"""bringup: the four mission_manager nodes in one process on a multi-threaded executor.
+"""bringup: the four mission_manager nodes in one process on one single-threaded executor.
 
 For machines without `ros2 launch` (and as the embedded default). Parameters come from the
-usual `--ros-args --params-file config/mission.yaml`; `/**` sections reach every node.
+usual `--ros-args --params-file config/mission.yaml`; `/**` sections reach every node. No node
+blocks the executor: the trajectory solve runs in a worker thread of the optimiser.
 """
 
 from __future__ import annotations
 
-import sys
-
-import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
-
+from ._main import run_all
 from .coverage_planner import CoveragePlanner
 from .distance_computer import DistanceComputer
 from .mode_supervisor import ModeSupervisor
@@ -18,18 +15,4 @@ from .trajectory_optimiser import TrajectoryOptimiser
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=sys.argv if args is None else args)
-    nodes = []
-    executor = MultiThreadedExecutor(num_threads=4)
-    try:
-        for factory in (CoveragePlanner, TrajectoryOptimiser, DistanceComputer, ModeSupervisor):
-            nodes.append(factory())
-            executor.add_node(nodes[-1])
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_all((CoveragePlanner, TrajectoryOptimiser, DistanceComputer, ModeSupervisor), args)

@@ -1,62 +1,67 @@
-"""coverage_monitor: measures what the simulated cameras imaged, independently of the planner.
+"""coverage_monitor: measures what the cameras imaged, independently of the planner.
 
-From uav_<i>/pose and the camera parameters only it accumulates every camera's footprint over
-the surveillance polygon (mission_manager.monitor, which imports nothing of the planning
-core) and publishes a JSON summary on monitor/summary (std_msgs/String): fraction imaged, gap
-area, simultaneous overlap, area imaged at or below the surveillance GSD, and the inspection
-areas imaged at or below their GSD. When mission/state reports COMPLETE it writes the summary
-(`monitor.output`.json) and the recorded tracks (`monitor.output`.npz).
+From uav_<i>/pose and its own camera and area parameters only (mission_manager.monitor, which
+imports nothing of the planning core; a test checks the imports) it accumulates every camera's
+footprint over the surveillance polygon and publishes a JSON summary on monitor/summary
+(std_msgs/String, every `monitor.summary_period` of pose time): fraction imaged, gap area, simultaneous overlap, area imaged at or below the
+surveillance GSD. When mission/state reports the mission complete (its phase is all it reads
+there) it writes the summary (`monitor.output`.json) and the recorded tracks and raster
+(`monitor.output`.npz), from which any area (an inspection square, say) can be checked.
 """
 
 from __future__ import annotations
 
 import json
-import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from formation_msgs.msg import MissionState, PolynomialTrajectory
+from formation_msgs.msg import MissionState
 
-from ..monitor.grid import CameraModel, CoverageGrid, rectangle
+from ..monitor.grid import CameraModel, CoverageGrid
+from ..parameters import MONITOR
 from ..ros import params
-from ..ros.conversions import from_time, quaternion_yaw
 from ..ros.qos import LATCHED, POSES
+from ..ros.stamps import from_time, quaternion_yaw
 from ._main import run
 
-NAME = "coverage_monitor"
-PARAMS: dict[str, tuple[Any, str]] = {
-    "area.polygon": ([0.0, 0.0, 1.0, 0.0, 1.0, 1.0], "surveillance polygon, flat [x1, y1, ...] [m]"),
-    "camera.horizontal_fov": (math.radians(42.0), "alpha [rad]"),
-    "camera.vertical_fov": (0.42, "beta [rad]"),
-    "camera.image_width_px": (1920, "image width [px]"),
-    "fleet.size": (7, "number of UAVs"),
-    "quality.coverage_length": (500.0, "formation coverage length L [m]; 0 = use quality.gsd"),
-    "quality.gsd": (0.0, "surveillance GSD [m/px]; 0 = use quality.coverage_length"),
-    "monitor.output": ("out/monitor", "path prefix of the summary (.json) and tracks (.npz)"),
-    "monitor.cell": (0.0, "raster cell size [m]; 0 = about 4 million cells over the area"),
-    "monitor.overlap_every": (5, "measure simultaneous overlap every this many instants"),
-    "monitor.summary_period": (30.0, "simulated seconds between published summaries [s]"),
-}
+NAME = MONITOR
+PHASE_COMPLETE = 5  # MissionState.PHASE_COMPLETE
+COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end before writing anyway
+
+
+def required_gsd(coverage_length: float, gsd: float, fleet_size: int, width_px: int) -> float:
+    """The surveillance GSD the area must be imaged at: from exactly one of L and the GSD."""
+    if (coverage_length > 0.0) == (gsd > 0.0):
+        raise params.InvalidParameter(
+            f"quality.coverage_length = {coverage_length}, quality.gsd = {gsd}: set exactly one of them > 0"
+        )
+    return gsd if gsd > 0.0 else coverage_length / fleet_size / width_px
 
 
 class CoverageMonitor(Node):
+    NAME = NAME
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
-        p = params.declare_plain(self, PARAMS)
+        p = params.declare(self, NAME)
         self._n = int(p["fleet.size"])
         camera = CameraModel(
             float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"])
         )
-        coverage_length = (
-            float(p["quality.coverage_length"]) or float(p["quality.gsd"]) * camera.image_width_px * self._n
+        self._required_gsd = required_gsd(
+            float(p["quality.coverage_length"]), float(p["quality.gsd"]), self._n, camera.image_width_px
         )
-        self._required_gsd = coverage_length / self._n / camera.image_width_px
-        polygon = np.asarray(p["area.polygon"], dtype=float).reshape(-1, 2)
+        flat = list(p["area.polygon"])
+        if len(flat) < 6:
+            raise params.InvalidParameter("area.polygon is not set: the monitor needs the area to measure")
+        polygon = np.asarray(flat, dtype=float).reshape(-1, 2)
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None)
         self._camera = camera
         self._output = Path(str(p["monitor.output"]))
@@ -64,19 +69,19 @@ class CoverageMonitor(Node):
         self._tracks: list[list[tuple[float, float, float, float, float]]] = [[] for _ in range(self._n)]
         self._instant: dict[float, dict[int, tuple[float, float, float, float]]] = {}
         self._instants = 0
-        self._lane_yaw = 0.0
-        self._inspections: dict[int, dict] = {}
         self._written = False
+        self._complete_at: float | None = None
+        self._complete_wall = 0.0
         self._missed = 0
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
         for i in range(self._n):
             self.create_subscription(PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), POSES)
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
-        self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
-        self.create_timer(float(p["monitor.summary_period"]), self._publish)
-
-    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
-        self._lane_yaw = msg.lane_axis_yaw
+        # Summaries follow the poses' own stamps (simulated or real time alike): this node needs
+        # no clock of the mission's.
+        self._summary_period = float(p["monitor.summary_period"])
+        self._next_summary = None
+        self.create_timer(0.5, self._maybe_write, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_pose(self, i: int, msg: PoseStamped) -> None:
         t = from_time(msg.header.stamp)
@@ -98,44 +103,30 @@ class CoverageMonitor(Node):
                 self._grid.add_instant(np.array([slot[k] for k in range(self._n)]))
         for stale in [s for s in self._instant if s < t - 10.0]:
             del self._instant[stale]
+        if self._complete_at is not None:
+            self._maybe_write()
+        if self._next_summary is None:
+            self._next_summary = t + self._summary_period
+        elif t >= self._next_summary:
+            self._next_summary = t + self._summary_period
+            self._publish()
 
     def _on_state(self, msg: MissionState) -> None:
-        if msg.mode == MissionState.MODE_INSPECTION and msg.inspection_id not in self._inspections and msg.assigned_ids:
-            square = rectangle(
-                msg.inspection_center.x,
-                msg.inspection_center.y,
-                self._lane_yaw,
-                msg.inspection_length,
-                msg.inspection_length,
-            )
-            gsd = msg.inspection_length / len(msg.assigned_ids) / self._camera.image_width_px
-            self._inspections[msg.inspection_id] = {
-                "mask": self._grid.area_mask(square),
-                "gsd": gsd,
-                "center": [msg.inspection_center.x, msg.inspection_center.y],
-                "length": msg.inspection_length,
-                "assigned_ids": list(msg.assigned_ids),
-            }
-            self.get_logger().info(
-                f"watching inspection {msg.inspection_id}: {msg.inspection_length:.1f} m at {gsd * 1000:.2f} mm/px"
-            )
-        if msg.mode == MissionState.MODE_COMPLETE and not self._written:
+        if msg.phase == PHASE_COMPLETE and self._complete_at is None:
+            # Poses up to the end may still be queued: write once every track has reached it.
+            self._complete_at = from_time(msg.header.stamp)
+            self._complete_wall = time.monotonic()
+            self._maybe_write()
+
+    def _maybe_write(self) -> None:
+        if self._written or self._complete_at is None:
+            return
+        caught_up = all(track and track[-1][0] >= self._complete_at - 1e-6 for track in self._tracks)
+        if caught_up or time.monotonic() - self._complete_wall > COMPLETE_WAIT:
             self._write()
 
     def summary(self) -> dict:
         out = self._grid.summary(self._required_gsd)
-        out["inspections"] = []
-        for k, insp in sorted(self._inspections.items()):
-            s = self._grid.area_summary(insp["mask"], insp["gsd"])
-            out["inspections"].append(
-                {
-                    "id": k,
-                    "center": insp["center"],
-                    "length": insp["length"],
-                    "assigned_ids": insp["assigned_ids"],
-                    **s,
-                }
-            )
         out["samples"] = int(sum(len(t) for t in self._tracks))
         out["missed_samples"] = int(self._missed)
         out["sim_time"] = max((t[-1][0] for t in self._tracks if t), default=0.0)

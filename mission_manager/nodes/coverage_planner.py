@@ -1,9 +1,11 @@
 """coverage_planner: surveillance polygon, camera and quality parameters -> mission/waypoints.
 
 Publishes the boustrophedon waypoints (nav_msgs/Path, transient local) at the surveillance
-altitude, each pose oriented along its lane. `ros2 param set` of any of its parameters replans
-and republishes; a value the planner cannot use is rejected with the reason, and the current
-plan stays published.
+altitude, each pose oriented along its lane, and the mission geometry they were planned for
+(mission/geometry: L, N, the camera, the envelope), which the trajectory carries on to every
+other node. `ros2 param set` of any of its parameters replans and republishes; a value the
+planner cannot use is refused with the reason, and so is any change while a mission is
+executing or paused (the parameter lock); the current plan stays published.
 """
 
 from __future__ import annotations
@@ -13,44 +15,58 @@ from typing import Any
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
-from ..core.config import COVERAGE, mission_config
-from ..core.coverage import CoveragePlan, plan_coverage
+from formation_msgs.msg import MissionGeometry
+
+from ..core.config import COVERAGE, mission_geometry
+from ..core.coverage import plan_coverage
+from ..core.errors import MissionError
 from ..ros import params
-from ..ros.conversions import waypoints_to_path
+from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
+from ..ros.lock import PlanLock
 from ..ros.qos import LATCHED
 from ._main import run
 
+NAME = COVERAGE
+
 
 class CoveragePlanner(Node):
+    NAME = NAME
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__(COVERAGE, **kwargs)
-        self._pending: tuple[CoveragePlan, float] | None = None
-        values = params.declare(self, COVERAGE)
-        self._publisher = self.create_publisher(Path, "mission/waypoints", LATCHED)
-        params.on_change(self, COVERAGE, self._validate)
+        super().__init__(NAME, **kwargs)
+        self._pending: tuple[Path, MissionGeometry] | None = None
+        values = params.declare(self, NAME)
+        self._lock = PlanLock(self)
+        self._path_pub = self.create_publisher(Path, "mission/waypoints", LATCHED)
+        self._geometry_pub = self.create_publisher(MissionGeometry, "mission/geometry", LATCHED)
+        params.on_change(self, NAME, self._plan, self._lock.why)
         self.add_post_set_parameters_callback(lambda _params: self._publish_pending())
         try:
-            self._validate(values)
+            self._plan(values)
             self._publish_pending()
-        except Exception as exc:
-            self.get_logger().error(f"no plan from the start-up parameters: {exc}")
+        except MissionError as exc:
+            self.get_logger().error(f"no plan from the start-up parameters: {exc} [{exc.code}]")
 
-    def _validate(self, values: dict[str, Any]) -> None:
-        """Plan with the candidate values; raises (rejecting the change) if that fails."""
-        config = mission_config(values)
-        plan = plan_coverage(config.polygon, config.swath, config.spacing)
-        self._pending = (plan, config.surveillance_altitude)
+    def _plan(self, values: dict[str, Any]) -> None:
+        """Plan with the candidate values; raises (refusing the change) if that fails."""
+        geometry, spacing = mission_geometry(values)
+        plan = plan_coverage(geometry.polygon, geometry.swath, spacing)
+        path = waypoints_to_msg(plan, geometry.surveillance_altitude)
+        self._pending = (path, geometry_to_msg(geometry, waypoints_digest(path)))
+        self._summary = (
+            f"{len(plan.waypoints)} waypoints on {len(plan.lanes)} lanes, {plan.path_length / 1000:.2f} km, "
+            f"L = {geometry.swath:.2f} m over {geometry.fleet_size} UAVs, altitude {geometry.surveillance_altitude:.2f} m"
+        )
 
     def _publish_pending(self) -> None:
         if self._pending is None:
             return
-        plan, altitude = self._pending
+        path, geometry = self._pending
         self._pending = None
-        self._publisher.publish(waypoints_to_path(plan, altitude, self.get_clock().now().nanoseconds * 1e-9))
-        self.get_logger().info(
-            f"published {len(plan.waypoints)} waypoints on {len(plan.lanes)} lanes, "
-            f"{plan.path_length / 1000:.2f} km, L = {plan.swath:.2f} m, altitude {altitude:.2f} m"
-        )
+        # Geometry first: the optimiser pairs the waypoints with the geometry of their digest.
+        self._geometry_pub.publish(geometry)
+        self._path_pub.publish(path)
+        self.get_logger().info(f"published {self._summary}")
 
 
 def main(args: list[str] | None = None) -> None:

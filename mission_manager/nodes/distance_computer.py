@@ -1,14 +1,18 @@
 """distance_computer: leader trajectory + mission state -> formation offsets and setpoints.
 
 On a timer on the node's clock (`formation.rate`, works with use_sim_time) it evaluates the
-leader reference at the mission time, integrates the formation dynamics towards the layout the
-mode supervisor asks for, and publishes formation/offsets, uav_<i>/setpoint (i = 1..N) and
-formation/footprints. Before the trajectory starts the formation holds the start; after its
-end it holds the last setpoints.
+formation law (``core.reference``) for the plan and the last mission/state: the mission clock
+tau(t) is extrapolated exactly from the state (never from a trajectory stamp plus wall time),
+the layout follows the state's transition, joins and holds come from the state too. So the
+setpoints are a pure function of the two latched messages and the clock: this node keeps no
+state a restart could lose. It publishes formation/offsets, uav_<i>/setpoint (i = 1..N) and
+formation/footprints every tick, also while the mission holds (an autopilot in offboard mode
+needs the stream), and warns when its timer falls behind.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
@@ -18,96 +22,140 @@ from visualization_msgs.msg import MarkerArray
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 
 from ..core import formation
-from ..core.config import DISTANCE, MissionConfig, mission_config
-from ..core.modes import Mode
-from ..core.progress import LeaderReference, formation_yaw, mission_time
+from ..core.config import DISTANCE
+from ..core.errors import MissionError
+from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets
+from ..core.snapshot import Phase, Snapshot, TransitionMode
 from ..ros import params
-from ..ros.conversions import footprints, layout_from_state, msg_to_reference, offsets_to_msg, setpoints
+from ..ros.conversions import formation_to_msg, msg_to_plan, msg_to_snapshot, setpoints
+from ..ros.markers import footprints
 from ..ros.qos import LATCHED, STREAM
 from ._main import run
 
+NAME = DISTANCE
+KEEP_PLANS = 4  # plans kept by id: the executing one survives a newer one arriving
+
 
 class DistanceComputer(Node):
+    NAME = NAME
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__(DISTANCE, **kwargs)
-        self._config: MissionConfig = mission_config(params.declare(self, DISTANCE))
-        params.on_change(self, DISTANCE, self._reconfigure)
-        self._reference: LeaderReference | None = None
-        self._start = 0.0
-        self._mode = Mode.IDLE
-        self._layout = formation.surveillance_layout(self._config.fleet_size, self._config.swath)
-        self._state: formation.FormationState | None = None
-        self._last: tuple[Any, float] | None = None  # reference and formation yaw of the last tick
+        super().__init__(NAME, **kwargs)
+        values = params.declare(self, NAME)
+        params.on_change(self, NAME, lambda _v: None)
+        self._gains = formation.Gains(
+            values["formation.k_p"],
+            values["formation.k_alpha"],
+            values["formation.k_beta"],
+            values["formation.leader_feedforward"],
+        )
+        self._plans: dict[str, FlightPlan] = {}
+        self._snapshot: Snapshot | None = None
+        self._paper: tuple[str, formation.FormationState, float] | None = None  # plan, state, tau
         self._offsets_pub = self.create_publisher(FormationOffsets, "formation/offsets", STREAM)
         self._footprint_pub = self.create_publisher(MarkerArray, "formation/footprints", STREAM)
-        self._setpoint_pubs = [
-            self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM)
-            for i in range(1, self._config.fleet_size + 1)
-        ]
+        self._setpoint_pubs: list = []
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
-        self._timer = self.create_timer(1.0 / self._config.rate, self._tick)
-
-    def _reconfigure(self, values: dict[str, Any]) -> None:
-        config = mission_config(values)
-        if config.fleet_size != self._config.fleet_size:
-            raise ValueError("fleet.size cannot change while the node runs (it fixes the setpoint topics): restart")
-        self._config = config
+        self._period = 1.0 / float(values["formation.rate"])
+        self._footprints = bool(values["formation.footprints"])
+        self._timer = self.create_timer(self._period, self._on_timer)
+        self._last_tick = None
+        self._late_warned = 0.0
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
         try:
-            self._reference, self._start = msg_to_reference(msg)
-        except ValueError as exc:
+            plan = msg_to_plan(msg)
+        except MissionError as exc:
             self.get_logger().error(f"ignored leader trajectory: {exc}")
             return
-        self._state = None  # a new mission: the formation starts in place
-        spacing = msg.lane_spacing
-        if spacing > 0 and abs(spacing - self._config.swath) > 1e-6 * self._config.swath:
-            self.get_logger().warning(
-                f"the trajectory's lanes are {spacing:.2f} m apart but quality gives L = {self._config.swath:.2f} m: "
-                "give every node the same parameters"
+        if plan.plan_id not in self._plans:
+            self.get_logger().info(
+                f"plan {plan.plan_id[:12]} received: {plan.duration:.1f} s, {plan.geometry.fleet_size} UAVs"
             )
-        self.get_logger().info(
-            f"leader trajectory received: {self._reference.duration:.1f} s, start t0 = {self._start:.3f}"
-        )
+        self._plans[plan.plan_id] = plan
+        while len(self._plans) > KEEP_PLANS:
+            self._plans.pop(next(iter(self._plans)))
+        for i in range(len(self._setpoint_pubs) + 1, plan.geometry.fleet_size + 1):
+            self._setpoint_pubs.append(self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM))
 
     def _on_state(self, msg: MissionState) -> None:
-        self._mode = Mode(msg.mode)
-        layout = layout_from_state(msg)
-        if layout is None:
+        try:
+            snap = msg_to_snapshot(msg)
+        except (MissionError, ValueError) as exc:
+            self.get_logger().error(f"ignored mission state: {exc}")
             return
-        if layout.size != self._config.fleet_size:
-            self.get_logger().error(
-                f"mission state for {layout.size} agents ignored: fleet.size is {self._config.fleet_size}"
-            )
-            return
-        self._layout = layout
+        changed = self._snapshot is None or snap.revision != self._snapshot.revision
+        self._snapshot = snap
+        if changed:
+            self._tick()  # a change takes effect now, not a period later
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def _tick(self) -> None:
-        if self._reference is None:
+        snap = self._snapshot
+        if snap is None or snap.phase is Phase.IDLE:
             return
-        cfg = self._config
-        now = self.get_clock().now().nanoseconds * 1e-9
-        t = mission_time(self._reference, now, self._start)
-        poly = self._reference.polynomial
-        ref = poly.evaluate(t)[:3]
-        yaw = float(formation_yaw(self._reference, t, cfg.formation_frame))
-        # The dynamics run on the node's clock; the reference is read at the mission time.
-        if self._state is None:
-            self._state = formation.initial_state(now, ref, self._layout, cfg.swath, yaw)
+        plan = self._plans.get(snap.plan_id)
+        if plan is None:
+            return  # the state names a plan not received (yet): stream nothing rather than guess
+        now = self._now()
+        if now <= 0.0:
+            return  # use_sim_time and no /clock yet: no stamp to give
+        if snap.transition_mode is TransitionMode.PAPER and snap.join is None and snap.hold is None:
+            out = self._paper_formation(plan, snap, now)
         else:
-            ref_prev, yaw_prev = self._last
-            self._state = formation.step(
-                self._state, now, ref, ref_prev, yaw_prev, yaw, self._layout, cfg.gains, cfg.swath
-            )
-        self._last = (ref, yaw)
-        off = formation.offsets(self._state, self._layout, cfg.camera, yaw, cfg.swath)
-        # With a trajectory the formation flies: surveillance until the supervisor says otherwise.
-        mode = Mode.COMPLETE if t >= self._reference.duration else max(self._mode, Mode.SURVEILLANCE)
-        self._offsets_pub.publish(offsets_to_msg(off, mode, now, poly.evaluate(t, 1)[:3]))
-        for pub, sp in zip(self._setpoint_pubs, setpoints(off, now), strict=True):
+            self._paper = None
+            out = formation_at(plan, snap, now)
+        self._offsets_pub.publish(formation_to_msg(out, now, plan.plan_id, snap.revision))
+        for pub, sp in zip(self._setpoint_pubs, setpoints(out.offsets, now), strict=False):
             pub.publish(sp)
-        self._footprint_pub.publish(footprints(off, now, 3.0 / cfg.rate))
+        if self._footprints:
+            self._footprint_pub.publish(footprints(out.offsets, now, 3.0 * self._period))
+
+    def _on_timer(self) -> None:
+        self._watch_rate()
+        self._tick()
+
+    def _paper_formation(self, plan: FlightPlan, snap: Snapshot, now: float) -> Formation:
+        """The paper's first-order dynamics s' = -k (s - s^d) towards the target layout,
+        integrated in mission time (so it holds while paused)."""
+        tau, rate = snap.mission_time(now), snap.time_rate(now)
+        tr = snap.transition
+        lam, _ = tr.lam(tau)
+        target = formation.Layout(
+            tr.lengths_from + lam * (tr.lengths_to - tr.lengths_from), tr.assigned_at(tau), tr.side
+        )
+        ref = plan.reference.polynomial.evaluate(tau)[:3]
+        geo = plan.geometry
+        yaw = float(formation_offsets(plan, tau, target.targets, target.assigned, target.side).formation_yaw)
+        if self._paper is None or self._paper[0] != plan.plan_id:
+            state = formation.initial_state(tau, ref, target, geo.swath, yaw)
+        else:
+            _, prev, prev_tau = self._paper
+            prev_ref = plan.reference.polynomial.evaluate(prev_tau)[:3]
+            prev_yaw = float(
+                formation_offsets(plan, prev_tau, prev.lengths, target.assigned, target.side).formation_yaw
+            )
+            state = formation.step(prev, tau, ref, prev_ref, prev_yaw, yaw, target, self._gains, geo.swath)
+        self._paper = (plan.plan_id, state, tau)
+        off = formation.offsets(state, target, geo.camera, yaw, geo.swath)
+        velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
+        return Formation(off, velocity, snap.mode, snap.phase, tau, rate)
+
+    def _watch_rate(self) -> None:
+        """Warn (at most every 10 s) when the timer runs late by more than a period."""
+        wall = time.monotonic()
+        if self._last_tick is not None and not self.get_parameter("use_sim_time").value:
+            late = wall - self._last_tick - self._period
+            if late > self._period and wall - self._late_warned > 10.0:
+                self._late_warned = wall
+                self.get_logger().warning(
+                    f"setpoint timer fell behind: {(wall - self._last_tick) * 1000:.0f} ms between ticks "
+                    f"(period {self._period * 1000:.0f} ms)"
+                )
+        self._last_tick = wall
 
 
 def main(args: list[str] | None = None) -> None:

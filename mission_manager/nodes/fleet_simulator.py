@@ -15,35 +15,29 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from formation_msgs.msg import FormationOffsets, MissionState
+
+from ..parameters import SIMULATOR
 from ..ros import params
-from ..ros.conversions import from_time, header, quaternion_yaw, to_time, yaw_quaternion
-from ..ros.qos import POSES, STREAM
+from ..ros.qos import LATCHED, POSES, STREAM
+from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.fleet import Fleet, TrackingGains
 from ._main import run
 
-NAME = "fleet_simulator"
-PARAMS: dict[str, tuple[Any, str]] = {
-    "fleet.size": (7, "number of simulated UAVs"),
-    "sim.speed_up": (100.0, "simulated seconds per wall second (at most)"),
-    "sim.period": (1.0, "simulated seconds per /clock tick [s]"),
-    "sim.step": (0.05, "physics integration step [s]"),
-    "sim.start_time": (1.0, "simulated time of the first tick [s]"),
-    "sim.omega": (1.5, "tracking natural frequency [rad/s]"),
-    "sim.zeta": (1.0, "tracking damping ratio"),
-    "sim.max_speed": (25.0, "UAV speed bound [m/s]"),
-    "sim.max_acceleration": (8.0, "UAV acceleration bound [m/s^2]"),
-    "sim.pose_subscribers": (0, "hold time at real speed until every uav_<i>/pose has this many subscribers"),
-    "sim.stall_timeout": (2.0, "wall seconds to wait for setpoints before running on without them [s]"),
-}
+NAME = SIMULATOR
 
 
 class FleetSimulator(Node):
+    NAME = NAME
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
-        p = params.declare_plain(self, PARAMS)
+        p = params.declare(self, NAME)
         self._n = int(p["fleet.size"])
         self._period, self._step = float(p["sim.period"]), float(p["sim.step"])
         self._stall = float(p["sim.stall_timeout"])
@@ -55,41 +49,97 @@ class FleetSimulator(Node):
         self._time = float(p["sim.start_time"])
         self._setpoint_stamp = np.full(self._n, -np.inf)
         self._last_progress = time.monotonic()
+        self._stalled = False
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
         self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES) for i in range(1, self._n + 1)]
-        for i in range(self._n):
-            self.create_subscription(
-                PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
-            )
+        # With formation/offsets as input, lock-step also waits until the offsets reflect the
+        # latest mission/state revision (a command): at a high speed-up, simulated time must not
+        # outrun the state's way to the distance computer.
+        self._revision_seen = self._revision_used = 0
+        if p["sim.input"] == "offsets":
+            self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
+            self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
+        else:
+            for i in range(self._n):
+                self.create_subscription(
+                    PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
+                )
         self._wall_period = self._period / float(p["sim.speed_up"])
-        self.create_timer(self._wall_period, self._tick)
+        self._due = time.monotonic()  # wall time the next lock-step tick may run
+        self._last_wall = time.monotonic()
+        # Housekeeping (start-up at real speed, stalls); lock-step ticks run as soon as the last
+        # setpoint of a tick arrives (``_on_setpoint``), so no timer has to spin faster.
+        self.create_timer(max(self._wall_period, 0.005), self._tick, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"simulating {self._n} UAVs at up to {p['sim.speed_up']:g}x real time")
 
     def _on_setpoint(self, i: int, msg: PoseStamped) -> None:
         p = msg.pose.position
+        self._set(i, np.array([p.x, p.y, p.z]), quaternion_yaw(msg.pose.orientation), from_time(msg.header.stamp))
+        self._step_if_due()
+
+    def _on_state(self, msg: MissionState) -> None:
+        self._revision_seen = max(self._revision_seen, msg.revision)
+
+    def _on_offsets(self, msg: FormationOffsets) -> None:
+        """Every agent's setpoint at once: the same positions and yaw as uav_<i>/setpoint."""
+        self._revision_used = max(self._revision_used, msg.state_revision)
         stamp = from_time(msg.header.stamp)
-        self._fleet.set_setpoint(i, np.array([p.x, p.y, p.z]), quaternion_yaw(msg.pose.orientation), stamp)
+        for i, p in enumerate(msg.positions[: self._n]):
+            self._set(i, np.array([p.x, p.y, p.z]), msg.formation_yaw, stamp)
+        self._step_if_due()
+
+    def _set(self, i: int, position: np.ndarray, yaw: float, stamp: float) -> None:
+        self._fleet.set_setpoint(i, position, yaw, stamp)
         self._setpoint_stamp[i] = max(self._setpoint_stamp[i], stamp)
 
-    def _tick(self) -> None:
-        fleet = self._fleet
-        ready = fleet.spawned.all() and all(
+    def _step_if_due(self) -> None:
+        if self._ready() and self._caught_up() and time.monotonic() >= self._due:
+            self._advance(self._period)
+
+    def _ready(self) -> bool:
+        return bool(self._fleet.spawned.all()) and all(
             pub.get_subscription_count() >= self._pose_subscribers for pub in self._pose_pubs
         )
-        if ready:
-            caught_up = np.all(self._setpoint_stamp >= self._time - 1e-6)
-            if not caught_up and time.monotonic() - self._last_progress < self._stall:
-                return  # lock-step: wait for the setpoints of the last tick
-            advance = self._period
-        else:
+
+    def _caught_up(self) -> bool:
+        fresh = self._revision_used >= self._revision_seen
+        return fresh and bool(np.all(self._setpoint_stamp >= self._time - 1e-6))
+
+    def _tick(self) -> None:
+        now = time.monotonic()
+        if not self._ready():
             # Until every UAV has its first setpoint (and its pose its subscribers) the graph is
             # still starting: real time, so the mission does not run away before all are there.
-            advance = self._wall_period
-        substeps = max(1, round(advance / self._step))
-        for _ in range(substeps):
-            fleet.step(advance / substeps)
-        self._time += advance
-        self._last_progress = time.monotonic()
+            self._advance(min(now - self._last_wall, 0.1))
+            return
+        if now < self._due:
+            return
+        if self._caught_up():
+            if self._stalled:
+                self.get_logger().info("setpoints are back: lock-step again")
+                self._stalled = False
+            self._advance(self._period)
+        elif now - self._last_progress >= self._stall:
+            if not self._stalled:
+                late = np.flatnonzero(self._setpoint_stamp < self._time - 1e-6) + 1
+                self.get_logger().warning(
+                    f"no setpoints for UAVs {late.tolist()} for {self._stall:g} s of wall time: "
+                    "simulated time runs on without them (they keep their last setpoint)"
+                )
+                self._stalled = True
+            self._advance(self._period)
+
+    def _advance(self, advance: float) -> None:
+        fleet = self._fleet
+        now = time.monotonic()
+        if advance > 0.0:
+            substeps = max(1, round(advance / self._step))
+            for _ in range(substeps):
+                fleet.step(advance / substeps)
+            self._time += advance
+        self._last_wall = now
+        self._last_progress = now
+        self._due = max(self._due + self._wall_period, now - self._wall_period)
         self._clock_pub.publish(Clock(clock=to_time(self._time)))
         for i, pub in enumerate(self._pose_pubs):
             if not fleet.spawned[i]:

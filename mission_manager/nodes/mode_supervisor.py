@@ -1,147 +1,372 @@
-"""mode_supervisor: inspection requests by service, mission/state for everyone.
+"""mode_supervisor: owner of the execution phase, the mission clock tau and the mode.
 
-Serves mission/request_inspection (formation_msgs/srv/RequestInspection) and
-mission/cancel_inspection (std_srvs/srv/Trigger). Requests are checked with the core's rules;
-a bad one gets accepted=false and the reason, and nothing running is disturbed. One
-inspection runs at a time: a second request is rejected until the first is covered or
-cancelled. From the leader's progress it detects when the area has been passed and returns to
-surveillance; at the end of the trajectory the mode is COMPLETE.
+- Action mission/execute (formation_msgs/action/ExecuteMission): start the plan (join the
+  start slots, then run tau), feedback at supervisor.rate, cancel = abort (decelerate, hold).
+- Services mission/pause, mission/resume (std_srvs/Trigger), mission/request_inspection
+  (formation_msgs/srv/RequestInspection, a code per rejection rule), mission/cancel_inspection.
+- mission/state (transient local, at supervisor.rate and on every change): everything a
+  consumer needs to compute the formation at any time (see MissionState.msg).
+- The setpoint stream (formation/offsets) silent for supervisor.stream_timeout (steady clock)
+  pauses the mission; it resumes by itself when the stream is back (supervisor.resume_after_fault).
+- The execution state is written atomically to mission.state_file on every change and at 1 Hz.
+  After a restart the recorded mission goes on if the setpoint stream is still live (only this
+  node restarted), else it comes back PAUSED at the recorded tau; mission/resume continues.
+
+Everything that decides lives in ``core.supervisor``; this node converts and schedules.
 """
 
 from __future__ import annotations
 
+import os
+import time
+from pathlib import Path
 from typing import Any
 
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ServerGoalHandle
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.task import Future
 from std_srvs.srv import Trigger
 
-from formation_msgs.msg import MissionState, PolynomialTrajectory
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core.config import SUPERVISOR, MissionConfig, mission_config
-from ..core.errors import InspectionRejected
-from ..core.modes import MissionContext, Supervisor
-from ..core.progress import LeaderReference, leader_progress, mission_time, reference_frame
+from ..core import persistence
+from ..core.config import SUPERVISOR
+from ..core.errors import CommandRefused, InspectionRejected, MissionError, Rejection
+from ..core.reference import FlightPlan
+from ..core.snapshot import Phase, Snapshot
+from ..core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
 from ..ros import params
-from ..ros.conversions import msg_to_reference, request_from_msg, state_to_msg
-from ..ros.qos import LATCHED
+from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
+from ..ros.qos import LATCHED, STREAM
 from ._main import run
 
+NAME = SUPERVISOR
+RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
+FILE_PERIOD = 1.0  # [s] between state-file writes when nothing changes
+STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
 
-def context_of(config: MissionConfig, ref: LeaderReference | None) -> MissionContext:
-    frame = reference_frame(ref) if ref is not None else None
-    return MissionContext(
-        polygon=config.polygon,
-        frame=frame,
-        camera=config.camera,
-        fleet_size=config.fleet_size,
-        swath=config.swath,
-        min_altitude=config.min_altitude,
-        max_altitude=config.max_altitude,
-        gap_rule=config.gap_rule,
-        lead_distance=config.lead_distance,
-    )
+
+def default_state_file() -> Path:
+    home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
+    return home / "mission_manager" / "mission_state.json"
 
 
 class ModeSupervisor(Node):
+    NAME = NAME
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__(SUPERVISOR, **kwargs)
-        self._config = mission_config(params.declare(self, SUPERVISOR))
-        params.on_change(self, SUPERVISOR, self._reconfigure)
-        self._reference: LeaderReference | None = None
-        self._start: float | None = None
-        self._supervisor = Supervisor(context_of(self._config, None))
-        self._lane = 0
+        super().__init__(NAME, **kwargs)
+        v = params.declare(self, NAME)
+        params.on_change(self, NAME, lambda _v: None)
+        self._settings = SupervisorSettings(
+            gap_rule=bool(v["formation.gap_rule"]),
+            transition=str(v["formation.transition"]),
+            lead_distance=float(v["inspection.lead_distance"]),
+        )
+        self._autostart = bool(v["mission.autostart"])
+        self._stream_timeout = float(v["supervisor.stream_timeout"])
+        self._resume_after_fault = bool(v["supervisor.resume_after_fault"])
+        self._restore_wait = float(v["mission.restore_wait"])
+        self._sup = MissionSupervisor(self._settings, self._now())
+        self._goal: ServerGoalHandle | None = None
+        self._goal_done: Future | None = None
+        self._stream_wall = -1e9  # steady time of the last offsets of the current plan
+        self._stream_back_since: float | None = None
+        self._stream_live_plan = ""  # plan id of the live stream (for a restore decision)
+        self._file_wall = -1e9
+        self._published_revision = -1
+        self._published_wall = -1e9
+        self._feedback_wall = -1e9
+        self._written_signature: tuple | None = None
+        self._record: Snapshot | None = None
+        self._pending_plan: FlightPlan | None = None
+        self._unloaded: FlightPlan | None = None
+        self._restoring_since: float | None = None
+        self._file = self._state_file(str(v["mission.state_file"]))
+        self._load_record()
         self._state_pub = self.create_publisher(MissionState, "mission/state", LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
+        self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         self.create_service(RequestInspection, "mission/request_inspection", self._on_request)
-        self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel)
-        rate = float(self.get_parameter("supervisor.rate").value)
-        self.create_timer(1.0 / rate, self._tick)
-        self._publish()
+        self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel_inspection)
+        self.create_service(Trigger, "mission/pause", self._on_pause)
+        self.create_service(Trigger, "mission/resume", self._on_resume)
+        self._action = ActionServer(
+            self,
+            ExecuteMission,
+            "mission/execute",
+            execute_callback=self._execute,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+        )
+        self.create_timer(1.0 / float(v["supervisor.rate"]), self._tick)
+        # The stream watchdog runs on the steady clock: under sim time a stalled clock must not
+        # hide a dead stream, nor a fast one fake it.
+        self.create_timer(0.05, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self._record is None:
+            self._publish()
 
-    def _reconfigure(self, values: dict[str, Any]) -> None:
-        config = mission_config(values)
-        if self._supervisor.inspection is not None:
-            raise ValueError("an inspection is running: change the mission parameters after it")
-        self._config = config
-        self._supervisor.context = context_of(config, self._reference)
+    # --- clocks, files ---------------------------------------------------------------------
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _progress(self):
-        t = mission_time(self._reference, self._now(), self._start)
-        return leader_progress(self._reference, t, self._config.formation_frame, self._supervisor.context.frame)
+    def _state_file(self, value: str) -> Path | None:
+        if value.lower() == "none":
+            return None
+        return Path(value).expanduser() if value else default_state_file()
+
+    def _load_record(self) -> None:
+        if self._file is None:
+            return
+        try:
+            self._record = persistence.read(self._file)
+        except persistence.StateFileError as exc:
+            level = self.get_logger().info if not self._file.exists() else self.get_logger().error
+            level(f"no execution state restored: {exc}; starting without a mission (IDLE, READY once a plan arrives)")
+            return
+        self.get_logger().info(
+            f"recorded state of plan {self._record.plan_id[:12]} ({self._record.phase.name.lower()} at tau = "
+            f"{self._record.clock.tau(self._record.stamp):.1f} s) found in {self._file}: waiting for that plan"
+        )
+
+    def _write_file(self, snap: Snapshot, force: bool = False) -> None:
+        if self._file is None:
+            return
+        wall = time.monotonic()
+        signature = (snap.phase, snap.plan_id, snap.clock, snap.join is not None, snap.inspections, snap.hold is None)
+        signature += (None if snap.transition is None else snap.transition.profile,)
+        if not force and signature == self._written_signature and wall - self._file_wall < FILE_PERIOD:
+            return
+        try:
+            persistence.write(self._file, snap, time.time())
+        except OSError as exc:
+            self.get_logger().error(f"cannot write the state file {self._file}: {exc}")
+            return
+        self._written_signature, self._file_wall = signature, wall
+
+    # --- inputs -------------------------------------------------------------------------------
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
         try:
-            ref, start = msg_to_reference(msg)
-        except ValueError as exc:
+            plan = msg_to_plan(msg)
+        except MissionError as exc:
             self.get_logger().error(f"ignored leader trajectory: {exc}")
             return
-        self._reference, self._start = ref, start
-        self._supervisor.context = context_of(self._config, ref)
-        self._supervisor.start()
-        self.get_logger().info(f"mission started: {ref.duration:.1f} s from t0 = {start:.3f}")
+        if self._record is not None:
+            if self._record.plan_id == plan.plan_id:
+                self._pending_plan = plan
+                self._restoring_since = time.monotonic()
+                return
+            self.get_logger().warning(
+                f"the recorded state is for plan {self._record.plan_id[:12]}, the current plan is "
+                f"{plan.plan_id[:12]}: record discarded"
+            )
+            self._record = None
+        self._load(plan)
+
+    def _load(self, plan: FlightPlan) -> None:
+        now = self._now()
+        if now <= 0.0:
+            self._unloaded = plan  # loaded by the tick once the clock runs (use_sim_time)
+            return
+        try:
+            line = self._sup.load(plan, now)
+        except CommandRefused as exc:
+            self.get_logger().error(str(exc))
+            return
+        self.get_logger().info(line)
+        if self._autostart and self._sup.phase is Phase.READY:
+            self.get_logger().info(f"mission.autostart: {self._sup.execute(now)}")
+            self._stream_wall = time.monotonic()
         self._publish()
+
+    def _on_offsets(self, msg: FormationOffsets) -> None:
+        self._stream_live_plan = msg.plan_id
+        plan = self._sup.plan
+        if (plan is not None and msg.plan_id == plan.plan_id) or self._record is not None:
+            self._stream_wall = time.monotonic()
+
+    # --- the restore decision -------------------------------------------------------------
+
+    def _try_restore(self) -> None:
+        record = self._record
+        if record is None or self._restoring_since is None:
+            return
+        live = self._stream_live_plan == record.plan_id and time.monotonic() - self._stream_wall < self._stream_timeout
+        if not live and time.monotonic() - self._restoring_since < self._restore_wait:
+            return
+        line = self._sup.restore(record, self._pending_plan, self._now(), live)
+        self._record = None
+        self._restoring_since = None
+        self.get_logger().warning(line)
+        self._publish(force_file=True)
+
+    # --- commands -----------------------------------------------------------------------------
+
+    async def _execute(self, handle: ServerGoalHandle) -> ExecuteMission.Result:
+        goal = handle.request
+        now = self._now()
+        if now <= 0.0:
+            return self._refuse(
+                handle, CommandRefused("the node clock has not started yet (use_sim_time: no /clock received)", Refusal.BUSY)
+            )
+        if self._goal is not None:
+            return self._refuse(
+                handle, CommandRefused("another ExecuteMission goal is running: cancel it first", Refusal.BUSY)
+            )
+        try:
+            line = self._sup.execute(now, goal.plan_id, goal.start_time, goal_attached=False)
+        except CommandRefused as exc:
+            return self._refuse(handle, exc)
+        self.get_logger().info(f"ExecuteMission goal accepted at t = {now:.2f} s: {line}")
+        self._goal = handle
+        self._goal_done = Future()
+        self._stream_wall = time.monotonic()  # grace: the stream follows the new state
+        self._publish()
+        result: ExecuteMission.Result = await self._goal_done
+        return result
+
+    def _refuse(self, handle: ServerGoalHandle, exc: CommandRefused) -> ExecuteMission.Result:
+        self.get_logger().warning(f"ExecuteMission goal refused: {exc}")
+        handle.abort()
+        return ExecuteMission.Result(
+            outcome=ExecuteMission.Result.OUTCOME_REJECTED,
+            code=int(exc.reason_code),
+            message=str(exc),
+            mission_time=self._sup.tau(self._now()),
+        )
+
+    def _finish_goal(self, outcome: int, message: str) -> None:
+        handle, done = self._goal, self._goal_done
+        self._goal = self._goal_done = None
+        if handle is None:
+            return
+        if outcome == ExecuteMission.Result.OUTCOME_COMPLETED:
+            handle.succeed()
+        elif handle.is_cancel_requested:
+            handle.canceled()
+        else:
+            handle.abort()
+        done.set_result(
+            ExecuteMission.Result(outcome=outcome, message=message, mission_time=self._sup.tau(self._now()))
+        )
+
+    def _trigger(self, response: Trigger.Response, command) -> Trigger.Response:
+        try:
+            if self._now() <= 0.0:
+                raise CommandRefused("the node clock has not started yet (use_sim_time: no /clock received)")
+            response.message = command(self._now())
+            response.success = True
+        except CommandRefused as exc:
+            response.success, response.message = False, str(exc)
+        self.get_logger().info(f"{'done' if response.success else 'refused'}: {response.message}")
+        self._publish()
+        return response
+
+    def _on_pause(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        return self._trigger(response, self._sup.pause)
+
+    def _on_resume(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        return self._trigger(response, self._sup.resume)
+
+    def _on_cancel_inspection(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        return self._trigger(response, self._sup.cancel)
 
     def _on_request(self, request: RequestInspection.Request, response: RequestInspection.Response):
         try:
-            progress = self._progress() if self._reference is not None else None
-            insp = self._supervisor.request(request_from_msg(request), progress)
+            if self._now() <= 0.0:
+                raise InspectionRejected("the node clock has not started yet (use_sim_time)", Rejection.NO_MISSION)
+            accepted = self._sup.request(msg_to_request(request), self._now())
         except InspectionRejected as exc:
             response.accepted = False
+            response.code = int(exc.rule)
             response.message = str(exc)
-            self.get_logger().warning(f"inspection request rejected: {exc}")
+            self.get_logger().warning(f"inspection request rejected [{exc.rule.name}]: {exc}")
             self._publish()
             return response
-        response.accepted = True
-        response.assigned_ids = list(insp.assigned_ids)
-        response.altitudes = insp.altitudes(self._config.camera).tolist()
-        response.gsd = insp.gsd(self._config.camera).tolist()
-        response.message = (
-            f"inspection {insp.id} accepted on lane {insp.lane}: agents {list(insp.assigned_ids)} at "
-            f"{min(response.altitudes):.1f} m ({min(response.gsd) * 1000:.2f} mm/px), side {insp.side:+d}"
-        )
+        acceptance_to_response(accepted, response)
         self.get_logger().info(response.message)
         self._publish()
         return response
 
-    def _on_cancel(self, _request: Trigger.Request, response: Trigger.Response):
-        response.success = self._supervisor.inspection is not None
-        response.message = self._supervisor.cancel()
-        self.get_logger().info(response.message)
-        self._publish()
-        return response
+    # --- time ---------------------------------------------------------------------------------
+
+    def _watch_stream(self) -> None:
+        """Pause when the setpoint stream is silent; resume when it is back after such a pause."""
+        if self._record is not None:
+            return
+        sup = self._sup
+        silent = time.monotonic() - self._stream_wall
+        if sup.phase is Phase.EXECUTING and silent > self._stream_timeout:
+            line = sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True)
+            self.get_logger().error(line)
+            self._stream_back_since = None
+            self._publish()
+            return
+        if sup.fault and sup.phase in (Phase.PAUSED, Phase.PAUSING) and self._resume_after_fault:
+            if silent > self._stream_timeout:
+                self._stream_back_since = None
+            elif self._stream_back_since is None:
+                self._stream_back_since = time.monotonic()
+            elif time.monotonic() - self._stream_back_since >= RESUME_DELAY:
+                self._stream_back_since = None
+                self.get_logger().warning(f"setpoint stream back: {sup.resume(self._now())}")
+                self._publish()
 
     def _tick(self) -> None:
-        if self._reference is None:
+        if self._unloaded is not None and self._now() > 0.0:
+            plan, self._unloaded = self._unloaded, None
+            self._load(plan)
+        if self._record is not None:
+            self._try_restore()
             return
-        progress = self._progress()
-        self._lane = progress.lane
-        before = (self._supervisor.mode, self._supervisor.inspection)
-        self._supervisor.update(progress)
-        if before != (self._supervisor.mode, self._supervisor.inspection):
-            self.get_logger().info(f"mode {self._supervisor.mode.name.lower()} at mission time {progress.time:.1f} s")
-        self._publish()
+        now = self._now()
+        for line in self._sup.update(now):
+            self.get_logger().info(line)
+        if self._goal is not None:
+            handle = self._goal
+            if handle.is_cancel_requested and self._sup.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
+                if self._sup.stop_target is not Phase.ABORTED or self._sup.phase is not Phase.PAUSING:
+                    self.get_logger().info(self._sup.abort(now, "aborted: ExecuteMission goal cancelled"))
+            phase = self._sup.phase
+            if phase is Phase.COMPLETE:
+                self._finish_goal(ExecuteMission.Result.OUTCOME_COMPLETED, self._sup.reason)
+            elif phase is Phase.ABORTED:
+                self._finish_goal(ExecuteMission.Result.OUTCOME_ABORTED, self._sup.reason)
+            elif phase in (Phase.READY, Phase.IDLE):
+                self._finish_goal(ExecuteMission.Result.OUTCOME_FAILED, f"the plan was replaced: {self._sup.reason}")
+            elif time.monotonic() - self._feedback_wall >= STATE_PERIOD:
+                self._feedback_wall = time.monotonic()
+                snap = self._sup.snapshot(now)
+                handle.publish_feedback(
+                    ExecuteMission.Feedback(
+                        phase=int(snap.phase),
+                        mode=int(snap.mode),
+                        mission_time=snap.mission_time(now),
+                        duration=snap.duration,
+                        progress=snap.mission_time(now) / snap.duration if snap.duration else 0.0,
+                        lane=int(snap.lane),
+                    )
+                )
+        self._publish(periodic=True)
 
-    def _publish(self) -> None:
-        sup = self._supervisor
-        duration = self._reference.duration if self._reference is not None else 0.0
-        self._state_pub.publish(
-            state_to_msg(
-                sup.mode,
-                self._now(),
-                self._start,
-                duration,
-                self._lane,
-                sup.inspection,
-                sup.inspections,
-                sup.layout,
-                sup.last_rejection,
-            )
-        )
+    def _publish(self, force_file: bool = False, periodic: bool = False) -> None:
+        """mission/state on every change, and at least every STATE_PERIOD of steady time (the
+        message extrapolates exactly, so consumers need no faster republishing)."""
+        if self._record is not None:
+            return  # nothing is said until the recorded state is restored or discarded
+        wall = time.monotonic()
+        if periodic and self._sup.revision == self._published_revision and wall - self._published_wall < STATE_PERIOD:
+            return
+        snap = self._sup.snapshot(self._now())
+        self._state_pub.publish(snapshot_to_msg(snap))
+        self._published_revision, self._published_wall = snap.revision, wall
+        self._write_file(snap, force_file)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,60 +1,62 @@
-"""Conversions between core types and ROS messages, in both directions, in one place."""
+"""Conversions between core types and ROS messages: one symmetric pair per core type
+(``x_to_msg`` / ``msg_to_x``), so every round trip is tested without DDS."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from builtin_interfaces.msg import Duration as DurationMsg
-from builtin_interfaces.msg import Time as TimeMsg
-from geometry_msgs.msg import Point, PoseStamped, Quaternion, Vector3
+from geometry_msgs.msg import Point, PoseStamped, Vector3
 from nav_msgs.msg import Path
-from std_msgs.msg import ColorRGBA, Header
-from visualization_msgs.msg import Marker, MarkerArray
 
-from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core.coverage import CoveragePlan
-from ..core.formation import Layout, Offsets
-from ..core.modes import Inspection, InspectionRequest, Mode
+from ..core import geometry as geo
+from ..core.camera import Camera
+from ..core.clock import MissionClock
+from ..core.coverage import CoveragePlan, plan_from_waypoints
+from ..core.envelope import Envelope
+from ..core.errors import InvalidPolygon, MissionError
+from ..core.formation import Offsets
+from ..core.inspection import InspectionRequest
+from ..core.join import Join
+from ..core.polygon import polygon_from_flat
 from ..core.polynomial import PiecewisePolynomial
 from ..core.progress import LeaderReference
-from ..core.trajectory import LeaderTrajectory
-
-FRAME = "map"
-
-
-# --- time ------------------------------------------------------------------------------------
-
-
-def to_time(seconds: float) -> TimeMsg:
-    sec, nanosec = divmod(round(seconds * 1e9), 1_000_000_000)
-    return TimeMsg(sec=sec, nanosec=nanosec)
+from ..core.reference import FlightPlan, Formation
+from ..core.snapshot import Mode, Phase, Snapshot, TransitionMode
+from ..core.supervisor import Acceptance
+from ..core.transition import LayoutTransition, Profile
+from .stamps import FRAME, from_time, header, quaternion_yaw, to_time, yaw_quaternion
 
 
-def from_time(stamp: TimeMsg) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+class MalformedMessage(MissionError):
+    """A received message whose fields do not fit together (sizes, frame, values)."""
+
+    code = "MALFORMED_MESSAGE"
 
 
-def header(seconds: float) -> Header:
-    return Header(stamp=to_time(seconds), frame_id=FRAME)
+def _points(a: np.ndarray) -> list[Point]:
+    return [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in np.asarray(a, dtype=float)]
 
 
-def yaw_quaternion(yaw: float) -> Quaternion:
-    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
+def _array(points: list[Point]) -> np.ndarray:
+    return np.array([[p.x, p.y, p.z] for p in points], dtype=float).reshape(-1, 3)
 
 
-def quaternion_yaw(q: Quaternion) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+def _check_frame(frame_id: str, what: str) -> None:
+    if frame_id not in ("", FRAME):
+        raise MalformedMessage(f"{what} is in frame '{frame_id}', expected '{FRAME}'")
 
 
-# --- waypoints -------------------------------------------------------------------------------
+# --- waypoints (CoveragePlan <-> nav_msgs/Path) ----------------------------------------------
 
 
-def waypoints_to_path(plan: CoveragePlan, altitude: float, stamp: float) -> Path:
-    """mission/waypoints: each pose at the leader altitude, oriented along its lane."""
-    msg = Path(header=header(stamp))
+def waypoints_to_msg(plan: CoveragePlan, altitude: float) -> Path:
+    """mission/waypoints: each pose at the leader altitude, oriented along its lane. Plans are
+    timeless (stamp 0), so a restarted planner publishes a byte-identical message."""
+    msg = Path(header=header(0.0))
     for (x, y), yaw in zip(plan.waypoints, plan.headings, strict=True):
         pose = PoseStamped(header=msg.header)
         pose.pose.position = Point(x=float(x), y=float(y), z=float(altitude))
@@ -63,45 +65,122 @@ def waypoints_to_path(plan: CoveragePlan, altitude: float, stamp: float) -> Path
     return msg
 
 
-def path_to_waypoints(msg: Path) -> tuple[np.ndarray, np.ndarray, float]:
-    """Waypoints (M, 2), headings (M,) and the altitude of a received mission/waypoints."""
-    if msg.header.frame_id not in ("", FRAME):
-        raise ValueError(f"waypoints are in frame '{msg.header.frame_id}', expected '{FRAME}'")
-    xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=float).reshape(-1, 2)
+def msg_to_waypoints(msg: Path) -> tuple[CoveragePlan, float]:
+    """The lane structure of a received Path (any boustrophedon) and its altitude."""
+    _check_frame(msg.header.frame_id, "mission/waypoints")
+    if not msg.poses:
+        raise InvalidPolygon("mission/waypoints is empty")
+    xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=float)
     yaw = np.array([quaternion_yaw(p.pose.orientation) for p in msg.poses], dtype=float)
-    z = float(msg.poses[0].pose.position.z) if msg.poses else 0.0
-    return xy, yaw, z
+    return plan_from_waypoints(xy, yaw), float(msg.poses[0].pose.position.z)
 
 
-# --- leader trajectory -----------------------------------------------------------------------
+def waypoints_digest(msg: Path) -> str:
+    """sha256 of the Path's content (positions, orientations), stamps and frame excluded."""
+    values = np.array(
+        [
+            (
+                p.pose.position.x,
+                p.pose.position.y,
+                p.pose.position.z,
+                p.pose.orientation.x,
+                p.pose.orientation.y,
+                p.pose.orientation.z,
+                p.pose.orientation.w,
+            )
+            for p in msg.poses
+        ],
+        dtype=float,
+    )
+    return geo.digest(values)
 
 
-def trajectory_to_msg(
-    traj: LeaderTrajectory, start: float, speed_limit: float, accel_limit: float, lane_spacing: float
+# --- mission geometry ------------------------------------------------------------------------
+
+
+def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> MissionGeometry:
+    cam, env = g.camera, g.envelope
+    return MissionGeometry(
+        waypoints_digest=waypoints_digest,
+        polygon=np.asarray(g.polygon, dtype=float).ravel().tolist(),
+        fleet_size=int(g.fleet_size),
+        coverage_length=float(g.swath),
+        surveillance_altitude=g.surveillance_altitude,
+        surveillance_gsd=g.surveillance_gsd,
+        horizontal_fov=float(cam.horizontal_fov),
+        vertical_fov=float(cam.vertical_fov),
+        image_width_px=int(cam.image_width_px),
+        image_height_px=int(cam.image_height_px),
+        min_altitude=env.min_altitude,
+        max_altitude=env.max_altitude,
+        max_climb_rate=env.max_climb_rate,
+        max_descent_rate=env.max_descent_rate,
+        max_agent_speed=env.max_agent_speed,
+        max_agent_acceleration=env.max_agent_acceleration,
+        max_gsd=env.max_gsd,
+    )
+
+
+def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
+    if msg.fleet_size < 1 or not (msg.coverage_length > 0.0):
+        raise MalformedMessage(f"mission geometry with N = {msg.fleet_size}, L = {msg.coverage_length}")
+    camera = Camera(msg.horizontal_fov, msg.vertical_fov, int(msg.image_width_px), int(msg.image_height_px))
+    envelope = Envelope(
+        msg.min_altitude,
+        msg.max_altitude,
+        msg.max_climb_rate,
+        msg.max_descent_rate,
+        msg.max_agent_speed,
+        msg.max_agent_acceleration,
+        msg.max_gsd,
+    )
+    return geo.MissionGeometry(
+        polygon_from_flat(list(msg.polygon)), camera, int(msg.fleet_size), float(msg.coverage_length), envelope
+    )
+
+
+# --- flight plan (FlightPlan <-> PolynomialTrajectory) ---------------------------------------
+
+
+def plan_to_msg(
+    plan: FlightPlan,
+    lane_spacing: float,
+    max_speed: float,
+    max_acceleration: float,
+    stretch_rounds: int,
+    length: float,
+    waypoints_digest: str = "",
 ) -> PolynomialTrajectory:
-    poly = traj.polynomial
+    poly = plan.reference.polynomial
     c = poly.coefficients
     return PolynomialTrajectory(
-        header=header(start),
+        header=header(0.0),
+        plan_id=plan.plan_id,
+        geometry=geometry_to_msg(plan.geometry, waypoints_digest),
+        formation_frame=plan.formation_frame,
         degree=poly.degree,
         durations=poly.durations.tolist(),
         coefficients_x=c[:, :, 0].ravel().tolist(),
         coefficients_y=c[:, :, 1].ravel().tolist(),
         coefficients_z=c[:, :, 2].ravel().tolist(),
         coefficients_yaw=c[:, :, 3].ravel().tolist(),
-        segment_lanes=[int(v) for v in traj.segment_lanes],
-        lane_axis_yaw=traj.lane_axis_yaw,
-        lane_spacing=lane_spacing,
-        max_speed=traj.max_speed,
-        max_acceleration=traj.max_acceleration,
-        speed_limit=speed_limit,
-        acceleration_limit=accel_limit,
-        stretch_rounds=traj.stretch_rounds,
+        segment_lanes=[int(v) for v in plan.reference.segment_lanes],
+        lane_axis_yaw=float(plan.reference.lane_axis_yaw),
+        lane_spacing=float(lane_spacing),
+        max_speed=float(max_speed),
+        max_acceleration=float(max_acceleration),
+        speed_limit=float(plan.speed_limit),
+        acceleration_limit=float(plan.acceleration_limit),
+        stretch_rounds=int(stretch_rounds),
+        cruise_speed=float(plan.cruise_speed),
+        trajectory_length=float(length),
+        agent_max_speeds=np.asarray(plan.agent_max_speeds, dtype=float).tolist(),
     )
 
 
-def msg_to_reference(msg: PolynomialTrajectory) -> tuple[LeaderReference, float]:
-    """The leader reference and its start time t0 (mission clock) from a received message."""
+def msg_to_plan(msg: PolynomialTrajectory) -> FlightPlan:
+    """The flight plan of a received trajectory; MalformedMessage when its sizes disagree."""
+    _check_frame(msg.header.frame_id, "mission/leader_trajectory")
     n = msg.degree + 1
     m = len(msg.durations)
     axes = [
@@ -109,38 +188,66 @@ def msg_to_reference(msg: PolynomialTrajectory) -> tuple[LeaderReference, float]
         for a in (msg.coefficients_x, msg.coefficients_y, msg.coefficients_z, msg.coefficients_yaw)
     ]
     if m == 0 or any(a.size != m * n for a in axes) or len(msg.segment_lanes) != m:
-        raise ValueError(
+        raise MalformedMessage(
             f"malformed PolynomialTrajectory: {m} segments, degree {msg.degree}, sizes {[a.size for a in axes]}"
         )
-    coeffs = np.stack([a.reshape(m, n) for a in axes], axis=2)
-    poly = PiecewisePolynomial(np.asarray(msg.durations, dtype=float), coeffs)
+    if not msg.plan_id:
+        raise MalformedMessage("PolynomialTrajectory without a plan_id")
+    geometry = msg_to_geometry(msg.geometry)
+    if len(msg.agent_max_speeds) != geometry.fleet_size:
+        raise MalformedMessage(
+            f"{len(msg.agent_max_speeds)} agent speeds for a fleet of {geometry.fleet_size} in PolynomialTrajectory"
+        )
+    try:
+        poly = PiecewisePolynomial(
+            np.asarray(msg.durations, dtype=float), np.stack([a.reshape(m, n) for a in axes], axis=2)
+        )
+    except ValueError as exc:
+        raise MalformedMessage(f"malformed PolynomialTrajectory: {exc}") from exc
     ref = LeaderReference(poly, np.asarray(msg.segment_lanes, dtype=int), float(msg.lane_axis_yaw))
-    return ref, from_time(msg.header.stamp)
+    return FlightPlan(
+        msg.plan_id,
+        ref,
+        geometry,
+        msg.formation_frame or "lane_axis",
+        float(msg.speed_limit),
+        float(msg.acceleration_limit),
+        float(msg.cruise_speed),
+        np.asarray(msg.agent_max_speeds, dtype=float),
+    )
 
 
-def leader_path(traj: LeaderTrajectory, start: float, dt: float) -> Path:
-    """mission/leader_path: the reference sampled every dt; each pose stamp is its time."""
-    t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
-    s = traj.sample(t)
-    msg = Path(header=header(start))
-    for ti, p, yaw in zip(t, s["position"], s["yaw"], strict=True):
-        pose = PoseStamped(header=header(start + float(ti)))
-        pose.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-        pose.pose.orientation = yaw_quaternion(float(yaw))
-        msg.poses.append(pose)
+def leader_path(plan: FlightPlan, dt: float) -> Path:
+    """mission/leader_path: the reference sampled every dt; each pose stamp is its mission time."""
+    poly = plan.reference.polynomial
+    t = np.append(np.arange(0.0, poly.duration, dt), poly.duration)
+    pose = poly.evaluate(t)
+    msg = Path(header=header(0.0))
+    for ti, p in zip(t, pose, strict=True):
+        ps = PoseStamped(header=header(float(ti)))
+        ps.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+        ps.pose.orientation = yaw_quaternion(float(p[3]))
+        msg.poses.append(ps)
     return msg
 
 
-# --- formation -------------------------------------------------------------------------------
+# --- formation (Formation <-> FormationOffsets, setpoints) ------------------------------------
 
 
-def offsets_to_msg(off: Offsets, mode: Mode, stamp: float, leader_velocity: np.ndarray) -> FormationOffsets:
+def formation_to_msg(f: Formation, stamp: float, plan_id: str, revision: int = 0) -> FormationOffsets:
+    off = f.offsets
+    lv = f.leader_velocity
     return FormationOffsets(
         header=header(stamp),
-        mode=int(mode),
+        mode=int(f.mode),
+        phase=int(f.phase),
+        plan_id=plan_id,
+        state_revision=int(revision) % 2**32,
+        mission_time=float(f.mission_time),
+        time_rate=float(f.time_rate),
         formation_yaw=float(off.formation_yaw),
         leader_position=Point(x=float(off.leader[0]), y=float(off.leader[1]), z=float(off.leader[2])),
-        leader_velocity=Vector3(x=float(leader_velocity[0]), y=float(leader_velocity[1]), z=float(leader_velocity[2])),
+        leader_velocity=Vector3(x=float(lv[0]), y=float(lv[1]), z=float(lv[2])),
         length_unassigned=off.length_unassigned,
         length_assigned=off.length_assigned,
         length_surveillance=float(off.swath),
@@ -150,8 +257,28 @@ def offsets_to_msg(off: Offsets, mode: Mode, stamp: float, leader_velocity: np.n
         altitudes=off.altitudes.tolist(),
         gsd=off.gsd.tolist(),
         assigned=[bool(a) for a in off.assigned],
-        positions=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in off.positions],
+        positions=_points(off.positions),
     )
+
+
+def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
+    """The formation of a received message, its stamp and plan id."""
+    lp = msg.leader_position
+    off = Offsets(
+        formation_yaw=float(msg.formation_yaw),
+        leader=np.array([lp.x, lp.y, lp.z]),
+        lengths=np.asarray(msg.coverage_lengths, dtype=float),
+        widths=np.asarray(msg.footprint_widths, dtype=float),
+        altitudes=np.asarray(msg.altitudes, dtype=float),
+        gsd=np.asarray(msg.gsd, dtype=float),
+        assigned=np.asarray(msg.assigned, dtype=bool),
+        chain=np.array([[d.x, d.y, d.z] for d in msg.chain_offsets], dtype=float).reshape(-1, 3),
+        positions=_array(msg.positions),
+        swath=float(msg.length_surveillance),
+    )
+    v = msg.leader_velocity
+    f = Formation(off, np.array([v.x, v.y, v.z]), Mode(msg.mode), Phase(msg.phase), msg.mission_time, msg.time_rate)
+    return f, from_time(msg.header.stamp), msg.plan_id
 
 
 def setpoints(off: Offsets, stamp: float) -> list[PoseStamped]:
@@ -166,34 +293,135 @@ def setpoints(off: Offsets, stamp: float) -> list[PoseStamped]:
     return out
 
 
-ASSIGNED_COLOUR = ColorRGBA(r=1.0, g=0.55, b=0.0, a=0.45)
-UNASSIGNED_COLOUR = ColorRGBA(r=0.1, g=0.45, b=0.95, a=0.35)
+# --- mission state (Snapshot <-> MissionState) -----------------------------------------------
 
 
-def footprints(off: Offsets, stamp: float, lifetime: float) -> MarkerArray:
-    """formation/footprints: one flat box per camera footprint on the ground (l_i across track,
-    w_i along it), orange when assigned to an inspection, blue otherwise."""
-    out = MarkerArray()
-    # The marker's x axis is F's +x (across track): its map angle is psi_f - pi/2.
-    q = yaw_quaternion(off.formation_yaw - math.pi / 2.0)
-    life = DurationMsg(sec=int(lifetime), nanosec=int((lifetime % 1.0) * 1e9))
-    for i, (p, length, width, assigned) in enumerate(
-        zip(off.positions, off.lengths, off.widths, off.assigned, strict=True)
-    ):
-        m = Marker(header=header(stamp), ns="footprints", id=i + 1, type=Marker.CUBE, action=Marker.ADD)
-        m.pose.position = Point(x=float(p[0]), y=float(p[1]), z=0.0)
-        m.pose.orientation = q
-        m.scale = Vector3(x=float(length), y=float(width), z=0.2)
-        m.color = ASSIGNED_COLOUR if assigned else UNASSIGNED_COLOUR
-        m.lifetime = life
-        out.markers.append(m)
-    return out
+def snapshot_to_msg(s: Snapshot) -> MissionState:
+    c = s.clock
+    tau = s.mission_time(s.stamp)
+    msg = MissionState(
+        header=header(s.stamp),
+        phase=int(s.phase),
+        mode=int(s.mode),
+        reason=s.reason,
+        plan_id=s.plan_id,
+        revision=int(s.revision) % 2**32,
+        mission_time=tau,
+        time_rate=s.time_rate(s.stamp),
+        duration=s.duration,
+        progress=min(1.0, tau / s.duration) if s.duration > 0 else 0.0,
+        lane=int(s.lane),
+        clock_start=to_time(c.start),
+        clock_mission_time=float(c.mission_time),
+        clock_rate_from=float(c.rate_from),
+        clock_rate_to=float(c.rate_to),
+        clock_ramp_duration=float(c.ramp),
+        hold_positions=_points(s.hold) if s.hold is not None else [],
+        joining=s.join is not None,
+        join_mission_time=float(s.join_mission_time),
+        transition_mode=int(s.transition_mode),
+        inspection_id=int(s.inspections),
+        last_rejection=s.last_rejection,
+        last_rejection_code=int(s.last_rejection_code),
+    )
+    if s.join is not None:
+        msg.join_from = _points(s.join.start)
+        msg.join_to = _points(s.join.goal)
+        msg.join_altitudes = s.join.layers.tolist()
+        msg.join_durations = s.join.durations.tolist()
+    tr = s.transition
+    if tr is not None:
+        p = tr.profile
+        msg.layout_from = tr.lengths_from.tolist()
+        msg.layout_to = tr.lengths_to.tolist()
+        msg.transition_start = float(p.start)
+        msg.transition_lambda = float(p.value)
+        msg.transition_rate = float(p.rate)
+        msg.transition_target = float(p.target)
+        msg.transition_max_rate = float(p.max_rate)
+        msg.transition_max_accel = float(p.max_accel)
+        msg.transition_assigned = [bool(a) for a in tr.assigned]
+        msg.target_coverage_lengths = tr.target_lengths().tolist()
+        msg.target_assigned = [bool(a) for a in (tr.assigned if p.target > 0.0 else np.zeros(len(tr.assigned), bool))]
+        msg.formation_side = int(tr.side)
+        msg.inspection_side = int(tr.side) if s.inspection is not None else 0
+    i = s.inspection
+    if i is not None:
+        msg.inspection_center = Point(x=float(i.center[0]), y=float(i.center[1]), z=0.0)
+        msg.inspection_length = float(i.length)
+        msg.assigned_ids = list(i.assigned_ids)
+        msg.inspection_near_time = float(i.near_time)
+        msg.inspection_far_time = float(i.far_time)
+    return msg
 
 
-# --- modes -----------------------------------------------------------------------------------
+def msg_to_snapshot(msg: MissionState) -> Snapshot:
+    """What a consumer needs of mission/state: the phase, the clock, the join, the hold and the
+    layout transition (the inspection's bookkeeping stays with the supervisor)."""
+    clock_limit = sum(msg.join_durations) if msg.joining else (msg.duration if msg.duration > 0 else math.inf)
+    clock = MissionClock(
+        from_time(msg.clock_start),
+        msg.clock_mission_time,
+        msg.clock_rate_from,
+        msg.clock_rate_to,
+        msg.clock_ramp_duration,
+        clock_limit,
+    )
+    join = None
+    if msg.joining:
+        if not (len(msg.join_from) == len(msg.join_to) == len(msg.join_altitudes)) or len(msg.join_durations) != 3:
+            raise MalformedMessage("mission/state: join fields of different sizes")
+        join = Join(
+            _array(msg.join_from), _array(msg.join_to), np.asarray(msg.join_altitudes), np.asarray(msg.join_durations)
+        )
+    transition = None
+    if msg.layout_from:
+        if len(msg.layout_to) != len(msg.layout_from):
+            raise MalformedMessage("mission/state: layout_from and layout_to differ in size")
+        assigned = np.asarray(msg.transition_assigned, dtype=bool)
+        if len(assigned) != len(msg.layout_from):
+            raise MalformedMessage("mission/state: transition_assigned and layout_from differ in size")
+        profile = Profile(
+            msg.transition_start,
+            msg.transition_lambda,
+            msg.transition_rate,
+            msg.transition_target,
+            msg.transition_max_rate,
+            msg.transition_max_accel,
+        )
+        transition = LayoutTransition(
+            np.asarray(msg.layout_from, dtype=float),
+            np.asarray(msg.layout_to, dtype=float),
+            assigned,
+            int(msg.formation_side),
+            profile,
+        )
+    return Snapshot(
+        stamp=from_time(msg.header.stamp),
+        phase=Phase(msg.phase),
+        mode=Mode(msg.mode),
+        reason=msg.reason,
+        plan_id=msg.plan_id,
+        duration=msg.duration,
+        lane=int(msg.lane),
+        clock=clock,
+        hold=_array(msg.hold_positions) if msg.hold_positions else None,
+        join=join,
+        join_mission_time=msg.join_mission_time,
+        transition=transition,
+        transition_mode=TransitionMode(msg.transition_mode),
+        inspection=None,
+        inspections=int(msg.inspection_id),
+        last_rejection=msg.last_rejection,
+        last_rejection_code=int(msg.last_rejection_code),
+        revision=int(msg.revision),
+    )
 
 
-def request_from_msg(req: RequestInspection.Request) -> InspectionRequest:
+# --- inspection requests ---------------------------------------------------------------------
+
+
+def msg_to_request(req: RequestInspection.Request) -> InspectionRequest:
     return InspectionRequest(
         center=(float(req.center.x), float(req.center.y)),
         length=float(req.length),
@@ -202,46 +430,22 @@ def request_from_msg(req: RequestInspection.Request) -> InspectionRequest:
     )
 
 
-def state_to_msg(
-    mode: Mode,
-    stamp: float,
-    start: float | None,
-    duration: float,
-    lane: int,
-    inspection: Inspection | None,
-    inspections: int,
-    layout: Layout,
-    last_rejection: str,
-) -> MissionState:
-    elapsed = max(0.0, stamp - start) if start is not None else 0.0
-    msg = MissionState(
-        header=header(stamp),
-        mode=int(mode),
-        mission_start=to_time(start if start is not None else 0.0),
-        elapsed=elapsed,
-        duration=duration,
-        progress=min(1.0, elapsed / duration) if duration > 0 else 0.0,
-        lane=lane,
-        inspection_id=inspections,
-        target_coverage_lengths=layout.targets.tolist(),
-        target_assigned=[bool(a) for a in layout.assigned],
-        formation_side=int(layout.side),
-        last_rejection=last_rejection,
-    )
-    if inspection is not None:
-        msg.inspection_center = Point(x=float(inspection.center[0]), y=float(inspection.center[1]), z=0.0)
-        msg.inspection_length = inspection.length
-        msg.assigned_ids = list(inspection.assigned_ids)
-        msg.inspection_side = int(inspection.side)
-    return msg
+def request_to_msg(req: InspectionRequest) -> RequestInspection.Request:
+    out = RequestInspection.Request(length=float(req.length), agent_ids=list(req.agent_ids), count=int(req.count))
+    out.center.x, out.center.y = (float(v) for v in req.center)
+    return out
 
 
-def layout_from_state(msg: MissionState) -> Layout | None:
-    """The formation targets the supervisor asks for (None if the message carries none)."""
-    if not msg.target_coverage_lengths:
-        return None
-    targets = np.asarray(msg.target_coverage_lengths, dtype=float)
-    assigned = np.asarray(msg.target_assigned, dtype=bool)
-    if assigned.shape != targets.shape:
-        assigned = np.zeros(targets.shape, dtype=bool)
-    return Layout(targets, assigned, int(msg.formation_side))
+def acceptance_to_response(a: Acceptance, response: RequestInspection.Response) -> RequestInspection.Response:
+    i = a.inspection
+    response.accepted = True
+    response.code = RequestInspection.Response.CODE_ACCEPTED
+    response.message = a.message
+    response.assigned_ids = list(i.assigned_ids)
+    response.altitudes = a.altitudes.tolist()
+    response.gsd = a.gsd.tolist()
+    response.transition_start = float(i.transition_start)
+    response.transition_end = float(i.transition_end)
+    response.near_edge_time = float(i.near_time)
+    response.far_edge_time = float(i.far_time)
+    return response

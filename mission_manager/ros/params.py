@@ -1,4 +1,12 @@
-"""Declare a node's parameters from the core schema, and validate changes with its rules."""
+"""Declare a node's parameters from the core schema, and validate changes with its rules.
+
+At start-up every value given (``--params-file``, ``-p``) is checked before it is declared: an
+integer where a float is expected is taken as the number it is, a bad value or an unknown name
+raises InvalidParameter with one line naming the parameter and the rule (the executable then
+exits with status 2, see ``_main``). Later changes (``ros2 param set``) go through the same
+rules, the node's own check (``validate``) and, for the parameters that shape the plan, the
+parameter lock: refused while a mission is executing or paused, with the reason.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +17,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..core.config import ParamSpec, check_value, specs_for
+from ..parameters import ParamSpec, check_value, coerce, specs_for, unknown_names
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -26,50 +34,104 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return d
 
 
+def _plain(param: Parameter) -> Any:
+    value = param.value
+    if param.type_ in (Parameter.Type.DOUBLE_ARRAY, Parameter.Type.INTEGER_ARRAY, Parameter.Type.BOOL_ARRAY):
+        return list(value)
+    if param.type_ is Parameter.Type.STRING_ARRAY:
+        return list(value)
+    return value
+
+
+def _as_parameter(name: str, value: Any) -> Parameter:
+    if isinstance(value, list) and not value:
+        return Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])
+    return Parameter(name, value=value)
+
+
+class InvalidParameter(ValueError):
+    """A bad start-up value or an unknown parameter name (one line, with the rule)."""
+
+    code = "INVALID_PARAMETER"
+
+
 def declare(node: Node, name: str) -> dict[str, Any]:
-    """Declare every parameter of node ``name`` with its descriptor; return their values."""
+    """Declare every parameter of node ``name`` with its descriptor; return their values.
+    Raises InvalidParameter for a bad value or an unknown parameter name given to the node."""
+    overrides: dict[str, Parameter] = getattr(node, "_parameter_overrides", {})
+    problems = unknown_names(set(overrides))
+    if problems:
+        raise InvalidParameter("; ".join(problems))
     values = {}
     for spec in specs_for(name):
-        node.declare_parameter(spec.name, spec.default, descriptor(spec))
-        values[spec.name] = node.get_parameter(spec.name).value
+        if spec.name in overrides:
+            given = _plain(overrides[spec.name])
+            problem = check_value(spec, given)
+            if problem:
+                raise InvalidParameter(problem)
+            # rclpy would refuse an INTEGER override of a DOUBLE parameter: give it the float.
+            overrides[spec.name] = _as_parameter(spec.name, coerce(spec, given))
+        default = (
+            spec.default if not (isinstance(spec.default, list) and not spec.default) else Parameter.Type.DOUBLE_ARRAY
+        )
+        node.declare_parameter(spec.name, default, descriptor(spec))
+        values[spec.name] = coerce(spec, _plain(node.get_parameter(spec.name)))
     return values
 
 
 def current(node: Node, name: str) -> dict[str, Any]:
-    return {spec.name: node.get_parameter(spec.name).value for spec in specs_for(name)}
+    return {spec.name: _plain(node.get_parameter(spec.name)) for spec in specs_for(name)}
 
 
-def on_change(node: Node, name: str, validate: Callable[[dict[str, Any]], None]) -> None:
-    """Reject parameter changes that break a single parameter's rule or ``validate`` (which
-    gets all values as they would be and raises with the reason); the old values then stay."""
+def on_change(
+    node: Node,
+    name: str,
+    validate: Callable[[dict[str, Any]], None],
+    locked: Callable[[], str | None] = lambda: None,
+    unlocked_names: tuple[str, ...] = (),
+) -> None:
+    """Check parameter changes: each value against its rule, then the parameter lock (``locked``
+    returns why the plan may not change now; ``unlocked_names`` may change anyway), then
+    ``validate`` with all values as they would be (it raises MissionError with the reason).
+    A refused change leaves every value as it was; `ros2 param set` prints the reason."""
     specs = {s.name: s for s in specs_for(name)}
+
+    def coerce_ints(params: list[Parameter]) -> list[Parameter]:
+        out = []
+        for p in params:
+            spec = specs.get(p.name)
+            if spec is not None and isinstance(spec.default, float) and p.type_ is Parameter.Type.INTEGER:
+                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            out.append(p)
+        return out
 
     def callback(params: list[Parameter]) -> SetParametersResult:
         values = current(node, name)
+        changed = []
         for p in params:
             spec = specs.get(p.name)
             if spec is None:
                 continue
-            value = list(p.value) if p.type_ in (Parameter.Type.DOUBLE_ARRAY, Parameter.Type.INTEGER_ARRAY) else p.value
-            if isinstance(spec.default, float) and isinstance(value, int) and not isinstance(value, bool):
-                value = float(value)
+            value = coerce(spec, _plain(p))
             problem = check_value(spec, value)
             if problem:
-                node.get_logger().warning(f"rejected: {problem}")
-                return SetParametersResult(successful=False, reason=problem)
+                return _refuse(node, problem)
+            if values.get(p.name) != value:
+                changed.append(p.name)
             values[p.name] = value
+        why = locked()
+        if why and any(n not in unlocked_names for n in changed):
+            return _refuse(node, f"{', '.join(changed)} not changed: {why}")
         try:
             validate(values)
-        except Exception as exc:  # the reason goes back to `ros2 param set`
-            node.get_logger().warning(f"rejected parameter change: {exc}")
-            return SetParametersResult(successful=False, reason=str(exc))
+        except ValueError as exc:  # the core's MissionError types (each with its code)
+            return _refuse(node, f"{exc} [{getattr(exc, 'code', type(exc).__name__)}]")
         return SetParametersResult(successful=True)
 
+    node.add_pre_set_parameters_callback(coerce_ints)
     node.add_on_set_parameters_callback(callback)
 
 
-def declare_plain(node: Node, table: dict[str, tuple[Any, str]]) -> dict[str, Any]:
-    """Declare read-only parameters {name: (default, description)} of the demo's own nodes."""
-    for name, (default, text) in table.items():
-        node.declare_parameter(name, default, ParameterDescriptor(name=name, description=text, read_only=True))
-    return {name: node.get_parameter(name).value for name in table}
+def _refuse(node: Node, reason: str) -> SetParametersResult:
+    node.get_logger().warning(f"parameter change refused: {reason}")
+    return SetParametersResult(successful=False, reason=reason)

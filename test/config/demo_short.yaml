@@ -1,5 +1,5 @@
 # A short scenario for CI's end-to-end demo test: 1.5 km x 0.6 km, L = 200 m, 5 UAVs, an
-# inspection on the first lane; about 8 simulated minutes.
+# inspection on the first lane and a pause; about 8 simulated minutes.
 /**:
   ros__parameters:
     area:
@@ -22,9 +22,12 @@
     demo:
       speed_up: 50.0
       timeout: 240.0
+      pause:
+        time: 20.0
+        duration: 10.0
       inspection:
-        time: 30.0
-        ahead: 350.0
+        time: 40.0
+        ahead: 450.0
         offset: 80.0       # area 60 m wide reaching 10 m past the swath's right edge (L/2 = 100 m)
         length: 60.0
         count: 3

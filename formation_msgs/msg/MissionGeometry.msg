@@ -1,0 +1,31 @@
+# The mission geometry a plan was made for (SPEC sections 1, 4, 8), owned by coverage_planner.
+# Published latched on mission/geometry beside mission/waypoints, and carried inside
+# PolynomialTrajectory.geometry, so every downstream node takes L, N, the camera and the
+# physical envelope from the plan itself, never from a parameter copy of its own.
+
+# sha256 (hex) of the mission/waypoints content this geometry belongs to: positions and
+# orientations of every pose as float64, in order (stamps and frame excluded).
+string waypoints_digest
+
+# Surveillance polygon, flat [x1, y1, x2, y2, ...], map frame [m].
+float64[] polygon
+
+uint32 fleet_size                 # N
+float64 coverage_length           # formation coverage length L = sum of l_i [m]
+float64 surveillance_altitude     # every agent's altitude in surveillance, l_i / (2 tan(alpha/2)) [m]
+float64 surveillance_gsd          # ground sample distance in surveillance, (L / N) / image_width_px [m/px]
+
+# Camera (identical on every UAV): alpha across track (long image side), beta along track [rad].
+float64 horizontal_fov
+float64 vertical_fov
+uint32 image_width_px
+uint32 image_height_px
+
+# Physical envelope of every agent (SPEC section 8). Altitude bounds 0 = no bound.
+float64 min_altitude              # [m]
+float64 max_altitude              # [m]
+float64 max_climb_rate            # [m/s]
+float64 max_descent_rate          # [m/s], positive
+float64 max_agent_speed           # horizontal speed bound of every agent [m/s]
+float64 max_agent_acceleration    # horizontal acceleration bound of every agent [m/s^2]
+float64 max_gsd                   # coarsest GSD any layout may give [m/px]; 0 = no bound

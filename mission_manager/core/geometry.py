@@ -1,0 +1,51 @@
+"""The mission geometry every node shares (formation_msgs/MissionGeometry): the area, the
+camera, the fleet, the formation coverage length L and the envelope. coverage_planner owns it;
+the trajectory carries it, so no other node keeps a parameter copy of its own."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera
+from .envelope import Envelope
+
+
+@dataclass(frozen=True)
+class MissionGeometry:
+    """What the plan was made for."""
+
+    polygon: np.ndarray  # (m, 2) map frame [m]
+    camera: Camera
+    fleet_size: int  # N
+    swath: float  # L
+    envelope: Envelope
+
+    @property
+    def surveillance_length(self) -> float:
+        """l_i = L / N in surveillance."""
+        return self.swath / self.fleet_size
+
+    @property
+    def surveillance_altitude(self) -> float:
+        return float(self.camera.altitude(self.surveillance_length))
+
+    @property
+    def surveillance_gsd(self) -> float:
+        return float(self.camera.gsd(self.surveillance_length))
+
+
+def digest(*arrays: np.ndarray | float | str) -> str:
+    """sha256 (hex) of a canonical serialisation: float64 arrays by their bytes, strings UTF-8.
+    The same inputs give the same digest on every machine (little-endian float64)."""
+    h = hashlib.sha256()
+    for a in arrays:
+        if isinstance(a, str):
+            data = a.encode()
+        else:
+            data = np.ascontiguousarray(np.asarray(a, dtype="<f8")).tobytes()
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+    return h.hexdigest()

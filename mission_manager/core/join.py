@@ -1,0 +1,132 @@
+"""Joining: leading every UAV from where it holds to its slot before the mission clock starts
+(SPEC sections 8, 9).
+
+Each agent climbs or descends to an altitude layer of its own, flies level to above its slot,
+then climbs or descends to it. The three legs are shared by all agents (they start and end
+together) and each is a rest-to-rest minimum-jerk move s(u) = 10u^3 - 15u^4 + 6u^5, whose peak
+speed is 1.875 D/T and peak acceleration 5.7735 D/T^2: the durations are the shortest that keep
+every agent within the cruise speed (level leg), its climb or descent rate (vertical legs) and
+its acceleration bound. Since every agent is on a different layer while any agent moves
+horizontally, and nobody moves horizontally during the vertical legs, no two transit paths
+come closer than the layer spacing at one height.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .envelope import Envelope
+from .errors import InvalidLimits
+
+PEAK_SPEED = 1.875  # max of s'(u) T / D
+PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max of |s''(u)| T^2 / D
+MIN_MOVE = 0.5  # [m]: closer than this to its slot, an agent needs no join
+
+
+def _s(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk shape and its first two derivatives at normalised times u in [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    u2 = u * u
+    return u2 * u * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - u) ** 2, 60 * u * (1 - u) * (1 - 2 * u)
+
+
+@dataclass(frozen=True)
+class Join:
+    """Transit of every agent: from ``start`` (N, 3) to ``goal`` (N, 3) via its layer."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    layers: np.ndarray
+    durations: np.ndarray  # (3,): climb / level / descend legs [s]
+
+    @property
+    def duration(self) -> float:
+        return float(np.sum(self.durations))
+
+    def _waypoints(self) -> np.ndarray:
+        """(4, N, 3): start, on the layer above the start, on the layer above the goal, goal."""
+        up = self.start.copy()
+        up[:, 2] = self.layers
+        over = self.goal.copy()
+        over[:, 2] = self.layers
+        return np.stack([self.start, up, over, self.goal])
+
+    def state(self, u: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities, accelerations (k, N, 3) at join times u (clamped)."""
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        pts = self._waypoints()
+        pos = np.broadcast_to(self.goal, (len(u), *self.goal.shape)).copy()
+        vel = np.zeros_like(pos)
+        acc = np.zeros_like(pos)
+        t0 = 0.0
+        before = u <= 0.0
+        pos[before] = self.start
+        for leg, d in enumerate(self.durations):
+            if d <= 0.0:
+                continue
+            sel = (u > t0) & (u <= t0 + d)
+            if sel.any():
+                s, ds, dds = _s((u[sel] - t0) / d)
+                delta = pts[leg + 1] - pts[leg]
+                pos[sel] = pts[leg] + s[:, None, None] * delta
+                vel[sel] = ds[:, None, None] * delta / d
+                acc[sel] = dds[:, None, None] * delta / (d * d)
+            t0 += d
+        return pos, vel, acc
+
+    def positions(self, u: float) -> np.ndarray:
+        return self.state(u)[0][0]
+
+    def derivatives(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity and acceleration of every agent stacked (k, 3N): what ``clock.plan_ramp``
+        needs to pause or resume a join within the agents' acceleration bound."""
+        _, vel, acc = self.state(u)
+        return vel.reshape(len(vel), -1), acc.reshape(len(acc), -1)
+
+
+def layers_for(start: np.ndarray, goal: np.ndarray, envelope: Envelope, spacing: float) -> np.ndarray:
+    """One altitude layer per agent, ``spacing`` apart, around the mean goal altitude and
+    inside the altitude bounds; agents keep their vertical order (least climbing overall)."""
+    n = len(goal)
+    lo = envelope.min_altitude if envelope.min_altitude > 0.0 else 1.0
+    hi = envelope.max_altitude if envelope.max_altitude > 0.0 else math.inf
+    if n > 1 and math.isfinite(hi):
+        spacing = min(spacing, (hi - lo) / (n - 1))
+    if n > 1 and spacing < 1.0:
+        raise InvalidLimits(f"no room for {n} join layers between {lo:g} m and {hi:g} m: widen the altitude bounds")
+    centre = float(np.mean(goal[:, 2]))
+    half = 0.5 * spacing * (n - 1)
+    centre = min(max(centre, lo + half), hi - half)
+    order = np.argsort(0.5 * (start[:, 2] + goal[:, 2]), kind="stable")
+    layers = np.empty(n)
+    layers[order] = centre + spacing * (np.arange(n) - 0.5 * (n - 1))
+    return layers
+
+
+def plan_join(
+    start: np.ndarray, goal: np.ndarray, envelope: Envelope, cruise_speed: float, spacing: float = 5.0
+) -> Join | None:
+    """The join from ``start`` to ``goal`` (N, 3), or None when every agent is already within
+    ``MIN_MOVE`` of its slot."""
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    if float(np.linalg.norm(goal - start, axis=1).max()) < MIN_MOVE:
+        return None
+    layers = layers_for(start, goal, envelope, spacing)
+    a_v = 0.5 * envelope.max_agent_acceleration
+    a_h = envelope.max_agent_acceleration
+
+    def vertical(dz: np.ndarray) -> float:
+        climb = np.where(dz > 0, dz / envelope.max_climb_rate, -dz / envelope.max_descent_rate)
+        need = np.maximum(PEAK_SPEED * climb, np.sqrt(PEAK_ACCEL * np.abs(dz) / a_v))
+        return float(need.max()) if np.abs(dz).max() > 1e-9 else 0.0
+
+    level = np.linalg.norm(goal[:, :2] - start[:, :2], axis=1)
+    t_level = float(np.maximum(PEAK_SPEED * level / cruise_speed, np.sqrt(PEAK_ACCEL * level / a_h)).max())
+    durations = np.array(
+        [vertical(layers - start[:, 2]), t_level if level.max() > 1e-9 else 0.0, vertical(goal[:, 2] - layers)]
+    )
+    return Join(start, goal, layers, durations)

@@ -1,0 +1,158 @@
+"""The formation law: every agent's reference at node time t from the plan and the last
+snapshot of mission/state (SPEC sections 4, 8).
+
+    joining:  the join path at join time u = clock(t)
+    holding:  the held positions (READY with a new plan, while the fleet is elsewhere)
+    else:     sigma(tau), tau = clock(t), with the layout transition's lengths l(tau) and
+              eqs. 10-13: p_0 = sigma + R(psi_f) p_shift, p_i = p_{i-1} + R(psi_f) delta_{i-1,i}
+
+This is a pure function: the distance computer evaluates it every tick, the supervisor to know
+where the fleet holds, the tests to check what the nodes publish. The paper's first-order
+transition (``TransitionMode.PAPER``) integrates instead and lives in ``formation.step``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import formation
+from .clock import Derivatives
+from .geometry import MissionGeometry, digest
+from .progress import LeaderReference, formation_yaw
+from .snapshot import Mode, Phase, Snapshot
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    """A plan as every node receives it (formation_msgs/PolynomialTrajectory): the leader
+    reference in mission time, the geometry it was made for and the limits it was solved for."""
+
+    plan_id: str
+    reference: LeaderReference
+    geometry: MissionGeometry
+    formation_frame: str
+    speed_limit: float
+    acceleration_limit: float
+    cruise_speed: float
+    agent_max_speeds: np.ndarray  # v_i of the continuity bound [m/s]
+
+    @property
+    def duration(self) -> float:
+        return self.reference.duration
+
+    def leader_derivatives(self) -> Derivatives:
+        """tau -> (sigma', sigma'') on x, y, z: what a ramp of the mission clock must respect."""
+        poly = self.reference.polynomial
+
+        def derivatives(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3]
+
+        return derivatives
+
+
+def plan_digest(
+    reference: LeaderReference,
+    geometry: MissionGeometry,
+    formation_frame: str,
+    speed_limit: float,
+    acceleration_limit: float,
+    cruise_speed: float,
+    agent_max_speeds: np.ndarray,
+) -> str:
+    """The content hash that names a plan: same inputs, same id, on any machine."""
+    poly = reference.polynomial
+    cam, env = geometry.camera, geometry.envelope
+    return digest(
+        poly.durations,
+        poly.coefficients,
+        np.asarray(reference.segment_lanes, dtype=float),
+        reference.lane_axis_yaw,
+        geometry.polygon,
+        np.array(
+            [
+                geometry.fleet_size,
+                geometry.swath,
+                cam.horizontal_fov,
+                cam.vertical_fov,
+                cam.image_width_px,
+                cam.image_height_px,
+                env.min_altitude,
+                env.max_altitude,
+                env.max_climb_rate,
+                env.max_descent_rate,
+                env.max_agent_speed,
+                env.max_agent_acceleration,
+                env.max_gsd,
+                speed_limit,
+                acceleration_limit,
+                cruise_speed,
+            ]
+        ),
+        np.asarray(agent_max_speeds, dtype=float),
+        formation_frame,
+    )
+
+
+@dataclass(frozen=True)
+class Formation:
+    """Everything the distance computer publishes for one instant."""
+
+    offsets: formation.Offsets
+    leader_velocity: np.ndarray  # d/dt of the leader reference as flown (3,)
+    mode: Mode
+    phase: Phase
+    mission_time: float
+    time_rate: float
+
+
+def formation_offsets(
+    plan: FlightPlan, tau: float, lengths: np.ndarray, assigned: np.ndarray, side: int
+) -> formation.Offsets:
+    """Offsets of the layout ``lengths`` with the leader reference at mission time tau."""
+    geo = plan.geometry
+    ref = plan.reference
+    sigma = ref.polynomial.evaluate(tau)[:3]
+    yaw = float(formation_yaw(ref, tau, plan.formation_frame))
+    leader = formation.desired_leader(sigma, lengths, geo.swath, side, yaw)
+    state = formation.FormationState(tau, leader, np.asarray(lengths, dtype=float))
+    layout = formation.Layout(np.asarray(lengths, dtype=float), np.asarray(assigned, dtype=bool), side)
+    return formation.offsets(state, layout, geo.camera, yaw, geo.swath)
+
+
+def surveillance_slots(plan: FlightPlan, tau: float) -> np.ndarray:
+    """Camera centres (N, 3) of the surveillance layout at mission time tau."""
+    geo = plan.geometry
+    layout = formation.surveillance_layout(geo.fleet_size, geo.swath)
+    return formation_offsets(plan, tau, layout.targets, layout.assigned, 0).positions
+
+
+def formation_at(plan: FlightPlan, snap: Snapshot, t: float) -> Formation:
+    """The formation at node time t (smooth transitions; see the module docstring)."""
+    geo = plan.geometry
+    tau = snap.mission_time(t)
+    rate = snap.time_rate(t)
+    transition = snap.transition
+    if transition is not None:
+        lengths = transition.lengths(tau)
+        assigned = transition.assigned_at(tau)
+        side = transition.side
+    else:
+        layout = formation.surveillance_layout(geo.fleet_size, geo.swath)
+        lengths, assigned, side = layout.targets, layout.assigned, 0
+    off = formation_offsets(plan, tau, lengths, assigned, side)
+    velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
+    if snap.join is not None:
+        off = _with_positions(off, snap.join.positions(float(snap.clock.tau(t))))
+        velocity = np.zeros(3)
+    elif snap.hold is not None:
+        off = _with_positions(off, snap.hold)
+        velocity = np.zeros(3)
+    return Formation(off, velocity, snap.mode, snap.phase, tau, rate)
+
+
+def _with_positions(off: formation.Offsets, positions: np.ndarray) -> formation.Offsets:
+    """The offsets of the slots, with the camera centres where the agents actually are sent
+    (join or hold): the chain offsets then describe the layout to be flown."""
+    return replace(off, positions=np.asarray(positions, dtype=float).copy())

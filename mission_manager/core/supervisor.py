@@ -1,0 +1,545 @@
+"""The mission supervisor's state machine (SPEC sections 5 and 8): the execution phase, the
+mission clock tau it owns, joining, and the surveillance / inspection mode scheduled in tau.
+
+    IDLE --plan--> READY --execute--> EXECUTING --pause--> PAUSING --> PAUSED --resume--> EXECUTING
+                                        |  ^                  \\--abort--> ABORTED
+                                        |  '-- join ends (tau starts)
+                                        '-- tau = T --> COMPLETE
+
+Every command that does not apply raises CommandRefused with the reason and a code; nothing
+changes then. Ramps of the clock keep the leader's acceleration (the agents' while joining)
+within its limit; inspections are scheduled in tau (transition start, near edge, far edge), so
+they hold while paused and complete on mission time, not wall time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .clock import MissionClock, plan_ramp
+from .coverage import SweepFrame
+from .errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, CommandRefused, InspectionRejected, Rejection
+from .formation import across_axis, inspection_layout, surveillance_layout
+from .inspection import InspectionArea, InspectionRequest, inspection_area
+from .join import Join, plan_join
+from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
+from .reference import FlightPlan, formation_at, surveillance_slots
+from .snapshot import LOCKED, Inspection, Mode, Phase, Snapshot, TransitionMode
+from .transition import LayoutTransition, Pace, Profile, pace
+
+
+class Refusal:
+    """Codes of refused commands (formation_msgs/action/ExecuteMission CODE_*)."""
+
+    NONE = 0
+    NO_PLAN = 1
+    UNKNOWN_PLAN = 2
+    BUSY = 3
+    BAD_START_TIME = 4
+    ENDED = 5
+    NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
+
+
+@dataclass(frozen=True)
+class SupervisorSettings:
+    """The supervisor's own parameters (everything else comes with the plan)."""
+
+    gap_rule: bool = True
+    transition: str = "smooth"  # or "paper"
+    lead_distance: float = 0.0
+    join_layer_spacing: float = 5.0
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """An accepted inspection and the predictions the caller gets back."""
+
+    inspection: Inspection
+    altitudes: np.ndarray
+    gsd: np.ndarray
+    message: str
+
+
+class MissionSupervisor:
+    """Owner of the phase, the mission clock and the mode; all times are node-clock seconds."""
+
+    def __init__(self, settings: SupervisorSettings, now: float = 0.0) -> None:
+        self.settings = settings
+        self.plan: FlightPlan | None = None
+        self.phase = Phase.IDLE
+        self.reason = "no plan received yet"
+        self.clock = MissionClock.hold(now, 0.0)
+        self.hold: np.ndarray | None = None
+        self.join: Join | None = None
+        self.join_mission_time = 0.0
+        self.transition: LayoutTransition | None = None
+        self.inspection: Inspection | None = None
+        self.inspections = 0
+        self.last_rejection = ""
+        self.last_rejection_code = 0
+        self.stop_target = Phase.PAUSED
+        self.fault = ""  # reason of a pause the supervisor made for a fault (cleared on resume)
+        self._stop_reason = ""
+        self.revision = 0  # bumped by every change of what the snapshot describes
+        self._sweep: SweepFrame | None = None
+
+    # --- reading ------------------------------------------------------------------------------
+
+    @property
+    def mode(self) -> Mode:
+        if self.plan is None:
+            return Mode.IDLE
+        if self.phase is Phase.COMPLETE:
+            return Mode.COMPLETE
+        return Mode.INSPECTION if self.inspection is not None else Mode.SURVEILLANCE
+
+    def tau(self, now: float) -> float:
+        return self.join_mission_time if self.join is not None else float(self.clock.tau(now))
+
+    def rate(self, now: float) -> float:
+        return 0.0 if self.join is not None else float(self.clock.rate(now))
+
+    def progress(self, now: float) -> LeaderProgress | None:
+        if self.plan is None:
+            return None
+        return leader_progress(self.plan.reference, self.tau(now), self.plan.formation_frame, self._sweep)
+
+    def snapshot(self, now: float) -> Snapshot:
+        prog = self.progress(now)
+        return Snapshot(
+            stamp=now,
+            phase=self.phase,
+            mode=self.mode,
+            reason=self.reason,
+            plan_id=self.plan.plan_id if self.plan else "",
+            duration=self.plan.duration if self.plan else 0.0,
+            lane=prog.lane if prog else 0,
+            clock=self.clock,
+            hold=self.hold,
+            join=self.join,
+            join_mission_time=self.join_mission_time,
+            transition=self.transition,
+            transition_mode=TransitionMode.PAPER if self.settings.transition == "paper" else TransitionMode.SMOOTH,
+            inspection=self.inspection,
+            inspections=self.inspections,
+            last_rejection=self.last_rejection,
+            last_rejection_code=self.last_rejection_code,
+            revision=self.revision,
+        )
+
+    def positions(self, now: float) -> np.ndarray | None:
+        """Where the formation law puts every agent now (None without a plan)."""
+        if self.plan is None:
+            return None
+        return formation_at(self.plan, self.snapshot(now), now).offsets.positions
+
+    # --- plans ----------------------------------------------------------------------------
+
+    def load(self, plan: FlightPlan, now: float) -> str:
+        """Take a new plan (READY); the same plan again changes nothing. Refused while a
+        mission is executing or paused: the parameter lock's last line of defence."""
+        if self.plan is not None and plan.plan_id == self.plan.plan_id:
+            return f"plan {plan.plan_id[:12]} again: nothing changes"
+        if self.phase in LOCKED:
+            raise CommandRefused(
+                f"plan {plan.plan_id[:12]} ignored: mission {self.plan.plan_id[:12]} is {self.phase.name.lower()} "
+                "(abort it or let it complete before changing the plan)",
+                Refusal.BUSY,
+            )
+        held = self.positions(now)
+        self.plan = plan
+        self._sweep = reference_frame(plan.reference)
+        self.phase = Phase.READY
+        self.clock = MissionClock.hold(now, 0.0, plan.duration)
+        self.hold = held
+        self.join = None
+        self.join_mission_time = 0.0
+        self.transition = self._surveillance()
+        self.inspection = None
+        self.fault = ""
+        self.reason = f"plan {plan.plan_id[:12]} ready: waiting for an ExecuteMission goal"
+        self.revision += 1
+        return self.reason
+
+    def _surveillance(self, side: int = 0) -> LayoutTransition:
+        geo = self.plan.geometry
+        return LayoutTransition.steady(surveillance_layout(geo.fleet_size, geo.swath).targets, side)
+
+    # --- commands -----------------------------------------------------------------------------
+
+    def execute(self, now: float, plan_id: str = "", start_time: float = 0.0, goal_attached: bool = False) -> str:
+        """Start (or, when PAUSED with no goal attached, take over and resume) the mission."""
+        if self.plan is None:
+            raise CommandRefused("no plan has been received yet", Refusal.NO_PLAN)
+        if plan_id and plan_id != self.plan.plan_id:
+            raise CommandRefused(
+                f"plan_id {plan_id[:12]} is not the current plan {self.plan.plan_id[:12]}", Refusal.UNKNOWN_PLAN
+            )
+        if self.phase in (Phase.EXECUTING, Phase.PAUSING) or (self.phase is Phase.PAUSED and goal_attached):
+            raise CommandRefused(
+                f"the mission is {self.phase.name.lower()} under another goal: cancel it first", Refusal.BUSY
+            )
+        start_time = float(start_time)
+        if self.phase is Phase.PAUSED:
+            tau = self.tau(now)
+            if start_time not in (0.0, tau):
+                raise CommandRefused(
+                    f"the mission is paused at tau = {tau:.2f} s: send start_time 0 to resume there, or abort it first",
+                    Refusal.BAD_START_TIME,
+                )
+            return self.resume(now)
+        if not (math.isfinite(start_time) and 0.0 <= start_time < self.plan.duration):
+            raise CommandRefused(
+                f"start_time = {start_time} s is outside the plan [0, {self.plan.duration:.1f}) s",
+                Refusal.BAD_START_TIME,
+            )
+        here = self.positions(now)
+        slots = surveillance_slots(self.plan, start_time)
+        geo = self.plan.geometry
+        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        self.hold = None
+        self.inspection = None
+        self.transition = self._surveillance()
+        self.fault = ""
+        self.phase = Phase.EXECUTING
+        if join is not None:
+            self.join = join
+            self.join_mission_time = start_time
+            self.clock = MissionClock(now, 0.0, 1.0, 1.0, 0.0, join.duration)
+            self.reason = (
+                f"joining: {join.duration:.1f} s to the start slots at tau = {start_time:.1f} s "
+                f"(layers {join.layers.min():.1f}-{join.layers.max():.1f} m)"
+            )
+        else:
+            self.join = None
+            self.clock = self._ramp_from_rest(now, start_time)
+            self.reason = f"executing from tau = {start_time:.1f} s"
+        self.revision += 1
+        return self.reason
+
+    def _ramp_from_rest(self, now: float, tau: float) -> MissionClock:
+        plan = self.plan
+        _, duration, _ = plan_ramp(
+            plan.leader_derivatives(), tau, 0.0, 1.0, plan.acceleration_limit, plan.duration, steady=False
+        )
+        return MissionClock(now, tau, 0.0, 1.0, duration, plan.duration)
+
+    def _ramp(self, now: float, target: float) -> MissionClock:
+        """The clock from its state now ramping to ``target`` within the acceleration limit."""
+        steady = self.clock.rate_slope(now) == 0.0
+        if self.join is not None:
+            derivatives = self.join.derivatives
+            limit, a_max = self.join.duration, self.plan.geometry.envelope.max_agent_acceleration
+        else:
+            derivatives = self.plan.leader_derivatives()
+            limit, a_max = self.plan.duration, self.plan.acceleration_limit
+        delay, duration, _ = plan_ramp(
+            derivatives, float(self.clock.tau(now)), float(self.clock.rate(now)), target, a_max, limit, steady
+        )
+        return self.clock.ramped(now, target, duration, delay)
+
+    def pause(self, now: float, reason: str = "paused by the operator", fault: bool = False) -> str:
+        if self.phase is Phase.PAUSING:
+            what = "aborting" if self.stop_target is Phase.ABORTED else "already pausing"
+            raise CommandRefused(f"the mission is {what}", Refusal.NOT_APPLICABLE)
+        if self.phase is Phase.PAUSED:
+            raise CommandRefused("the mission is already paused", Refusal.NOT_APPLICABLE)
+        if self.phase is not Phase.EXECUTING:
+            raise CommandRefused(f"nothing is executing (phase {self.phase.name.lower()})", Refusal.NOT_APPLICABLE)
+        self.clock = self._ramp(now, 0.0)
+        self.phase = Phase.PAUSING
+        self.stop_target = Phase.PAUSED
+        self.fault = reason if fault else ""
+        self._stop_reason = reason
+        self.reason = f"{reason}: decelerating for {self.clock.ramp_end - now:.1f} s"
+        self.revision += 1
+        return self.reason
+
+    def resume(self, now: float) -> str:
+        if self.phase is Phase.PAUSING and self.stop_target is Phase.ABORTED:
+            raise CommandRefused("the mission is aborting: it cannot be resumed", Refusal.NOT_APPLICABLE)
+        if self.phase not in (Phase.PAUSED, Phase.PAUSING):
+            raise CommandRefused(f"the mission is not paused (phase {self.phase.name.lower()})", Refusal.NOT_APPLICABLE)
+        self.clock = self._ramp(now, 1.0)
+        self.phase = Phase.EXECUTING
+        self.fault = ""
+        self.reason = f"resumed at tau = {self.tau(now):.1f} s"
+        self.revision += 1
+        return self.reason
+
+    def abort(self, now: float, reason: str = "aborted by the operator") -> str:
+        if self.phase not in LOCKED:
+            raise CommandRefused(f"nothing to abort (phase {self.phase.name.lower()})", Refusal.NOT_APPLICABLE)
+        if self.clock.rate(now) > 0.0 or self.clock.rate_to > 0.0:
+            self.clock = self._ramp(now, 0.0)
+            self.phase = Phase.PAUSING
+        else:
+            self.phase = Phase.ABORTED
+        self.stop_target = Phase.ABORTED
+        self._stop_reason = self.reason = reason
+        self.revision += 1
+        return reason
+
+    # --- time ---------------------------------------------------------------------------------
+
+    def update(self, now: float) -> list[str]:
+        """Advance to ``now``: end of a join, of a ramp, of the plan, and the inspection schedule.
+        Returns what changed, for the log."""
+        events: list[str] = []
+        if self.plan is None:
+            return events
+        if self.join is not None and self.phase is Phase.EXECUTING and self.clock.tau(now) >= self.join.duration:
+            end = self.clock.time_of(self.join.duration)
+            tau = self.join_mission_time
+            self.join = None
+            self.clock = self._ramp_from_rest(min(end, now), tau)
+            self.reason = f"joined: executing from tau = {tau:.1f} s"
+            events.append(self.reason)
+        if self.phase is Phase.PAUSING and now >= self.clock.ramp_end:
+            self.phase = self.stop_target
+            self.reason = self._stop_reason
+            events.append(f"{self.phase.name.lower()} at tau = {self.tau(now):.1f} s")
+        if self.join is None and self.phase is Phase.EXECUTING and self.clock.tau(now) >= self.plan.duration:
+            end = self.clock.time_of(self.plan.duration)
+            self.clock = MissionClock.hold(min(end, now), self.plan.duration, self.plan.duration)
+            self.phase = Phase.COMPLETE
+            self.reason = "the end of the plan was reached"
+            events.append("mission complete")
+        insp = self.inspection
+        if insp is not None and (self.tau(now) >= insp.far_time or self.phase is Phase.COMPLETE):
+            start = min(insp.far_time, self.tau(now))
+            if self.settings.transition == "paper":
+                self.transition = self.transition.toward(start, 0.0, math.inf, math.inf)
+            else:
+                self.transition = self.transition.toward(start, 0.0, insp.back_rate, insp.back_accel)
+            self.inspection = None
+            events.append(f"inspection {insp.id} covered at tau = {start:.1f} s: back to surveillance")
+        if events:
+            self.revision += 1
+        return events
+
+    # --- inspections --------------------------------------------------------------------------
+
+    def _reject(self, message: str, rule: Rejection) -> None:
+        self.last_rejection, self.last_rejection_code = message, int(rule)
+        raise InspectionRejected(message, rule)
+
+    def request(self, request: InspectionRequest, now: float) -> Acceptance:
+        """Accept an inspection (mode INSPECTION) or raise InspectionRejected with the rule;
+        nothing changes on rejection but ``last_rejection``."""
+        try:
+            accepted = self._plan_inspection(request, now)
+        except InspectionRejected as exc:
+            self.last_rejection, self.last_rejection_code = str(exc), int(exc.rule)
+            raise
+        self.last_rejection, self.last_rejection_code = "", 0
+        return accepted
+
+    def _plan_inspection(self, request: InspectionRequest, now: float) -> Acceptance:
+        plan = self.plan
+        if plan is None or self.phase is Phase.IDLE:
+            raise InspectionRejected("no mission is running yet: no plan has arrived", Rejection.NO_MISSION)
+        if self.phase in (Phase.COMPLETE, Phase.ABORTED):
+            raise InspectionRejected(
+                f"the mission has ended ({self.phase.name.lower()}): nothing left to inspect", Rejection.NO_MISSION
+            )
+        if self.inspection is not None:
+            raise InspectionRejected(
+                f"inspection {self.inspection.id} is still running: one at a time, cancel it "
+                "(mission/cancel_inspection) or wait until it is covered",
+                Rejection.BUSY,
+            )
+        tau = self.tau(now)
+        transition = self.transition
+        _, lam_rate = transition.lam(tau)
+        if abs(lam_rate) > 0.0 or (transition.profile.end > tau and not transition.profile.is_step):
+            raise InspectionRejected(
+                f"the formation is still changing layout until tau = {transition.profile.end:.1f} s: request again then",
+                Rejection.BUSY,
+            )
+        geo = plan.geometry
+        prog = self.progress(now)
+        if prog.finished:
+            raise InspectionRejected(
+                "the leader is at the end of the plan: nothing left to inspect", Rejection.NO_MISSION
+            )
+        area = inspection_area(request, geo.polygon, self._sweep, prog, geo.swath)
+        layout = inspection_layout(
+            area.offset,
+            area.length,
+            geo.fleet_size,
+            geo.swath,
+            request.agent_ids,
+            request.count,
+            self.settings.gap_rule,
+        )
+        try:
+            geo.envelope.check_layout(layout.targets, geo.camera, "the inspection layout")
+        except AboveMaxAltitude as exc:
+            raise InspectionRejected(str(exc), Rejection.ABOVE_MAX_ALTITUDE) from exc
+        except BelowMinAltitude as exc:
+            raise InspectionRejected(str(exc), Rejection.BELOW_MIN_ALTITUDE) from exc
+        except AboveMaxGsd as exc:
+            raise InspectionRejected(str(exc), Rejection.ABOVE_MAX_GSD) from exc
+        current = transition.lengths(tau)
+        near_time = along_crossing(plan.reference, self._sweep, area.lane, area.near_edge, tau)
+        far_time = along_crossing(plan.reference, self._sweep, area.lane, area.far_edge, tau)
+        lane_end = min(lane_span(plan.reference, area.lane)[1], plan.duration)
+        near_time, far_time = min(near_time, lane_end), min(far_time, lane_end)
+        if self.settings.transition == "paper":
+            start, end, back = self._paper_start(area, tau, near_time), None, None
+            profile = Profile(start, 0.0, 0.0, 1.0, math.inf, math.inf)
+            back_rate = back_accel = math.inf
+        else:
+            start, end, fwd, back = self._timed_start(area, current, layout, tau, near_time, far_time)
+            profile = Profile(start, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel)
+            back_rate, back_accel = back.max_rate, back.max_accel
+        ids = tuple(int(i) + 1 for i in np.flatnonzero(layout.assigned))
+        self.inspections += 1
+        insp = Inspection(
+            id=self.inspections,
+            center=area.center,
+            length=area.length,
+            side=area.side,
+            offset=area.offset,
+            assigned_ids=ids,
+            lane=area.lane,
+            layout=layout,
+            near_time=near_time,
+            far_time=far_time,
+            transition_start=start,
+            transition_end=profile.end if end is None else end,
+            back_rate=back_rate,
+            back_accel=back_accel,
+        )
+        self.inspection = insp
+        self.transition = LayoutTransition(current, layout.targets, layout.assigned, area.side, profile)
+        self.revision += 1
+        altitudes = np.asarray(geo.camera.altitude(layout.targets), dtype=float)
+        gsd = np.asarray(geo.camera.gsd(layout.targets), dtype=float)
+        message = (
+            f"inspection {insp.id} accepted on lane {insp.lane}: agents {list(ids)} at {altitudes[layout.assigned].min():.1f} m "
+            f"({gsd[layout.assigned].min() * 1000:.2f} mm/px), side {insp.side:+d}; transition tau {start:.1f}-"
+            f"{insp.transition_end:.1f} s, area {near_time:.1f}-{far_time:.1f} s"
+        )
+        return Acceptance(insp, altitudes, gsd, message)
+
+    def _paper_start(self, area: InspectionArea, tau: float, near_time: float) -> float:
+        lead = self.settings.lead_distance
+        if lead <= 0.0:
+            return tau
+        t = along_crossing(self.plan.reference, self._sweep, area.lane, area.near_edge - area.direction * lead, tau)
+        return min(t, near_time)
+
+    def _timed_start(
+        self,
+        area: InspectionArea,
+        current: np.ndarray,
+        layout,
+        tau: float,
+        near_time: float,
+        far_time: float,
+    ) -> tuple[float, float, Pace, Pace]:
+        """Start of the transition so the assigned UAVs reach the layout at the near edge (less
+        the lead distance), paced by the envelope over the window the leader flies through."""
+        plan = self.plan
+        lead = self.settings.lead_distance
+        reach = near_time
+        if lead > 0.0:
+            reach = min(
+                near_time,
+                along_crossing(plan.reference, self._sweep, area.lane, area.near_edge - area.direction * lead, tau),
+            )
+        window = 60.0
+        fwd = None
+        for _ in range(6):
+            fwd = self._pace(current, layout, +1.0, max(0.0, reach - window), reach)
+            window_new = Profile(0.0, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel).duration
+            if window_new <= window:
+                break
+            window = window_new * 1.1
+        duration = Profile(0.0, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel).duration
+        start = reach - duration
+        if start < tau - 1e-9:
+            speed = float(np.linalg.norm(plan.reference.polynomial.evaluate(reach, 1)[:2]))
+            raise InspectionRejected(
+                f"too close ahead: the transition takes {duration:.1f} s ({duration * speed:.0f} m at {speed:.1f} m/s, "
+                f"paced by {fwd.limited_by}) but the leader reaches the area in {reach - tau:.1f} s; "
+                f"request it at least {(duration - (reach - tau)) * speed:.0f} m earlier",
+                Rejection.TOO_CLOSE,
+            )
+        back = self._pace(current, layout, -1.0, far_time, min(plan.duration, far_time + duration * 2.0))
+        return start, reach, fwd, back
+
+    def _pace(self, current: np.ndarray, layout, direction: float, t0: float, t1: float) -> Pace:
+        plan = self.plan
+        geo = plan.geometry
+        ref = plan.reference
+        taus = np.linspace(t0, max(t1, t0 + 1e-3), 64)
+        vel = ref.polynomial.evaluate(taus, 1)[:, :2]
+        acc = float(np.linalg.norm(ref.polynomial.evaluate(taus, 2)[:, :2], axis=1).max())
+        yaw = np.atleast_1d(formation_yaw(ref, taus, plan.formation_frame))
+        axes = np.stack([across_axis(float(y)) for y in yaw])
+        return pace(
+            current, layout.targets, layout.side, direction, geo.camera, geo.swath, geo.envelope, vel, acc, axes
+        )
+
+    def cancel(self, now: float) -> str:
+        """End the running inspection: the formation returns to surveillance from where its
+        transition is (decelerating first if it was moving)."""
+        insp = self.inspection
+        if insp is None:
+            raise CommandRefused("no inspection is running", Refusal.NOT_APPLICABLE)
+        tau = self.tau(now)
+        if self.settings.transition == "paper":
+            self.transition = self.transition.toward(tau, 0.0, math.inf, math.inf)
+        else:
+            rate = min(insp.back_rate, self.transition.profile.max_rate)
+            accel = min(insp.back_accel, self.transition.profile.max_accel)
+            self.transition = self.transition.toward(tau, 0.0, rate, accel)
+        self.inspection = None
+        self.revision += 1
+        return f"inspection {insp.id} cancelled, back to surveillance"
+
+    # --- restarts ---------------------------------------------------------------------------
+
+    def restore(self, record: Snapshot, plan: FlightPlan, now: float, live: bool) -> str:
+        """Take back a recorded state for the same plan after a restart. With the setpoint
+        stream still live (only this node restarted) the mission goes on exactly; otherwise an
+        executing mission comes back PAUSED at the recorded mission time."""
+        if record.plan_id != plan.plan_id:
+            self.load(plan, now)
+            return (
+                f"recorded state is for plan {record.plan_id[:12]}, the current plan is {plan.plan_id[:12]}: "
+                "starting READY"
+            )
+        self.plan = plan
+        self._sweep = reference_frame(plan.reference)
+        self.hold = record.hold
+        self.join = record.join
+        self.join_mission_time = record.join_mission_time
+        self.transition = record.transition or self._surveillance()
+        self.inspection = record.inspection
+        self.inspections = record.inspections
+        self.phase = record.phase
+        self.stop_target = Phase.PAUSED
+        self.revision = record.revision + 1
+        if record.phase in (Phase.EXECUTING, Phase.PAUSING) and live:
+            self.clock = record.clock
+            self.reason = f"restored after a restart, mission goes on at tau = {self.tau(now):.1f} s"
+            return self.reason
+        recorded = float(record.clock.tau(record.stamp))
+        limit = record.join.duration if record.join is not None else plan.duration
+        self.clock = MissionClock.hold(now, recorded, limit)
+        if record.phase in (Phase.EXECUTING, Phase.PAUSING):
+            self.phase = Phase.PAUSED
+            self.reason = (
+                f"restored after a restart of the graph: paused at the recorded "
+                f"{'join time' if record.join is not None else 'tau'} = {recorded:.1f} s; mission/resume continues"
+            )
+        else:
+            self.reason = f"restored after a restart: {record.phase.name.lower()}"
+        return self.reason

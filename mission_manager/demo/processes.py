@@ -1,0 +1,95 @@
+"""Start the project's executables the way `ros2 run` does and stop them (SIGINT, then SIGKILL
+of the process group): shared by mission-demo, the DDS tests and the benchmarks. Every process
+gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the caller's ROS_DOMAIN_ID."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import time
+from collections.abc import Iterable
+from pathlib import Path
+
+
+def environment(log_dir: Path | None = None, domain: int | None = None) -> dict[str, str]:
+    """The environment of a run: localhost-only discovery, a domain of its own, logs here."""
+    env = os.environ.copy()
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if domain is not None:
+        env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 99)))
+    if log_dir is not None:
+        env["ROS_HOME"] = str(log_dir / "ros")
+    return env
+
+
+def executable(name: str, package: str = "mission_manager") -> Path:
+    """What `ros2 run <package> <name>` executes: <prefix>/lib/<package>/<name>."""
+    from ament_index_python.packages import get_package_prefix
+
+    return Path(get_package_prefix(package)) / "lib" / package / name
+
+
+class ProcessGroup:
+    """Processes started for one run, each in a session of its own (so ``kill`` reaches every
+    child), logged to <log_dir>/<name>.log."""
+
+    def __init__(self, log_dir: Path, env: dict[str, str] | None = None) -> None:
+        self.log_dir = log_dir
+        self.env = env if env is not None else os.environ.copy()
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+        log_dir.mkdir(parents=True, exist_ok=True)
+
+    def start(
+        self,
+        name: str,
+        params: Path | None = None,
+        ros_args: Iterable[str] = (),
+        argv: Iterable[str] = (),
+        exe: Path | None = None,
+        log_name: str | None = None,
+    ) -> subprocess.Popen:
+        cmd = [str(exe or executable(name)), *argv, "--ros-args"]
+        if params is not None:
+            cmd += ["--params-file", str(params)]
+        for a in ros_args:
+            cmd += ["-p", a]
+        log = open(self.log_dir / f"{log_name or name}.log", "a")  # closed with the process
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
+        self.procs.append((name, proc))
+        return proc
+
+    def get(self, name: str) -> subprocess.Popen:
+        return [p for n, p in self.procs if n == name][-1]
+
+    def alive(self) -> dict[str, bool]:
+        out: dict[str, bool] = {}
+        for name, proc in self.procs:
+            out[name] = proc.poll() is None  # the newest process of a name wins
+        return out
+
+    def dead(self) -> list[str]:
+        return [name for name, ok in self.alive().items() if not ok]
+
+    def log(self, name: str) -> str:
+        return (self.log_dir / f"{name}.log").read_text()
+
+    def kill(self, name: str) -> None:
+        """kill -9 of the process group of ``name`` (a real fault), and reap it."""
+        proc = self.get(name)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        for _, proc in self.procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for _, proc in self.procs:
+            try:
+                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()

@@ -1,0 +1,85 @@
+"""A recorder of the setpoint continuity invariant (SPEC section 8): for every UAV, any two
+consecutive uav_<i>/setpoint messages (stamps t1 < t2) satisfy
+||p2 - p1|| <= v_i (t2 - t1) + 0.5 m, v_i the largest speed agent i's reference reaches in the
+plan (PolynomialTrajectory.agent_max_speeds). Used by the demo and the DDS tests."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SLACK = 0.5  # [m]
+
+
+@dataclass
+class Step:
+    """The worst step of one agent: its length, its bound and when it happened."""
+
+    length: float = 0.0
+    bound: float = math.inf
+    stamp: float = 0.0
+
+    @property
+    def excess(self) -> float:
+        return self.length - self.bound
+
+
+@dataclass
+class ContinuityRecorder:
+    """Feed it every setpoint; it keeps the worst step per agent (by excess over the bound)."""
+
+    speeds: dict[int, float] = field(default_factory=dict)  # v_i by agent id
+    last: dict[int, tuple[float, np.ndarray]] = field(default_factory=dict)
+    worst: dict[int, Step] = field(default_factory=dict)
+    largest: dict[int, Step] = field(default_factory=dict)
+    count: int = 0
+    violations: list[tuple[int, Step]] = field(default_factory=list)
+    climb: dict[int, float] = field(default_factory=dict)  # largest setpoint climb rate by agent [m/s]
+    descent: dict[int, float] = field(default_factory=dict)
+    altitude: dict[int, tuple[float, float]] = field(default_factory=dict)  # setpoint altitude range
+
+    def set_speeds(self, speeds: list[float] | np.ndarray) -> None:
+        for i, v in enumerate(speeds, start=1):
+            self.speeds[i] = max(self.speeds.get(i, 0.0), float(v))
+
+    def add(self, agent: int, stamp: float, position: np.ndarray) -> None:
+        position = np.asarray(position, dtype=float)
+        prev = self.last.get(agent)
+        self.last[agent] = (stamp, position)
+        self.count += 1
+        if prev is None or stamp <= prev[0]:
+            return
+        rate = float(position[2] - prev[1][2]) / (stamp - prev[0])
+        self.climb[agent] = max(self.climb.get(agent, 0.0), rate)
+        self.descent[agent] = max(self.descent.get(agent, 0.0), -rate)
+        lo, hi = self.altitude.get(agent, (math.inf, -math.inf))
+        self.altitude[agent] = (min(lo, float(position[2])), max(hi, float(position[2])))
+        length = float(np.linalg.norm(position - prev[1]))
+        bound = self.speeds.get(agent, 0.0) * (stamp - prev[0]) + SLACK
+        step = Step(length, bound, stamp)
+        if agent not in self.worst or step.excess > self.worst[agent].excess:
+            self.worst[agent] = step
+        if agent not in self.largest or length > self.largest[agent].length:
+            self.largest[agent] = step
+        if step.excess > 0.0:
+            self.violations.append((agent, step))
+
+    def summary(self) -> dict:
+        return {
+            "setpoints": self.count,
+            "violations": len(self.violations),
+            "agents": {
+                str(i): {
+                    "v_i_mps": self.speeds.get(i, 0.0),
+                    "largest_step_m": self.largest[i].length,
+                    "its_bound_m": self.largest[i].bound,
+                    "worst_excess_m": self.worst[i].excess,
+                    "climb_mps": self.climb.get(i, 0.0),
+                    "descent_mps": self.descent.get(i, 0.0),
+                    "altitude_m": list(self.altitude.get(i, (math.nan, math.nan))),
+                }
+                for i in sorted(self.largest)
+            },
+        }

@@ -1,0 +1,33 @@
+"""The parameter lock (SPEC section 8): what a plan-owning node knows of the execution phase."""
+
+from __future__ import annotations
+
+from rclpy.node import Node
+
+from formation_msgs.msg import MissionState
+
+from ..core.snapshot import LOCKED, Phase
+from .qos import LATCHED
+
+
+class PlanLock:
+    """Follows mission/state; ``why()`` says why the plan may not change now (None if it may)."""
+
+    def __init__(self, node: Node) -> None:
+        self.phase = Phase.IDLE
+        self.plan_id = ""
+        self.seen = False
+        node.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
+
+    def _on_state(self, msg: MissionState) -> None:
+        self.seen = True
+        self.phase = Phase(msg.phase)
+        self.plan_id = msg.plan_id
+
+    def why(self) -> str | None:
+        if self.phase in LOCKED:
+            return (
+                f"mission {self.plan_id[:12]} is {self.phase.name.lower()}: the plan cannot change until it "
+                "completes or is aborted (ExecuteMission cancel)"
+            )
+        return None
