@@ -42,7 +42,7 @@
       transition: smooth
       rate: 20.0
     inspection:
-      lead_distance: 20.0     # reach the inspection layout 20 m before the area (settling margin)
+      lead_distance: 50.0     # reach the inspection layout 50 m (5 s) before the area: the vehicles settle
     mission:
       autostart: false         # the demo starts the mission with an ExecuteMission goal
     supervisor:

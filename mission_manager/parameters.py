@@ -274,7 +274,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     _p(
         "inspection.lead_distance",
-        20.0,
+        50.0,
         "smooth: reach the inspection layout this far before the area's near edge (the vehicles' settling margin); "
         "paper: start the transition this far before it (0 = on acceptance)",
         "m",

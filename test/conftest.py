@@ -88,3 +88,31 @@ def graph(tmp_path):
     g = Graph(tmp_path)
     yield g
     g.stop()
+
+
+SMALL_CONFIG = Path(__file__).resolve().parent / "config" / "small.yaml"
+
+
+@pytest.fixture
+def start_mission(probe, graph, tmp_path):
+    """Start the four nodes as separate processes (wall clock) and return the Mission harness
+    once they are up: ``start_mission(**params)`` with parameters for every node."""
+    from dds import NODES, Mission
+
+    def start(config: Path = SMALL_CONFIG, fleet_size: int = 5, nodes=NODES, wait_ready: bool = True, **params):
+        state_file = tmp_path / "mission_state.json"
+        params.setdefault("mission.state_file", str(state_file))
+        args = [f"{k}:={v}" for k, v in params.items()]
+        mission = Mission(probe, graph, config, fleet_size, state_file)
+        mission.args = args
+        for name in nodes:
+            graph.start(name, config, args)
+        if wait_ready:
+            mission.spin_until(
+                lambda: mission.state is not None and mission.state.phase >= 1 and len(mission.offsets) > 2,
+                60,
+                "the plan and a streaming formation",
+            )
+        return mission
+
+    return start

@@ -1,73 +1,37 @@
-"""Helpers for the DDS tests: start executables the way `ros2 run` does, talk to them with
-rclpy, wait on facts instead of sleeping. Every process gets this run's ROS_DOMAIN_ID and
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set in conftest before rclpy starts)."""
+"""Helpers for the DDS tests: start executables the way `ros2 run` does (the demo's own process
+helpers), talk to them with rclpy, wait on facts instead of sleeping. Every process gets this
+run's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set in conftest)."""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_prefix
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
 from rclpy.node import Node
+from std_srvs.srv import Trigger
+
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.srv import RequestInspection
+from mission_manager.demo.processes import ProcessGroup, executable
+from mission_manager.demo.recorder import ContinuityRecorder
+from mission_manager.ros.qos import LATCHED, POSES
+from mission_manager.ros.stamps import from_time
 
 TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
+NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
+
+__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "spin_until"]
 
 
-def executable(name: str, package: str = "mission_manager") -> Path:
-    """What `ros2 run <package> <name>` executes: <prefix>/lib/<package>/<name>."""
-    return Path(get_package_prefix(package)) / "lib" / package / name
-
-
-class Graph:
-    """Processes started for one test, stopped (SIGINT, then SIGKILL) at the end."""
-
-    def __init__(self, log_dir: Path) -> None:
-        self.log_dir = log_dir
-        self.procs: list[tuple[str, subprocess.Popen]] = []
-
-    def start(
-        self,
-        name: str,
-        params: Path | None = None,
-        ros_args: Iterable[str] = (),
-        argv: Iterable[str] = (),
-        exe: Path | None = None,
-    ) -> subprocess.Popen:
-        cmd = [str(exe or executable(name)), *argv, "--ros-args"]
-        if params is not None:
-            cmd += ["--params-file", str(params)]
-        for a in ros_args:
-            cmd += ["-p", a]
-        log = open(self.log_dir / f"{name}.log", "w")  # closed with the process
-        proc = subprocess.Popen(
-            cmd, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy(), start_new_session=True
-        )
-        self.procs.append((name, proc))
-        return proc
-
-    def alive(self) -> dict[str, bool]:
-        return {name: proc.poll() is None for name, proc in self.procs}
-
-    def log(self, name: str) -> str:
-        return (self.log_dir / f"{name}.log").read_text()
-
-    def stop(self) -> None:
-        for _, proc in self.procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 5.0
-        for _, proc in self.procs:
-            try:
-                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+class Graph(ProcessGroup):
+    """The processes of one test (stopped at its end by the fixture)."""
 
 
 def spin_until(node: Node, predicate: Callable[[], bool], timeout: float, what: str) -> None:
@@ -76,7 +40,13 @@ def spin_until(node: Node, predicate: Callable[[], bool], timeout: float, what: 
     while not predicate():
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
-        rclpy.spin_once(node, timeout_sec=0.05)
+        rclpy.spin_once(node, timeout_sec=0.02)
+
+
+def spin_for(node: Node, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.02)
 
 
 def call(node: Node, client, request, timeout: float = 10.0):
@@ -85,3 +55,84 @@ def call(node: Node, client, request, timeout: float = 10.0):
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"the answer of {client.srv_name}")
     return future.result()
+
+
+class Mission:
+    """The running graph as an operator's tools see it: the latest state, every offsets message
+    and every setpoint (in deep queues, through a continuity recorder), the action and services."""
+
+    def __init__(self, node: Node, graph: Graph, config: Path, fleet_size: int, state_file: Path) -> None:
+        self.node, self.graph, self.config, self.state_file = node, graph, config, state_file
+        self.state: MissionState | None = None
+        self.states: list[MissionState] = []
+        self.trajectory: PolynomialTrajectory | None = None
+        self.offsets: list[FormationOffsets] = []
+        self.recorder = ContinuityRecorder()
+        self.setpoint_log: dict[int, list[tuple[float, np.ndarray]]] = {i: [] for i in range(1, fleet_size + 1)}
+        node.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
+        node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
+        node.create_subscription(FormationOffsets, "formation/offsets", self.offsets.append, POSES)
+        for i in range(1, fleet_size + 1):
+            node.create_subscription(PoseStamped, f"uav_{i}/setpoint", lambda m, i=i: self._on_setpoint(i, m), POSES)
+        self.action = ActionClient(node, ExecuteMission, "mission/execute")
+        self.inspect = node.create_client(RequestInspection, "mission/request_inspection")
+        self.cancel_client = node.create_client(Trigger, "mission/cancel_inspection")
+        self.pause_client = node.create_client(Trigger, "mission/pause")
+        self.resume_client = node.create_client(Trigger, "mission/resume")
+
+    def _on_state(self, msg: MissionState) -> None:
+        self.state = msg
+        self.states.append(msg)
+
+    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
+        self.trajectory = msg
+        self.recorder.set_speeds(list(msg.agent_max_speeds))
+
+    def _on_setpoint(self, i: int, msg: PoseStamped) -> None:
+        p = msg.pose.position
+        stamp = from_time(msg.header.stamp)
+        position = np.array([p.x, p.y, p.z])
+        self.recorder.add(i, stamp, position)
+        self.setpoint_log[i].append((stamp, position))
+
+    # --- waiting ------------------------------------------------------------------------------
+
+    def spin_until(self, predicate, timeout: float, what: str) -> None:
+        spin_until(self.node, predicate, timeout, what)
+
+    def spin_for(self, seconds: float) -> None:
+        spin_for(self.node, seconds)
+
+    def wait_phase(self, phase: int, timeout: float = 30.0) -> MissionState:
+        self.spin_until(lambda: self.state is not None and self.state.phase == phase, timeout, f"phase {phase}")
+        return self.state
+
+    def fresh_offsets(self, n: int = 3) -> FormationOffsets:
+        start = len(self.offsets)
+        self.spin_until(lambda: len(self.offsets) >= start + n, 20, "fresh formation offsets")
+        return self.offsets[-1]
+
+    # --- commands -----------------------------------------------------------------------------
+
+    def execute(self, timeout: float = 20.0, **goal):
+        """Send an ExecuteMission goal; returns (goal handle, result future)."""
+        assert self.action.wait_for_server(timeout_sec=timeout), "no mission/execute action server"
+        future = self.action.send_goal_async(ExecuteMission.Goal(**goal))
+        self.spin_until(future.done, timeout, "the goal response")
+        handle = future.result()
+        assert handle.accepted
+        return handle, handle.get_result_async()
+
+    def result(self, future, timeout: float = 30.0) -> ExecuteMission.Result:
+        self.spin_until(future.done, timeout, "the ExecuteMission result")
+        return future.result().result
+
+    def trigger(self, client) -> Trigger.Response:
+        return call(self.node, client, Trigger.Request())
+
+    def ask(self, **fields) -> RequestInspection.Response:
+        return call(self.node, self.inspect, RequestInspection.Request(**fields))
+
+    def mission_times(self) -> np.ndarray:
+        """tau of every offsets message received, in order (the setpoint stream's clock)."""
+        return np.array([o.mission_time for o in self.offsets])

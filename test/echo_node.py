@@ -8,7 +8,7 @@ import sys
 import rclpy
 from rclpy.node import Node
 
-from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
 
@@ -31,7 +31,7 @@ def answer(request: RequestInspection.Request, response: RequestInspection.Respo
 def main() -> None:
     rclpy.init(args=sys.argv)
     node = Node("echo")
-    for msg_type in (FormationOffsets, MissionState, PolynomialTrajectory):
+    for msg_type in (FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory):
         name = msg_type.__name__
         pub = node.create_publisher(msg_type, f"echo/{name}/out", 10)
         node.create_subscription(msg_type, f"echo/{name}/in", lambda m, p=pub: p.publish(m), 10)

@@ -54,7 +54,8 @@ def min_jerk_coefficients(points: np.ndarray, durations: np.ndarray, degree: int
     for j in range(m - 1):
         for q in range(1, continuity + 1):
             rows.append(
-                row_for(j, _deriv_row(degree, 1.0, q, durations[j])) - row_for(j + 1, _deriv_row(degree, 0.0, q, durations[j + 1]))
+                row_for(j, _deriv_row(degree, 1.0, q, durations[j]))
+                - row_for(j + 1, _deriv_row(degree, 0.0, q, durations[j + 1]))
             )
             rhs.append(0.0)
     for q in range(1, continuity + 1):

@@ -1,26 +1,53 @@
-"""`bringup`: the four nodes in one process (no `ros2 launch` needed), on the wall clock."""
+"""`bringup`: the four nodes in one process on one executor (no `ros2 launch` needed): the whole
+graph, its stream at its rate while a replan runs, and one line for a bad start-up value."""
 
+import subprocess
+
+import numpy as np
 import pytest
-from nav_msgs.msg import Path
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 
-from formation_msgs.msg import FormationOffsets, PolynomialTrajectory
-from mission_manager.ros.qos import LATCHED, STREAM
+from formation_msgs.msg import MissionState
+from mission_manager.ros.stamps import from_time
 
-from dds import TEST_DIR, spin_until
+from dds import NODES, TEST_DIR, Mission, call, executable
 
 pytestmark = pytest.mark.dds
+CONFIG = TEST_DIR / "config" / "small.yaml"
 
 
-def test_bringup_runs_the_whole_graph_in_one_process(probe, graph):
-    graph.start("bringup", TEST_DIR / "config" / "small.yaml")
-    got: dict[str, object] = {}
-    probe.create_subscription(Path, "mission/waypoints", lambda m: got.__setitem__("waypoints", m), LATCHED)
-    probe.create_subscription(
-        PolynomialTrajectory, "mission/leader_trajectory", lambda m: got.__setitem__("trajectory", m), LATCHED
+def test_bringup_runs_the_whole_graph_and_keeps_streaming_through_a_replan(probe, graph, tmp_path):
+    m = Mission(probe, graph, CONFIG, 5, tmp_path / "state.json")
+    graph.start("bringup", CONFIG, [f"mission.state_file:={m.state_file}"])
+    m.spin_until(lambda: m.state is not None and m.state.phase == MissionState.PHASE_READY and m.offsets, 60, "READY")
+    assert set(NODES) <= set(probe.get_node_names())
+    old = m.trajectory.plan_id
+    # A replan of 18 000 waypoints, a segment each (seconds of solving), must not stop the
+    # setpoint stream of the same process.
+    first = len(m.offsets)
+    for node, param in (
+        ("trajectory_optimiser", Parameter("trajectory.merge_collinear", Parameter.Type.BOOL, False)),
+        ("coverage_planner", Parameter("grid.waypoint_spacing", Parameter.Type.DOUBLE, 0.2)),
+    ):
+        client = probe.create_client(SetParameters, f"/{node}/set_parameters")
+        result = call(probe, client, SetParameters.Request(parameters=[param.to_parameter_msg()]), timeout=30)
+        assert result.results[0].successful, result.results[0].reason
+    m.spin_until(lambda: m.trajectory.plan_id != old and len(m.trajectory.durations) > 10_000, 120, "the new plan")
+    m.spin_for(1.0)
+    stamps = np.array([from_time(o.header.stamp) for o in m.offsets[first:]])
+    # The stream never paused as long as the supervisor's stream timeout (0.5 s).
+    assert np.diff(stamps).max() < 0.5, np.diff(stamps).max()
+
+
+def test_bringup_ends_with_one_line_on_a_bad_value(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(CONFIG.read_text().replace("coverage_length: 200.0", "coverage_length: -1.0"))
+    done = subprocess.run(
+        [str(executable("bringup")), "--ros-args", "--params-file", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
-    probe.create_subscription(FormationOffsets, "formation/offsets", lambda m: got.__setitem__("offsets", m), STREAM)
-    spin_until(probe, lambda: len(got) == 3, 30, "waypoints, trajectory and offsets from bringup")
-    names = set(probe.get_node_names())
-    assert {"coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor"} <= names
-    assert got["offsets"].mode == FormationOffsets.MODE_SURVEILLANCE
-    assert len(got["offsets"].positions) == 5
+    assert done.returncode == 2 and "quality.coverage_length = -1.0" in done.stderr
+    assert "Traceback" not in done.stderr

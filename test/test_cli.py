@@ -33,9 +33,11 @@ def test_json_has_the_documented_fields(tmp_path, capsys):
     )
     plan = json.loads(out.read_text())
     for key in (
+        "plan_id",
         "lanes",
         "waypoints",
         "path_length_m",
+        "trajectory_length_m",
         "duration_s",
         "solve_time_s",
         "max_speed_mps",
@@ -52,7 +54,22 @@ def test_json_has_the_documented_fields(tmp_path, capsys):
     assert samples.shape[1] == 5 and np.allclose(np.diff(samples[:-1, 0]), 2.0)
     wp = np.array(plan["waypoints"])
     assert plan["path_length_m"] == pytest.approx(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
+    # The leader flies the U-turns as curves: longer than the polyline, by the turns' share.
+    assert plan["path_length_m"] < plan["trajectory_length_m"] < 1.1 * plan["path_length_m"]
+    # Each agent's flown length against its own samples (the polyline of 2 s samples).
+    flown = np.linalg.norm(np.diff(samples[:, 1:3], axis=0), axis=1).sum()
+    assert agent["length_m"] == pytest.approx(flown, rel=5e-3)
+    assert agent["max_speed_mps"] == pytest.approx(plan["max_speed_mps"], rel=1e-6)  # lane-axis frame
     assert "solve time" in capsys.readouterr().out
+
+
+def test_the_same_yaml_gives_the_same_plan_id(tmp_path):
+    out = [tmp_path / "a.json", tmp_path / "b.json"]
+    path = write(tmp_path, [0.0, 0.0, 900.0, 0.0, 900.0, 500.0, 0.0, 500.0])
+    for o in out:
+        assert main([path, "--json", str(o)]) == 0
+    a, b = (json.loads(o.read_text()) for o in out)
+    assert a["plan_id"] == b["plan_id"] and a["agents"] == b["agents"]
 
 
 def test_bad_configuration_exits_with_the_reason(tmp_path, capsys):
@@ -60,3 +77,23 @@ def test_bad_configuration_exits_with_the_reason(tmp_path, capsys):
     assert "self-intersecting" in capsys.readouterr().err
     assert main([str(tmp_path / "missing.yaml")]) == 2
     assert "No such file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("/**:\n  ros__parameters:\n    fleet: {size: 4}\n", "no default surveillance area"),
+        ("/**:\n  ros__parameters:\n    fleet: {sise: 4}\n", "did you mean 'fleet.size'"),
+        ("", "no parameters"),
+        (
+            "/**:\n  ros__parameters:\n    area: {polygon: [0.0, 0.0, 900.0, 0.0, 900.0, 500.0]}\n"
+            "    limits: {max_altitude: 50.0}\n",
+            "above limits.max_altitude",
+        ),
+    ],
+)
+def test_no_plan_without_a_clear_reason_and_exit_2(tmp_path, capsys, body, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(body)
+    assert main([str(path)]) == 2
+    assert message in capsys.readouterr().err

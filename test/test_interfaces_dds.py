@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
-from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
 from dds import ROOT, TEST_DIR, call, executable, spin_until
@@ -48,7 +48,7 @@ def _message_class(kind: str):
     return getattr(module, name)
 
 
-@pytest.mark.parametrize("msg_type", [FormationOffsets, MissionState, PolynomialTrajectory])
+@pytest.mark.parametrize("msg_type", [FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory])
 def test_message_round_trip_between_processes(probe, graph, msg_type):
     graph.start("echo", exe=Path(sys.executable), argv=[str(TEST_DIR / "echo_node.py")])
     name = msg_type.__name__
@@ -111,8 +111,10 @@ def test_packages_are_in_the_ament_index():
     msgs = Path(get_package_share_directory("formation_msgs"))
     for name in (
         "msg/FormationOffsets.msg",
+        "msg/MissionGeometry.msg",
         "msg/MissionState.msg",
         "msg/PolynomialTrajectory.msg",
         "srv/RequestInspection.srv",
+        "action/ExecuteMission.action",
     ):
         assert (msgs / name).is_file(), name

@@ -194,8 +194,11 @@ def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6)
     """Rebuild the lane structure of a received waypoint list (e.g. a nav_msgs/Path).
 
     Lanes are the runs of consecutive waypoints with the same heading; the sweep direction is
-    the first lane's heading. Everything downstream of the coverage planner needs only this, so
-    the trajectory optimiser works on any boustrophedon path, ours or a user's.
+    the first lane's direction, taken from its waypoints (the received headings only split and
+    orient the lanes). So the rebuilt plan depends on the positions alone, exactly: the offline
+    planner and the trajectory optimiser, given the same waypoints, build the same plan to the
+    bit. Everything downstream of the coverage planner needs only this, so the trajectory
+    optimiser works on any boustrophedon path, ours or a user's.
     """
     xy = np.asarray(xy, dtype=float)
     headings = np.asarray(headings, dtype=float)
@@ -205,19 +208,25 @@ def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6)
         raise InvalidPolygon("waypoints must be a non-empty list of finite positions and headings")
     turn = np.abs(np.angle(np.exp(1j * np.diff(headings)))) > tol
     lane_of = np.concatenate([[0], np.cumsum(turn)])
-    yaw = float(headings[0])
-    along_axis = np.array([math.cos(yaw), math.sin(yaw)])
-    frame = SweepFrame(xy[0].copy(), along_axis, np.array([-along_axis[1], along_axis[0]]))
-    a, c = frame.to_local(xy)
     firsts = np.flatnonzero(np.concatenate([[True], turn]))
     counts = np.diff(np.concatenate([firsts, [len(xy)]]))
+    lane0 = xy[int(counts[0]) - 1] - xy[0]
+    if counts[0] > 1 and float(np.hypot(*lane0)) > 0.0:
+        along_axis = lane0 / float(np.hypot(*lane0))
+    else:
+        along_axis = np.array([math.cos(float(headings[0])), math.sin(float(headings[0]))])
+    yaw = math.atan2(float(along_axis[1]), float(along_axis[0]))
+    frame = SweepFrame(xy[0].copy(), along_axis, np.array([-along_axis[1], along_axis[0]]))
+    a, c = frame.to_local(xy)
     lanes = []
+    canonical = np.empty(len(xy))
     for i, (first, count) in enumerate(zip(firsts, counts, strict=True)):
         seg = slice(first, first + count)
-        direction = 1 if math.cos(float(headings[first]) - yaw) > 0 else -1
+        direction = 1 if math.cos(float(headings[first]) - float(headings[0])) > 0 else -1
+        canonical[seg] = yaw if direction > 0 else math.atan2(-float(along_axis[1]), -float(along_axis[0]))
         lo, hi = float(a[seg].min()), float(a[seg].max())
         lanes.append(Lane(i, float(np.mean(c[seg])), direction, ((lo, hi),), int(first), int(count)))
     spacing = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1))) if len(xy) > 1 else 0.0
     offsets = np.array([lane.offset for lane in lanes])
     swath = float(np.median(np.abs(np.diff(offsets)))) if len(lanes) > 1 else 0.0
-    return CoveragePlan(None, frame, swath, spacing, tuple(lanes), xy, headings, lane_of)
+    return CoveragePlan(None, frame, swath, spacing, tuple(lanes), xy, canonical, lane_of)

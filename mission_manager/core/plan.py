@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import MissionConfig
-from .coverage import CoveragePlan, plan_coverage
+from .coverage import CoveragePlan, plan_coverage, plan_from_waypoints
 from .errors import InvalidLimits
 from .feasibility import dense_samples
 from .formation import footprint_intervals, rotate, surveillance_layout
@@ -158,7 +158,10 @@ def plan_mission(config: MissionConfig, sample_dt: float = 1.0) -> MissionPlan:
     geometry = config.geometry
     check_envelope(geometry, config.trajectory)
     coverage = plan_coverage(config.polygon, config.swath, config.spacing)
-    trajectory = optimise_trajectory(coverage, config.trajectory, line_swing(geometry, config.formation_frame))
+    # The optimiser flies the waypoints as the graph receives them (mission/waypoints): the same
+    # rebuilt plan gives the same trajectory, to the bit, and so the same plan id.
+    received = plan_from_waypoints(coverage.waypoints, coverage.headings)
+    trajectory = optimise_trajectory(received, config.trajectory, line_swing(geometry, config.formation_frame))
     flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
     agents = surveillance_flights(geometry, flight, lengths, sample_dt)
     return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start)

@@ -49,7 +49,7 @@ class SupervisorSettings:
 
     gap_rule: bool = True
     transition: str = "smooth"  # or "paper"
-    lead_distance: float = 0.0
+    lead_distance: float = 50.0  # the schema default (inspection.lead_distance)
     join_layer_spacing: float = 5.0
 
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 
-def ahead_of(leader_x: float, leader_y: float, formation_yaw: float, lane: int, distance: float, across: float) -> tuple[float, float]:
+def ahead_of(
+    leader_x: float, leader_y: float, formation_yaw: float, lane: int, distance: float, across: float
+) -> tuple[float, float]:
     """A point ``distance`` ahead of the leader on its lane, ``across`` right of the lane axis
     (F's +x); lanes alternate, even ones flown along the lane axis."""
     direction = 1 if lane % 2 == 0 else -1

@@ -31,7 +31,9 @@ def _track_figures(tracks: list[np.ndarray]) -> list[dict]:
     out = []
     for tr in tracks:
         if len(tr) < 2:
-            out.append({"length_m": 0.0, "alt_min_m": math.nan, "alt_max_m": math.nan, "climb_mps": 0.0, "descent_mps": 0.0})
+            out.append(
+                {"length_m": 0.0, "alt_min_m": math.nan, "alt_max_m": math.nan, "climb_mps": 0.0, "descent_mps": 0.0}
+            )
             continue
         dt = np.diff(tr[:, 0])
         ok = dt > 0
@@ -255,7 +257,9 @@ def _figures(out: Path, run: dict) -> list[str]:
     insp = run.get("inspection") or {}
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-    camera = CameraModel(run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"])
+    camera = CameraModel(
+        run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"]
+    )
     for i, tr in enumerate(tracks):
         if len(tr) == 0:
             continue
@@ -263,7 +267,9 @@ def _figures(out: Path, run: dict) -> list[str]:
         step = max(1, len(tr) // 150)
         for _t, x, y, z, yaw in tr[::step]:
             length, width = camera.footprint(z)
-            ax.add_patch(PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue"))
+            ax.add_patch(
+                PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue")
+            )
     ax.plot(leader[:, 0] / 1000, leader[:, 1] / 1000, "r--", lw=0.8, label="virtual leader")
     if insp.get("accepted"):
         sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
@@ -345,7 +351,15 @@ def _altitude_plot(
 
 def write(out: Path, run: dict) -> Path:
     figures = _figures(out, run)
-    text = [f"# Mission report: {Path(run['config']).name}", "", _tables(run), _execution(run), _coverage(run), "## Figures", ""]
+    text = [
+        f"# Mission report: {Path(run['config']).name}",
+        "",
+        _tables(run),
+        _execution(run),
+        _coverage(run),
+        "## Figures",
+        "",
+    ]
     text += [f"![{f}]({f})" for f in figures]
     path = out / "report.md"
     path.write_text("\n".join(text) + "\n")

@@ -123,7 +123,9 @@ def main(argv: list[str] | None = None) -> int:
         report.write(out, run)
         print(f"demo: done in {wall:.0f} s wall; report {out / 'report.md'}", flush=True)
         imaged = run["monitor"]["imaged_fraction"]
-        print(f"demo: imaged {imaged * 100:.3f} % of the polygon, gap {run['monitor']['gap_area_m2']:.1f} m^2", flush=True)
+        print(
+            f"demo: imaged {imaged * 100:.3f} % of the polygon, gap {run['monitor']['gap_area_m2']:.1f} m^2", flush=True
+        )
         if imaged < float(settings["demo.min_imaged"]):
             failures.append(f"imaged {imaged * 100:.3f} % < demo.min_imaged = {settings['demo.min_imaged'] * 100:g} %")
         if rec.continuity.violations:

@@ -60,7 +60,9 @@ class DemoSession:
         # The offsets carry every agent's setpoint position of the tick (the DDS tests check the
         # uav_<i>/setpoint topics themselves), one message instead of N.
         node.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, POSES)
-        node.create_subscription(String, "monitor/summary", lambda m: setattr(r, "summary", json.loads(m.data)), LATCHED)
+        node.create_subscription(
+            String, "monitor/summary", lambda m: setattr(r, "summary", json.loads(m.data)), LATCHED
+        )
         node.create_subscription(PathMsg, "mission/waypoints", lambda m: setattr(r, "waypoints", m), LATCHED)
         node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.action = ActionClient(node, ExecuteMission, "mission/execute")
@@ -103,7 +105,9 @@ class DemoSession:
             return
         self._collect()
         tau = self.rec.offsets.mission_time if self.rec.offsets is not None else state.mission_time
-        now = from_time(self.rec.offsets.header.stamp) if self.rec.offsets is not None else from_time(state.header.stamp)
+        now = (
+            from_time(self.rec.offsets.header.stamp) if self.rec.offsets is not None else from_time(state.header.stamp)
+        )
         if self._goal_future is None and state.phase == MissionState.PHASE_READY and self._fleet_ready():
             if self.action.server_is_ready():
                 self._goal_future = self.action.send_goal_async(ExecuteMission.Goal(plan_id=state.plan_id))
@@ -186,7 +190,9 @@ class DemoSession:
         if self._goal_future is not None and self._goal_future.done() and self._result_future is None:
             handle = self._goal_future.result()
             if not handle.accepted:
-                self.result = ExecuteMission.Result(outcome=ExecuteMission.Result.OUTCOME_REJECTED, message="goal not accepted")
+                self.result = ExecuteMission.Result(
+                    outcome=ExecuteMission.Result.OUTCOME_REJECTED, message="goal not accepted"
+                )
                 return
             self._result_future = handle.get_result_async()
         if self._result_future is not None and self._result_future.done() and self.result is None:

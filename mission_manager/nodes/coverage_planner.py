@@ -5,21 +5,27 @@ altitude, each pose oriented along its lane, and the mission geometry they were 
 (mission/geometry: L, N, the camera, the envelope), which the trajectory carries on to every
 other node. `ros2 param set` of any of its parameters replans and republishes; a value the
 planner cannot use is refused with the reason, and so is any change while a mission is
-executing or paused (the parameter lock); the current plan stays published.
+executing or paused (the parameter lock); the current plan stays published. Building the
+messages of a large plan runs in a worker thread, off the executor (in `bringup` the setpoint
+stream shares it).
 """
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 from nav_msgs.msg import Path
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
 from formation_msgs.msg import MissionGeometry
 
 from ..core.config import COVERAGE, mission_geometry
-from ..core.coverage import plan_coverage
+from ..core.coverage import CoveragePlan, plan_coverage
 from ..core.errors import MissionError
+from ..core.geometry import MissionGeometry as Geometry
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
 from ..ros.lock import PlanLock
@@ -34,39 +40,58 @@ class CoveragePlanner(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
-        self._pending: tuple[Path, MissionGeometry] | None = None
+        self._pending: tuple[CoveragePlan, Geometry] | None = None
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="waypoints")
+        self._building: Future | None = None
         values = params.declare(self, NAME)
         self._lock = PlanLock(self)
         self._path_pub = self.create_publisher(Path, "mission/waypoints", LATCHED)
         self._geometry_pub = self.create_publisher(MissionGeometry, "mission/geometry", LATCHED)
         params.on_change(self, NAME, self._plan, self._lock.why)
-        self.add_post_set_parameters_callback(lambda _params: self._publish_pending())
+        self.add_post_set_parameters_callback(lambda _params: self._build_pending())
+        self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))
         try:
             self._plan(values)
-            self._publish_pending()
+            self._build_pending()
         except MissionError as exc:
             self.get_logger().error(f"no plan from the start-up parameters: {exc} [{exc.code}]")
 
     def _plan(self, values: dict[str, Any]) -> None:
         """Plan with the candidate values; raises (refusing the change) if that fails."""
         geometry, spacing = mission_geometry(values)
-        plan = plan_coverage(geometry.polygon, geometry.swath, spacing)
-        path = waypoints_to_msg(plan, geometry.surveillance_altitude)
-        self._pending = (path, geometry_to_msg(geometry, waypoints_digest(path)))
-        self._summary = (
-            f"{len(plan.waypoints)} waypoints on {len(plan.lanes)} lanes, {plan.path_length / 1000:.2f} km, "
-            f"L = {geometry.swath:.2f} m over {geometry.fleet_size} UAVs, altitude {geometry.surveillance_altitude:.2f} m"
-        )
+        self._pending = (plan_coverage(geometry.polygon, geometry.swath, spacing), geometry)
 
-    def _publish_pending(self) -> None:
+    def _build_pending(self) -> None:
         if self._pending is None:
             return
-        path, geometry = self._pending
+        plan, geometry = self._pending
         self._pending = None
+        self._building = self._worker.submit(build, plan, geometry)
+
+    def _publish_built(self) -> None:
+        if self._building is None or not self._building.done():
+            return
+        path, geometry, summary = self._building.result()
+        self._building = None
         # Geometry first: the optimiser pairs the waypoints with the geometry of their digest.
         self._geometry_pub.publish(geometry)
         self._path_pub.publish(path)
-        self.get_logger().info(f"published {self._summary}")
+        self.get_logger().info(f"published {summary}")
+
+    def destroy_node(self) -> None:
+        self._worker.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
+
+
+def build(plan: CoveragePlan, geometry: Geometry) -> tuple[bytes, MissionGeometry, str]:
+    """The waypoint message (serialised) and the geometry message of a plan, in the worker
+    thread: a large Path costs seconds to build and serialise in Python."""
+    path = waypoints_to_msg(plan, geometry.surveillance_altitude)
+    summary = (
+        f"{len(plan.waypoints)} waypoints on {len(plan.lanes)} lanes, {plan.path_length / 1000:.2f} km, "
+        f"L = {geometry.swath:.2f} m over {geometry.fleet_size} UAVs, altitude {geometry.surveillance_altitude:.2f} m"
+    )
+    return serialize_message(path), geometry_to_msg(geometry, waypoints_digest(path)), summary
 
 
 def main(args: list[str] | None = None) -> None:

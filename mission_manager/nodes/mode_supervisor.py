@@ -213,7 +213,8 @@ class ModeSupervisor(Node):
         now = self._now()
         if now <= 0.0:
             return self._refuse(
-                handle, CommandRefused("the node clock has not started yet (use_sim_time: no /clock received)", Refusal.BUSY)
+                handle,
+                CommandRefused("the node clock has not started yet (use_sim_time: no /clock received)", Refusal.BUSY),
             )
         if self._goal is not None:
             return self._refuse(

@@ -13,11 +13,13 @@ mission is executing or paused (the parameter lock) and published once it is not
 from __future__ import annotations
 
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 from nav_msgs.msg import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
 
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
@@ -42,23 +44,42 @@ NAME = TRAJECTORY
 PATH_DT = "trajectory.path_dt"
 
 
-def solve(path: Path, geometry_msg: MissionGeometry, values: dict[str, Any]) -> tuple[PolynomialTrajectory, Path, str]:
-    """The trajectory and leader-path messages for these waypoints, geometry and settings, and
-    a log line (pure: runs in the worker thread). Raises MissionError with the reason."""
-    coverage, altitude = msg_to_waypoints(path)
+def settings_key(values: dict[str, Any]) -> tuple:
+    """What a plan depends on besides the waypoints (the leader path's sampling excluded)."""
+    return tuple(sorted((k, str(v)) for k, v in values.items() if k != PATH_DT))
+
+
+@dataclass
+class Solved:
+    """What the worker gives back: the inputs it was solved for, the plan, its messages
+    serialised, and a log line."""
+
+    raw: bytes = b""
+    settings: tuple = ()
+    msg: PolynomialTrajectory | None = None
+    trajectory: bytes = b""
+    path: bytes = b""
+    line: str = ""
+
+
+def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[str, Any]) -> Solved:
+    """Everything heavy, in the worker thread: deserialise the waypoints, pair them with the
+    geometry of their digest, solve, serialise the trajectory and the leader path. Returns an
+    ``Solved`` without a plan while the geometry is missing; raises MissionError with the
+    reason when no trajectory can be made."""
+    path_msg = deserialize_message(raw_path, Path)
+    digest = waypoints_digest(path_msg)
+    geometry_msg = geometries.get(digest)
+    if geometry_msg is None:
+        return Solved(line="waypoints received, waiting for the mission/geometry of their digest")
+    coverage, altitude = msg_to_waypoints(path_msg)
     geometry = msg_to_geometry(geometry_msg)
     settings, frame = trajectory_settings(values, altitude)
     check_envelope(geometry, settings)
     traj = optimise_trajectory(coverage, settings, line_swing(geometry, frame))
     plan, _ = build_flight_plan(traj, geometry, settings, frame)
     msg = plan_to_msg(
-        plan,
-        coverage.swath,
-        traj.max_speed,
-        traj.max_acceleration,
-        traj.stretch_rounds,
-        traj.length,
-        geometry_msg.waypoints_digest,
+        plan, coverage.swath, traj.max_speed, traj.max_acceleration, traj.stretch_rounds, traj.length, digest
     )
     t = traj.timings
     line = (
@@ -68,7 +89,14 @@ def solve(path: Path, geometry_msg: MissionGeometry, values: dict[str, Any]) -> 
         f"{traj.max_speed:.3f} m/s (limit {settings.max_speed:g}), max acceleration {traj.max_acceleration:.3f} m/s^2 "
         f"(limit {settings.max_acceleration:g})"
     )
-    return msg, leader_path(plan, float(values[PATH_DT])), line
+    path = serialize_message(leader_path(plan, float(values[PATH_DT])))
+    return Solved(raw_path, settings_key(values), msg, serialize_message(msg), path, line)
+
+
+def resample(solved: Solved, values: dict[str, Any]) -> Solved:
+    """The same plan with the leader path sampled anew (a trajectory.path_dt change)."""
+    path = serialize_message(leader_path(msg_to_plan(solved.msg), float(values[PATH_DT])))
+    return Solved(solved.raw, solved.settings, solved.msg, solved.trajectory, path, "")
 
 
 class TrajectoryOptimiser(Node):
@@ -82,16 +110,16 @@ class TrajectoryOptimiser(Node):
         self.add_post_set_parameters_callback(lambda _p: self._request_solve())
         self._traj_pub = self.create_publisher(PolynomialTrajectory, "mission/leader_trajectory", LATCHED)
         self._path_pub = self.create_publisher(Path, "mission/leader_path", LATCHED)
-        self._waypoints: Path | None = None
+        self._waypoints: bytes | None = None
         self._geometries: dict[str, MissionGeometry] = {}
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="solve")
         self._running: Future | None = None
         self._queued = False
-        self._held: tuple[PolynomialTrajectory, Path] | None = None  # a new plan waiting for the lock
-        self._published: tuple[PolynomialTrajectory, Path] | None = None
-        self._solved_key: tuple | None = None
-        self._running_key: tuple | None = None
-        self.create_subscription(Path, "mission/waypoints", self._on_waypoints, LATCHED)
+        self._held: Solved | None = None  # a new plan waiting for the lock to open
+        self._published: Solved | None = None
+        self._waiting_logged = False
+        # Waypoints arrive serialised: a large Path is turned into Python objects in the worker.
+        self.create_subscription(Path, "mission/waypoints", self._on_waypoints, LATCHED, raw=True)
         self.create_subscription(MissionGeometry, "mission/geometry", self._on_geometry, LATCHED)
         self.create_timer(0.05, self._poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -104,8 +132,9 @@ class TrajectoryOptimiser(Node):
             self._geometries.pop(next(iter(self._geometries)))
         self._request_solve()
 
-    def _on_waypoints(self, msg: Path) -> None:
-        self._waypoints = msg
+    def _on_waypoints(self, raw: bytes) -> None:
+        self._waypoints = raw
+        self._waiting_logged = False
         self._request_solve()
 
     def _request_solve(self) -> None:
@@ -114,55 +143,52 @@ class TrajectoryOptimiser(Node):
             return
         if self._waypoints is None:
             return
-        digest = waypoints_digest(self._waypoints)
-        geometry = self._geometries.get(digest)
-        if geometry is None:
-            self.get_logger().info("waypoints received, waiting for the mission/geometry of their digest")
-            return
         values = params.current(self, NAME)
-        key = (digest, tuple(sorted((k, str(v)) for k, v in values.items() if k != PATH_DT)))
-        if key == self._solved_key and self._published is not None:
+        done = self._published
+        if done is not None and done.raw == self._waypoints and done.settings == settings_key(values):
             # The same inputs give the same plan: only the leader path's sampling may differ.
-            traj = self._published[0]
-            self._publish(traj, leader_path(msg_to_plan(traj), float(values[PATH_DT])))
-            return
-        self._running = self._worker.submit(solve, self._waypoints, geometry, values)
-        self._running_key = key
+            self._running = self._worker.submit(resample, done, values)
+        else:
+            self._running = self._worker.submit(solve, self._waypoints, dict(self._geometries), values)
 
     def _poll(self) -> None:
         """Collect a finished solve (in the executor thread) and publish what the lock allows."""
         if self._running is not None and self._running.done():
             future, self._running = self._running, None
             try:
-                msg, path, line = future.result()
+                solved = future.result()
             except MissionError as exc:
                 self.get_logger().error(f"no new trajectory, keeping the previous one: {exc} [{exc.code}]")
-                self._solved_key = None
             else:
-                self._solved_key = self._running_key
-                self.get_logger().info(line)
-                self._offer(msg, path)
+                if solved.msg is None:
+                    if not self._waiting_logged:
+                        self.get_logger().info(solved.line)
+                        self._waiting_logged = True
+                else:
+                    if solved.line:
+                        self.get_logger().info(solved.line)
+                    self._offer(solved)
             if self._queued:
                 self._queued = False
                 self._request_solve()
         if self._held is not None and self._lock.why() is None:
-            (msg, path), self._held = self._held, None
-            self.get_logger().info(f"mission no longer locked: publishing the held plan {msg.plan_id[:12]}")
-            self._publish(msg, path)
+            held, self._held = self._held, None
+            self.get_logger().info(f"mission no longer locked: publishing the held plan {held.msg.plan_id[:12]}")
+            self._publish(held)
 
-    def _offer(self, msg: PolynomialTrajectory, path: Path) -> None:
+    def _offer(self, solved: Solved) -> None:
         """Publish a solved plan, unless it would replace the executing one."""
         why = self._lock.why()
-        if why and msg.plan_id != self._lock.plan_id:
-            self._held = (msg, path)
-            self.get_logger().warning(f"new plan {msg.plan_id[:12]} held back: {why}")
+        if why and solved.msg.plan_id != self._lock.plan_id:
+            self._held = solved
+            self.get_logger().warning(f"new plan {solved.msg.plan_id[:12]} held back: {why}")
             return
-        self._publish(msg, path)
+        self._publish(solved)
 
-    def _publish(self, msg: PolynomialTrajectory, path: Path) -> None:
-        self._published = (msg, path)
-        self._traj_pub.publish(msg)
-        self._path_pub.publish(path)
+    def _publish(self, solved: Solved) -> None:
+        self._published = solved
+        self._traj_pub.publish(solved.trajectory)
+        self._path_pub.publish(solved.path)
 
     def destroy_node(self) -> None:
         self._worker.shutdown(wait=False, cancel_futures=True)

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -71,16 +72,25 @@ def declare(node: Node, name: str) -> dict[str, Any]:
                 raise InvalidParameter(problem)
             # rclpy would refuse an INTEGER override of a DOUBLE parameter: give it the float.
             overrides[spec.name] = _as_parameter(spec.name, coerce(spec, given))
-        default = (
-            spec.default if not (isinstance(spec.default, list) and not spec.default) else Parameter.Type.DOUBLE_ARRAY
-        )
-        node.declare_parameter(spec.name, default, descriptor(spec))
-        values[spec.name] = coerce(spec, _plain(node.get_parameter(spec.name)))
+        node.declare_parameter(spec.name, _declared_default(spec), descriptor(spec))
+        values[spec.name] = _value(node, spec)
     return values
 
 
+def _declared_default(spec: ParamSpec) -> Any:
+    """An empty list has no type of its own: declare it as a double array (e.g. area.polygon)."""
+    return Parameter.Type.DOUBLE_ARRAY if isinstance(spec.default, list) and not spec.default else spec.default
+
+
+def _value(node: Node, spec: ParamSpec) -> Any:
+    try:
+        return coerce(spec, _plain(node.get_parameter(spec.name)))
+    except ParameterUninitializedException:
+        return spec.default  # declared with a type but no value (an empty polygon)
+
+
 def current(node: Node, name: str) -> dict[str, Any]:
-    return {spec.name: _plain(node.get_parameter(spec.name)) for spec in specs_for(name)}
+    return {spec.name: _value(node, spec) for spec in specs_for(name)}
 
 
 def on_change(

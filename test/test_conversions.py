@@ -1,0 +1,119 @@
+"""Conversions between core types and messages, both ways, without DDS."""
+
+import numpy as np
+import pytest
+
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import MissionState
+from formation_msgs.srv import RequestInspection
+from mission_manager.core.errors import Rejection
+from mission_manager.core.inspection import InspectionRequest
+from mission_manager.core.reference import formation_at
+from mission_manager.core.snapshot import Phase
+from mission_manager.core.supervisor import Refusal
+from mission_manager.demo.geometry import ahead_of
+from mission_manager.ros import conversions as cv
+
+from factories import mission, run, supervisor
+
+
+def test_waypoints_round_trip_and_digest_ignores_stamps():
+    plan = mission()
+    msg = cv.waypoints_to_msg(plan.coverage, 52.1)
+    back, altitude = cv.msg_to_waypoints(msg)
+    assert altitude == 52.1 and np.allclose(back.waypoints, plan.coverage.waypoints)
+    assert np.array_equal(back.lane_of, plan.coverage.lane_of)
+    digest = cv.waypoints_digest(msg)
+    msg.header.stamp.sec = 99
+    assert cv.waypoints_digest(msg) == digest
+    msg.poses[3].pose.position.x += 1e-9
+    assert cv.waypoints_digest(msg) != digest
+
+
+def test_geometry_round_trip():
+    geo = mission().config.geometry
+    back = cv.msg_to_geometry(cv.geometry_to_msg(geo, "abc"))
+    assert np.array_equal(back.polygon, geo.polygon)
+    assert (back.camera, back.fleet_size, back.swath, back.envelope) == (
+        geo.camera,
+        geo.fleet_size,
+        geo.swath,
+        geo.envelope,
+    )
+
+
+def test_flight_plan_round_trip_keeps_the_plan_id_and_the_polynomial():
+    plan = mission()
+    msg = cv.plan_to_msg(plan.flight, plan.coverage.swath, 11.0, 2.0, 0, plan.trajectory.length)
+    back = cv.msg_to_plan(msg)
+    assert back.plan_id == plan.flight.plan_id
+    assert np.array_equal(back.reference.polynomial.coefficients, plan.flight.reference.polynomial.coefficients)
+    assert np.array_equal(back.agent_max_speeds, plan.flight.agent_max_speeds)
+    assert back.geometry.swath == plan.flight.geometry.swath
+    msg.coefficients_x = msg.coefficients_x[:-1]
+    with pytest.raises(cv.MalformedMessage, match="malformed"):
+        cv.msg_to_plan(msg)
+
+
+def test_snapshot_round_trip_gives_the_same_formation():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    f = sup.positions(30.0).mean(axis=0)
+    p = sup.progress(30.0)
+    sup.request(InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, 800.0, 80.0), 60.0, count=3), 30.0)
+    for t_cmd, command in ((60.0, sup.pause), (75.0, sup.resume)):
+        run(sup, t_cmd - 15.0 if t_cmd > 60 else 30.0, t_cmd)
+        command(t_cmd)
+        snap = sup.snapshot(t_cmd)
+        back = cv.msg_to_snapshot(cv.snapshot_to_msg(snap))
+        assert back.phase is snap.phase and back.revision == snap.revision
+        for t in (t_cmd, t_cmd + 1.0, t_cmd + 3.3, t_cmd + 40.0):
+            a = formation_at(plan.flight, snap, t)
+            b = formation_at(plan.flight, back, t)
+            assert np.abs(a.offsets.positions - b.offsets.positions).max() < 1e-6  # stamps in ns
+            assert b.mission_time == pytest.approx(a.mission_time, abs=1e-8)
+
+
+def test_join_survives_the_round_trip():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0, start_time=200.0)
+    snap = sup.snapshot(15.0)
+    back = cv.msg_to_snapshot(cv.snapshot_to_msg(snap))
+    assert back.joining and back.phase is Phase.EXECUTING
+    assert (
+        np.abs(
+            formation_at(plan.flight, back, 20.0).offsets.positions
+            - formation_at(plan.flight, snap, 20.0).offsets.positions
+        ).max()
+        < 1e-6
+    )
+
+
+def test_formation_round_trip():
+    plan = mission()
+    sup = supervisor(plan)
+    f = formation_at(plan.flight, sup.snapshot(12.0), 12.0)
+    back, stamp, plan_id = cv.msg_to_formation(cv.formation_to_msg(f, 12.0, "p", 7))
+    assert stamp == 12.0 and plan_id == "p"
+    assert np.array_equal(back.offsets.positions, f.offsets.positions)
+    assert np.array_equal(back.offsets.chain, f.offsets.chain)
+    setpoints = cv.setpoints(f.offsets, 12.0)
+    assert [s.pose.position.z for s in setpoints] == list(f.offsets.positions[:, 2])
+
+
+def test_request_round_trip():
+    req = InspectionRequest((1.5, -2.0), 60.0, (3, 4), 0)
+    assert cv.msg_to_request(cv.request_to_msg(req)) == req
+
+
+def test_codes_agree_with_the_interfaces():
+    """One value per rule on both sides (core enums and the .msg/.srv/.action constants)."""
+    for rule in Rejection:
+        assert getattr(RequestInspection.Response, f"CODE_{rule.name}") == rule.value
+    for name in ("NO_PLAN", "UNKNOWN_PLAN", "BUSY", "BAD_START_TIME", "ENDED"):
+        assert getattr(ExecuteMission.Result, f"CODE_{name}") == getattr(Refusal, name)
+    for phase in Phase:
+        assert getattr(MissionState, f"PHASE_{phase.name}") == phase.value

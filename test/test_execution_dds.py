@@ -1,0 +1,233 @@
+"""Execution over real DDS, four separate processes on the wall clock (SPEC section 8): the goal,
+pause, resume, abort and their refusals, autostart, the parameter lock, and real faults
+(`kill -9` of a process group, a restarted graph) with tau monotone and no setpoint jump."""
+
+import json
+
+import numpy as np
+import pytest
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
+
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import MissionState
+
+from dds import NODES, call
+
+pytestmark = pytest.mark.dds
+EXECUTING, PAUSING, PAUSED, ABORTED, READY = (
+    MissionState.PHASE_EXECUTING,
+    MissionState.PHASE_PAUSING,
+    MissionState.PHASE_PAUSED,
+    MissionState.PHASE_ABORTED,
+    MissionState.PHASE_READY,
+)
+
+
+def setpoints_still(m, seconds: float = 2.0) -> bool:
+    start = {i: len(log) for i, log in m.setpoint_log.items()}
+    m.spin_for(seconds)
+    moved = 0.0
+    for i, log in m.setpoint_log.items():
+        new = [p for _, p in log[start[i] :]]
+        assert len(new) >= 5, "the setpoint stream must go on while the mission holds"
+        moved = max(moved, float(np.abs(np.array(new) - new[0]).max()))
+    return moved == 0.0
+
+
+def set_param(m, node_name: str, param: Parameter):
+    client = m.node.create_client(SetParameters, f"/{node_name}/set_parameters")
+    result = call(m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]))
+    m.node.destroy_client(client)
+    return result.results[0]
+
+
+def test_nothing_moves_before_the_goal_then_the_goal_flies_and_cancel_aborts(start_mission):
+    m = start_mission()
+    assert m.state.phase == READY
+    assert setpoints_still(m)
+    handle, result = m.execute()
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > 3.0, 20, "tau running")
+    assert not setpoints_still(m, 1.0)
+    cancel = handle.cancel_goal_async()
+    m.spin_until(cancel.done, 10, "the cancel answer")
+    res = m.result(result)
+    assert res.outcome == ExecuteMission.Result.OUTCOME_ABORTED and res.mission_time > 3.0
+    assert m.state.phase == ABORTED
+    assert setpoints_still(m)
+    assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def test_autostart_flies_without_a_goal(start_mission):
+    m = start_mission(**{"mission.autostart": "true"})
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > 2.0, 20, "autostart")
+
+
+def test_every_command_answered_and_refused_with_a_reason(start_mission):
+    m = start_mission()
+    r = m.trigger(m.pause_client)
+    assert not r.success and "nothing is executing" in r.message
+    r = m.trigger(m.resume_client)
+    assert not r.success and "not paused" in r.message
+    # A goal for another plan is rejected with its code.
+    _, future = m.execute(plan_id="0" * 64)
+    res = m.result(future)
+    assert (res.outcome, res.code) == (ExecuteMission.Result.OUTCOME_REJECTED, ExecuteMission.Result.CODE_UNKNOWN_PLAN)
+    handle, result = m.execute(plan_id=m.state.plan_id)
+    m.wait_phase(EXECUTING)
+    _, second = m.execute()
+    res = m.result(second)
+    assert (res.outcome, res.code) == (ExecuteMission.Result.OUTCOME_REJECTED, ExecuteMission.Result.CODE_BUSY)
+    r = m.trigger(m.resume_client)
+    assert not r.success and "not paused" in r.message  # resume while executing
+    m.spin_for(2.0)
+    r = m.trigger(m.pause_client)
+    assert r.success and "decelerating" in r.message
+    r = m.trigger(m.pause_client)
+    assert not r.success and "already" in r.message
+    m.wait_phase(PAUSED, 15)
+    m.spin_until(lambda: m.offsets[-1].phase == PAUSED, 5, "offsets of the paused mission")
+    tau = m.offsets[-1].mission_time
+    r = m.trigger(m.pause_client)
+    assert not r.success and "already paused" in r.message
+    m.spin_for(1.0)
+    assert m.offsets[-1].mission_time == tau  # held
+    r = m.trigger(m.resume_client)
+    assert r.success
+    m.spin_until(lambda: m.offsets[-1].mission_time > tau + 1.0, 20, "tau running again")
+    cancel = handle.cancel_goal_async()
+    m.spin_until(cancel.done, 10, "the cancel answer")
+    assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_ABORTED
+    r = m.trigger(m.resume_client)
+    assert not r.success
+    taus = m.mission_times()
+    assert np.all(np.diff(taus) >= -1e-9)
+    assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def test_the_parameter_lock_refuses_then_accepts(start_mission):
+    m = start_mission()
+    plan_id = m.state.plan_id
+    handle, result = m.execute()
+    m.wait_phase(EXECUTING)
+    r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.DOUBLE, 150.0))
+    assert not r.successful and "cannot change until it completes or is aborted" in r.reason
+    r = set_param(m, "trajectory_optimiser", Parameter("limits.cruise_speed", Parameter.Type.DOUBLE, 8.0))
+    assert not r.successful and "cannot change" in r.reason
+    r = set_param(m, "trajectory_optimiser", Parameter("trajectory.path_dt", Parameter.Type.DOUBLE, 2.0))
+    assert r.successful  # it only samples mission/leader_path
+    cancel = handle.cancel_goal_async()
+    m.spin_until(cancel.done, 10, "the cancel answer")
+    m.result(result)
+    m.wait_phase(ABORTED)
+    # An integer where a float is expected is taken as that number.
+    r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.INTEGER, 150))
+    assert r.successful, r.reason
+    m.spin_until(lambda: m.state.plan_id != plan_id and m.state.phase == READY, 30, "the new plan in READY")
+    held = [log[-1][1] for log in m.setpoint_log.values()]
+    m.spin_for(1.0)
+    assert all(np.allclose(log[-1][1], p) for log, p in zip(m.setpoint_log.values(), held, strict=True))
+    assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def restart_bound(m) -> float:
+    """SPEC: the first setpoint after the streaming node restarts is within this of the last old one."""
+    t = m.trajectory
+    v, a = t.speed_limit, t.acceleration_limit
+    return v * 0.5 + v * v / (2.0 * a) + 1.0
+
+
+@pytest.mark.parametrize("victim", NODES)
+def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission, victim):
+    m = start_mission()
+    plan_id = m.state.plan_id
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    if victim == "mode_supervisor":
+        # An inspection in progress must survive the supervisor's restart.
+        from mission_manager.demo.geometry import ahead_of
+
+        o = m.offsets[-1]
+        x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, 700.0, 80.0)
+        from geometry_msgs.msg import Point
+
+        answer = m.ask(center=Point(x=x, y=y), length=60.0, count=3)
+        assert answer.accepted, answer.message
+        m.spin_until(lambda: m.state.mode == MissionState.MODE_INSPECTION, 10, "inspection mode")
+        inspection = m.state.inspection_id
+    m.spin_for(1.5)  # at least one state-file write (1 Hz)
+    last_old = {i: log[-1] for i, log in m.setpoint_log.items()}
+    m.graph.kill(victim)
+    m.spin_for(2.0)
+    m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
+    if victim == "distance_computer":
+        # The stream was silent: the mission paused, and resumes by itself once it is back.
+        m.spin_until(lambda: any(s.phase in (PAUSING, PAUSED) for s in m.states[-50:]), 20, "a fault pause")
+        assert "setpoint stream silent" in " ".join(s.reason for s in m.states)
+    m.spin_until(
+        lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > m.offsets[0].mission_time + 10.0,
+        40,
+        "the mission executing again",
+    )
+    m.spin_for(2.0)
+    assert m.state.plan_id == plan_id and m.state.phase == EXECUTING
+    if victim == "mode_supervisor":
+        assert m.state.inspection_id == inspection and m.state.mode == MissionState.MODE_INSPECTION
+        assert "restored" in m.graph.log(f"{victim}-2")
+    taus = m.mission_times()
+    assert np.all(np.diff(taus) >= -1e-9), "tau went backwards"
+    if victim == "distance_computer":
+        # The step across the restart is held to the restart bound, every other one to the
+        # continuity bound.
+        bound = restart_bound(m)
+        first_new = {}
+        for i, (t_old, p_old) in last_old.items():
+            new = [(t, p) for t, p in m.setpoint_log[i] if t > t_old]
+            assert new and np.linalg.norm(new[0][1] - p_old) <= bound
+            first_new[i] = new[0][0]
+        others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
+        assert not others, others[:3]
+    else:
+        assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, tmp_path):
+    from conftest import SMALL_CONFIG
+    from dds import Mission
+
+    state_file = tmp_path / "state.json"
+    args = [f"mission.state_file:={state_file}"]
+    m = Mission(probe, graph, SMALL_CONFIG, 5, state_file)
+    graph.start("bringup", SMALL_CONFIG, args)
+    m.spin_until(lambda: m.state is not None and m.state.phase == READY, 60, "bringup READY")
+    m.execute()
+    m.spin_until(lambda: m.offsets and m.offsets[-1].mission_time > 8.0, 30, "the mission under way")
+    m.spin_for(1.2)
+    tau_kill = m.offsets[-1].mission_time
+    graph.kill("bringup")
+    recorded = json.loads(state_file.read_text())
+    assert recorded["phase"] == "EXECUTING"
+    m.state = None
+    graph.start("bringup", SMALL_CONFIG, args, log_name="bringup-2")
+    m.spin_until(lambda: m.state is not None and m.state.phase == PAUSED, 60, "bringup back PAUSED")
+    assert tau_kill - 1.5 <= m.state.mission_time <= tau_kill
+    assert "recorded" in m.state.reason
+    r = m.trigger(m.resume_client)
+    assert r.success, r.message
+    tau = m.state.mission_time
+    m.spin_until(lambda: m.offsets[-1].mission_time > tau + 2.0, 30, "tau running after resume")
+
+
+@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": 1})])
+def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_mission, content):
+    m = start_mission(wait_ready=False, nodes=())  # only the harness; write the file first
+    if content is not None:
+        m.state_file.write_text(content)
+    for name in NODES:
+        m.graph.start(name, m.config, m.args)
+    m.wait_phase(READY, 60)
+    log = m.graph.log("mode_supervisor")
+    assert "no execution state restored" in log
+    if content is not None:
+        assert "ERROR" in log and ("not JSON" in log or "corrupt" in log)
+    assert all(m.graph.alive().values())

@@ -1,0 +1,66 @@
+"""Joining (SPEC sections 8, 9): from scattered poses every UAV reaches its slot, within the
+cruise speed and its climb and descent rates, each on its own layer."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mission_manager.core.envelope import Envelope
+from mission_manager.core.join import MIN_MOVE, plan_join
+
+ENV = Envelope()
+SPACING = 5.0
+
+
+def scattered(n, seed):
+    rng = np.random.default_rng(seed)
+    start = np.column_stack([rng.uniform(-2000, 2000, n), rng.uniform(-2000, 2000, n), rng.uniform(12, 110, n)])
+    goal = np.column_stack([np.linspace(0, 300, n), np.full(n, 50.0), np.full(n, 93.0)])
+    return start, goal
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 12), st.integers(0, 10_000))
+def test_every_uav_reaches_its_slot_within_its_bounds(n, seed):
+    start, goal = scattered(n, seed)
+    join = plan_join(start, goal, ENV, cruise_speed=10.0, spacing=SPACING)
+    u = np.linspace(0.0, join.duration, 4001)
+    pos, vel, acc = join.state(u)
+    assert np.allclose(pos[0], start) and np.allclose(pos[-1], goal)
+    assert np.abs(vel[0]).max() == 0.0 and np.abs(vel[-1]).max() < 1e-9  # from rest to rest
+    horizontal = np.linalg.norm(vel[:, :, :2], axis=2)
+    assert horizontal.max() <= 10.0 * (1 + 1e-9)  # no faster than cruise
+    assert vel[:, :, 2].max() <= ENV.max_climb_rate * (1 + 1e-9)
+    assert -vel[:, :, 2].min() <= ENV.max_descent_rate * (1 + 1e-9)
+    assert np.linalg.norm(acc, axis=2).max() <= ENV.max_agent_acceleration * (1 + 1e-9)
+    assert pos[:, :, 2].min() >= ENV.min_altitude - 1e-9 and pos[:, :, 2].max() <= ENV.max_altitude + 1e-9
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 10_000))
+def test_no_two_transit_paths_closer_than_the_layer_spacing_at_one_height(n, seed):
+    """While anybody moves horizontally, every agent is on a layer of its own, SPACING apart."""
+    start, goal = scattered(n, seed)
+    join = plan_join(start, goal, ENV, cruise_speed=10.0, spacing=SPACING)
+    u = np.linspace(0.0, join.duration, 3001)
+    pos, vel, _ = join.state(u)
+    level = np.linalg.norm(vel[:, :, :2], axis=2).max(axis=1) > 0.0
+    z = pos[level][:, :, 2]
+    gaps = np.abs(z[:, :, None] - z[:, None, :]) + np.eye(n)[None] * 1e9
+    assert gaps.min() >= SPACING - 1e-9
+    assert len(np.unique(np.round(join.layers, 6))) == n
+
+
+def test_already_in_place_needs_no_join():
+    _, goal = scattered(5, 1)
+    assert plan_join(goal + MIN_MOVE / 4, goal, ENV, 10.0) is None
+
+
+def test_layers_fit_between_the_altitude_bounds():
+    start, goal = scattered(12, 3)
+    env = Envelope(min_altitude=80.0, max_altitude=110.0)
+    goal[:, 2] = 100.0
+    join = plan_join(start, goal, env, 10.0, spacing=5.0)
+    assert join.layers.min() >= 80.0 and join.layers.max() <= 110.0
+    assert np.diff(np.sort(join.layers)).min() == pytest.approx(30.0 / 11)

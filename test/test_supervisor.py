@@ -1,0 +1,321 @@
+"""The execution phase machine (SPEC section 8): commands, refusals with a code, the mission clock
+under random command sequences, and the schedule of an inspection in mission time."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mission_manager.core.errors import CommandRefused
+from mission_manager.core.inspection import InspectionRequest
+from mission_manager.core.reference import formation_at
+from mission_manager.core.snapshot import Mode, Phase
+from mission_manager.core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+
+from factories import mission, run, supervisor
+
+
+def refused(code: int, command, *args):
+    with pytest.raises(CommandRefused) as info:
+        command(*args)
+    assert info.value.reason_code == code, str(info.value)
+    return str(info.value)
+
+
+def test_nothing_moves_before_the_goal_then_tau_runs():
+    sup = supervisor()
+    assert sup.phase is Phase.READY
+    run(sup, 10.0, 60.0)
+    assert sup.tau(60.0) == 0.0 and sup.rate(60.0) == 0.0
+    sup.execute(60.0)
+    assert sup.phase is Phase.EXECUTING
+    run(sup, 60.0, 90.0)
+    assert 29.0 < sup.tau(90.0) <= 30.0 and sup.rate(90.0) == 1.0
+
+
+def test_every_command_that_does_not_apply_is_refused_with_its_code():
+    sup = MissionSupervisor(SupervisorSettings(), 0.0)
+    refused(Refusal.NO_PLAN, sup.execute, 1.0)
+    sup.load(mission().flight, 1.0)
+    refused(Refusal.UNKNOWN_PLAN, sup.execute, 1.0, "f" * 64)
+    refused(Refusal.BAD_START_TIME, sup.execute, 1.0, "", -1.0)
+    refused(Refusal.BAD_START_TIME, sup.execute, 1.0, "", 1e9)
+    refused(Refusal.NOT_APPLICABLE, sup.pause, 1.0)
+    refused(Refusal.NOT_APPLICABLE, sup.resume, 1.0)
+    refused(Refusal.NOT_APPLICABLE, sup.abort, 1.0)
+    sup.execute(2.0)
+    refused(Refusal.BUSY, sup.execute, 3.0)
+    refused(Refusal.NOT_APPLICABLE, sup.resume, 3.0)  # resume while executing
+    sup.pause(20.0)
+    assert "already pausing" in refused(Refusal.NOT_APPLICABLE, sup.pause, 20.5)
+    run(sup, 20.0, 40.0)
+    assert sup.phase is Phase.PAUSED
+    assert "already paused" in refused(Refusal.NOT_APPLICABLE, sup.pause, 40.0)
+    refused(Refusal.BUSY, sup.execute, 40.0, "", 0.0, True)  # a goal while another is attached
+    refused(Refusal.BAD_START_TIME, sup.execute, 40.0, "", 100.0)  # paused, not at its tau
+    tau = sup.tau(40.0)
+    sup.resume(40.0)
+    run(sup, 40.0, 60.0)
+    assert sup.tau(60.0) > tau
+    sup.abort(60.0)
+    assert "aborting" in refused(Refusal.NOT_APPLICABLE, sup.resume, 60.1)
+    run(sup, 60.0, 80.0)
+    assert sup.phase is Phase.ABORTED
+    refused(Refusal.NOT_APPLICABLE, sup.pause, 80.0)
+
+
+def test_a_refused_command_changes_nothing():
+    sup = supervisor()
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    before = sup.snapshot(30.0)
+    for command in (sup.resume, lambda now: sup.execute(now)):
+        with pytest.raises(CommandRefused):
+            command(30.0)
+    after = sup.snapshot(30.0)
+    assert (after.phase, after.clock, after.revision) == (before.phase, before.clock, before.revision)
+
+
+def test_pause_and_abort_stop_within_the_acceleration_limit():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    sup.pause(40.0)
+    stop = sup.clock.ramp_end
+    run(sup, 40.0, stop + 1.0)
+    assert sup.phase is Phase.PAUSED
+    # 10 m/s at 2.5 m/s^2: about 4 s and 20 m (SPEC: 12 m/s takes about 5 s and 29 m).
+    assert 3.5 <= stop - 40.0 <= 6.0
+    # Nothing moves while paused; the formation holds its positions.
+    a = formation_at(plan.flight, sup.snapshot(stop + 5), stop + 5).offsets.positions
+    b = formation_at(plan.flight, sup.snapshot(stop + 50), stop + 50).offsets.positions
+    assert np.array_equal(a, b)
+
+
+def test_completion_at_the_end_of_the_plan():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 11.0 + plan.flight.duration + 5.0, dt=0.5)
+    assert sup.phase is Phase.COMPLETE and sup.mode is Mode.COMPLETE
+    assert sup.tau(1e6) == pytest.approx(plan.flight.duration)
+    refused(Refusal.NOT_APPLICABLE, sup.pause, 1e6)
+
+
+def test_start_later_in_the_plan_joins_there_first():
+    plan = mission()
+    sup = supervisor(plan)
+    line = sup.execute(11.0, start_time=200.0)
+    assert sup.join is not None and "joining" in line
+    assert sup.tau(12.0) == 200.0  # tau waits for the join
+    end = 11.0 + sup.join.duration
+    run(sup, 11.0, end + 30.0, dt=0.1)
+    assert sup.join is None and sup.phase is Phase.EXECUTING
+    assert 200.0 < sup.tau(end + 30.0) < 230.0
+
+
+def test_a_new_plan_is_refused_while_the_mission_runs_and_taken_after_it():
+    sup = supervisor()
+    sup.execute(11.0)
+    other = mission(**{"quality.coverage_length": 150.0}).flight
+    refused(Refusal.BUSY, sup.load, other, 20.0)
+    sup.abort(20.0)
+    run(sup, 20.0, 30.0)
+    assert sup.phase is Phase.ABORTED
+    held = sup.positions(30.0)
+    sup.load(other, 30.0)
+    assert sup.phase is Phase.READY and sup.plan.plan_id == other.plan_id
+    assert np.array_equal(sup.positions(31.0), held)  # READY holds where the fleet stopped
+    sup.execute(31.0)
+    assert sup.join is not None  # ... and joins the new plan's start
+
+
+def test_inspection_holds_while_paused_and_completes_on_mission_time():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    p = sup.progress(40.0)
+    f = formation_at(plan.flight, sup.snapshot(40.0), 40.0).offsets
+    from mission_manager.demo.geometry import ahead_of
+
+    centre = ahead_of(f.leader[0], f.leader[1], f.formation_yaw, p.lane, 450.0, 80.0)
+    acc = sup.request(InspectionRequest(centre, 60.0, count=3), 40.0)
+    insp = acc.inspection
+    assert insp.transition_start > sup.tau(40.0) and insp.transition_end <= insp.near_time
+    # Pause half-way through the transition: lambda (and the mode) hold for the whole pause.
+    t_mid = 40.0 + (0.5 * (insp.transition_start + insp.transition_end) - sup.tau(40.0))
+    run(sup, 40.0, t_mid)
+    sup.pause(t_mid)
+    run(sup, t_mid, t_mid + 300.0, dt=0.5)
+    lam_paused = sup.transition.lam(sup.tau(t_mid + 300.0))[0]
+    assert sup.mode is Mode.INSPECTION and 0.0 < lam_paused < 1.0
+    run(sup, t_mid + 300.0, t_mid + 600.0, dt=0.5)
+    assert sup.transition.lam(sup.tau(t_mid + 600.0))[0] == lam_paused
+    sup.resume(t_mid + 600.0)
+    t_far = sup.clock.time_of(insp.far_time)
+    run(sup, t_mid + 600.0, t_far - 0.5)
+    assert sup.mode is Mode.INSPECTION
+    run(sup, t_far - 0.5, t_far + 0.5)
+    assert sup.mode is Mode.SURVEILLANCE  # on mission time: the far edge, 600 s of pause later
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(st.sampled_from(["execute", "pause", "resume", "abort", "wait"]), st.integers(1, 400)),
+        min_size=1,
+        max_size=10,
+    )
+)
+def test_random_commands_keep_tau_monotone_rate_bounded_and_ramps_within_the_limit(commands):
+    """Commands at random instants of a uniform 50 ms grid (the waits are whole ticks). tau is
+    monotone within a run; a new goal after COMPLETE or ABORTED starts a run of its own."""
+    dt = 0.05
+    plan = mission()
+    sup = supervisor(plan, now=10.0)
+    poly = plan.flight.reference.polynomial
+    a_max = plan.flight.acceleration_limit
+    tick = 0
+    runs: list[list[float]] = [[sup.tau(10.0)]]
+    for name, wait in commands:
+        t = 10.0 + tick * dt
+        phase_before, revision = sup.phase, sup.revision
+        try:
+            if name == "execute":
+                sup.execute(t)
+                if phase_before in (Phase.READY, Phase.COMPLETE, Phase.ABORTED):
+                    runs.append([sup.tau(t)])
+            elif name == "pause":
+                sup.pause(t)
+            elif name == "resume":
+                sup.resume(t)
+            elif name == "abort":
+                sup.abort(t)
+        except CommandRefused as exc:
+            assert exc.reason_code != 0 and str(exc)
+            assert sup.phase is phase_before and sup.revision == revision
+        for _ in range(wait):
+            tick += 1
+            tt = 10.0 + tick * dt
+            sup.update(tt)
+            runs[-1].append(sup.tau(tt))
+            assert 0.0 <= sup.rate(tt) <= 1.0
+    for taus in map(np.array, runs):
+        assert np.all(np.diff(taus) >= -1e-12)
+        assert taus.max() <= plan.flight.duration + 1e-9
+        if len(taus) > 3:
+            # The leader reference as flown, sigma(tau(t)), within a_max: second differences.
+            p = poly.evaluate(taus)[:, :2]
+            acc = np.linalg.norm(np.diff(p, 2, axis=0), axis=1) / dt**2
+            assert acc.max() <= a_max * 1.02 + 1e-6
+
+
+def test_stream_fault_pause_records_the_fault_and_resume_clears_it():
+    sup = supervisor()
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    sup.pause(30.0, "setpoint stream silent for 0.6 s", fault=True)
+    assert sup.fault.startswith("setpoint stream")
+    run(sup, 30.0, 40.0)
+    sup.resume(40.0)
+    assert sup.fault == "" and sup.phase is Phase.EXECUTING
+    assert math.isfinite(sup.tau(41.0))
+
+
+def test_restart_with_a_live_stream_goes_on_exactly():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 50.0)
+    record = sup.snapshot(49.5)  # the last file write, half a second before the crash
+    again = MissionSupervisor(SupervisorSettings(), 55.0)
+    again.restore(record, plan.flight, 55.0, live=True)
+    assert again.phase is Phase.EXECUTING
+    for t in (55.0, 60.0, 100.0):
+        assert again.tau(t) == pytest.approx(sup.tau(t), abs=1e-12)
+    assert again.revision > record.revision
+
+
+def test_restart_of_the_whole_graph_comes_back_paused_at_the_recorded_tau():
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 50.0)
+    record = sup.snapshot(49.5)
+    again = MissionSupervisor(SupervisorSettings(), 80.0)
+    again.restore(record, plan.flight, 80.0, live=False)
+    assert again.phase is Phase.PAUSED and "recorded" in again.reason
+    assert again.tau(80.0) == pytest.approx(sup.tau(49.5))
+    again.resume(80.0)
+    run(again, 80.0, 100.0)
+    assert again.tau(100.0) > again.tau(80.0)
+
+
+def test_a_record_of_another_plan_is_discarded():
+    plan = mission()
+    other = mission(**{"quality.coverage_length": 150.0})
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    record = sup.snapshot(20.0)
+    again = MissionSupervisor(SupervisorSettings(), 30.0)
+    line = again.restore(record, other.flight, 30.0, live=True)
+    assert again.phase is Phase.READY and "starting READY" in line
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["execute", "pause", "resume", "abort", "inspect", "cancel", "start_later", "wait"]),
+            st.integers(1, 300),
+        ),
+        min_size=1,
+        max_size=10,
+    )
+)
+def test_setpoints_never_jump_under_random_commands(commands):
+    """SPEC section 8: consecutive setpoints at 20 Hz keep ||p2 - p1|| <= v_i dt + 0.5 m through
+    joins, pauses, resumes, aborts, inspections and cancels."""
+    from mission_manager.core.errors import InspectionRejected
+    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.demo.recorder import ContinuityRecorder
+
+    dt = 0.05
+    plan = mission()
+    sup = supervisor(plan, now=10.0)
+    rec = ContinuityRecorder()
+    rec.set_speeds(plan.flight.agent_max_speeds)
+    tick = 0
+    for name, wait in commands:
+        t = 10.0 + tick * dt
+        try:
+            if name == "execute":
+                sup.execute(t)
+            elif name == "start_later":
+                sup.execute(t, start_time=150.0)
+            elif name == "pause":
+                sup.pause(t)
+            elif name == "resume":
+                sup.resume(t)
+            elif name == "abort":
+                sup.abort(t)
+            elif name == "cancel":
+                sup.cancel(t)
+            elif name == "inspect":
+                f = sup.positions(t).mean(axis=0)
+                p = sup.progress(t)
+                centre = ahead_of(f[0], f[1], p.formation_yaw, p.lane, 400.0, 80.0)
+                sup.request(InspectionRequest(centre, 60.0, count=3), t)
+        except (CommandRefused, InspectionRejected):
+            pass
+        for _ in range(wait):
+            tick += 1
+            tt = 10.0 + tick * dt
+            sup.update(tt)
+            for i, p in enumerate(formation_at(plan.flight, sup.snapshot(tt), tt).offsets.positions, start=1):
+                rec.add(i, tt, p)
+    assert not rec.violations, rec.violations[:3]

@@ -1,0 +1,153 @@
+"""Transitions between layouts (SPEC section 8, physical envelope): footprints tile at every
+instant, every agent within its climb, descent and horizontal speed bounds, the inspection
+layout reached before the area, the paper's first-order dynamics still available."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mission_manager.core import formation
+from mission_manager.core.inspection import InspectionRequest
+from mission_manager.core.reference import formation_at
+from mission_manager.core.transition import Profile
+from mission_manager.demo.geometry import ahead_of
+
+from factories import mission, paper_mission, run, supervisor
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(0.0, 1.0),
+    st.floats(-0.05, 0.05),
+    st.sampled_from([0.0, 1.0]),
+    st.floats(0.005, 0.1),
+    st.floats(0.0005, 0.02),
+)
+def test_profile_reaches_its_target_with_continuous_bounded_rate(value, rate, target, v_max, a_max):
+    rate = max(-v_max, min(v_max, rate))
+    p = Profile(0.0, value, rate, target, v_max, a_max)
+    t = np.linspace(0.0, p.end + 5.0, 4001)
+    lam, lam_rate = p.at(t)
+    assert lam[-1] == pytest.approx(target) and lam_rate[-1] == 0.0
+    assert np.abs(lam_rate).max() <= v_max * (1 + 1e-9)
+    dt = t[1] - t[0]
+    assert np.abs(np.diff(lam_rate)).max() <= a_max * dt * (1 + 1e-6) + 1e-12  # no jump in rate
+    assert lam_rate[0] == pytest.approx(rate, abs=a_max * dt + 1e-12)
+    # lambda is the integral of its rate (no jump in lambda either): exact for a constant
+    # acceleration, within a_max dt^2 where a phase ends inside a sample interval.
+    assert np.abs(np.diff(lam) - 0.5 * (lam_rate[1:] + lam_rate[:-1]) * dt).max() <= a_max * dt * dt + 1e-12
+
+
+def schedule(plan, ahead=800.0, offset=80.0, count=3, length=60.0, **settings):
+    """A supervisor flying ``plan`` with an inspection requested at node time 30 s."""
+    sup = supervisor(plan, **settings)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    f = sup.positions(30.0).mean(axis=0)
+    p = sup.progress(30.0)
+    centre = ahead_of(f[0], f[1], p.formation_yaw, p.lane, ahead, offset)
+    acc = sup.request(InspectionRequest(centre, length, count=count), 30.0)
+    return sup, acc.inspection
+
+
+def sample(plan, sup, insp, dt=0.05, after=120.0):
+    """Positions, lengths and mission times every dt from the request to the return."""
+    t_end = sup.clock.time_of(insp.far_time) + after
+    out = []
+    t = 30.0
+    while t < t_end:
+        t += dt
+        sup.update(t)
+        f = formation_at(plan.flight, sup.snapshot(t), t)
+        out.append((t, f.mission_time, f.offsets.positions.copy(), f.offsets.lengths.copy(), f.offsets.formation_yaw))
+    return out
+
+
+@pytest.mark.parametrize("which", ["edge", "inside"])
+def test_footprints_tile_at_every_instant_of_both_transitions(which):
+    plan = mission()
+    L = plan.config.swath
+    offset = 80.0 if which == "edge" else 20.0
+    sup, insp = schedule(plan, offset=offset)
+    samples = sample(plan, sup, insp)
+    moving = 0
+    for _, _, pos, lengths, yaw in samples:
+        # Exact interval check from the published positions and lengths alone.
+        across = formation.across_axis(yaw)
+        x = pos[:, :2] @ across
+        iv = np.stack([x - lengths / 2, x + lengths / 2], axis=1)
+        assert np.allclose(iv[1:, 0], iv[:-1, 1], atol=1e-6)  # edge to edge
+        assert iv[-1, 1] - iv[0, 0] >= L - 1e-6  # the whole swath
+        moving += not np.allclose(lengths, L / len(lengths))
+    assert moving > 100  # the transitions were sampled while they moved
+
+
+def test_every_agent_within_its_climb_descent_and_speed_bounds():
+    plan = mission()
+    env = plan.config.geometry.envelope
+    sup, insp = schedule(plan)
+    samples = sample(plan, sup, insp)
+    t = np.array([s[0] for s in samples])
+    pos = np.array([s[2] for s in samples])
+    vz = np.diff(pos[:, :, 2], axis=0) / np.diff(t)[:, None]
+    assert vz.max() <= env.max_climb_rate * (1 + 1e-6)
+    assert -vz.min() <= env.max_descent_rate * (1 + 1e-6)
+    assert vz.max() >= 0.5 * env.max_climb_rate or -vz.min() >= 0.5 * env.max_descent_rate  # paced by them
+    vh = np.linalg.norm(np.diff(pos[:, :, :2], axis=0), axis=2) / np.diff(t)[:, None]
+    assert vh.max() <= env.max_agent_speed * (1 + 1e-3)
+    z = pos[:, :, 2]
+    assert z.min() >= env.min_altitude and z.max() <= env.max_altitude
+
+
+def test_assigned_uavs_at_inspection_altitude_before_the_near_edge():
+    plan = mission()
+    sup, insp = schedule(plan)
+    samples = sample(plan, sup, insp)
+    taus = np.array([s[1] for s in samples])
+    z = np.array([s[2][:, 2] for s in samples])
+    target = plan.config.camera.altitude(insp.layout.targets)
+    assigned = insp.layout.assigned
+    over_area = (taus >= insp.near_time) & (taus <= insp.far_time)
+    assert over_area.any()
+    assert np.abs(z[over_area][:, assigned] - target[assigned]).max() < 1e-6
+    # The transition starts no earlier than it has to: the lead distance (50 m) plus its duration.
+    assert insp.transition_end <= insp.near_time
+    assert insp.near_time - insp.transition_end == pytest.approx(50.0 / 10.0, abs=0.1)
+
+
+def test_paper_case_transition_timed_by_the_slowest_climb():
+    plan = paper_mission()
+    sup, insp = schedule(plan, ahead=1500.0, offset=202.5, count=5, length=135.0)
+    # The 2 unassigned UAVs climb 93.04 -> 250.7 m at 3 m/s: the profile is at least 52.5 s long.
+    climb = plan.config.camera.altitude(insp.layout.targets[0]) - plan.config.surveillance_altitude
+    assert climb == pytest.approx(250.7 - 93.04, abs=0.1)
+    assert insp.transition_end - insp.transition_start >= climb / 3.0
+
+
+def test_cancel_mid_transition_returns_without_a_jump():
+    plan = mission()
+    sup, insp = schedule(plan)
+    t_mid = sup.clock.time_of(0.5 * (insp.transition_start + insp.transition_end))
+    run(sup, 30.0, t_mid)
+    before = formation_at(plan.flight, sup.snapshot(t_mid), t_mid).offsets.positions
+    sup.cancel(t_mid)
+    after = formation_at(plan.flight, sup.snapshot(t_mid), t_mid).offsets.positions
+    assert np.abs(after - before).max() < 1e-9
+    samples = sample(plan, sup, insp, after=60.0)
+    z = np.array([s[2][:, 2] for s in samples])
+    t = np.array([s[0] for s in samples])
+    vz = np.diff(z, axis=0) / np.diff(t)[:, None]
+    env = plan.config.geometry.envelope
+    assert vz.max() <= env.max_climb_rate * (1 + 1e-6) and -vz.min() <= env.max_descent_rate * (1 + 1e-6)
+    assert np.allclose(samples[-1][3], plan.config.swath / plan.config.fleet_size)
+
+
+def test_paper_mode_switches_the_targets_on_acceptance():
+    plan = mission()
+    sup, insp = schedule(plan, transition="paper", lead_distance=0.0)
+    assert math.isinf(sup.transition.profile.max_rate)
+    assert insp.transition_start == pytest.approx(sup.tau(30.0))
+    assert sup.transition.lengths(sup.tau(30.0) + 0.01) == pytest.approx(insp.layout.targets)
