@@ -1,24 +1,24 @@
-"""Node benchmark over real DDS: inspection latency and formation/offsets rate, N = 7 and 50.
+"""Node benchmark over real DDS: the setpoint stream's rate, its largest gap, each process's CPU,
+and how fast a command reaches the stream, for the four nodes as separate processes and for
+`bringup` (all four in one process), N = 7 and 50, at 20 and 100 Hz.
 
-    python bench/bench_nodes.py [--sizes 7 50] [--seconds 10] [--rate 20]
+    python bench/bench_nodes.py [--sizes 7 50] [--rates 20 100] [--modes processes bringup] [--seconds 10]
 
-For each fleet size it starts the four nodes as separate processes (real time, localhost DDS,
-a domain of its own), then measures
-- the offsets rate actually achieved against `formation.rate`, over --seconds of wall time;
-- the CPU use of every node process over the same window (from /proc, % of one core);
-- the latency from sending mission/request_inspection to the first formation/offsets message
-  whose assigned agents have moved (median and max over --requests requests, each cancelled).
+For every combination it starts the graph (real time, localhost DDS, a domain of its own),
+starts the mission with an ExecuteMission goal, then measures over --seconds of wall time
+- the formation/offsets rate achieved against `formation.rate`, and the largest gap between two;
+- the CPU of every process over the window (from /proc, % of one core);
+- the latency from a mission/pause (mission/resume) call to the first offsets computed from the
+  new phase (median and max over --commands pauses and resumes).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import itertools
 import os
 import random
-import signal
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -28,28 +28,29 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(10, 99)))
 
 import rclpy
-from ament_index_python.packages import get_package_prefix
-from geometry_msgs.msg import Point
+from rclpy.action import ActionClient
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from formation_msgs.msg import FormationOffsets
-from formation_msgs.srv import RequestInspection
-from mission_manager.ros.qos import STREAM
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import FormationOffsets, MissionState
+from mission_manager.demo.processes import ProcessGroup
+from mission_manager.ros.qos import POSES
 
 NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
 TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def config(n: int, rate: float, folder: Path) -> Path:
-    path = folder / f"bench_{n}.yaml"
+    path = folder / f"bench_{n}_{rate:g}.yaml"
     path.write_text(
         f"""/**:
   ros__parameters:
     area: {{polygon: [0.0, 0.0, 20000.0, 0.0, 20000.0, 3000.0, 0.0, 3000.0]}}
     fleet: {{size: {n}}}
     quality: {{coverage_length: 500.0, gsd: 0.0}}
-    formation: {{rate: {rate}}}
+    formation: {{rate: {rate}, footprints: true}}
+    mission: {{state_file: {folder / f"state_{n}_{rate:g}.json"}}}
 """
     )
     return path
@@ -65,117 +66,98 @@ def spin_until(node: Node, predicate, timeout: float) -> bool:
     while time.monotonic() < end:
         if predicate():
             return True
-        rclpy.spin_once(node, timeout_sec=0.01)
+        rclpy.spin_once(node, timeout_sec=0.005)
     return predicate()
 
 
-def first_descent(node: Node, offsets: list, start: int, agent: int, altitude: float) -> float:
-    """Arrival time of the first offsets message (from index ``start``) where ``agent`` is lower."""
-    end = time.monotonic() + 10.0
-    while time.monotonic() < end:
-        for t, m in offsets[start:]:
-            if m.altitudes[agent] < altitude - 1e-6:
-                return t
-        start = len(offsets)
-        rclpy.spin_once(node, timeout_sec=0.01)
-    raise TimeoutError(f"agent {agent + 1} did not descend within 10 s")
-
-
-def measure(n: int, seconds: float, rate: float, requests: int) -> dict:
-    lib = Path(get_package_prefix("mission_manager")) / "lib" / "mission_manager"
+def measure(mode: str, n: int, rate: float, seconds: float, commands: int) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
     cfg = config(n, rate, tmp)
-    procs = {
-        name: subprocess.Popen(
-            [str(lib / name), "--ros-args", "--params-file", str(cfg)],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-        for name in NODES
-    }
-    node = Node(f"bench_{n}")
+    group = ProcessGroup(tmp / "logs")
+    for name in ("bringup",) if mode == "bringup" else NODES:
+        group.start(name, cfg)
+    node = Node(f"bench_{mode}_{n}_{int(rate)}")
     offsets: list[tuple[float, FormationOffsets]] = []
+    state: dict[str, MissionState] = {}
     node.create_subscription(
-        FormationOffsets, "formation/offsets", lambda m: offsets.append((time.monotonic(), m)), STREAM
+        FormationOffsets, "formation/offsets", lambda m: offsets.append((time.monotonic(), m)), POSES
     )
-    request = node.create_client(RequestInspection, "mission/request_inspection")
-    cancel = node.create_client(Trigger, "mission/cancel_inspection")
+    node.create_subscription(MissionState, "mission/state", lambda m: state.__setitem__("s", m), POSES)
+    action = ActionClient(node, ExecuteMission, "mission/execute")
+    pause = node.create_client(Trigger, "mission/pause")
+    resume = node.create_client(Trigger, "mission/resume")
     try:
-        assert spin_until(node, lambda: len(offsets) > 5, 60), "no offsets"
+        assert spin_until(node, lambda: "s" in state and state["s"].phase == MissionState.PHASE_READY, 90), "no plan"
+        assert action.wait_for_server(timeout_sec=20)
+        goal = action.send_goal_async(ExecuteMission.Goal())
+        assert spin_until(node, goal.done, 20) and goal.result().accepted
+        assert spin_until(node, lambda: offsets and offsets[-1][1].phase == MissionState.PHASE_EXECUTING, 20)
+        spin_until(node, lambda: False, 2.0)
         offsets.clear()
-        cpu0 = {k: cpu_seconds(p.pid) for k, p in procs.items()}
+        procs = {name: p.pid for name, p in group.procs}
+        cpu0 = {k: cpu_seconds(pid) for k, pid in procs.items()}
         t0 = time.monotonic()
         spin_until(node, lambda: False, seconds)
         wall = time.monotonic() - t0
-        cpu = {k: 100.0 * (cpu_seconds(p.pid) - cpu0[k]) / wall for k, p in procs.items()}
-        achieved = len(offsets) / wall
+        cpu = {k: 100.0 * (cpu_seconds(pid) - cpu0[k]) / wall for k, pid in procs.items()}
+        arrivals = [t for t, _ in offsets]
+        achieved = len(arrivals) / wall
+        gap = max(b - a for a, b in itertools.pairwise(arrivals))
         latencies = []
-        for _ in range(requests):
-            last = offsets[-1][1]
-            # Lane 0 runs along +x (the polygon's long bottom edge), so "right of travel" is -y.
-            # The paper's case: an 80 m area reaching 10 m past the swath's right edge, 400 m ahead.
-            d, length = 250.0 - 40.0 + 10.0, 80.0
-            center = Point(x=last.leader_position.x + 400.0, y=last.leader_position.y - d)
-            count = math.ceil(length * n / 500.0) + 1  # enough to fly lower than in surveillance
-            req = RequestInspection.Request(center=center, length=length, count=count)
+        for k in range(2 * commands):
+            client, target = (
+                (pause, MissionState.PHASE_PAUSING) if k % 2 == 0 else (resume, MissionState.PHASE_EXECUTING)
+            )
+            if k % 2 == 0:  # let the resume settle before pausing again
+                spin_until(node, lambda: False, 1.0)
+            else:
+                spin_until(node, lambda: state["s"].phase == MissionState.PHASE_PAUSED, 20)
             before = len(offsets)
             sent = time.monotonic()
-            future = request.call_async(req)
-            assert spin_until(node, future.done, 10) and future.result().accepted, future.result().message
-            agent = future.result().assigned_ids[0] - 1
-            first = first_descent(node, offsets, before, agent, last.altitudes[agent])
+            future = client.call_async(Trigger.Request())
+            assert spin_until(node, future.done, 10) and future.result().success, future.result().message
+            assert spin_until(node, lambda t=target, b=before: any(m.phase == t for _, m in offsets[b:]), 10)
+            first = next(t for t, m in offsets[before:] if m.phase == target)
             latencies.append(first - sent)
-            done = cancel.call_async(Trigger.Request())
-            spin_until(node, done.done, 10)
-            # Back to surveillance spacing before the next request.
-            spin_until(node, lambda: max(offsets[-1][1].altitudes) - min(offsets[-1][1].altitudes) < 1e-3, 30)
         return {
+            "mode": mode,
             "n": n,
             "rate": rate,
             "achieved": achieved,
+            "gap": gap,
             "cpu": cpu,
             "latency_med": statistics.median(latencies),
             "latency_max": max(latencies),
         }
     finally:
         node.destroy_node()
-        for p in procs.values():
-            p.send_signal(signal.SIGINT)
-        for p in procs.values():
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
+        group.stop()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[7, 50])
+    parser.add_argument("--rates", type=float, nargs="+", default=[20.0, 100.0])
+    parser.add_argument("--modes", nargs="+", default=["processes", "bringup"])
     parser.add_argument("--seconds", type=float, default=10.0)
-    parser.add_argument("--rate", type=float, default=20.0)
-    parser.add_argument("--requests", type=int, default=5)
+    parser.add_argument("--commands", type=int, default=3)
     args = parser.parse_args()
     rclpy.init()
-    rows = [measure(n, args.seconds, args.rate, args.requests) for n in args.sizes]
+    rows = [
+        measure(mode, n, rate, args.seconds, args.commands)
+        for mode in args.modes
+        for n in args.sizes
+        for rate in args.rates
+    ]
     rclpy.shutdown()
     print(f"\nROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, localhost DDS, real time, {args.seconds:g} s windows")
-    head = f"{'N':>4} {'rate Hz':>8} {'achieved':>9} {'ach/rate':>8} {'latency med ms':>15} {'max ms':>7} " + " ".join(
-        f"{name[:12] + ' %CPU':>18}" for name in NODES
-    )
-    print(head)
-    print("-" * len(head))
+    print("| graph | N | rate (Hz) | achieved (Hz) | largest gap (ms) | command -> stream median / max (ms) | CPU % |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
+        cpu = ", ".join(f"{k.split('_')[0]} {v:.0f}" for k, v in r["cpu"].items())
         print(
-            f"{r['n']:>4d} {r['rate']:>8.1f} {r['achieved']:>9.2f} {r['achieved'] / r['rate']:>8.3f} "
-            f"{r['latency_med'] * 1000:>15.1f} {r['latency_max'] * 1000:>7.1f} "
-            + " ".join(f"{r['cpu'][name]:>18.1f}" for name in NODES)
-        )
-    if len(rows) > 1:
-        a, b = rows[0], rows[-1]
-        print(
-            f"distance_computer CPU ratio N={b['n']} / N={a['n']}: "
-            f"{b['cpu']['distance_computer'] / max(a['cpu']['distance_computer'], 1e-9):.2f}"
+            f"| {r['mode']} | {r['n']} | {r['rate']:g} | {r['achieved']:.2f} | {r['gap'] * 1000:.0f} | "
+            f"{r['latency_med'] * 1000:.1f} / {r['latency_max'] * 1000:.1f} | {cpu} |"
         )
     sys.stdout.flush()
 

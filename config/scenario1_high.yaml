@@ -50,7 +50,7 @@
     monitor:
       summary_period: 60.0
     demo:
-      speed_up: 100.0        # simulated seconds per wall second (at most)
+      speed_up: 250.0        # simulated seconds per wall second (at most; 2 cores give about 140)
       timeout: 1800.0
       min_imaged: 0.999      # exit non-zero below this imaged fraction
       pause:                 # mission/pause at this mission time, mission/resume after the duration

@@ -250,6 +250,15 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         nodes=(SUPERVISOR,),
     ),
     _p(
+        "mission.join_layer_spacing",
+        5.0,
+        "vertical spacing of the altitude layers the UAVs transit on when they join their start slots",
+        "m",
+        1.0,
+        100.0,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
         "mission.restore_wait",
         3.0,
         "after a restart with a recorded executing mission: how long to wait for the live setpoint stream before coming back paused",

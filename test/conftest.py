@@ -109,7 +109,12 @@ def start_mission(probe, graph, tmp_path):
             graph.start(name, config, args)
         if wait_ready:
             mission.spin_until(
-                lambda: mission.state is not None and mission.state.phase >= 1 and len(mission.offsets) > 2,
+                lambda: (
+                    mission.state is not None
+                    and mission.state.phase >= 1
+                    and len(mission.offsets) > 2
+                    and mission.trajectory is not None
+                ),
                 60,
                 "the plan and a streaming formation",
             )

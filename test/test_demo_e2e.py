@@ -28,7 +28,7 @@ def demo(tmp_path_factory):
 
 
 def test_short_mission_covers_the_polygon(demo):
-    out, stdout, run = demo
+    _, stdout, run = demo
     mon = run["monitor"]
     assert mon["imaged_fraction"] >= 0.999 and mon["gap_fraction"] <= 0.001
     assert mon["missed_samples"] == 0

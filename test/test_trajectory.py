@@ -165,7 +165,6 @@ def test_merge_keeps_lane_middles_straight_at_cruise_speed():
 
 def test_matrices_are_sparse_and_banded():
     plan = small_plan(rectangle(2000, 1000), 100.0, 20.0)
-    knots = np.arange(len(plan.waypoints))
     along, across = plan.frame.to_local(plan.waypoints)
     r = 3
     problem = KnotProblem(

@@ -120,7 +120,7 @@ def test_assigned_uavs_at_inspection_altitude_before_the_near_edge():
 
 def test_paper_case_transition_timed_by_the_slowest_climb():
     plan = paper_mission()
-    sup, insp = schedule(plan, ahead=1500.0, offset=202.5, count=5, length=135.0)
+    _, insp = schedule(plan, ahead=1500.0, offset=202.5, count=5, length=135.0)
     # The 2 unassigned UAVs climb 93.04 -> 250.7 m at 3 m/s: the profile is at least 52.5 s long.
     climb = plan.config.camera.altitude(insp.layout.targets[0]) - plan.config.surveillance_altitude
     assert climb == pytest.approx(250.7 - 93.04, abs=0.1)

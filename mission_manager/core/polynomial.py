@@ -81,29 +81,44 @@ class PiecewisePolynomial:
     def crossing_times(self, seg: np.ndarray, direction: np.ndarray, targets: np.ndarray, origin=None) -> np.ndarray:
         """Time at which segment ``seg[k]`` reaches ``direction . (p - origin) = targets[k]`` on its
         planar axes, for segments along which that coordinate is monotone (e.g. the straight
-        runs of a lane): bisection to machine precision, vectorised over the queries."""
+        runs of a lane): Newton steps from the linear guess, bisection where they do not settle
+        to 1e-9 m; vectorised over the queries."""
         seg = np.asarray(seg, dtype=int)
         targets = np.asarray(targets, dtype=float)
         direction = np.asarray(direction, dtype=float)
         offset = 0.0 if origin is None else float(np.dot(direction, origin))
-        c = np.einsum("jka,a->jk", self.coefficients[seg][:, :, : direction.size], direction)
-        c[:, 0] -= offset
+        c = self.coefficients[seg][:, :, : direction.size] @ direction  # (k, degree + 1)
+        c[:, 0] -= offset + targets
+        length = self.durations[seg]
+        k_all = np.arange(c.shape[1])
 
-        def value(tau: np.ndarray) -> np.ndarray:
-            out = c[:, -1].copy()
-            for k in range(c.shape[1] - 2, -1, -1):
-                out = out * tau + c[:, k]
+        def value(tau: np.ndarray, cc: np.ndarray) -> np.ndarray:
+            out = cc[:, -1].copy()
+            for k in range(cc.shape[1] - 2, -1, -1):
+                out = out * tau + cc[:, k]
             return out
 
-        length = self.durations[seg]
-        rising = value(length) >= c[:, 0]
-        lo, hi = np.zeros(seg.size), length.copy()
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            below = (value(mid) < targets) == rising
-            lo = np.where(below, mid, lo)
-            hi = np.where(below, hi, mid)
-        return self.starts[seg] + 0.5 * (lo + hi)
+        dc = c[:, 1:] * k_all[1:]
+        end_value = value(length, c)
+        span = end_value - c[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.clip(np.where(span != 0.0, -c[:, 0] / span * length, 0.0), 0.0, length)
+        for _ in range(6):
+            f, df = value(tau, c), value(tau, dc)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tau = np.clip(np.where(df != 0.0, tau - f / df, tau), 0.0, length)
+        bad = ~(np.abs(value(tau, c)) <= 1e-9 * np.maximum(1.0, np.abs(span)))
+        if bad.any():  # bisection for the rest
+            cb, lb = c[bad], length[bad]
+            rising = value(lb, cb) >= cb[:, 0]
+            lo, hi = np.zeros(lb.size), lb.copy()
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                below = (value(mid, cb) < 0.0) == rising
+                lo = np.where(below, mid, lo)
+                hi = np.where(below, hi, mid)
+            tau[bad] = 0.5 * (lo + hi)
+        return self.starts[seg] + tau
 
     def evaluate_local(self, seg: np.ndarray, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
         """Derivative ``derivative`` of segments ``seg`` at local times ``tau`` (Horner), (k, n_axes)."""

@@ -309,7 +309,7 @@ def _speed_plot(path: Path, run: dict) -> None:
         p = run.get("pause") or {}
         if "requested_t" in p and "resume_sent" in p:
             ax.axvspan(p["requested_t"] - t0, p["resume_sent"] - t0, color="tab:grey", alpha=0.25, label="pause")
-            ax.set_xlim(max(0.0, p["requested_t"] - t0 - 120.0), p["resume_sent"] - t0 + 120.0)
+            ax.set_xlim(max(0.0, p["requested_t"] - t0 - 30.0), p["resume_sent"] - t0 + 30.0)
     ax.set_xlabel("time since the first setpoint (s)")
     ax.set_ylabel("speed (m/s)")
     ax.set_title("Pause and resume: the mission clock ramps within the acceleration limit")

@@ -72,7 +72,8 @@ class CoverageMonitor(Node):
         self._written = False
         self._complete_at: float | None = None
         self._complete_wall = 0.0
-        self._missed = 0
+        self._missed = 0  # poses of an instant that never arrived while the others did
+        self._all_since: float | None = None  # stamp from which every camera reports
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
         for i in range(self._n):
             self.create_subscription(PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), POSES)
@@ -88,11 +89,9 @@ class CoverageMonitor(Node):
         p = msg.pose.position
         yaw = quaternion_yaw(msg.pose.orientation)
         track = self._tracks[i]
-        if len(track) >= 2:
-            period = track[1][0] - track[0][0]
-            if period > 0 and t - track[-1][0] > 1.5 * period:
-                self._missed += round((t - track[-1][0]) / period) - 1
         track.append((t, p.x, p.y, p.z, yaw))
+        if self._all_since is None and all(self._tracks):
+            self._all_since = max(tr[0][0] for tr in self._tracks)
         self._grid.add(i, p.x, p.y, p.z, yaw)
         slot = self._instant.setdefault(t, {})
         slot[i] = (p.x, p.y, p.z, yaw)
@@ -102,6 +101,9 @@ class CoverageMonitor(Node):
             if self._instants % self._overlap_every == 0:
                 self._grid.add_instant(np.array([slot[k] for k in range(self._n)]))
         for stale in [s for s in self._instant if s < t - 10.0]:
+            # An instant some cameras reported and others never did: their poses were lost.
+            if self._all_since is not None and stale > self._all_since:
+                self._missed += self._n - len(self._instant[stale])
             del self._instant[stale]
         if self._complete_at is not None:
             self._maybe_write()

@@ -26,6 +26,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
@@ -47,6 +48,7 @@ from ._main import run
 NAME = SUPERVISOR
 RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
 FILE_PERIOD = 1.0  # [s] between state-file writes when nothing changes
+STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
 
 
@@ -66,6 +68,7 @@ class ModeSupervisor(Node):
             gap_rule=bool(v["formation.gap_rule"]),
             transition=str(v["formation.transition"]),
             lead_distance=float(v["inspection.lead_distance"]),
+            join_layer_spacing=float(v["mission.join_layer_spacing"]),
         )
         self._autostart = bool(v["mission.autostart"])
         self._stream_timeout = float(v["supervisor.stream_timeout"])
@@ -77,6 +80,7 @@ class ModeSupervisor(Node):
         self._stream_wall = -1e9  # steady time of the last offsets of the current plan
         self._stream_back_since: float | None = None
         self._stream_live_plan = ""  # plan id of the live stream (for a restore decision)
+        self._stream_read_wall = -1e9
         self._file_wall = -1e9
         self._published_revision = -1
         self._published_wall = -1e9
@@ -90,7 +94,9 @@ class ModeSupervisor(Node):
         self._load_record()
         self._state_pub = self.create_publisher(MissionState, "mission/state", LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
-        self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
+        # The stream watchdog needs the arrival of every offsets message but the content of only a
+        # few: take them serialised, read the plan id a few times a second.
+        self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM, raw=True)
         self.create_service(RequestInspection, "mission/request_inspection", self._on_request)
         self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel_inspection)
         self.create_service(Trigger, "mission/pause", self._on_pause)
@@ -185,11 +191,14 @@ class ModeSupervisor(Node):
             self._stream_wall = time.monotonic()
         self._publish()
 
-    def _on_offsets(self, msg: FormationOffsets) -> None:
-        self._stream_live_plan = msg.plan_id
+    def _on_offsets(self, raw: bytes) -> None:
+        wall = time.monotonic()
+        if wall - self._stream_read_wall >= STREAM_READ_PERIOD or not self._stream_live_plan:
+            self._stream_read_wall = wall
+            self._stream_live_plan = deserialize_message(raw, FormationOffsets).plan_id
         plan = self._sup.plan
-        if (plan is not None and msg.plan_id == plan.plan_id) or self._record is not None:
-            self._stream_wall = time.monotonic()
+        if (plan is not None and self._stream_live_plan == plan.plan_id) or self._record is not None:
+            self._stream_wall = wall
 
     # --- the restore decision -------------------------------------------------------------
 

@@ -1,0 +1,116 @@
+"""The physical envelope over DDS (SPEC section 8): for the README's request on the paper's
+mission and for hypothesis-generated requests, every agent's setpoints keep their climb and
+descent rates and the altitude bounds, and the footprints tile the line at every sampled instant
+of the transitions. The nodes run on simulated time driven by this test (20x real time)."""
+
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Point
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from rosgraph_msgs.msg import Clock
+
+from formation_msgs.msg import MissionState
+from formation_msgs.srv import RequestInspection
+from mission_manager.demo.geometry import ahead_of
+from mission_manager.ros.stamps import from_time, to_time
+
+from dds import ROOT, TEST_DIR
+
+pytestmark = pytest.mark.dds
+STEP = 0.25  # simulated seconds per /clock tick
+TICK = 0.0125  # wall seconds per tick: 20x real time
+
+
+def start_on_sim_time(probe, start_mission, config):
+    sim = {"t": 100.0}
+    pub = probe.create_publisher(Clock, "/clock", 10)
+
+    def tick():
+        sim["t"] += STEP
+        pub.publish(Clock(clock=to_time(sim["t"])))
+
+    probe.create_timer(TICK, tick)
+    m = start_mission(config=config, fleet_size=7 if "mission" in config.name else 5, use_sim_time="true")
+    return m
+
+
+def check_window(m, first: int, env) -> int:
+    """Rates, bounds and tiling over the offsets received since index ``first``."""
+    offs = m.offsets[first:]
+    t = np.array([from_time(o.header.stamp) for o in offs])
+    z = np.array([[p.z for p in o.positions] for o in offs])
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    t, z = t[keep], z[keep]
+    rates = np.diff(z, axis=0) / np.diff(t)[:, None]
+    assert rates.max() <= env.max_climb_rate * (1 + 1e-6), rates.max()
+    assert -rates.min() <= env.max_descent_rate * (1 + 1e-6), rates.min()
+    assert z.min() >= env.min_altitude - 1e-9
+    assert env.max_altitude == 0 or z.max() <= env.max_altitude + 1e-9
+    moving = 0
+    for o in offs:
+        across = np.array([math.sin(o.formation_yaw), -math.cos(o.formation_yaw)])
+        x = np.array([[p.x, p.y] for p in o.positions]) @ across
+        half = np.asarray(o.coverage_lengths) / 2
+        lo, hi = x - half, x + half
+        assert np.allclose(lo[1:], hi[:-1], atol=1e-6)  # edge to edge at every instant
+        assert hi[-1] - lo[0] >= o.length_surveillance - 1e-6
+        moving += not np.allclose(o.coverage_lengths, o.length_surveillance / len(o.positions))
+    return moving
+
+
+def fly_inspection(m, distance, offset, length, count):
+    o = m.offsets[-1]
+    x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, distance, offset)
+    first = len(m.offsets)
+    answer = m.ask(center=Point(x=x, y=y), length=length, count=count)
+    if answer.accepted:
+        m.spin_until(lambda: m.offsets[-1].mission_time > answer.far_edge_time + 60.0, 120, "the return")
+    return answer, first
+
+
+def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mission):
+    from mission_manager.core.config import load_parameters, mission_config
+
+    config = ROOT / "config" / "mission.yaml"
+    env = mission_config(load_parameters(config)).geometry.envelope
+    m = start_on_sim_time(probe, start_mission, config)
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 300.0, 120, "mission time 300 s")
+    answer, first = fly_inspection(m, 1500.0, 202.5, 135.0, 5)
+    assert answer.accepted and answer.code == RequestInspection.Response.CODE_ACCEPTED, answer.message
+    assert answer.altitudes[2] == pytest.approx(35.2, abs=0.05)  # 27 m footprints: 14.06 mm/px
+    assert check_window(m, first, env) > 50
+    # The assigned UAVs were at the inspection altitude (1 m) all over the area.
+    over = [o for o in m.offsets[first:] if answer.near_edge_time <= o.mission_time <= answer.far_edge_time]
+    assert over and all(abs(o.altitudes[2] - answer.altitudes[2]) < 1.0 for o in over)
+
+
+def test_random_valid_requests_keep_the_envelope(probe, start_mission, tmp_path):
+    """One graph, one long lane (5 km), hypothesis-drawn requests one after the other."""
+    from mission_manager.core.config import load_parameters, mission_config
+
+    config = tmp_path / "long.yaml"
+    config.write_text(
+        (TEST_DIR / "config" / "small.yaml")
+        .read_text()
+        .replace("1200.0, 0.0, 1200.0, 600.0", "5000.0, 0.0, 5000.0, 600.0")
+    )
+    env = mission_config(load_parameters(config)).geometry.envelope
+    m = start_on_sim_time(probe, start_mission, config)
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 10.0, 60, "the mission under way")
+    flown = []
+
+    @settings(max_examples=4, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(st.floats(-95.0, 95.0), st.floats(20.0, 120.0), st.integers(1, 3))
+    def request(offset, length, count):
+        m.spin_until(lambda: m.state.mode == MissionState.MODE_SURVEILLANCE, 60, "surveillance")
+        answer, first = fly_inspection(m, 300.0, offset, length, count)
+        assume(answer.accepted)
+        flown.append(check_window(m, first, env))
+
+    request()
+    assert flown and max(flown) > 10
