@@ -32,6 +32,7 @@ setup(
             "bringup = mission_manager.nodes.bringup:main",
             "fleet_simulator = mission_manager.nodes.fleet_simulator:main",
             "coverage_monitor = mission_manager.nodes.coverage_monitor:main",
+            "mavlink_bridge = mission_manager.nodes.mavlink_bridge:main",
             "mission-demo = mission_manager.demo.run:main",
         ],
     },

@@ -1,6 +1,7 @@
 """``mission-plan``: the offline planner on a parameter YAML, no ROS graph needed.
 
     mission-plan config/mission.yaml --json out/plan.json [--sample-dt 1.0]
+    mission-plan config/mission.yaml --export out/export [--firmware px4|ardupilot]
 
 Exit status 0 with a plan, 2 when the configuration cannot give one (the reason on stderr:
 a bad or unknown parameter, no polygon, a plan outside the envelope, ...).
@@ -14,9 +15,10 @@ import math
 import sys
 from pathlib import Path
 
-from .core.config import load_parameters, mission_config
-from .core.errors import MissionError
+from .core.config import area_notes, load_parameters, mission_config
 from .core.plan import MissionPlan, plan_mission
+from .errors import MissionError
+from .export import export
 
 
 def plan_to_json(plan: MissionPlan) -> dict:
@@ -83,16 +85,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("config", type=Path, help="ROS 2 parameter YAML (config/*.yaml)")
     parser.add_argument("--json", type=Path, help="write the plan as JSON here")
     parser.add_argument("--sample-dt", type=float, default=1.0, help="agent sample period [s]")
+    parser.add_argument(
+        "--export", type=Path, help="write plan.geojson, uav_<i>.plan (QGroundControl) and leader.csv here"
+    )
+    parser.add_argument(
+        "--firmware", default="px4", choices=("px4", "ardupilot"), help="firmware type of the .plan files"
+    )
     args = parser.parse_args(argv)
     if not (math.isfinite(args.sample_dt) and args.sample_dt > 0):
         parser.error(f"--sample-dt {args.sample_dt}: must be > 0")
     try:
-        config = mission_config(load_parameters(args.config))
+        values = load_parameters(args.config)
+        config = mission_config(values)
         plan = plan_mission(config, args.sample_dt)
+        for note in area_notes(values):
+            print(f"note: {note}")
+        written = export(plan, values, args.export, args.sample_dt, args.firmware) if args.export else []
     except (MissionError, OSError) as exc:
         print(f"mission-plan: {exc}", file=sys.stderr)
         return 2
     print(summary(plan))
+    for path in written:
+        print(f"wrote {path}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(plan_to_json(plan)))

@@ -23,6 +23,7 @@ COVERAGE, TRAJECTORY, DISTANCE, SUPERVISOR = (
 )
 PRODUCT = (COVERAGE, TRAJECTORY, DISTANCE, SUPERVISOR)
 SIMULATOR, MONITOR, DEMO = "fleet_simulator", "coverage_monitor", "mission_demo"
+BRIDGE = "mavlink_bridge"
 TRANSITIONS = ("smooth", "paper")
 
 
@@ -38,10 +39,14 @@ class ParamSpec:
     high: float | None = None
     choices: tuple[str, ...] = ()
     nodes: tuple[str, ...] = (COVERAGE,)
+    item: str = "float"  # lists: the element type, "float", "int" or "str"
+    group: tuple[int, ...] = ()  # lists of numbers: admissible lengths modulo / exactly (see check_value)
 
 
-def _p(name, default, description, unit="", low=None, high=None, choices=(), nodes=(COVERAGE,)) -> ParamSpec:
-    return ParamSpec(name, default, description, unit, low, high, tuple(choices), tuple(nodes))
+def _p(
+    name, default, description, unit="", low=None, high=None, choices=(), nodes=(COVERAGE,), item="float", group=()
+) -> ParamSpec:
+    return ParamSpec(name, default, description, unit, low, high, tuple(choices), tuple(nodes), item, tuple(group))
 
 
 _CAMERA_READERS = (COVERAGE, MONITOR)
@@ -53,6 +58,22 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "surveillance polygon, flat [x1, y1, x2, y2, ...], map frame, any winding, simple; no default: no polygon, no plan",
         "m",
         nodes=_CAMERA_READERS,
+        group=(2,),
+    ),
+    _p(
+        "area.file",
+        "",
+        "surveillance area as a WGS84 file: GeoJSON Polygon (or a FeatureCollection's first), KML Polygon, or "
+        "QGroundControl .plan (its first survey polygon); converted to map about area.origin; instead of area.polygon",
+        nodes=_CAMERA_READERS,
+    ),
+    _p(
+        "area.origin",
+        [],
+        "WGS84 origin of the map frame [lat, lon, alt] (deg, deg, m); empty = the area file's first vertex. "
+        "Needed to export a plan drawn as area.polygon",
+        nodes=_CAMERA_READERS,
+        group=(0, 2, 3),
     ),
     _p(
         "camera.horizontal_fov",
@@ -437,6 +458,78 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         1.0e6,
         nodes=(DEMO,),
     ),
+    # --- the MAVLink bridge to PX4 / ArduPilot (SPEC section 10)
+    _p(
+        "mavlink.urls",
+        [],
+        "one pymavlink connection per UAV, in agent order: uav_<i> uses the i-th "
+        "(e.g. udpout:127.0.0.1:14541, udpin:0.0.0.0:14550, /dev/ttyUSB0,921600 for serial)",
+        nodes=(BRIDGE,),
+        item="str",
+    ),
+    _p(
+        "mavlink.system_ids",
+        [],
+        "MAVLink system id of each UAV, in agent order; empty = 1..N",
+        "",
+        1,
+        255,
+        nodes=(BRIDGE,),
+        item="int",
+    ),
+    _p(
+        "mavlink.origin_offsets",
+        [],
+        "map-frame position of each UAV's local NED origin (where its EKF origin / home is), flat "
+        "[x1, y1, z1, x2, ...]; empty = every vehicle's origin is the map origin",
+        "m",
+        nodes=(BRIDGE,),
+        group=(3,),
+    ),
+    _p("mavlink.rate", 20.0, "SET_POSITION_TARGET_LOCAL_NED stream rate per UAV", "Hz", 10.0, 100.0, nodes=(BRIDGE,)),
+    _p(
+        "mavlink.velocity_feedforward",
+        "leader",
+        "velocity sent with each setpoint: the leader's (formation/offsets, SPEC section 10), the agent's own "
+        "setpoint rate, or none (position only)",
+        choices=("leader", "setpoint", "none"),
+        nodes=(BRIDGE,),
+    ),
+    _p(
+        "mavlink.auto_offboard",
+        False,
+        "switch each vehicle to OFFBOARD (PX4) / GUIDED (ArduPilot) and arm it once its setpoint stream runs; "
+        "false: never arm or change modes (the operator does)",
+        nodes=(BRIDGE,),
+    ),
+    _p(
+        "mavlink.heartbeat_timeout",
+        3.0,
+        "a vehicle without a HEARTBEAT for this long is reported lost (log, /diagnostics)",
+        "s",
+        0.5,
+        60.0,
+        nodes=(BRIDGE,),
+    ),
+    _p(
+        "mavlink.setpoint_timeout",
+        0.5,
+        "without a new uav_<i>/setpoint for this long the bridge holds the last position (velocity 0) and reports it",
+        "s",
+        0.05,
+        10.0,
+        nodes=(BRIDGE,),
+    ),
+    _p("mavlink.source_system", 245, "the bridge's own MAVLink system id", "", 1, 255, nodes=(BRIDGE,)),
+    _p(
+        "mavlink.source_component",
+        191,
+        "the bridge's MAVLink component id (191 = MAV_COMP_ID_ONBOARD_COMPUTER)",
+        "",
+        1,
+        255,
+        nodes=(BRIDGE,),
+    ),
 )
 
 SPECS: dict[str, ParamSpec] = {p.name: p for p in PARAMETERS}
@@ -456,7 +549,11 @@ def coerce(spec: ParamSpec, value: Any) -> Any:
     if isinstance(spec.default, float) and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     if isinstance(spec.default, list) and isinstance(value, (list, tuple)):
-        return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
+        if spec.item == "int":
+            return [int(v) if isinstance(v, float) and v.is_integer() else v for v in value]
+        if spec.item == "float":
+            return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
+        return list(value)
     return value
 
 
@@ -473,15 +570,7 @@ def check_value(spec: ParamSpec, value: Any) -> str | None:
             return f"{spec.name} = {value!r}: must be one of {', '.join(spec.choices)}"
         return None
     if isinstance(default, list):
-        if not isinstance(value, (list, tuple)) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-        ):
-            return f"{spec.name} must be a list of numbers"
-        if len(value) % 2:
-            return f"{spec.name} has {len(value)} numbers: it must be flat pairs [x1, y1, x2, y2, ...]"
-        if not all(math.isfinite(float(v)) for v in value):
-            return f"{spec.name} must hold finite numbers"
-        return None
+        return _check_list(spec, value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return f"{spec.name} = {value!r}: must be a number"
     if isinstance(default, int) and int(value) != value:
@@ -490,6 +579,39 @@ def check_value(spec: ParamSpec, value: Any) -> str | None:
         return f"{spec.name} = {value!r}: must be finite"
     if (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high):
         return f"{spec.name} = {value!r}: must be in [{spec.low:g}, {spec.high:g}] {spec.unit}".rstrip()
+    return None
+
+
+def _check_list(spec: ParamSpec, value: Any) -> str | None:
+    """A list's element type, and its length: ``group`` (k,) means flat k-tuples (a multiple
+    of k), (a, b, ...) with more than one entry means exactly one of those lengths."""
+    if not isinstance(value, (list, tuple)):
+        return f"{spec.name} = {value!r}: must be a list"
+    if spec.item == "str":
+        return None if all(isinstance(v, str) for v in value) else f"{spec.name} must be a list of strings"
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        return f"{spec.name} must be a list of numbers"
+    if not all(math.isfinite(float(v)) for v in value):
+        return f"{spec.name} must hold finite numbers"
+    if spec.item == "int" and not all(float(v).is_integer() for v in value):
+        return f"{spec.name} must be a list of whole numbers"
+    if (spec.low is not None and any(v < spec.low for v in value)) or (
+        spec.high is not None and any(v > spec.high for v in value)
+    ):
+        return f"{spec.name}: every entry must be in [{spec.low:g}, {spec.high:g}] {spec.unit}".rstrip()
+    if len(spec.group) == 1 and len(value) % spec.group[0]:
+        k = spec.group[0]
+        shape = (
+            "pairs [x1, y1, x2, y2, ...]"
+            if k == 2
+            else f"{k}-tuples [x1, y1, z1, x2, ...]"
+            if k == 3
+            else f"{k}-tuples"
+        )
+        return f"{spec.name} has {len(value)} numbers: it must be flat {shape}"
+    if len(spec.group) > 1 and len(value) not in spec.group:
+        sizes = ", ".join(str(k) for k in spec.group)
+        return f"{spec.name} has {len(value)} numbers: it must have one of {sizes} ({spec.description.split(';')[0]})"
     return None
 
 
@@ -510,8 +632,9 @@ def unknown_names(names: list[str] | tuple[str, ...] | set[str]) -> list[str]:
     return out
 
 
-def markdown_table(nodes: tuple[str, ...] = PRODUCT) -> str:
-    """The README's parameter table, generated from this schema (a test keeps them equal)."""
+def markdown_table(nodes: tuple[str, ...] = (*PRODUCT, BRIDGE)) -> str:
+    """The README's parameter table, generated from this schema (a test keeps them equal): the
+    product's nodes and the MAVLink bridge (the demo's own nodes are documented with the demo)."""
     rows = ["| name | node | default | unit | range | meaning |", "|---|---|---|---|---|---|"]
     for p in PARAMETERS:
         readers = [n for n in p.nodes if n in nodes]

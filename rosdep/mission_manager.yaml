@@ -15,3 +15,17 @@ python3-clarabel-pip:
   debian:
     pip:
       packages: [clarabel]
+python3-pymap3d-pip:
+  ubuntu:
+    pip:
+      packages: [pymap3d]
+  debian:
+    pip:
+      packages: [pymap3d]
+python3-pymavlink:
+  ubuntu:
+    pip:
+      packages: [pymavlink]
+  debian:
+    pip:
+      packages: [pymavlink]

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from mission_manager.core.camera import Camera, formation_coverage_length
-from mission_manager.core.errors import InvalidCamera, InvalidQuality
+from mission_manager.errors import InvalidCamera, InvalidQuality
 
 
 @pytest.mark.parametrize(

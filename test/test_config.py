@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from mission_manager.core.config import load_parameters, markdown_table, mission_config, mission_geometry
-from mission_manager.core.errors import (
+from mission_manager.errors import (
     AboveMaxAltitude,
     AboveMaxGsd,
     BelowMinAltitude,
@@ -18,7 +18,7 @@ from mission_manager.core.errors import (
     InvalidPolygon,
     InvalidQuality,
 )
-from mission_manager.parameters import PARAMETERS, PRODUCT, SPECS, check_value, specs_for
+from mission_manager.parameters import PARAMETERS, SPECS, check_value, specs_for
 
 ROOT = Path(__file__).resolve().parents[1]
 BOX = [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0]
@@ -117,10 +117,32 @@ def test_readme_parameter_table_is_the_generated_one():
     text = (ROOT / "README.md").read_text()
     match = re.search(r"<!-- parameters: generated -->\n(.*?)\n<!-- /parameters -->", text, re.S)
     assert match, "README has no generated parameter table"
-    assert match.group(1).strip() == markdown_table(PRODUCT).strip()
+    assert match.group(1).strip() == markdown_table().strip()
 
 
 def test_the_schema_knows_the_yaml_files_of_the_project():
     for path in sorted((ROOT / "config").glob("*.yaml")) + sorted((ROOT / "test" / "config").glob("*.yaml")):
         values = load_parameters(path)  # raises on any unknown name
         assert set(values) <= set(SPECS), path
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "words"),
+    [
+        ("mavlink.system_ids", [1, 2.5], "whole numbers"),
+        ("mavlink.system_ids", [0], "every entry must be in [1, 255]"),
+        ("mavlink.urls", ["udpout:127.0.0.1:14541", 3], "list of strings"),
+        ("mavlink.origin_offsets", [1.0, 2.0, 3.0, 4.0], "3-tuples"),
+        ("area.origin", [47.0], "one of 0, 2, 3"),
+        ("area.polygon", [0.0, 0.0, 1.0], "flat pairs"),
+    ],
+)
+def test_list_rules_each_break_one(name, value, words):
+    assert words in check_value(SPECS[name], value)
+    good = {
+        "mavlink.system_ids": [1, 2],
+        "mavlink.urls": ["udpout:127.0.0.1:14541"],
+        "mavlink.origin_offsets": [1, 2, 3],
+    }
+    good |= {"area.origin": [47.0, 8.5, 400.0], "area.polygon": [0, 0, 1, 0, 1, 1]}
+    assert check_value(SPECS[name], good[name]) is None

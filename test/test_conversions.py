@@ -6,12 +6,12 @@ import pytest
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
 from formation_msgs.srv import RequestInspection
-from mission_manager.core.errors import Rejection
 from mission_manager.core.inspection import InspectionRequest
 from mission_manager.core.reference import formation_at
 from mission_manager.core.snapshot import Phase
 from mission_manager.core.supervisor import Refusal
 from mission_manager.demo.geometry import ahead_of
+from mission_manager.errors import Rejection
 from mission_manager.ros import conversions as cv
 
 from factories import mission, run, supervisor

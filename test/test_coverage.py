@@ -130,7 +130,7 @@ def test_random_polygons_fully_covered(polygon, swath, spacing):
 
 
 def test_bad_swath_or_spacing_rejected():
-    from mission_manager.core.errors import InvalidQuality
+    from mission_manager.errors import InvalidQuality
 
     with pytest.raises(InvalidQuality, match="coverage length"):
         plan_coverage(rectangle(), 0.0, 10.0)

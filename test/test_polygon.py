@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from mission_manager.core.errors import InvalidPolygon
 from mission_manager.core.polygon import contains, polygon_from_flat, signed_area, validate_polygon
+from mission_manager.errors import InvalidPolygon
 
 from conftest import l_shape, rectangle
 

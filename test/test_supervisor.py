@@ -8,11 +8,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.errors import CommandRefused
 from mission_manager.core.inspection import InspectionRequest
 from mission_manager.core.reference import formation_at
 from mission_manager.core.snapshot import Mode, Phase
 from mission_manager.core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from mission_manager.errors import CommandRefused
 
 from factories import mission, run, supervisor
 
@@ -280,9 +280,9 @@ def test_a_record_of_another_plan_is_discarded():
 def test_setpoints_never_jump_under_random_commands(commands):
     """SPEC section 8: consecutive setpoints at 20 Hz keep ||p2 - p1|| <= v_i dt + 0.5 m through
     joins, pauses, resumes, aborts, inspections and cancels."""
-    from mission_manager.core.errors import InspectionRejected
     from mission_manager.demo.geometry import ahead_of
     from mission_manager.demo.recorder import ContinuityRecorder
+    from mission_manager.errors import InspectionRejected
 
     dt = 0.05
     plan = mission()

@@ -9,10 +9,10 @@ import pytest
 import scipy.sparse as sp
 
 from mission_manager.core import timing
-from mission_manager.core.errors import InvalidLimits, TrajectoryInfeasible
 from mission_manager.core.knots import KnotConstraints, KnotProblem
 from mission_manager.core.polynomial import PiecewisePolynomial
 from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
+from mission_manager.errors import InvalidLimits, TrajectoryInfeasible
 
 from conftest import l_shape, rectangle, rotated, slack, small_plan, u_shape
 from reference_minjerk import min_jerk_coefficients

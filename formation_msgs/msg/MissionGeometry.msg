@@ -10,6 +10,13 @@ string waypoints_digest
 # Surveillance polygon, flat [x1, y1, x2, y2, ...], map frame [m].
 float64[] polygon
 
+# WGS84 origin of the map frame (east-north-up about it), when known (an area given as a
+# GeoJSON/KML/.plan file, or area.origin): latitude, longitude [deg], altitude [m].
+bool origin_set
+float64 origin_latitude
+float64 origin_longitude
+float64 origin_altitude
+
 uint32 fleet_size                 # N
 float64 coverage_length           # formation coverage length L = sum of l_i [m]
 float64 surveillance_altitude     # every agent's altitude in surveillance, l_i / (2 tan(alpha/2)) [m]

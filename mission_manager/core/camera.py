@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidCamera, InvalidQuality
+from ..errors import InvalidCamera, InvalidQuality
 
 
 @dataclass(frozen=True)
@@ -89,3 +89,13 @@ def formation_coverage_length(camera: Camera, fleet_size: int, coverage_length: 
     if coverage_length > 0.0:
         return float(coverage_length)
     return float(fleet_size * camera.coverage_length_for_gsd(gsd))
+
+
+def footprint_corners(centre: np.ndarray, yaw: float, length: float, width: float) -> np.ndarray:
+    """Corners (4, 2), counter-clockwise, of a footprint centred at ``centre``: ``width`` along
+    the heading ``yaw`` (map angle of F's +y), ``length`` across it."""
+    along = np.array([math.cos(yaw), math.sin(yaw)])
+    across = np.array([math.sin(yaw), -math.cos(yaw)])
+    hl, hw = length / 2.0, width / 2.0
+    c = np.asarray(centre, dtype=float)[:2]
+    return np.array([c + s * hl * across + u * hw * along for s, u in ((1, 1), (-1, 1), (-1, -1), (1, -1))])

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..errors import AreaFileError, AreaProblem, InvalidParameter, InvalidPolygon
+from ..geo import GeoOrigin, area_in_map, read_area
 from ..parameters import (  # noqa: F401  (the schema's names, re-exported for the core's users)
     COVERAGE,
     DEMO,
@@ -38,9 +40,8 @@ from ..parameters import (  # noqa: F401  (the schema's names, re-exported for t
 )
 from .camera import Camera, formation_coverage_length
 from .envelope import Envelope
-from .errors import InvalidParameter, InvalidPolygon
 from .geometry import MissionGeometry
-from .polygon import polygon_from_flat
+from .polygon import polygon_from_flat, validate_polygon
 from .settings import TrajectorySettings
 
 
@@ -103,7 +104,8 @@ def with_defaults(values: Mapping[str, Any], names: tuple[str, ...] | None = Non
     return {name: values.get(name, SPECS[name].default) for name in names}
 
 
-def _names(node: str) -> tuple[str, ...]:
+def node_parameter_names(node: str) -> tuple[str, ...]:
+    """The names of the parameters node ``node`` declares."""
     return tuple(p.name for p in specs_for(node))
 
 
@@ -116,16 +118,45 @@ def camera_from(v: Mapping[str, Any]) -> Camera:
     )
 
 
+def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple[str, ...]]:
+    """The surveillance polygon in `map` metres, the frame's WGS84 origin (if known) and notes
+    for the log: from area.file (WGS84, about area.origin) or area.polygon (map metres).
+    Raises InvalidPolygon when neither is set (there is no default area), AreaFileError for a
+    bad file or mixed origins, InvalidPolygon for a polygon that is not simple."""
+    flat, path, given = list(v["area.polygon"]), str(v["area.file"]), list(v["area.origin"])
+    origin = GeoOrigin(*(float(x) for x in given)) if given else None
+    if path and flat:
+        raise AreaFileError(
+            f"area.file = {path!r} and area.polygon are both set (mixed origins: WGS84 and map metres): keep one",
+            AreaProblem.MIXED_ORIGIN,
+        )
+    if path:
+        area = read_area(path)
+        ring, origin, _holes = area_in_map(area, origin)
+        try:
+            return validate_polygon(ring), origin, area.notes
+        except InvalidPolygon as exc:
+            raise AreaFileError(f"{path}: {exc}", AreaProblem.NOT_SIMPLE) from exc
+    if not flat:
+        raise InvalidPolygon(
+            "area.polygon is not set (nor area.file): there is no default surveillance area (no polygon, no plan)"
+        )
+    return polygon_from_flat(flat), origin, ()
+
+
+def area_notes(values: Mapping[str, Any]) -> tuple[str, ...]:
+    """What the log should say about the area as given (holes read and covered, for now)."""
+    return area_from(validate(with_defaults(values, node_parameter_names(COVERAGE))))[2]
+
+
 def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]:
     """The coverage planner's inputs: the validated geometry and the waypoint spacing Delta.
 
-    Raises InvalidPolygon when no polygon is set (there is no default area), InvalidParameter
-    for a value outside its rule, and the envelope's error types when the surveillance layout
-    breaks a bound (with the numbers)."""
-    v = validate(with_defaults(values, _names(COVERAGE)))
-    if not v["area.polygon"]:
-        raise InvalidPolygon("area.polygon is not set: there is no default surveillance area (no polygon, no plan)")
-    polygon = polygon_from_flat(v["area.polygon"])
+    Raises InvalidPolygon when no polygon is set (there is no default area), AreaFileError for a
+    geographic area that cannot be used, InvalidParameter for a value outside its rule, and the
+    envelope's error types when the surveillance layout breaks a bound (with the numbers)."""
+    v = validate(with_defaults(values, node_parameter_names(COVERAGE)))
+    polygon, origin, _notes = area_from(v)
     camera = camera_from(v)
     n = int(v["fleet.size"])
     swath = formation_coverage_length(camera, n, float(v["quality.coverage_length"]), float(v["quality.gsd"]))
@@ -138,7 +169,7 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
         float(v["limits.max_agent_acceleration"]),
         float(v["quality.max_gsd"]),
     )
-    geometry = MissionGeometry(polygon, camera, n, swath, envelope)
+    geometry = MissionGeometry(polygon, camera, n, swath, envelope, origin)
     envelope.check_layout(
         np.array([geometry.surveillance_length]), camera, f"the surveillance plan (L = {swath:.1f} m over {n} UAVs)"
     )
@@ -148,7 +179,7 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
 
 def trajectory_settings(values: Mapping[str, Any], altitude: float = 0.0) -> tuple[TrajectorySettings, str]:
     """The optimiser's settings and the formation frame."""
-    v = validate(with_defaults(values, _names(TRAJECTORY)))
+    v = validate(with_defaults(values, node_parameter_names(TRAJECTORY)))
     settings = TrajectorySettings(
         degree=int(v["trajectory.degree"]),
         cruise_speed=float(v["limits.cruise_speed"]),

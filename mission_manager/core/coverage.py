@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidPolygon, InvalidQuality
+from ..errors import InvalidPolygon, InvalidQuality
 from .polygon import edges, signed_area, validate_polygon
 
 

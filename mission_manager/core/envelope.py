@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, InvalidLimits
 from .camera import Camera
-from .errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, InvalidLimits
 
 
 @dataclass(frozen=True)

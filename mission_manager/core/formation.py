@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InspectionRejected, Rejection
 from .camera import Camera
-from .errors import InspectionRejected, Rejection
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geo import GeoOrigin
 from .camera import Camera
 from .envelope import Envelope
 
@@ -22,6 +23,7 @@ class MissionGeometry:
     fleet_size: int  # N
     swath: float  # L
     envelope: Envelope
+    origin: GeoOrigin | None = None  # WGS84 of the map frame's origin, when the area is geographic or given
 
     @property
     def surveillance_length(self) -> float:

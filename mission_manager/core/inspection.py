@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InspectionRejected, Rejection
 from .coverage import SweepFrame
-from .errors import InspectionRejected, Rejection
 from .formation import across_axis
 from .polygon import contains
 from .progress import LeaderProgress

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidLimits
 from .envelope import Envelope
-from .errors import InvalidLimits
 
 PEAK_SPEED = 1.875  # max of s'(u) T / D
 PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max of |s''(u)| T^2 / D

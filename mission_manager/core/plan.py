@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidLimits
 from .config import MissionConfig
 from .coverage import CoveragePlan, plan_coverage, plan_from_waypoints
-from .errors import InvalidLimits
 from .feasibility import dense_samples
 from .formation import footprint_intervals, rotate, surveillance_layout
 from .geometry import MissionGeometry
@@ -118,31 +118,41 @@ def build_flight_plan(
     return plan, lengths
 
 
-def surveillance_flights(
-    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, dt: float
-) -> tuple[AgentFlight, ...]:
-    """Every agent's camera-centre track in surveillance (formation settled at L / N each)."""
+def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
+    times ``t``: positions (N, k, 3) in map and the formation yaw (k,)."""
     ref = plan.reference
-    duration = ref.duration
-    t = np.arange(0.0, duration + 0.5 * dt, dt)
-    t[-1] = min(t[-1], duration)
     sigma = ref.polynomial.evaluate(t)
     yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
-    lengths = layout.targets
-    x = footprint_intervals(lengths, geometry.swath, layout.side).mean(axis=1)  # centres in F
-    h = np.asarray(geometry.camera.altitude(lengths), dtype=float)
+    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)  # centres in F
+    h = np.asarray(geometry.camera.altitude(layout.targets), dtype=float)
+    out = np.empty((geometry.fleet_size, len(t), 3))
+    for i in range(geometry.fleet_size):
+        offset = np.broadcast_to(np.array([x[i], 0.0, 0.0]), (len(t), 3))
+        out[i, :, :2] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
+        out[i, :, 2] = h[i]
+    return out, yaw
+
+
+def surveillance_flights(
+    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, dt: float
+) -> tuple[AgentFlight, ...]:
+    """Every agent's camera-centre track in surveillance, sampled every ``dt``."""
+    duration = plan.reference.duration
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    t[-1] = min(t[-1], duration)
+    tracks, yaw = surveillance_tracks(geometry, plan, t)
+    lengths = surveillance_layout(geometry.fleet_size, geometry.swath).targets
     flights = []
     for i in range(geometry.fleet_size):
-        offset = np.array([x[i], 0.0, 0.0])
-        xy = sigma[:, :2] + rotate(yaw, np.broadcast_to(offset, (len(t), 3)))[:, :2]
-        samples = np.column_stack([t, xy, np.full(len(t), h[i]), yaw])
+        samples = np.column_stack([t, tracks[i], yaw])
         flights.append(
             AgentFlight(
                 i + 1,
                 float(lengths[i]),
                 float(geometry.camera.footprint_width(lengths[i])),
-                float(h[i]),
+                float(tracks[i, 0, 2]),
                 float(geometry.camera.gsd(lengths[i])),
                 float(plan.agent_max_speeds[i]),
                 float(lengths_flown[i]),

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import InvalidPolygon
+from ..errors import InvalidPolygon
 
 _EPS = 1e-9
 

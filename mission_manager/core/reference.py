@@ -64,6 +64,8 @@ def plan_digest(
     """The content hash that names a plan: same inputs, same id, on any machine."""
     poly = reference.polynomial
     cam, env = geometry.camera, geometry.envelope
+    o = geometry.origin
+    origin = np.array([o.latitude, o.longitude, o.altitude]) if o is not None else np.zeros(0)
     return digest(
         poly.durations,
         poly.coefficients,
@@ -92,6 +94,7 @@ def plan_digest(
         ),
         np.asarray(agent_max_speeds, dtype=float),
         formation_frame,
+        origin,
     )
 
 

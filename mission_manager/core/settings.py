@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import InvalidLimits
+from ..errors import InvalidLimits
 
 
 @dataclass(frozen=True)

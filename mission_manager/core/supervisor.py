@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, CommandRefused, InspectionRejected, Rejection
 from .clock import MissionClock, plan_ramp
 from .coverage import SweepFrame
-from .errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, CommandRefused, InspectionRejected, Rejection
 from .formation import across_axis, inspection_layout, surveillance_layout
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
+from ..errors import TrajectoryInfeasible
 from .coverage import CoveragePlan
-from .errors import TrajectoryInfeasible
 from .settings import TrajectorySettings
 
 

@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import TrajectoryInfeasible
 from .coverage import CoveragePlan
-from .errors import TrajectoryInfeasible
 from .feasibility import dense_check, dense_samples, worst_per_segment
 from .knots import KnotConstraints, KnotProblem
 from .polynomial import PiecewisePolynomial

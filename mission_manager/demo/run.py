@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from ..core.config import DEMO, load_parameters, mission_config, specs_for
-from ..core.errors import MissionError
+from ..errors import MissionError
 from .processes import ProcessGroup, environment
 
 NODES = ("coverage_monitor", "coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")

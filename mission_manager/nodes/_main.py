@@ -13,6 +13,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from ..errors import MissionError
+
 EXIT_CONFIG = 2
 
 
@@ -33,9 +35,7 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
             nodes.append(factory())
             executor.add_node(nodes[-1])
         executor.spin()
-    except ValueError as exc:
-        if not hasattr(exc, "code"):  # only the core's MissionError types and InvalidParameter
-            raise
+    except MissionError as exc:
         name = getattr(factory, "NAME", getattr(factory, "__name__", "node"))
         print(f"{name}: configuration error: {exc}", file=sys.stderr, flush=True)
         status = EXIT_CONFIG

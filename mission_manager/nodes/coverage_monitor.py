@@ -24,6 +24,8 @@ from std_msgs.msg import String
 
 from formation_msgs.msg import MissionState
 
+from ..errors import InvalidParameter
+from ..geo import GeoOrigin, area_in_map, read_area
 from ..monitor.grid import CameraModel, CoverageGrid
 from ..parameters import MONITOR
 from ..ros import params
@@ -39,10 +41,24 @@ COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end bef
 def required_gsd(coverage_length: float, gsd: float, fleet_size: int, width_px: int) -> float:
     """The surveillance GSD the area must be imaged at: from exactly one of L and the GSD."""
     if (coverage_length > 0.0) == (gsd > 0.0):
-        raise params.InvalidParameter(
+        raise InvalidParameter(
             f"quality.coverage_length = {coverage_length}, quality.gsd = {gsd}: set exactly one of them > 0"
         )
     return gsd if gsd > 0.0 else coverage_length / fleet_size / width_px
+
+
+def monitored_area(flat: list[float], path: str, origin: list[float]) -> np.ndarray:
+    """The area to measure (k, 2) in map metres, from this node's own parameters: area.polygon,
+    or area.file (WGS84) about area.origin, read with the same geodesy as the planner's input."""
+    if path and flat:
+        raise InvalidParameter("area.file and area.polygon are both set: give the monitor one area")
+    if path:
+        area = read_area(path)
+        ring, _, _ = area_in_map(area, GeoOrigin(*origin) if origin else None)
+        return ring
+    if len(flat) < 6:
+        raise InvalidParameter("area.polygon (or area.file) is not set: the monitor needs the area to measure")
+    return np.asarray(flat, dtype=float).reshape(-1, 2)
 
 
 class CoverageMonitor(Node):
@@ -58,10 +74,7 @@ class CoverageMonitor(Node):
         self._required_gsd = required_gsd(
             float(p["quality.coverage_length"]), float(p["quality.gsd"]), self._n, camera.image_width_px
         )
-        flat = list(p["area.polygon"])
-        if len(flat) < 6:
-            raise params.InvalidParameter("area.polygon is not set: the monitor needs the area to measure")
-        polygon = np.asarray(flat, dtype=float).reshape(-1, 2)
+        polygon = monitored_area(list(p["area.polygon"]), str(p["area.file"]), list(p["area.origin"]))
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None)
         self._camera = camera
         self._output = Path(str(p["monitor.output"]))

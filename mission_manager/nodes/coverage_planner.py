@@ -22,10 +22,10 @@ from rclpy.serialization import serialize_message
 
 from formation_msgs.msg import MissionGeometry
 
-from ..core.config import COVERAGE, mission_geometry
+from ..core.config import COVERAGE, area_notes, mission_geometry
 from ..core.coverage import CoveragePlan, plan_coverage
-from ..core.errors import MissionError
 from ..core.geometry import MissionGeometry as Geometry
+from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
 from ..ros.lock import PlanLock
@@ -51,6 +51,8 @@ class CoveragePlanner(Node):
         self.add_post_set_parameters_callback(lambda _params: self._build_pending())
         self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))
         try:
+            for note in area_notes(values):
+                self.get_logger().warning(note)
             self._plan(values)
             self._build_pending()
         except MissionError as exc:

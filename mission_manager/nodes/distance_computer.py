@@ -23,9 +23,9 @@ from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTraject
 
 from ..core import formation
 from ..core.config import DISTANCE
-from ..core.errors import MissionError
 from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets
 from ..core.snapshot import Phase, Snapshot, TransitionMode
+from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import formation_to_msg, msg_to_plan, msg_to_snapshot, setpoints
 from ..ros.markers import footprints

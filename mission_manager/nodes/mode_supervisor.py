@@ -36,10 +36,10 @@ from formation_msgs.srv import RequestInspection
 
 from ..core import persistence
 from ..core.config import SUPERVISOR
-from ..core.errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..core.reference import FlightPlan
 from ..core.snapshot import Phase, Snapshot
 from ..core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
 from ..ros.qos import LATCHED, STREAM

@@ -24,9 +24,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
 from ..core.config import TRAJECTORY, trajectory_settings
-from ..core.errors import MissionError
 from ..core.plan import build_flight_plan, check_envelope, line_swing
 from ..core.trajectory import optimise_trajectory
+from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import (
     leader_path,

@@ -17,7 +17,6 @@ from ..core.camera import Camera
 from ..core.clock import MissionClock
 from ..core.coverage import CoveragePlan, plan_from_waypoints
 from ..core.envelope import Envelope
-from ..core.errors import InvalidPolygon, MissionError
 from ..core.formation import Offsets
 from ..core.inspection import InspectionRequest
 from ..core.join import Join
@@ -28,6 +27,8 @@ from ..core.reference import FlightPlan, Formation
 from ..core.snapshot import Mode, Phase, Snapshot, TransitionMode
 from ..core.supervisor import Acceptance
 from ..core.transition import LayoutTransition, Profile
+from ..errors import InvalidPolygon, MissionError
+from ..geo import GeoOrigin
 from .stamps import FRAME, from_time, header, quaternion_yaw, to_time, yaw_quaternion
 
 
@@ -100,9 +101,14 @@ def waypoints_digest(msg: Path) -> str:
 
 def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> MissionGeometry:
     cam, env = g.camera, g.envelope
+    o = g.origin
     return MissionGeometry(
         waypoints_digest=waypoints_digest,
         polygon=np.asarray(g.polygon, dtype=float).ravel().tolist(),
+        origin_set=o is not None,
+        origin_latitude=o.latitude if o else 0.0,
+        origin_longitude=o.longitude if o else 0.0,
+        origin_altitude=o.altitude if o else 0.0,
         fleet_size=int(g.fleet_size),
         coverage_length=float(g.swath),
         surveillance_altitude=g.surveillance_altitude,
@@ -134,8 +140,9 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         msg.max_agent_acceleration,
         msg.max_gsd,
     )
+    origin = GeoOrigin(msg.origin_latitude, msg.origin_longitude, msg.origin_altitude) if msg.origin_set else None
     return geo.MissionGeometry(
-        polygon_from_flat(list(msg.polygon)), camera, int(msg.fleet_size), float(msg.coverage_length), envelope
+        polygon_from_flat(list(msg.polygon)), camera, int(msg.fleet_size), float(msg.coverage_length), envelope, origin
     )
 
 

@@ -18,6 +18,7 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..errors import InvalidParameter, MissionError
 from ..parameters import ParamSpec, check_value, coerce, specs_for, unknown_names
 
 
@@ -44,16 +45,17 @@ def _plain(param: Parameter) -> Any:
     return value
 
 
-def _as_parameter(name: str, value: Any) -> Parameter:
-    if isinstance(value, list) and not value:
-        return Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])
-    return Parameter(name, value=value)
+_ARRAY_TYPES = {
+    "float": Parameter.Type.DOUBLE_ARRAY,
+    "int": Parameter.Type.INTEGER_ARRAY,
+    "str": Parameter.Type.STRING_ARRAY,
+}
 
 
-class InvalidParameter(ValueError):
-    """A bad start-up value or an unknown parameter name (one line, with the rule)."""
-
-    code = "INVALID_PARAMETER"
+def _as_parameter(spec: ParamSpec, value: Any) -> Parameter:
+    if isinstance(value, list):
+        return Parameter(spec.name, _ARRAY_TYPES[spec.item], value)
+    return Parameter(spec.name, value=value)
 
 
 def declare(node: Node, name: str) -> dict[str, Any]:
@@ -71,15 +73,15 @@ def declare(node: Node, name: str) -> dict[str, Any]:
             if problem:
                 raise InvalidParameter(problem)
             # rclpy would refuse an INTEGER override of a DOUBLE parameter: give it the float.
-            overrides[spec.name] = _as_parameter(spec.name, coerce(spec, given))
+            overrides[spec.name] = _as_parameter(spec, coerce(spec, given))
         node.declare_parameter(spec.name, _declared_default(spec), descriptor(spec))
         values[spec.name] = _value(node, spec)
     return values
 
 
 def _declared_default(spec: ParamSpec) -> Any:
-    """An empty list has no type of its own: declare it as a double array (e.g. area.polygon)."""
-    return Parameter.Type.DOUBLE_ARRAY if isinstance(spec.default, list) and not spec.default else spec.default
+    """An empty list has no type of its own: declare it with the spec's element type."""
+    return _ARRAY_TYPES[spec.item] if isinstance(spec.default, list) and not spec.default else spec.default
 
 
 def _value(node: Node, spec: ParamSpec) -> Any:
@@ -134,8 +136,8 @@ def on_change(
             return _refuse(node, f"{', '.join(changed)} not changed: {why}")
         try:
             validate(values)
-        except ValueError as exc:  # the core's MissionError types (each with its code)
-            return _refuse(node, f"{exc} [{getattr(exc, 'code', type(exc).__name__)}]")
+        except MissionError as exc:
+            return _refuse(node, f"{exc} [{exc.code}]")
         return SetParametersResult(successful=True)
 
     node.add_pre_set_parameters_callback(coerce_ints)

@@ -1,8 +1,9 @@
-"""One exception type per kind of bad input; every message names the value and the rule, and
+"""The error types of mission_manager: one exception type per kind of bad input; every message names the value and the rule, and
 every type carries a stable ``code`` so callers (nodes, CLI, tests) can tell the rules apart."""
 
 from __future__ import annotations
 
+import enum
 from enum import IntEnum
 
 
@@ -60,16 +61,33 @@ class AboveMaxGsd(InvalidLimits):
     code = "ABOVE_MAX_GSD"
 
 
+class AreaProblem(enum.Enum):
+    """Why an area file cannot be used (AreaFileError.problem), one per rule of SPEC section 10."""
+
+    NOT_FOUND = "not_found"  # no such file, or unreadable
+    NOT_PARSED = "not_parsed"  # not JSON / XML, or not a GeoJSON object / QGroundControl plan
+    NO_POLYGON = "no_polygon"  # parsed, but holds no polygon to survey
+    BAD_RING = "bad_ring"  # a ring with too few vertices or coordinates that are not numbers
+    OUT_OF_RANGE = "out_of_range"  # a latitude / longitude beyond its range (often: swapped)
+    NOT_SIMPLE = "not_simple"  # the ring self-intersects or has no area
+    MIXED_ORIGIN = "mixed_origin"  # area.origin far from the area, or map metres and WGS84 both given
+
+
+class AreaFileError(MissionError):
+    """A geographic area (GeoJSON, KML, QGroundControl .plan, area.origin) that cannot be used;
+    the message names the file and the problem, ``problem`` says which rule it broke."""
+
+    code = "AREA_FILE"
+
+    def __init__(self, message: str, problem: AreaProblem) -> None:
+        super().__init__(message)
+        self.problem = problem
+
+
 class TrajectoryInfeasible(MissionError):
     """The trajectory optimiser could not meet the limits within its stretching rounds."""
 
     code = "TRAJECTORY_INFEASIBLE"
-
-
-class AreaFileError(MissionError):
-    """A geographic area file (GeoJSON, KML, QGroundControl .plan) that cannot be used."""
-
-    code = "AREA_FILE"
 
 
 class Rejection(IntEnum):

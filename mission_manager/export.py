@@ -1,0 +1,282 @@
+"""Exports a ground station can use (SPEC section 10): `mission-plan CONFIG.yaml --export DIR`.
+
+- ``plan.geojson``: RFC 7946 FeatureCollection in WGS84 ([lon, lat, alt]): the area, every lane,
+  the leader path, every agent's surveillance path, its camera footprints at intervals, and the
+  configured inspection area; each feature says what it is in its properties.
+- ``uav_<i>.plan``: a QGroundControl plan per UAV (``fileType: Plan``): a speed item
+  (MAV_CMD_DO_CHANGE_SPEED), then its surveillance path as MAV_CMD_NAV_WAYPOINT items at its
+  altitude relative to home (the lane ends: lanes are straight), and the area as an inclusion
+  geofence together with the area grown to the formation's flight (the outer UAVs and the turns
+  reach past the area, and a fence breach would end the flight). A stock ground station flies it
+  as a fallback, each UAV on its own.
+- ``leader.csv``: the leader reference sampled every ``--sample-dt`` seconds, in `map` and WGS84.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+
+from .core.camera import footprint_corners
+from .core.config import node_parameter_names, with_defaults
+from .core.plan import MissionPlan, surveillance_tracks
+from .core.progress import leader_progress
+from .demo.geometry import ahead_of
+from .errors import InvalidParameter
+from .geo import GeoOrigin
+from .parameters import DEMO
+
+FIRMWARE = {"px4": 12, "ardupilot": 3}  # MAV_AUTOPILOT_PX4, MAV_AUTOPILOT_ARDUPILOTMEGA
+MAV_TYPE_QUADROTOR = 2
+MAV_CMD_NAV_WAYPOINT = 16
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_FRAME_MISSION = 2
+MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+FENCE_MARGIN = 20.0  # [m] beyond the formation's flight for the grown inclusion fence
+FOOTPRINT_EVERY = 30.0  # [s] between exported footprints of one agent
+
+
+def _lonlat(origin: GeoOrigin, xy: np.ndarray, up: np.ndarray | float = 0.0) -> list[list[float]]:
+    xy = np.atleast_2d(np.asarray(xy, dtype=float))
+    enu = np.column_stack([xy[:, 0], xy[:, 1], np.broadcast_to(np.asarray(up, dtype=float), len(xy))])
+    lla = origin.to_geodetic(enu)
+    return [[round(float(lon), 9), round(float(lat), 9), round(float(alt), 3)] for lat, lon, alt in lla]
+
+
+def _ring(origin: GeoOrigin, xy: np.ndarray) -> list[list[float]]:
+    """A closed, counter-clockwise ring (RFC 7946 right-hand rule) of map points."""
+    poly = shapely.geometry.polygon.orient(Polygon(xy), sign=1.0)
+    pts = np.asarray(poly.exterior.coords)
+    return [p[:2] for p in _lonlat(origin, pts)]
+
+
+def _feature(kind: str, geometry: dict, **props) -> dict:
+    return {"type": "Feature", "properties": {"kind": kind, **props}, "geometry": geometry}
+
+
+def agent_positions(plan: MissionPlan, t: np.ndarray) -> np.ndarray:
+    """(N, k, 3) camera centres of the surveillance layout at mission times t."""
+    return surveillance_tracks(plan.config.geometry, plan.flight, t)[0]
+
+
+def lane_end_times(plan: MissionPlan) -> np.ndarray:
+    """Mission times the leader passes every lane's first and last waypoint, in order."""
+    cov = plan.coverage
+    idx = sorted({i for lane in cov.lanes for i in (lane.first, lane.first + lane.count - 1)})
+    return plan.trajectory.waypoint_times[np.asarray(idx, dtype=int)]
+
+
+def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sample_dt: float) -> dict:
+    cov, traj, geo = plan.coverage, plan.trajectory, plan.config.geometry
+    feats = [
+        _feature("area", {"type": "Polygon", "coordinates": [_ring(origin, geo.polygon)]}, plan_id=plan.flight.plan_id)
+    ]
+    for lane in cov.lanes:
+        pts = cov.waypoints[lane.first : lane.first + lane.count]
+        feats.append(
+            _feature(
+                "lane", {"type": "LineString", "coordinates": [p[:2] for p in _lonlat(origin, pts)]}, lane=lane.index
+            )
+        )
+    t = np.append(np.arange(0.0, traj.duration, sample_dt), traj.duration)
+    leader = traj.polynomial.evaluate(t)
+    feats.append(
+        _feature(
+            "leader",
+            {"type": "LineString", "coordinates": _lonlat(origin, leader[:, :2], leader[:, 2])},
+            altitude_m=float(leader[0, 2]),
+            duration_s=traj.duration,
+        )
+    )
+    pos, yaw = surveillance_tracks(plan.config.geometry, plan.flight, t)
+    every = max(1, round(FOOTPRINT_EVERY / sample_dt))
+    for i, a in enumerate(plan.agents):
+        feats.append(
+            _feature(
+                "agent",
+                {"type": "LineString", "coordinates": _lonlat(origin, pos[i, :, :2], pos[i, :, 2])},
+                id=a.id,
+                altitude_m=a.altitude,
+                gsd_m=a.gsd,
+                coverage_length_m=a.coverage_length,
+                footprint_width_m=a.footprint_width,
+            )
+        )
+        for k in range(0, len(t), every):
+            rect = footprint_corners(pos[i, k, :2], yaw[k], a.coverage_length, a.footprint_width)
+            feats.append(
+                _feature(
+                    "footprint", {"type": "Polygon", "coordinates": [_ring(origin, rect)]}, id=a.id, time_s=float(t[k])
+                )
+            )
+    if inspection is not None:
+        feats.append(
+            _feature(
+                "inspection",
+                {"type": "Polygon", "coordinates": [_ring(origin, inspection["square"])]},
+                **inspection["props"],
+            )
+        )
+    return {"type": "FeatureCollection", "features": feats}
+
+
+def flight_envelope(plan: MissionPlan, margin: float = FENCE_MARGIN) -> Polygon:
+    """The convex hull of the area and every agent's surveillance path, grown by ``margin``,
+    with few vertices (autopilots store a few dozen fence points: PX4's dataman, ArduPilot's
+    FENCE_TOTAL): the hull is simplified by a quarter of the margin, then grown with mitred
+    corners, so it still holds every path with at least three quarters of the margin."""
+    t = np.linspace(0.0, plan.trajectory.duration, 2000)
+    paths = [LineString(p[:, :2]) for p in agent_positions(plan, t)]
+    hull = shapely.unary_union([Polygon(plan.config.polygon), *paths]).convex_hull
+    return hull.simplify(margin / 4.0).buffer(margin, join_style="mitre", mitre_limit=2.0)
+
+
+def _item(jump: int, command: int, frame: int, params: list, altitude: float | None = None) -> dict:
+    """A QGroundControl SimpleItem (the keys its loader requires; the altitude keys QGC writes
+    for items with a position)."""
+    item = {
+        "autoContinue": True,
+        "command": command,
+        "doJumpId": jump,
+        "frame": frame,
+        "params": params,
+        "type": "SimpleItem",
+    }
+    if altitude is not None:
+        item.update({"AMSLAltAboveTerrain": None, "Altitude": altitude, "AltitudeMode": 1})
+    return item
+
+
+def _lat_lon(lla: np.ndarray) -> list[list[float]]:
+    return [[round(float(lat), 9), round(float(lon), 9)] for lat, lon, *_ in lla]
+
+
+def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fence: Polygon) -> dict:
+    """The QGroundControl plan of agent ``agent`` (1-based): take off over the map origin to its
+    altitude, set the cruise speed, fly its lane ends at its altitude relative to home (lanes
+    are straight; the turns between become straight legs), return to launch. Planned home is
+    the map origin (area.origin), where the fleet is expected to launch."""
+    cfg = plan.config
+    pos = agent_positions(plan, lane_end_times(plan))[agent - 1]
+    lla = origin.to_geodetic(np.column_stack([pos[:, :2], np.zeros(len(pos))]))
+    alt = round(float(pos[0, 2]), 3)
+    cruise = float(cfg.trajectory.cruise_speed)
+    items = [
+        _item(
+            1,
+            MAV_CMD_NAV_TAKEOFF,
+            MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            [0, 0, 0, None, origin.latitude, origin.longitude, alt],
+            alt,
+        ),
+        _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
+    ]
+    for lat, lon in _lat_lon(lla):
+        items.append(
+            _item(
+                len(items) + 1, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, alt], alt
+            )
+        )
+    items.append(_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
+    grown = np.asarray(fence.exterior.coords)[:-1]
+    return {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "mission_manager",
+        "mission": {
+            "version": 2,
+            "firmwareType": FIRMWARE[firmware],
+            "vehicleType": MAV_TYPE_QUADROTOR,
+            "cruiseSpeed": cruise,
+            "hoverSpeed": cruise,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": [origin.latitude, origin.longitude, origin.altitude],
+            "items": items,
+        },
+        "geoFence": {
+            "version": 2,
+            "circles": [],
+            "polygons": [
+                {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(cfg.polygon)), "version": 1},
+                {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(grown)), "version": 1},
+            ],
+        },
+        "rallyPoints": {"version": 2, "points": []},
+    }
+
+
+def leader_csv(plan: MissionPlan, origin: GeoOrigin, path: Path, sample_dt: float) -> None:
+    traj = plan.trajectory
+    t = np.append(np.arange(0.0, traj.duration, sample_dt), traj.duration)
+    s = traj.sample(t)
+    lla = origin.to_geodetic(s["position"])
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "t_s",
+                "x_east_m",
+                "y_north_m",
+                "z_up_m",
+                "yaw_enu_rad",
+                "lat_deg",
+                "lon_deg",
+                "alt_m",
+                "vx_mps",
+                "vy_mps",
+                "vz_mps",
+            ]
+        )
+        for k in range(len(t)):
+            p, v, yaw = s["position"][k], s["velocity"][k], s["yaw"][k]
+            geo = (f"{lla[k, 0]:.9f}", f"{lla[k, 1]:.9f}", f"{lla[k, 2]:.3f}")
+            w.writerow([f"{t[k]:.3f}", *(f"{c:.3f}" for c in p), f"{yaw:.6f}", *geo, *(f"{c:.4f}" for c in v)])
+
+
+def configured_inspection(plan: MissionPlan, values: dict) -> dict | None:
+    """The square of the scenario's inspection (demo.inspection.*), placed as the demo places it:
+    ``ahead`` of the leader on its lane at mission time ``time``, ``offset`` right of the lane axis."""
+    v = with_defaults(values, node_parameter_names(DEMO))
+    at = float(v["demo.inspection.time"])
+    if at <= 0.0:
+        return None
+    ref = plan.flight.reference
+    prog = leader_progress(ref, at, plan.flight.formation_frame)
+    leader = ref.polynomial.evaluate(at)
+    length = float(v["demo.inspection.length"])
+    ahead, offset = float(v["demo.inspection.ahead"]), float(v["demo.inspection.offset"])
+    cx, cy = ahead_of(leader[0], leader[1], prog.formation_yaw, prog.lane, ahead, offset)
+    square = footprint_corners(np.array([cx, cy]), ref.lane_axis_yaw, length, length)
+    props = {"length_m": length, "count": int(v["demo.inspection.count"]), "mission_time_s": at, "center_map": [cx, cy]}
+    return {"square": square, "props": props}
+
+
+def export(plan: MissionPlan, values: dict, out: Path, sample_dt: float = 1.0, firmware: str = "px4") -> list[Path]:
+    """Write plan.geojson, uav_<i>.plan and leader.csv into ``out``; the written paths."""
+    origin = plan.config.geometry.origin
+    if origin is None:
+        raise InvalidParameter(
+            "--export needs the map frame's WGS84 origin: give area.origin [lat, lon, alt], or the area as area.file"
+        )
+    if firmware not in FIRMWARE:
+        raise InvalidParameter(f"--firmware {firmware!r}: one of {', '.join(FIRMWARE)}")
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    doc = geojson(plan, origin, configured_inspection(plan, values), sample_dt)
+    (out / "plan.geojson").write_text(json.dumps(doc))
+    written.append(out / "plan.geojson")
+    fence = flight_envelope(plan)
+    for a in plan.agents:
+        path = out / f"uav_{a.id}.plan"
+        path.write_text(json.dumps(qgc_plan(plan, origin, a.id, firmware, fence), indent=1))
+        written.append(path)
+    leader_csv(plan, origin, out / "leader.csv", sample_dt)
+    written.append(out / "leader.csv")
+    return written

@@ -1,0 +1,184 @@
+"""`mission-plan --export` (SPEC section 10): plan.geojson valid RFC 7946 in WGS84, one
+QGroundControl plan per UAV with the fields QGroundControl's loader requires and its waypoints
+on the field at the agent's altitude, leader.csv equal to the trajectory, and a round trip of
+the exported plan back into area.file."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, Polygon
+
+from mission_manager.cli import main
+from mission_manager.core.config import load_parameters, mission_config
+from mission_manager.core.plan import plan_mission
+from mission_manager.export import export
+from mission_manager.geo import area_in_map, read_area
+from mission_manager.monitor.grid import rectangle as monitor_rectangle
+
+from dds import ROOT
+
+CONFIG = ROOT / "config" / "field_wgs84.yaml"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    values = {**load_parameters(CONFIG), "area.file": str(ROOT / "config" / "field.geojson")}
+    values["demo.inspection.time"] = 200.0  # the export draws the scenario's inspection area
+    values["demo.inspection.ahead"] = 300.0
+    plan = plan_mission(mission_config(values))
+    out = tmp_path_factory.mktemp("export")
+    written = export(plan, values, out, sample_dt=1.0, firmware="px4")
+    return plan, out, written
+
+
+def to_map(plan, lon_lat) -> np.ndarray:
+    o = plan.config.geometry.origin
+    pts = np.asarray(lon_lat, dtype=float)
+    return o.to_enu(pts[:, 1], pts[:, 0], o.altitude)[:, :2]
+
+
+def signed_area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+
+
+def test_files_written(exported):
+    plan, _, written = exported
+    names = sorted(p.name for p in written)
+    assert names == sorted(
+        ["plan.geojson", "leader.csv", *(f"uav_{i}.plan" for i in range(1, plan.config.fleet_size + 1))]
+    )
+
+
+def test_geojson_is_valid_wgs84(exported):
+    plan, out, _ = exported
+    doc = json.loads((out / "plan.geojson").read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds: dict[str, int] = {}
+    for f in doc["features"]:
+        assert f["type"] == "Feature" and isinstance(f["properties"], dict)
+        g = f["geometry"]
+        assert g["type"] in ("Polygon", "LineString")
+        kinds[f["properties"]["kind"]] = kinds.get(f["properties"]["kind"], 0) + 1
+        rings = g["coordinates"] if g["type"] == "Polygon" else [g["coordinates"]]
+        for ring in rings:
+            for p in ring:
+                assert len(p) in (2, 3) and -180 <= p[0] <= 180 and -90 <= p[1] <= 90
+        if g["type"] == "Polygon":
+            for ring in rings:
+                assert len(ring) >= 4 and ring[0] == ring[-1]  # closed linear rings
+            assert signed_area(np.array(rings[0])[:, :2]) > 0  # exterior counter-clockwise (RFC 7946)
+        else:
+            assert len(g["coordinates"]) >= 2
+    n = plan.config.fleet_size
+    assert kinds["area"] == 1 and kinds["lane"] == len(plan.coverage.lanes) and kinds["leader"] == 1
+    assert kinds["agent"] == n and kinds["footprint"] >= n and kinds["inspection"] == 1
+
+
+def test_geojson_geometry_back_in_map(exported):
+    plan, out, _ = exported
+    doc = json.loads((out / "plan.geojson").read_text())
+    by_kind = {}
+    for f in doc["features"]:
+        by_kind.setdefault(f["properties"]["kind"], []).append(f)
+    area = to_map(plan, by_kind["area"][0]["geometry"]["coordinates"][0])[:-1]
+    assert Polygon(area).symmetric_difference(Polygon(plan.config.polygon)).area < 1.0  # m^2 of 1.2 km^2
+    lanes = plan.coverage.lanes
+    for f, lane in zip(by_kind["lane"], lanes, strict=True):
+        xy = to_map(plan, f["geometry"]["coordinates"])
+        assert np.abs(xy - plan.coverage.waypoints[lane.first : lane.first + lane.count]).max() < 1e-3
+    origin_alt = plan.config.geometry.origin.altitude
+    agents = {f["properties"]["id"]: f for f in by_kind["agent"]}
+    for a in plan.agents:
+        coords = np.array(agents[a.id]["geometry"]["coordinates"])
+        # WGS84 altitude = origin altitude + agent altitude + the ground's curvature drop (< 0.3 m here)
+        assert np.abs(coords[:, 2] - origin_alt - a.altitude).max() < 0.3
+    # every footprint: the independent monitor's rectangle at the agent's position and yaw
+    for f in by_kind["footprint"][:40]:
+        a = plan.agents[f["properties"]["id"] - 1]
+        k = round(f["properties"]["time_s"])
+        _, x, y, _, yaw = a.samples[k]
+        ring = to_map(plan, f["geometry"]["coordinates"][0])[:-1]
+        expected = monitor_rectangle(x, y, yaw, a.coverage_length, a.footprint_width)
+        assert Polygon(ring).symmetric_difference(Polygon(expected)).area < 1e-2 * a.coverage_length
+
+
+def test_each_qgc_plan_has_the_fields_qgroundcontrol_requires(exported):
+    plan, out, _ = exported
+    cruise = plan.config.trajectory.cruise_speed
+    area = Polygon(plan.config.polygon)
+    for a in plan.agents:
+        doc = json.loads((out / f"uav_{a.id}.plan").read_text())
+        assert (doc["fileType"], doc["version"]) == ("Plan", 1) and isinstance(doc["groundStation"], str)
+        m = doc["mission"]
+        assert m["version"] == 2 and m["firmwareType"] == 12 and m["vehicleType"] == 2
+        assert m["cruiseSpeed"] == cruise and m["hoverSpeed"] > 0
+        home = m["plannedHomePosition"]
+        assert len(home) == 3 and -90 <= home[0] <= 90 and -180 <= home[1] <= 180
+        assert doc["geoFence"]["version"] == 2 and doc["rallyPoints"] == {"version": 2, "points": []}
+        jumps = [it["doJumpId"] for it in m["items"]]
+        assert jumps == list(range(1, len(jumps) + 1))
+        for it in m["items"]:
+            assert it["type"] == "SimpleItem" and it["autoContinue"] is True
+            assert isinstance(it["command"], int) and isinstance(it["frame"], int) and len(it["params"]) == 7
+        commands = [it["command"] for it in m["items"]]
+        assert commands[0] == 22 and commands[1] == 178 and commands[-1] == 20  # takeoff, speed, ..., RTL
+        assert m["items"][1]["params"][1] == cruise
+        wps = [it for it in m["items"] if it["command"] == 16]
+        assert len(wps) == 2 * len(plan.coverage.lanes)  # both ends of every lane
+        for it in wps:
+            assert it["frame"] == 3  # MAV_FRAME_GLOBAL_RELATIVE_ALT
+            assert it["params"][6] == pytest.approx(a.altitude, abs=1e-3) == it["Altitude"]
+            xy = to_map(plan, [[it["params"][5], it["params"][4]]])[0]
+            # on the field: a lane end (where the lane's strip, L wide, leaves the area: within L / 2
+            # of it), shifted across track by the agent's offset (under L / 2)
+            assert area.distance(Point(xy)) <= plan.config.swath
+        fences = doc["geoFence"]["polygons"]
+        assert [f["inclusion"] for f in fences] == [True, True]
+        grown = Polygon(to_map(plan, [[p[1], p[0]] for p in fences[1]["polygon"]]))
+        assert len(fences[1]["polygon"]) <= 64  # a fence autopilots can store
+        for it in wps:
+            assert grown.contains(Point(to_map(plan, [[it["params"][5], it["params"][4]]])[0]))
+        assert grown.contains(area)
+
+
+def test_leader_csv_is_the_trajectory(exported):
+    plan, out, _ = exported
+    with (out / "leader.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    t = np.array([float(r["t_s"]) for r in rows])
+    assert t[0] == 0 and np.all(np.diff(t) > 0) and t[-1] == pytest.approx(plan.trajectory.duration, abs=1e-3)
+    s = plan.trajectory.sample(t)
+    xyz = np.array([[float(r["x_east_m"]), float(r["y_north_m"]), float(r["z_up_m"])] for r in rows])
+    assert np.abs(xyz - s["position"]).max() < 1e-3
+    o = plan.config.geometry.origin
+    lla = np.array([[float(r["lat_deg"]), float(r["lon_deg"]), float(r["alt_m"])] for r in rows])
+    assert np.abs(o.to_enu(lla[:, 0], lla[:, 1], lla[:, 2]) - xyz).max() < 0.01
+
+
+def test_round_trip_plan_to_area_file(exported):
+    plan, out, _ = exported
+    ring, _, _ = area_in_map(read_area(out / "uav_1.plan"), plan.config.geometry.origin)
+    assert np.abs(ring - plan.config.polygon).max() < 1e-3
+
+
+def test_cli_export_and_its_refusals(tmp_path, capsys):
+    assert main([str(CONFIG), "--export", str(tmp_path / "x"), "--firmware", "ardupilot"]) == 0
+    assert json.loads((tmp_path / "x" / "uav_2.plan").read_text())["mission"]["firmwareType"] == 3
+    assert "wrote" in capsys.readouterr().out
+    # map metres without area.origin: nothing to place the plan on the globe
+    assert main([str(ROOT / "config" / "mission.yaml"), "--export", str(tmp_path / "y")]) == 2
+    assert "area.origin" in capsys.readouterr().err
+    assert not (tmp_path / "y").exists()
+
+
+def test_yaw_convention_of_footprints_matches_the_monitor():
+    from mission_manager.core.camera import footprint_corners
+
+    for yaw in np.linspace(-math.pi, math.pi, 9):
+        a = footprint_corners(np.array([3.0, 4.0]), yaw, 80.0, 30.0)
+        b = monitor_rectangle(3.0, 4.0, yaw, 80.0, 30.0)
+        assert np.allclose(a, b)
