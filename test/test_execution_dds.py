@@ -53,7 +53,8 @@ def test_nothing_moves_before_the_goal_then_the_goal_flies_and_cancel_aborts(sta
     m.spin_until(cancel.done, 10, "the cancel answer")
     res = m.result(result)
     assert res.outcome == ExecuteMission.Result.OUTCOME_ABORTED and res.mission_time > 3.0
-    assert m.state.phase == ABORTED
+    # published before the result, but DDS orders nothing across two topics: allow the delivery
+    m.spin_until(lambda: m.state.phase == ABORTED, 5, "mission/state ABORTED")
     assert setpoints_still(m)
     assert not m.recorder.violations, m.recorder.violations[:3]
 
@@ -139,7 +140,9 @@ def restart_bound(m) -> float:
 
 @pytest.mark.parametrize("victim", NODES)
 def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission, victim):
-    m = start_mission()
+    # a restarted supervisor waits up to restore_wait for the live stream: discovery on a loaded
+    # CI machine can take longer than the 3 s default, and this test is about the live path
+    m = start_mission(**{"mission.restore_wait": 10.0})
     plan_id = m.state.plan_id
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")

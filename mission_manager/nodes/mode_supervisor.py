@@ -343,6 +343,9 @@ class ModeSupervisor(Node):
             if handle.is_cancel_requested and self._sup.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
                 if self._sup.stop_target is not Phase.ABORTED or self._sup.phase is not Phase.PAUSING:
                     self.get_logger().info(self._sup.abort(now, "aborted: ExecuteMission goal cancelled"))
+            # mission/state says it before the goal's result does (a client that reads the state
+            # on the result sees the phase the result names)
+            self._publish(periodic=True)
             phase = self._sup.phase
             if phase is Phase.COMPLETE:
                 self._finish_goal(ExecuteMission.Result.OUTCOME_COMPLETED, self._sup.reason)
