@@ -21,7 +21,8 @@ def test_bringup_runs_the_whole_graph_and_keeps_streaming_through_a_replan(probe
     m = Mission(probe, graph, CONFIG, 5, tmp_path / "state.json")
     graph.start("bringup", CONFIG, [f"mission.state_file:={m.state_file}"])
     m.spin_until(lambda: m.state is not None and m.state.phase == MissionState.PHASE_READY and m.offsets, 60, "READY")
-    assert set(NODES) <= set(probe.get_node_names())
+    # graph discovery (node names) lags behind the data it already delivered: wait for it
+    m.spin_until(lambda: set(NODES) <= set(probe.get_node_names()), 20, "the four nodes in the graph")
     old = m.trajectory.plan_id
     # A replan of 18 000 waypoints, a segment each (seconds of solving), must not stop the
     # setpoint stream of the same process.

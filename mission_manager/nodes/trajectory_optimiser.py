@@ -19,7 +19,7 @@ from typing import Any
 from nav_msgs.msg import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
@@ -32,11 +32,12 @@ from ..ros.conversions import (
     leader_path,
     msg_to_geometry,
     msg_to_plan,
-    msg_to_waypoints,
     plan_to_msg,
     waypoints_digest,
+    waypoints_from_arrays,
 )
 from ..ros.lock import PlanLock
+from ..ros.path_cdr import read_path
 from ..ros.qos import LATCHED
 from ._main import run
 
@@ -67,12 +68,12 @@ def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[
     geometry of their digest, solve, serialise the trajectory and the leader path. Returns an
     ``Solved`` without a plan while the geometry is missing; raises MissionError with the
     reason when no trajectory can be made."""
-    path_msg = deserialize_message(raw_path, Path)
-    digest = waypoints_digest(path_msg)
+    waypoints = read_path(raw_path)  # vectorised: deserialising 18 000 poses would hold the GIL 0.4 s
+    digest = waypoints_digest(waypoints)
     geometry_msg = geometries.get(digest)
     if geometry_msg is None:
         return Solved(line="waypoints received, waiting for the mission/geometry of their digest")
-    coverage, altitude = msg_to_waypoints(path_msg)
+    coverage, altitude = waypoints_from_arrays(waypoints)
     geometry = msg_to_geometry(geometry_msg)
     settings, frame = trajectory_settings(values, altitude)
     check_envelope(geometry, settings)

@@ -29,7 +29,8 @@ from ..core.supervisor import Acceptance
 from ..core.transition import LayoutTransition, Profile
 from ..errors import InvalidPolygon, MissionError
 from ..geo import GeoOrigin
-from .stamps import FRAME, from_time, header, quaternion_yaw, to_time, yaw_quaternion
+from . import path_cdr
+from .stamps import FRAME, from_time, header, to_time, yaw_quaternion
 
 
 class MalformedMessage(MissionError):
@@ -68,32 +69,23 @@ def waypoints_to_msg(plan: CoveragePlan, altitude: float) -> Path:
 
 def msg_to_waypoints(msg: Path) -> tuple[CoveragePlan, float]:
     """The lane structure of a received Path (any boustrophedon) and its altitude."""
-    _check_frame(msg.header.frame_id, "mission/waypoints")
-    if not msg.poses:
+    return waypoints_from_arrays(path_cdr.from_message(msg))
+
+
+def waypoints_from_arrays(path: path_cdr.PathArrays) -> tuple[CoveragePlan, float]:
+    """``msg_to_waypoints`` on a Path read as arrays (``path_cdr.read_path`` of the raw bytes)."""
+    _check_frame(path.frame_id, "mission/waypoints")
+    if not len(path.positions):
         raise InvalidPolygon("mission/waypoints is empty")
-    xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=float)
-    yaw = np.array([quaternion_yaw(p.pose.orientation) for p in msg.poses], dtype=float)
-    return plan_from_waypoints(xy, yaw), float(msg.poses[0].pose.position.z)
+    q = path.orientations
+    yaw = np.arctan2(2.0 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2))
+    return plan_from_waypoints(path.positions[:, :2].copy(), yaw), float(path.positions[0, 2])
 
 
-def waypoints_digest(msg: Path) -> str:
+def waypoints_digest(msg: Path | path_cdr.PathArrays) -> str:
     """sha256 of the Path's content (positions, orientations), stamps and frame excluded."""
-    values = np.array(
-        [
-            (
-                p.pose.position.x,
-                p.pose.position.y,
-                p.pose.position.z,
-                p.pose.orientation.x,
-                p.pose.orientation.y,
-                p.pose.orientation.z,
-                p.pose.orientation.w,
-            )
-            for p in msg.poses
-        ],
-        dtype=float,
-    )
-    return geo.digest(values)
+    path = msg if isinstance(msg, path_cdr.PathArrays) else path_cdr.from_message(msg)
+    return geo.digest(np.hstack([path.positions, path.orientations]))
 
 
 # --- mission geometry ------------------------------------------------------------------------
