@@ -9,6 +9,8 @@ find_package(geometry_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/CoverageGaps.msg"
+  "msg/CoverageSummary.msg"
   "msg/FormationOffsets.msg"
   "msg/MissionGeometry.msg"
   "msg/MissionState.msg"

@@ -1,4 +1,5 @@
-"""Start the four mission_manager nodes with one parameter file (real ROS 2 installs).
+"""Start the mission_manager nodes with one parameter file (real ROS 2 installs): the four of
+the plan and the coverage ledger (coverage_monitor, which needs the poses of the fleet).
 
 ros2 launch mission_manager mission.launch.py [params_file:=/path/to.yaml] [use_sim_time:=true]
 """
@@ -11,7 +12,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
+NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor", "coverage_monitor")
 
 
 def generate_launch_description() -> LaunchDescription:

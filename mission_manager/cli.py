@@ -2,6 +2,7 @@
 
     mission-plan config/mission.yaml --json out/plan.json [--sample-dt 1.0]
     mission-plan config/mission.yaml --export out/export [--firmware px4|ardupilot]
+    mission-plan config/mission.yaml --refly out/mission/monitor.gaps.json --json out/refly.json
 
 Exit status 0 with a plan, 2 when the configuration cannot give one (the reason on stderr:
 a bad or unknown parameter, no polygon, a plan outside the envelope, ...).
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from .core.config import area_notes, load_parameters, mission_config
 from .core.plan import MissionPlan, plan_mission
+from .core.refly import plan_refly, read_gaps
 from .errors import MissionError
 from .export import export
 
@@ -91,13 +93,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--firmware", default="px4", choices=("px4", "ardupilot"), help="firmware type of the .plan files"
     )
+    parser.add_argument(
+        "--refly",
+        type=Path,
+        help="plan a follow-up mission over the gap polygons of this GAPS.json (coverage_monitor writes it)",
+    )
     args = parser.parse_args(argv)
     if not (math.isfinite(args.sample_dt) and args.sample_dt > 0):
         parser.error(f"--sample-dt {args.sample_dt}: must be > 0")
     try:
         values = load_parameters(args.config)
-        config = mission_config(values)
-        plan = plan_mission(config, args.sample_dt)
+        if args.refly:
+            plan = plan_refly(values, read_gaps(args.refly), args.sample_dt)
+        else:
+            plan = plan_mission(mission_config(values), args.sample_dt)
         for note in area_notes(values):
             print(f"note: {note}")
         written = export(plan, values, args.export, args.sample_dt, args.firmware) if args.export else []

@@ -114,6 +114,7 @@ class Rejection(IntEnum):
     BELOW_MIN_ALTITUDE = 17
     ABOVE_MAX_GSD = 18
     TOO_CLOSE = 19
+    AGENT_INACTIVE = 20
 
 
 class InspectionRejected(MissionError):

@@ -337,6 +337,52 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "resume by itself once the setpoint stream is back after a pause it made for a silent stream",
         nodes=(SUPERVISOR,),
     ),
+    # --- the fleet's health and the closed loop (SPEC section 9)
+    _p(
+        "fleet.pose_timeout",
+        2.0,
+        "a UAV whose uav_<i>/pose is older than this is LOST (its share of the swath goes to the others)",
+        "s",
+        0.1,
+        600.0,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
+        "fleet.max_tracking_error",
+        25.0,
+        "a UAV farther than this from its setpoint is LAGGING, and LOST after fleet.error_timeout",
+        "m",
+        0.1,
+        1.0e5,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
+        "fleet.error_timeout",
+        3.0,
+        "how long a UAV may stay beyond fleet.max_tracking_error before it is LOST",
+        "s",
+        0.0,
+        600.0,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
+        "fleet.slot_tolerance",
+        5.0,
+        "closed loop: the mission clock starts after a join when every active UAV reports within this of its slot",
+        "m",
+        0.1,
+        1000.0,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
+        "fleet.join_timeout",
+        30.0,
+        "closed loop: how long to wait after a join for the UAVs to reach their slots; the late ones are then lost",
+        "s",
+        0.0,
+        3600.0,
+        nodes=(SUPERVISOR,),
+    ),
     # --- the demo's own nodes (simulation and the independent coverage monitor)
     _p("sim.speed_up", 100.0, "simulated seconds per wall second (at most)", "", 0.1, 10000.0, nodes=(SIMULATOR,)),
     _p("sim.period", 1.0, "simulated seconds per /clock tick", "s", 0.001, 10.0, nodes=(SIMULATOR,)),
@@ -372,7 +418,41 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         choices=("setpoints", "offsets"),
         nodes=(SIMULATOR,),
     ),
-    _p("monitor.output", "out/monitor", "path prefix of the summary (.json) and tracks (.npz)", nodes=(MONITOR,)),
+    _p(
+        "monitor.output",
+        "out/monitor",
+        "path prefix of what is written when the mission completes: summary (.json), tracks and raster (.npz), "
+        "gaps (.gaps.json, for mission-plan --refly)",
+        nodes=(MONITOR,),
+    ),
+    _p(
+        "monitor.gaps_period",
+        5.0,
+        "pose-time seconds between coverage/summary and coverage/gaps (and at most one per wall second)",
+        "s",
+        0.1,
+        1.0e5,
+        nodes=(MONITOR,),
+    ),
+    _p(
+        "monitor.min_gap_width",
+        0.2,
+        "gaps narrower than this everywhere are slivers (below the vehicles' positioning accuracy): counted in the "
+        "gap area, not listed as gap polygons",
+        "m",
+        0.0,
+        1000.0,
+        nodes=(MONITOR,),
+    ),
+    _p(
+        "monitor.min_gap_area",
+        1.0,
+        "gaps smaller than this are slivers: counted in the gap area, not listed as gap polygons",
+        "m^2",
+        0.0,
+        1.0e9,
+        nodes=(MONITOR,),
+    ),
     _p(
         "monitor.cell",
         0.0,
@@ -456,6 +536,20 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "s",
         0.0,
         1.0e6,
+        nodes=(DEMO,),
+    ),
+    _p(
+        "demo.faults",
+        [],
+        "faults the simulator injects, 'KIND UAV TIME [FACTOR]': drop (pose and motion stop), freeze (the pose "
+        "stream stops, the UAV flies on), slow (speed limit x FACTOR) for UAV 1..N from simulated TIME on",
+        nodes=(SIMULATOR, DEMO),
+        item="str",
+    ),
+    _p(
+        "demo.refly",
+        False,
+        "after the mission completes, call mission/plan_refly over the monitor's gaps and fly the re-fly too",
         nodes=(DEMO,),
     ),
     # --- the MAVLink bridge to PX4 / ArduPilot (SPEC section 10)
@@ -632,7 +726,7 @@ def unknown_names(names: list[str] | tuple[str, ...] | set[str]) -> list[str]:
     return out
 
 
-def markdown_table(nodes: tuple[str, ...] = (*PRODUCT, BRIDGE)) -> str:
+def markdown_table(nodes: tuple[str, ...] = (*PRODUCT, MONITOR, BRIDGE)) -> str:
     """The README's parameter table, generated from this schema (a test keeps them equal): the
     product's nodes and the MAVLink bridge (the demo's own nodes are documented with the demo)."""
     rows = ["| name | node | default | unit | range | meaning |", "|---|---|---|---|---|---|"]

@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 from formation_msgs.action import ExecuteMission
@@ -27,7 +29,7 @@ TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
 NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
 
-__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "spin_until"]
+__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "set_param", "spin_until"]
 
 
 class Graph(ProcessGroup):
@@ -55,6 +57,14 @@ def call(node: Node, client, request, timeout: float = 10.0):
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"the answer of {client.srv_name}")
     return future.result()
+
+
+def set_param(m: Mission, node_name: str, param: Parameter):
+    """``ros2 param set`` of one parameter on a running node; the SetParametersResult."""
+    client = m.node.create_client(SetParameters, f"/{node_name}/set_parameters")
+    result = call(m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]))
+    m.node.destroy_client(client)
+    return result.results[0]
 
 
 class Mission:

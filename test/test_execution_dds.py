@@ -6,13 +6,12 @@ import json
 
 import numpy as np
 import pytest
-from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
 
-from dds import NODES, call
+from dds import NODES, set_param
 
 pytestmark = pytest.mark.dds
 EXECUTING, PAUSING, PAUSED, ABORTED, READY = (
@@ -33,13 +32,6 @@ def setpoints_still(m, seconds: float = 2.0) -> bool:
         assert len(new) >= 5, "the setpoint stream must go on while the mission holds"
         moved = max(moved, float(np.abs(np.array(new) - new[0]).max()))
     return moved == 0.0
-
-
-def set_param(m, node_name: str, param: Parameter):
-    client = m.node.create_client(SetParameters, f"/{node_name}/set_parameters")
-    result = call(m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]))
-    m.node.destroy_client(client)
-    return result.results[0]
 
 
 def test_nothing_moves_before_the_goal_then_the_goal_flies_and_cancel_aborts(start_mission):

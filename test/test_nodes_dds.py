@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
-from rcl_interfaces.srv import ListParameters, SetParameters
+from rcl_interfaces.srv import ListParameters
 from rclpy.parameter import Parameter
 
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
@@ -20,7 +20,7 @@ from mission_manager.ros.conversions import msg_to_plan
 from mission_manager.ros.qos import LATCHED
 from mission_manager.ros.stamps import from_time
 
-from dds import NODES, TEST_DIR, call, executable, spin_until
+from dds import NODES, TEST_DIR, call, executable, set_param, spin_until
 
 pytestmark = pytest.mark.dds
 CONFIG = TEST_DIR / "config" / "small.yaml"
@@ -166,13 +166,6 @@ def test_bad_requests_refused_with_their_codes_and_the_service_keeps_serving(sta
     cancelled = m.trigger(m.cancel_client)
     assert cancelled.success and "cancelled" in cancelled.message
     m.spin_until(lambda: m.state.mode == MissionState.MODE_SURVEILLANCE, 10, "surveillance after cancel")
-
-
-def set_param(m, node_name: str, param: Parameter):
-    client = m.node.create_client(SetParameters, f"/{node_name}/set_parameters")
-    result = call(m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]))
-    m.node.destroy_client(client)
-    return result.results[0]
 
 
 def test_bad_parameters_refused_and_the_plan_kept_a_good_one_replans(start_mission):

@@ -38,3 +38,4 @@ float64[] altitudes          # h_i above ground [m]
 float64[] gsd                # ground sample distance l_i / image width [m/px]
 bool[] assigned              # lambda_i: true if agent i inspects
 geometry_msgs/Point[] positions   # absolute camera centre setpoints p_i, map frame [m]
+bool[] active                     # agents sharing the swath; an inactive agent holds its last setpoint (MissionState.lost_positions)

@@ -26,7 +26,8 @@ uint8 phase
 uint8 mode
 string reason            # why the phase is what it is (who paused, which fault, what was restored)
 string plan_id           # the plan being executed (PolynomialTrajectory.plan_id); empty in IDLE
-uint32 revision          # increments whenever the description below changes (a command, a phase)
+uint32 revision          # increments whenever the description below changes (a command, a phase, the line);
+                         # health alone changes no setpoint and is published without a new revision
 
 float64 mission_time     # mission time tau at the header stamp [s], in [0, duration]
 float64 time_rate        # r = d tau / dt at the header stamp, in [0, 1]
@@ -100,3 +101,14 @@ float64 inspection_far_time      # ... and passes its far edge (the formation re
 # code (RequestInspection.Response.CODE_*).
 string last_rejection
 uint8 last_rejection_code
+# Fleet health (SPEC section 9), from uav_<i>/pose: one entry per agent.
+uint8 HEALTH_OK=0        # fresh poses, on track
+uint8 HEALTH_LAGGING=1   # above fleet.max_tracking_error (not yet for fleet.error_timeout), or poses ageing
+uint8 HEALTH_LOST=2      # no pose for fleet.pose_timeout, or off track for fleet.error_timeout
+bool closed_loop         # false: no pose received yet, the mission runs open loop (health all OK)
+uint8[] health
+string[] health_reasons  # why, per agent ("" when OK)
+# Agents sharing the swath: an inactive agent (lost, or recovered and not re-admitted yet) holds
+# at lost_positions[i] and the active ones cover L between them.
+bool[] active
+geometry_msgs/Point[] lost_positions

@@ -43,10 +43,15 @@ class Envelope:
                 f"limits.min_altitude = {self.min_altitude} m is above limits.max_altitude = {self.max_altitude} m"
             )
 
-    def check_layout(self, lengths: np.ndarray, camera: Camera, what: str) -> None:
+    def check_layout(self, lengths: np.ndarray, camera: Camera, what: str, active: np.ndarray | None = None) -> None:
         """Raise the bound's error type if any agent of the layout ``lengths`` leaves the
-        envelope; ``what`` names the layout in the message (e.g. "the surveillance plan")."""
+        envelope; ``what`` names the layout in the message (e.g. "the surveillance plan").
+        With ``active`` (N,) bool only those agents are checked (the others hold elsewhere)."""
         alt = np.atleast_1d(np.asarray(camera.altitude(np.asarray(lengths, dtype=float)), dtype=float))
+        gsd = np.atleast_1d(np.asarray(camera.gsd(np.asarray(lengths, dtype=float)), dtype=float))
+        if active is not None:
+            alt = np.where(active, alt, self.min_altitude)
+            gsd = np.where(active, gsd, 0.0)
         if self.max_altitude > 0.0 and alt.max() > self.max_altitude * (1.0 + 1e-12):
             i = int(np.argmax(alt))
             raise AboveMaxAltitude(
@@ -57,7 +62,6 @@ class Envelope:
             raise BelowMinAltitude(
                 f"{what} puts agent {i + 1} at {alt[i]:.2f} m, below limits.min_altitude = {self.min_altitude:g} m"
             )
-        gsd = np.atleast_1d(np.asarray(camera.gsd(np.asarray(lengths, dtype=float)), dtype=float))
         if self.max_gsd > 0.0 and gsd.max() > self.max_gsd * (1.0 + 1e-12):
             i = int(np.argmax(gsd))
             raise AboveMaxGsd(

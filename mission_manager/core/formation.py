@@ -35,9 +35,27 @@ class Layout:
         return len(self.targets)
 
 
-def surveillance_layout(fleet_size: int, swath: float, side: int = 0) -> Layout:
-    """Surveillance: all agents unassigned, each covering L / N."""
-    return Layout(np.full(fleet_size, swath / fleet_size), np.zeros(fleet_size, dtype=bool), side)
+def surveillance_layout(fleet_size: int, swath: float, side: int = 0, active: np.ndarray | None = None) -> Layout:
+    """Surveillance: all agents unassigned, each covering L / N; with ``active`` (N,) bool,
+    the active agents share L (L / (N - k) each, higher and coarser: SPEC section 9) and the
+    others cover nothing, so their neighbours' footprints meet over their place in the line."""
+    if active is None or bool(np.all(active)):
+        return Layout(np.full(fleet_size, swath / fleet_size), np.zeros(fleet_size, dtype=bool), side)
+    active = np.asarray(active, dtype=bool)
+    count = int(active.sum())
+    targets = np.where(active, swath / max(count, 1), 0.0)
+    return Layout(targets, np.zeros(fleet_size, dtype=bool), side)
+
+
+def expand_layout(layout: Layout, active: np.ndarray) -> Layout:
+    """A layout planned for the active agents only (in line order) as a layout of all N: the
+    inactive agents cover nothing and inspect nothing."""
+    active = np.asarray(active, dtype=bool)
+    targets = np.zeros(len(active))
+    assigned = np.zeros(len(active), dtype=bool)
+    targets[active] = layout.targets
+    assigned[active] = layout.assigned
+    return Layout(targets, assigned, layout.side)
 
 
 def _reject(reason: str, rule: Rejection) -> None:

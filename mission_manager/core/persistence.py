@@ -15,7 +15,7 @@ import numpy as np
 from .clock import MissionClock
 from .formation import Layout
 from .join import Join
-from .snapshot import Inspection, Mode, Phase, Snapshot, TransitionMode
+from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 from .transition import LayoutTransition, Profile
 
 VERSION = 1
@@ -59,7 +59,10 @@ def to_record(snap: Snapshot, wall_time: float) -> dict[str, Any]:
         "inspection": None,
         "inspections": snap.inspections,
         "revision": snap.revision,
+        "fleet": None,
     }
+    if snap.fleet is not None:
+        out["fleet"] = {"active": [bool(a) for a in snap.fleet.active], "lost_hold": _arr(snap.fleet.lost_hold)}
     if snap.join is not None:
         j = snap.join
         out["join"] = {
@@ -96,6 +99,15 @@ def to_record(snap: Snapshot, wall_time: float) -> dict[str, Any]:
             "back": [_num(i.back_rate), _num(i.back_accel)],
         }
     return out
+
+
+def _fleet(rec: dict[str, Any] | None) -> FleetStatus | None:
+    """Who was in the line and where the others held (health is measured afresh)."""
+    if rec is None:
+        return None
+    active = np.array(rec["active"], dtype=bool)
+    hold = np.array(rec["lost_hold"], dtype=float).reshape(len(active), 3)
+    return FleetStatus(active, hold, np.zeros(len(active), np.uint8), ("",) * len(active), False)
 
 
 def from_record(rec: dict[str, Any]) -> Snapshot:
@@ -153,6 +165,7 @@ def from_record(rec: dict[str, Any]) -> Snapshot:
             inspection=inspection,
             inspections=int(rec["inspections"]),
             revision=int(rec.get("revision", 0)),
+            fleet=_fleet(rec.get("fleet")),
         )
     except StateFileError:
         raise

@@ -162,12 +162,14 @@ def surveillance_flights(
     return tuple(flights)
 
 
-def plan_mission(config: MissionConfig, sample_dt: float = 1.0) -> MissionPlan:
-    """Coverage path, leader trajectory, flight plan and the formation's surveillance flight."""
+def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: CoveragePlan | None = None) -> MissionPlan:
+    """Coverage path (the area's boustrophedon, or ``coverage`` given, e.g. a re-fly's),
+    leader trajectory, flight plan and the formation's surveillance flight."""
     start = time.perf_counter()
     geometry = config.geometry
     check_envelope(geometry, config.trajectory)
-    coverage = plan_coverage(config.polygon, config.swath, config.spacing)
+    if coverage is None:
+        coverage = plan_coverage(config.polygon, config.swath, config.spacing)
     # The optimiser flies the waypoints as the graph receives them (mission/waypoints): the same
     # rebuilt plan gives the same trajectory, to the bit, and so the same plan id.
     received = plan_from_waypoints(coverage.waypoints, coverage.headings)

@@ -3,6 +3,8 @@ snapshot of mission/state (SPEC sections 4, 8).
 
     joining:  the join path at join time u = clock(t)
     holding:  the held positions (READY with a new plan, while the fleet is elsewhere)
+    inactive: an agent out of the line (lost, SPEC section 9) holds at its lost position, its
+              coverage length on its way to 0 so its neighbours' footprints meet over its gap
     else:     sigma(tau), tau = clock(t), with the layout transition's lengths l(tau) and
               eqs. 10-13: p_0 = sigma + R(psi_f) p_shift, p_i = p_{i-1} + R(psi_f) delta_{i-1,i}
 
@@ -108,6 +110,7 @@ class Formation:
     phase: Phase
     mission_time: float
     time_rate: float
+    active: np.ndarray | None = None  # (N,) agents sharing the swath; None: all
 
 
 def formation_offsets(
@@ -124,10 +127,10 @@ def formation_offsets(
     return formation.offsets(state, layout, geo.camera, yaw, geo.swath)
 
 
-def surveillance_slots(plan: FlightPlan, tau: float) -> np.ndarray:
-    """Camera centres (N, 3) of the surveillance layout at mission time tau."""
+def surveillance_slots(plan: FlightPlan, tau: float, active: np.ndarray | None = None) -> np.ndarray:
+    """Camera centres (N, 3) of the surveillance layout (of the ``active`` agents) at tau."""
     geo = plan.geometry
-    layout = formation.surveillance_layout(geo.fleet_size, geo.swath)
+    layout = formation.surveillance_layout(geo.fleet_size, geo.swath, 0, active)
     return formation_offsets(plan, tau, layout.targets, layout.assigned, 0).positions
 
 
@@ -152,7 +155,17 @@ def formation_at(plan: FlightPlan, snap: Snapshot, t: float) -> Formation:
     elif snap.hold is not None:
         off = _with_positions(off, snap.hold)
         velocity = np.zeros(3)
-    return Formation(off, velocity, snap.mode, snap.phase, tau, rate)
+    return with_fleet(Formation(off, velocity, snap.mode, snap.phase, tau, rate), snap)
+
+
+def with_fleet(f: Formation, snap: Snapshot) -> Formation:
+    """An inactive agent (SPEC section 9) holds at its lost position, whatever the law says."""
+    fleet = snap.fleet
+    if fleet is None or fleet.all_active:
+        return f
+    held = f.offsets.positions.copy()
+    held[~fleet.active] = fleet.lost_hold[~fleet.active]
+    return replace(f, offsets=_with_positions(f.offsets, held), active=fleet.active.copy())
 
 
 def _with_positions(off: formation.Offsets, positions: np.ndarray) -> formation.Offsets:

@@ -72,6 +72,25 @@ class Inspection:
 
 
 @dataclass(frozen=True)
+class FleetStatus:
+    """Which agents share the swath, where the others hold, and how healthy each is (SPEC 9)."""
+
+    active: np.ndarray  # (N,) bool
+    lost_hold: np.ndarray  # (N, 3) where an inactive agent holds (rows of active agents unused)
+    health: np.ndarray  # (N,) Health values
+    reasons: tuple[str, ...] = ()
+    closed_loop: bool = False
+
+    @classmethod
+    def open_loop(cls, size: int) -> FleetStatus:
+        return cls(np.ones(size, bool), np.zeros((size, 3)), np.zeros(size, np.uint8), ("",) * size, False)
+
+    @property
+    def all_active(self) -> bool:
+        return bool(self.active.all())
+
+
+@dataclass(frozen=True)
 class Snapshot:
     """The supervisor's state at ``stamp`` (node clock)."""
 
@@ -93,6 +112,7 @@ class Snapshot:
     last_rejection: str = ""
     last_rejection_code: int = 0
     revision: int = 0
+    fleet: FleetStatus | None = None  # None: open loop, every agent active
 
     @property
     def joining(self) -> bool:

@@ -10,6 +10,12 @@ Every command that does not apply raises CommandRefused with the reason and a co
 changes then. Ramps of the clock keep the leader's acceleration (the agents' while joining)
 within its limit; inspections are scheduled in tau (transition start, near edge, far edge), so
 they hold while paused and complete on mission time, not wall time.
+
+The fleet (SPEC section 9): ``observe`` takes every UAV's health and last pose; a UAV newly
+LOST leaves the line (its setpoint holds, the others re-spread over L through a tiling
+transition, or the mission pauses when they cannot cover it); a recovered one rejoins only
+through the join of the next start or resume; after a join, tau starts when every active UAV
+reports in its slot (or the late ones are declared lost after ``join_timeout``).
 """
 
 from __future__ import annotations
@@ -22,12 +28,13 @@ import numpy as np
 from ..errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, CommandRefused, InspectionRejected, Rejection
 from .clock import MissionClock, plan_ramp
 from .coverage import SweepFrame
-from .formation import across_axis, inspection_layout, surveillance_layout
+from .formation import Layout, across_axis, expand_layout, inspection_layout, surveillance_layout
+from .health import FleetHealth, Health
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join
 from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
 from .reference import FlightPlan, formation_at, surveillance_slots
-from .snapshot import LOCKED, Inspection, Mode, Phase, Snapshot, TransitionMode
+from .snapshot import LOCKED, FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 from .transition import LayoutTransition, Pace, Profile, pace
 
 
@@ -41,6 +48,7 @@ class Refusal:
     BAD_START_TIME = 4
     ENDED = 5
     NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
+    NO_FLEET = 7  # the active UAVs cannot cover the swath within the envelope, or none is active
 
 
 @dataclass(frozen=True)
@@ -51,6 +59,8 @@ class SupervisorSettings:
     transition: str = "smooth"  # or "paper"
     lead_distance: float = 50.0  # the schema default (inspection.lead_distance)
     join_layer_spacing: float = 5.0
+    slot_tolerance: float = 5.0  # fleet.slot_tolerance: a joined UAV is in its slot within this [m]
+    join_timeout: float = 30.0  # fleet.join_timeout: wait this long for the slots, then go without the late ones [s]
 
 
 @dataclass(frozen=True)
@@ -85,6 +95,16 @@ class MissionSupervisor:
         self._stop_reason = ""
         self.revision = 0  # bumped by every change of what the snapshot describes
         self._sweep: SweepFrame | None = None
+        # The fleet (SPEC section 9): who shares the swath, where the others hold, their health.
+        self.active: np.ndarray = np.ones(0, dtype=bool)
+        self.lost_hold: np.ndarray = np.zeros((0, 3))
+        self.health: FleetHealth | None = None
+        self.poses: np.ndarray | None = None
+        self._respread_pending = False  # re-spread the line over the active UAVs when the layout rests
+        self._waiting_since: float | None = None  # the join has ended, waiting for the UAVs in their slots
+        self._posed_hold = False  # READY: the hold was taken from the reported poses
+        self.health_changed = False  # health changed since the node last published the state
+        self._loss_note = ""  # the last loss, said again in the reason of the re-spread it causes
 
     # --- reading ------------------------------------------------------------------------------
 
@@ -128,7 +148,17 @@ class MissionSupervisor:
             last_rejection=self.last_rejection,
             last_rejection_code=self.last_rejection_code,
             revision=self.revision,
+            fleet=self.fleet_status(),
         )
+
+    def fleet_status(self) -> FleetStatus | None:
+        if self.plan is None:
+            return None
+        n = len(self.active)
+        h = self.health
+        if h is None or len(h.health) != n:
+            return FleetStatus(self.active.copy(), self.lost_hold.copy(), np.zeros(n, np.uint8), ("",) * n, False)
+        return FleetStatus(self.active.copy(), self.lost_hold.copy(), h.health.copy(), h.reasons, h.closed_loop)
 
     def positions(self, now: float) -> np.ndarray | None:
         """Where the formation law puts every agent now (None without a plan)."""
@@ -150,8 +180,15 @@ class MissionSupervisor:
                 Refusal.BUSY,
             )
         held = self.positions(now)
+        n = plan.geometry.fleet_size
+        if len(self.active) != n:
+            self.active, self.lost_hold = np.ones(n, dtype=bool), np.zeros((n, 3))
+            held = None if held is None or len(held) != n else held
         self.plan = plan
         self._sweep = reference_frame(plan.reference)
+        self._respread_pending = not bool(self.active.all())
+        self._waiting_since = None
+        self._posed_hold = False
         self.phase = Phase.READY
         self.clock = MissionClock.hold(now, 0.0, plan.duration)
         self.hold = held
@@ -165,8 +202,40 @@ class MissionSupervisor:
         return self.reason
 
     def _surveillance(self, side: int = 0) -> LayoutTransition:
+        return LayoutTransition.steady(self._targets(), side)
+
+    def _targets(self) -> np.ndarray:
+        """Surveillance lengths over the active UAVs: L / (number active) each, 0 elsewhere."""
         geo = self.plan.geometry
-        return LayoutTransition.steady(surveillance_layout(geo.fleet_size, geo.swath).targets, side)
+        return surveillance_layout(geo.fleet_size, geo.swath, 0, self.active).targets
+
+    def _check_line(self) -> None:
+        """CommandRefused (NO_FLEET) when the active UAVs cannot cover L within the envelope."""
+        geo = self.plan.geometry
+        count = int(self.active.sum())
+        if count == 0:
+            raise CommandRefused("no UAV is active: every one is lost", Refusal.NO_FLEET)
+        try:
+            geo.envelope.check_layout(self._targets(), geo.camera, f"covering L with {count} UAVs", self.active)
+        except (AboveMaxAltitude, BelowMinAltitude, AboveMaxGsd) as exc:
+            raise CommandRefused(str(exc), Refusal.NO_FLEET) from exc
+
+    def _line_fits(self) -> bool:
+        try:
+            self._check_line()
+        except CommandRefused:
+            return False
+        return True
+
+    def _readmit(self) -> list[int]:
+        """Inactive UAVs whose health is OK again rejoin the line (re-admission rule, SPEC 9):
+        only here, when a join is about to lead them to their slots (start or resume)."""
+        h = self.health
+        if h is None or not h.closed_loop or len(h.health) != len(self.active):
+            return []
+        back = ~self.active & (h.health == Health.OK)
+        self.active = self.active | back
+        return [int(i) + 1 for i in np.flatnonzero(back)]
 
     # --- commands -----------------------------------------------------------------------------
 
@@ -197,9 +266,19 @@ class MissionSupervisor:
                 Refusal.BAD_START_TIME,
             )
         here = self.positions(now)
-        slots = surveillance_slots(self.plan, start_time)
+        before = self.active.copy()
+        back = self._readmit()
+        try:
+            self._check_line()
+        except CommandRefused:
+            self.active = before
+            raise
+        self._respread_pending = False
+        slots = surveillance_slots(self.plan, start_time, self.active)
+        slots[~self.active] = here[~self.active]
         geo = self.plan.geometry
         join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        self._waiting_since = None
         self.hold = None
         self.inspection = None
         self.transition = self._surveillance()
@@ -217,6 +296,8 @@ class MissionSupervisor:
             self.join = None
             self.clock = self._ramp_from_rest(now, start_time)
             self.reason = f"executing from tau = {start_time:.1f} s"
+        if back:
+            self.reason += f"; UAVs {back} re-admitted"
         self.revision += 1
         return self.reason
 
@@ -263,10 +344,58 @@ class MissionSupervisor:
             raise CommandRefused("the mission is aborting: it cannot be resumed", Refusal.NOT_APPLICABLE)
         if self.phase not in (Phase.PAUSED, Phase.PAUSING):
             raise CommandRefused(f"the mission is not paused (phase {self.phase.name.lower()})", Refusal.NOT_APPLICABLE)
+        if self._respread_pending:
+            self._check_line()  # a line that cannot cover L (a loss paused it) stays paused
+        if self.phase is Phase.PAUSED and self.join is None:
+            rejoin = self._rejoin(now)
+            if rejoin:
+                return rejoin
         self.clock = self._ramp(now, 1.0)
         self.phase = Phase.EXECUTING
         self.fault = ""
         self.reason = f"resumed at tau = {self.tau(now):.1f} s"
+        self.revision += 1
+        return self.reason
+
+    def _rejoin(self, now: float) -> str:
+        """Resume with a changed line (UAVs re-admitted, or a re-spread the pause deferred): a
+        join leads every UAV from its setpoint to its slot of the new line at the paused tau,
+        then the clock starts from rest. Returns "" when the line is unchanged."""
+        before = self.active.copy()
+        back = self._readmit()
+        if not back and not self._respread_pending:
+            return ""
+        try:
+            self._check_line()
+        except CommandRefused:
+            self.active = before
+            raise
+        here = self.positions(now)  # the setpoints now (the re-admitted ones at their holds)
+        here[self.active & ~before] = self.lost_hold[self.active & ~before]
+        tau = self.tau(now)
+        dropped = self.inspection
+        self.inspection = None
+        self.transition = self._surveillance()
+        self._respread_pending = False
+        slots = surveillance_slots(self.plan, tau, self.active)
+        slots[~self.active] = here[~self.active]
+        geo = self.plan.geometry
+        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        self.phase = Phase.EXECUTING
+        self.fault = ""
+        self._waiting_since = None
+        count = int(self.active.sum())
+        what = f"{count} UAVs at {geo.swath / count:.1f} m each" + (f", UAVs {back} re-admitted" if back else "")
+        if dropped is not None:
+            what += f"; inspection {dropped.id} ended"
+        if join is None:
+            self.clock = self._ramp_from_rest(now, tau)
+            self.reason = f"resumed at tau = {tau:.1f} s with {what}"
+        else:
+            self.join = join
+            self.join_mission_time = tau
+            self.clock = MissionClock(now, 0.0, 1.0, 1.0, 0.0, join.duration)
+            self.reason = f"resuming at tau = {tau:.1f} s: joining for {join.duration:.1f} s, {what}"
         self.revision += 1
         return self.reason
 
@@ -291,13 +420,36 @@ class MissionSupervisor:
         events: list[str] = []
         if self.plan is None:
             return events
-        if self.join is not None and self.phase is Phase.EXECUTING and self.clock.tau(now) >= self.join.duration:
-            end = self.clock.time_of(self.join.duration)
-            tau = self.join_mission_time
-            self.join = None
-            self.clock = self._ramp_from_rest(min(end, now), tau)
-            self.reason = f"joined: executing from tau = {tau:.1f} s"
-            events.append(self.reason)
+        if (
+            self.join is not None
+            and self.phase is Phase.EXECUTING
+            and self._waiting_since is None
+            and self.clock.tau(now) >= self.join.duration
+        ):
+            end = min(self.clock.time_of(self.join.duration), now)
+            late = self._late(end)
+            if late:
+                self._waiting_since = end
+                self.clock = MissionClock.hold(end, self.join.duration, self.join.duration)
+                self.reason = f"joined: waiting for UAVs {late} to reach their slots (fleet.join_timeout)"
+                events.append(self.reason)
+            else:
+                events.append(self._start_after_join(end, "joined"))
+        if self._waiting_since is not None and self.phase is Phase.EXECUTING:
+            late = self._late(now)
+            if not late:
+                events.append(self._start_after_join(now, "all UAVs in their slots"))
+            elif now - self._waiting_since >= self.settings.join_timeout:
+                for i in late:
+                    events.append(self._deactivate(now, i - 1, "not in its slot at the end of the join"))
+                if self.phase is Phase.EXECUTING and self.active.any():
+                    events.append(self._start_after_join(now, f"join timeout: going on without UAVs {late}"))
+        if self._respread_pending and self.phase in (Phase.EXECUTING, Phase.PAUSING) and self.join is None:
+            tau = self.tau(now)
+            _, lam_rate = self.transition.lam(tau)
+            profile = self.transition.profile
+            if lam_rate == 0.0 and (profile.is_step or tau >= profile.end) and self._line_fits():
+                events.append(self._respread(now))
         if self.phase is Phase.PAUSING and now >= self.clock.ramp_end:
             self.phase = self.stop_target
             self.reason = self._stop_reason
@@ -320,6 +472,111 @@ class MissionSupervisor:
         if events:
             self.revision += 1
         return events
+
+    def _start_after_join(self, now: float, why: str) -> str:
+        tau = self.join_mission_time
+        self.join = None
+        self._waiting_since = None
+        self.clock = self._ramp_from_rest(now, tau)
+        self.reason = f"{why}: executing from tau = {tau:.1f} s"
+        return self.reason
+
+    def _late(self, now: float) -> list[int]:
+        """1-based ids of the active UAVs not (known to be) within slot_tolerance of their join
+        goal; none in open loop (the clock then starts on time, as it always did)."""
+        h, poses = self.health, self.poses
+        if h is None or not h.closed_loop or poses is None or self.join is None:
+            return []
+        dist = np.linalg.norm(poses - self.join.goal, axis=1)
+        bad = self.active & ((h.health == Health.LOST) | ~(dist <= self.settings.slot_tolerance))
+        return [int(i) + 1 for i in np.flatnonzero(bad)]
+
+    # --- the fleet (SPEC section 9) -----------------------------------------------------------
+
+    def observe(self, now: float, health: FleetHealth, poses: np.ndarray) -> list[str]:
+        """Take the fleet's health and last reported camera centres (N, 3; NaN where none):
+        the READY hold moves to where the fleet is when the loop first closes, a UAV newly
+        LOST leaves the line (re-spread, or a pause when the rest cannot cover L)."""
+        events: list[str] = []
+        before = self.health
+        self.health, self.poses = health, np.asarray(poses, dtype=float)
+        if self.plan is None or len(health.health) != len(self.active):
+            return events
+        known = np.isfinite(self.poses).all(axis=1)
+        if health.closed_loop and self.phase is Phase.READY and not self._posed_hold and known.any():
+            hold = self.positions(now).copy()
+            hold[known] = self.poses[known]
+            self.hold, self._posed_hold = hold, True
+            events.append(f"loop closed: holding where UAVs {[int(i) + 1 for i in np.flatnonzero(known)]} report")
+        for i in np.flatnonzero((health.health == Health.LOST) & self.active):
+            events.append(self._deactivate(now, int(i), health.reasons[int(i)]))
+        changed = before is None or before.closed_loop != health.closed_loop
+        self.health_changed = changed or not np.array_equal(before.health, health.health)
+        if events:
+            self.revision += 1  # the line changed; health alone changes no setpoint: no revision
+        return events
+
+    def _deactivate(self, now: float, agent: int, why: str) -> str:
+        """UAV ``agent`` (0-based) leaves the line: its setpoint holds where it is now, and the
+        others re-spread over L (now if executing, else at the next start or resume)."""
+        held = self.positions(now)
+        self.lost_hold = self.lost_hold.copy()
+        self.lost_hold[agent] = held[agent]
+        self.active = self.active.copy()
+        self.active[agent] = False
+        line = f"UAV {agent + 1} lost ({why})"
+        if self.inspection is not None:
+            line += f"; inspection {self.inspection.id} ended (request it again for the UAVs left)"
+            self.inspection = None
+        try:
+            self._check_line()
+        except CommandRefused as exc:
+            self._respread_pending = True  # tried again at resume, refused there while it still fails
+            line += f": the UAVs left cannot cover the swath ({exc})"
+            if self.phase is Phase.EXECUTING:
+                self.pause(now, line)  # not a stream fault: no automatic resume
+            else:
+                self.reason = line
+            return line
+        self._respread_pending = True
+        self._loss_note = f"UAV {agent + 1} lost ({why}); "
+        count = int(self.active.sum())
+        if self.phase in (Phase.EXECUTING, Phase.PAUSING) and self.join is None:
+            line += f"; re-forming with {count} UAVs"
+        else:
+            line += f"; the line of {count} re-spreads at the next start or resume"
+        self.reason = line
+        return line
+
+    def _respread(self, now: float) -> str:
+        """Transition from the lengths now to L shared by the active UAVs, paced by the
+        envelope of the agents that fly it (the footprints tile at every instant)."""
+        tau = self.tau(now)
+        geo = self.plan.geometry
+        current = self.transition.lengths(tau)
+        layout = Layout(self._targets(), np.zeros(len(self.active), dtype=bool), self.transition.side)
+        if self.settings.transition == "paper":
+            profile = Profile(tau, 0.0, 0.0, 1.0, math.inf, math.inf)
+        else:
+            window = 60.0
+            for _ in range(6):
+                fwd = self._pace(current, layout, +1.0, tau, min(self.plan.duration, tau + window))
+                duration = Profile(0.0, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel).duration
+                if duration <= window:
+                    break
+                window = duration * 1.1
+            profile = Profile(tau, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel)
+        self.transition = LayoutTransition(current, layout.targets, layout.assigned, layout.side, profile)
+        self._respread_pending = False
+        count = int(self.active.sum())
+        alt = float(geo.camera.altitude(geo.swath / count))
+        out = [int(i) + 1 for i in np.flatnonzero(~self.active)]
+        self.reason = self._loss_note + (
+            f"re-forming without UAVs {out}: {count} UAVs cover L = {geo.swath:.1f} m at {geo.swath / count:.1f} m "
+            f"each ({alt:.1f} m), tau {tau:.1f}-{profile.end:.1f} s"
+        )
+        self._loss_note = ""
+        return self.reason
 
     # --- inspections --------------------------------------------------------------------------
 
@@ -367,17 +624,20 @@ class MissionSupervisor:
                 "the leader is at the end of the plan: nothing left to inspect", Rejection.NO_MISSION
             )
         area = inspection_area(request, geo.polygon, self._sweep, prog, geo.swath)
-        layout = inspection_layout(
-            area.offset,
-            area.length,
-            geo.fleet_size,
-            geo.swath,
-            request.agent_ids,
-            request.count,
-            self.settings.gap_rule,
+        layout = expand_layout(
+            inspection_layout(
+                area.offset,
+                area.length,
+                int(self.active.sum()),
+                geo.swath,
+                self._line_ids(request.agent_ids),
+                request.count,
+                self.settings.gap_rule,
+            ),
+            self.active,
         )
         try:
-            geo.envelope.check_layout(layout.targets, geo.camera, "the inspection layout")
+            geo.envelope.check_layout(layout.targets, geo.camera, "the inspection layout", self.active)
         except AboveMaxAltitude as exc:
             raise InspectionRejected(str(exc), Rejection.ABOVE_MAX_ALTITUDE) from exc
         except BelowMinAltitude as exc:
@@ -426,6 +686,23 @@ class MissionSupervisor:
             f"{insp.transition_end:.1f} s, area {near_time:.1f}-{far_time:.1f} s"
         )
         return Acceptance(insp, altitudes, gsd, message)
+
+    def _line_ids(self, agent_ids: tuple[int, ...]) -> tuple[int, ...]:
+        """Fleet ids as 1-based places in the line of active UAVs (an inspection is planned
+        over them); a lost or not re-admitted UAV named is rejected with its code."""
+        if not agent_ids or self.active.all():
+            return tuple(agent_ids)
+        n = len(self.active)
+        if all(1 <= i <= n for i in agent_ids):
+            out = [int(i) for i in agent_ids if not self.active[int(i) - 1]]
+            if out:
+                raise InspectionRejected(
+                    f"agent_ids name UAVs {out}, which are not in the line (lost or not re-admitted yet)",
+                    Rejection.AGENT_INACTIVE,
+                )
+            place = np.cumsum(self.active)
+            return tuple(int(place[int(i) - 1]) for i in agent_ids)
+        return tuple(agent_ids)  # unknown ids: inspection_layout says which
 
     def _paper_start(self, area: InspectionArea, tau: float, near_time: float) -> float:
         lead = self.settings.lead_distance
@@ -484,7 +761,17 @@ class MissionSupervisor:
         yaw = np.atleast_1d(formation_yaw(ref, taus, plan.formation_frame))
         axes = np.stack([across_axis(float(y)) for y in yaw])
         return pace(
-            current, layout.targets, layout.side, direction, geo.camera, geo.swath, geo.envelope, vel, acc, axes
+            current,
+            layout.targets,
+            layout.side,
+            direction,
+            geo.camera,
+            geo.swath,
+            geo.envelope,
+            vel,
+            acc,
+            axes,
+            self.active if not self.active.all() else None,
         )
 
     def cancel(self, now: float) -> str:
@@ -518,6 +805,12 @@ class MissionSupervisor:
             )
         self.plan = plan
         self._sweep = reference_frame(plan.reference)
+        n = plan.geometry.fleet_size
+        fleet = record.fleet
+        if fleet is not None and len(fleet.active) == n:
+            self.active, self.lost_hold = fleet.active.copy(), fleet.lost_hold.copy()
+        else:
+            self.active, self.lost_hold = np.ones(n, dtype=bool), np.zeros((n, 3))
         self.hold = record.hold
         self.join = record.join
         self.join_mission_time = record.join_mission_time

@@ -178,6 +178,7 @@ def pace(
     leader_velocity: np.ndarray,
     leader_acceleration: float,
     across_axes: np.ndarray,
+    moving: np.ndarray | None = None,
 ) -> Pace:
     """V and A of lambda for a transition heading ``direction`` (+1 towards ``lengths_to``).
 
@@ -186,12 +187,16 @@ def pace(
     Horizontal: agent i moves (x_i^1 - x_i^0) lambda' across the line on top of the leader
     velocity u (samples over the transition's window, with the map-frame across axis of each):
     ||u + c w_i|| <= max_agent_speed for the largest c, and the acceleration budget left by the
-    leader, max_agent_acceleration - max ||sigma''||, for lambda''.
+    leader, max_agent_acceleration - max ||sigma''||, for lambda''. ``moving`` (N,) bool limits
+    all this to the agents that fly their slot (an inactive agent holds elsewhere, SPEC 9).
     """
     h0 = np.asarray(camera.altitude(np.asarray(lengths_from, dtype=float)), dtype=float)
     h1 = np.asarray(camera.altitude(np.asarray(lengths_to, dtype=float)), dtype=float)
     dh = (h1 - h0) * direction
     dx = (agent_centres(lengths_to, swath, side) - agent_centres(lengths_from, swath, side)) * direction
+    if moving is not None:
+        dh = np.where(moving, dh, 0.0)
+        dx = np.where(moving, dx, 0.0)
     limits = [(math.inf, "nothing")]
     up, down = dh > 1e-9, dh < -1e-9
     if up.any():

@@ -7,6 +7,7 @@ the demo itself made. Plan figures (distances, planned agent lengths) come from 
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -123,7 +124,33 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "altitude_log": rec.altitude_log,
         "leader": plan.reference.polynomial.evaluate(np.linspace(0.0, plan.duration, 4000))[:, :2].tolist(),
         "monitor": rec.summary,
+        "faults": list(settings.get("demo.faults", [])),
+        "events": rec.events,
+        "coverage_log": rec.coverage_log,
+        "goals": rec.goals,
+        "refly": _refly_figures(rec.refly, out),
     }
+
+
+def _refly_figures(refly: dict, out: Path) -> dict:
+    """What the report says of the re-fly: the gaps it was planned for, its plan, the result."""
+    if not refly:
+        return {}
+    keep = {k: v for k, v in refly.items() if k not in ("trajectory", "waypoints")}
+    traj = refly.get("trajectory")
+    if traj is not None:
+        plan = msg_to_plan(traj)
+        keep.update(
+            plan_id=plan.plan_id,
+            duration_s=plan.duration,
+            coverage_length_m=plan.geometry.swath,
+            altitude_m=plan.geometry.surveillance_altitude,
+            lanes=len(set(plan.reference.segment_lanes)),
+        )
+    first = out / "first_mission.gaps.json"
+    if first.exists():
+        keep["gaps"] = json.loads(first.read_text())
+    return keep
 
 
 # --- the report ---------------------------------------------------------------------------------
@@ -285,6 +312,8 @@ def _figures(out: Path, run: dict) -> list[str]:
     plt.close(fig)
 
     figures = ["paths.png", "speed.png", "altitude.png"]
+    if run.get("faults") or run.get("refly"):
+        figures += _dropout_figures(out, run, tracks, poly)
     _speed_plot(out / "speed.png", run)
     taus = np.array([row[1] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
     times = np.array([row[0] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
@@ -297,6 +326,78 @@ def _figures(out: Path, run: dict) -> list[str]:
         _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
         figures.append("altitude_inspection.png")
     return figures
+
+
+def _fault_time(run: dict) -> float | None:
+    times = [float(f.split()[2]) for f in run.get("faults", []) if len(f.split()) >= 3]
+    return min(times) if times else None
+
+
+def _dropout_figures(out: Path, run: dict, tracks: list[np.ndarray], poly: np.ndarray) -> list[str]:
+    """The re-forming in the altitudes (simulated time around the first fault), the live
+    coverage of the ledger, and the gaps with the re-fly's tracks."""
+    names = []
+    t_fault = _fault_time(run)
+    n = len(tracks)
+    if t_fault is not None:
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        for i, tr in enumerate(tracks):
+            sel = (tr[:, 0] >= t_fault - 60.0) & (tr[:, 0] <= t_fault + 240.0) if len(tr) else []
+            if len(tr) and np.any(sel):
+                ax.plot(tr[sel, 0], tr[sel, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
+        ax.axvline(t_fault, color="tab:red", lw=1, ls="--", label="fault")
+        ax.set_xlabel("simulated time (s)")
+        ax.set_ylabel("altitude (m)")
+        ax.set_title("Re-forming after the dropout: the others climb to cover L between them")
+        ax.legend(fontsize=7, ncol=4)
+        fig.tight_layout()
+        fig.savefig(out / "altitude_dropout.png", dpi=130)
+        plt.close(fig)
+        names.append("altitude_dropout.png")
+    log = np.asarray(run.get("coverage_log") or np.zeros((0, 4)), dtype=float)
+    if len(log):
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        ax.plot(log[:, 0], log[:, 1] * 100, lw=1, color="tab:blue", label="imaged (coverage/summary)")
+        if t_fault is not None:
+            ax.axvline(t_fault, color="tab:red", lw=1, ls="--", label="fault")
+        refly_t = (run.get("refly") or {}).get("requested_t")
+        if refly_t:
+            ax.axvline(refly_t, color="tab:green", lw=1, ls="--", label="re-fly planned")
+        ax.set_xlabel("simulated time (s)")
+        ax.set_ylabel("imaged (%)")
+        ax.set_title("Live coverage ledger")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "coverage_live.png", dpi=130)
+        plt.close(fig)
+        names.append("coverage_live.png")
+    r = run.get("refly") or {}
+    gaps = (r.get("gaps") or {}).get("polygons", [])
+    if gaps:
+        fig, ax = plt.subplots(figsize=(8, 7))
+        ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
+        for k, g in enumerate(gaps):
+            ax.add_patch(
+                PolygonPatch(
+                    np.asarray(g) / 1000, closed=True, fc="tab:red", alpha=0.6, label="gaps" if k == 0 else None
+                )
+            )
+        t0 = r.get("requested_t", math.inf)
+        for i, tr in enumerate(tracks):
+            sel = tr[:, 0] >= t0 if len(tr) else []
+            if len(tr) and np.any(sel):
+                ax.plot(tr[sel, 1] / 1000, tr[sel, 2] / 1000, lw=0.8, color=plt.cm.viridis(i / max(n - 1, 1)))
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (km)")
+        ax.set_ylabel("y (km)")
+        ax.set_title("Gaps after the mission and the re-fly's tracks")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.autoscale_view()
+        fig.tight_layout()
+        fig.savefig(out / "refly.png", dpi=130)
+        plt.close(fig)
+        names.append("refly.png")
+    return names
 
 
 def _speed_plot(path: Path, run: dict) -> None:
@@ -337,6 +438,7 @@ def _altitude_plot(
             continue
         t = np.interp(tr[:, 0], times, taus)
         sel = np.ones(len(t), bool) if window is None else (t >= window[0]) & (t <= window[1])
+        sel &= tr[:, 0] <= times[-1]  # the first mission only (a re-fly's tau starts again)
         ax.plot(t[sel], tr[sel, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
     if span is not None:
         ax.axvspan(*span, color="tab:orange", alpha=0.15, label="inspection (transition to far edge)")
@@ -349,6 +451,39 @@ def _altitude_plot(
     plt.close(fig)
 
 
+def _dropout(run: dict) -> str:
+    """Faults, what the supervisor did about them, the gaps and the re-fly."""
+    if not run.get("faults") and not run.get("refly"):
+        return ""
+    rows = ["## Faults, re-forming and re-fly", ""]
+    if run.get("faults"):
+        rows += [f"Injected by the simulator (`demo.faults`): {', '.join(f'`{f}`' for f in run['faults'])}.", ""]
+    fleet = [e for e in run.get("events", []) if any(w in e[2] for w in ("lost", "re-forming", "re-admitted"))]
+    if fleet:
+        rows += ["| node time (s) | τ (s) | mission/state reason | active |", "|---|---|---|---|"]
+        for t, tau, reason, active in fleet:
+            rows.append(f"| {t:.1f} | {tau:.1f} | {reason} | {''.join('1' if a else '0' for a in active)} |")
+        rows.append("")
+    r = run.get("refly") or {}
+    if r:
+        before = r.get("before_ledger") or {}
+        gaps = (r.get("gaps") or {}).get("polygons", [])
+        rows += [
+            f"After the mission the product's ledger (coverage_monitor, exact polygons) had "
+            f"{before.get('imaged_fraction', math.nan) * 100:.3f} % imaged and {len(gaps)} gap polygon(s) of "
+            f"{sum((r.get('gaps') or {}).get('areas_m2', [])):.0f} m² in all. mission/plan_refly: {r.get('message', '')}",
+            "",
+        ]
+        if "plan_id" in r:
+            rows += [
+                f"Re-fly plan {r['plan_id'][:12]}: {r['lanes']} lane(s) at L = {r['coverage_length_m']:.1f} m "
+                f"({r['altitude_m']:.1f} m), {r['duration_s']:.0f} s. After it the independent raster monitor measures "
+                f"{run['monitor']['imaged_fraction'] * 100:.3f} % of the area imaged (the table above).",
+                "",
+            ]
+    return "\n".join(rows)
+
+
 def write(out: Path, run: dict) -> Path:
     figures = _figures(out, run)
     text = [
@@ -357,6 +492,7 @@ def write(out: Path, run: dict) -> Path:
         _tables(run),
         _execution(run),
         _coverage(run),
+        _dropout(run),
         "## Figures",
         "",
     ]

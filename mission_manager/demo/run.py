@@ -6,7 +6,8 @@ Starts the four mission_manager nodes, the fleet simulator and the coverage moni
 processes (the executables `ros2 run` would start), all on simulated time from the simulator;
 starts the mission with a real ExecuteMission goal, pauses and resumes it once, requests the
 scenario's inspection with a real call of mission/request_inspection, prints a progress line
-until the goal completes, then writes ``report.md`` and the figures.
+until the goal completes (with `demo.refly`, then plans the re-fly over the monitor's gaps by
+mission/plan_refly and flies it with a second goal), then writes ``report.md`` and the figures.
 
 Exit status 0 only when the goal completed, no process died, the run finished within
 `demo.timeout`, the monitor measured at least `demo.min_imaged` of the area imaged, and every
@@ -40,11 +41,12 @@ def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: 
     that keep time follow /clock (the supervisor owns tau, the distance computer streams on it);
     plans are timeless and the monitor reads the poses' stamps. The setpoint rate matches the
     simulated step (one setpoint per tick), the simulated fleet flies formation/offsets (every
-    agent's setpoint in one message a tick) and no RViz markers are drawn."""
+    agent's setpoint in one message a tick) and no RViz markers are drawn. Simulated time runs
+    fast only once both pose readers (the monitor and the supervisor) are matched."""
     group.start(
         "fleet_simulator",
         config,
-        [f"sim.speed_up:={speed_up}", f"fleet.size:={fleet}", "sim.pose_subscribers:=1", "sim.input:=offsets"],
+        [f"sim.speed_up:={speed_up}", f"fleet.size:={fleet}", "sim.pose_subscribers:=2", "sim.input:=offsets"],
     )
     for name in NODES:
         extra = []
@@ -89,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init()
     node = rclpy.create_node("mission_demo")
     session = DemoSession(node, settings, cfg.fleet_size)
+    session.out = out
     failures: list[str] = []
     start(args.config.resolve(), out, group, speed, cfg.fleet_size, float(values.get("sim.period", 1.0)))
     wall0 = time.monotonic()
@@ -114,9 +117,11 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     rec = session.rec
-    result = session.result
-    if result is not None and result.outcome != 1:
-        failures.append(f"the ExecuteMission goal ended with outcome {result.outcome}: {result.message}")
+    for result in [*session.results, session.result]:
+        if result is not None and result.outcome != 1:
+            failures.append(f"the ExecuteMission goal ended with outcome {result.outcome}: {result.message}")
+    if settings["demo.refly"] and rec.refly.get("accepted") is False and "no gap" not in rec.refly.get("message", ""):
+        failures.append(f"mission/plan_refly refused: {rec.refly.get('message')}")
     if not failures:
         run = report.collect(rec, cfg, settings, args.config, wall, speed, out)
         (out / "run.json").write_text(json.dumps(run, indent=2, default=float))

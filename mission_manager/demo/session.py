@@ -1,12 +1,15 @@
 """The demo's rclpy side: start the mission with a real ExecuteMission goal, pause and resume it
-once, request the scenario's inspection, and record what the report needs (leader speed,
-altitudes, every setpoint for the continuity check, the monitor's summaries)."""
+once, request the scenario's inspection, with `demo.refly` call mission/plan_refly after the
+mission and fly the re-fly too, and record what the report needs (leader speed, altitudes,
+every setpoint for the continuity check, the monitor's summaries, the fleet's health)."""
 
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,7 +21,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from formation_msgs.action import ExecuteMission
-from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
 from ..ros.qos import LATCHED, POSES
@@ -46,6 +49,10 @@ class Record:
     goal: dict = field(default_factory=dict)
     continuity: ContinuityRecorder = field(default_factory=ContinuityRecorder)
     start_wall: float = field(default_factory=time.monotonic)
+    events: list[tuple[float, float, str, list[bool]]] = field(default_factory=list)  # t, tau, reason, active
+    coverage_log: list[tuple[float, float, float, int]] = field(default_factory=list)  # t, imaged, gap m^2, gaps
+    refly: dict = field(default_factory=dict)
+    goals: list[dict] = field(default_factory=list)  # every goal's plan and result
 
 
 class DemoSession:
@@ -54,6 +61,7 @@ class DemoSession:
     def __init__(self, node: Node, settings: dict[str, Any], fleet_size: int) -> None:
         self.node, self.s, self.n = node, settings, fleet_size
         self.rec = Record()
+        self.out: Path | None = None  # the output folder (the first mission's gaps are kept there)
         r = self.rec
         node.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         # A deep queue: the continuity check must see every tick, also when this process is busy.
@@ -63,7 +71,9 @@ class DemoSession:
         node.create_subscription(
             String, "monitor/summary", lambda m: setattr(r, "summary", json.loads(m.data)), LATCHED
         )
-        node.create_subscription(PathMsg, "mission/waypoints", lambda m: setattr(r, "waypoints", m), LATCHED)
+        node.create_subscription(PathMsg, "mission/waypoints", self._on_waypoints, LATCHED)
+        node.create_subscription(CoverageSummary, "coverage/summary", self._on_coverage, LATCHED)
+        self.refly_client = node.create_client(Trigger, "mission/plan_refly")
         node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.action = ActionClient(node, ExecuteMission, "mission/execute")
         self.inspect = node.create_client(RequestInspection, "mission/request_inspection")
@@ -73,15 +83,33 @@ class DemoSession:
         self._result_future = None
         self._pending: list[tuple[str, Any]] = []
         self.result: ExecuteMission.Result | None = None
+        self.results: list[ExecuteMission.Result] = []  # results of the goals before the last
 
     # --- callbacks ----------------------------------------------------------------------------
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
-        self.rec.trajectory = msg
+        if self.rec.refly.get("requested"):
+            self.rec.refly["trajectory"] = msg  # the report's tables stay the first mission's
+        else:
+            self.rec.trajectory = msg
         self.rec.continuity.set_speeds(list(msg.agent_max_speeds))
 
+    def _on_waypoints(self, msg: PathMsg) -> None:
+        if self.rec.refly.get("requested"):
+            self.rec.refly["waypoints"] = [[p.pose.position.x, p.pose.position.y] for p in msg.poses]
+        else:
+            self.rec.waypoints = msg
+
+    def _on_coverage(self, msg: CoverageSummary) -> None:
+        self.rec.coverage_log.append(
+            (from_time(msg.header.stamp), msg.imaged_fraction, msg.gap_area, int(msg.gap_count))
+        )
+
     def _on_state(self, msg: MissionState) -> None:
-        self.rec.state = msg
+        r = self.rec
+        if r.state is None or msg.reason != r.state.reason or list(msg.active) != list(r.state.active):
+            r.events.append((from_time(msg.header.stamp), msg.mission_time, msg.reason, [bool(a) for a in msg.active]))
+        r.state = msg
 
     def _on_offsets(self, msg: FormationOffsets) -> None:
         r = self.rec
@@ -92,6 +120,8 @@ class DemoSession:
             r.continuity.add(i, t, np.array([p.x, p.y, p.z]))
         if not r.speed_log or t - r.speed_log[-1][0] >= 1.0:
             r.speed_log.append((t, msg.mission_time, float(np.hypot(v.x, v.y)), int(msg.phase)))
+        if r.refly.get("requested"):
+            return  # the timelines below are the first mission's (tau starts again in a re-fly)
         if msg.phase >= 2 and (not r.altitude_log or msg.mission_time - r.altitude_log[-1][0] >= 5.0):
             r.altitude_log.append((msg.mission_time, int(msg.mode), list(msg.altitudes)))
 
@@ -108,11 +138,16 @@ class DemoSession:
         now = (
             from_time(self.rec.offsets.header.stamp) if self.rec.offsets is not None else from_time(state.header.stamp)
         )
-        if self._goal_future is None and state.phase == MissionState.PHASE_READY and self._fleet_ready():
+        flown = [g["plan_id"] for g in self.rec.goals]
+        ready = state.phase == MissionState.PHASE_READY and state.plan_id not in flown
+        if self._goal_future is None and ready and self._fleet_ready() and self._may_start(state):
             if self.action.server_is_ready():
                 self._goal_future = self.action.send_goal_async(ExecuteMission.Goal(plan_id=state.plan_id))
-                self.rec.goal["sent_wall_s"] = time.monotonic() - self.rec.start_wall
+                self.rec.goals.append({"plan_id": state.plan_id, "sent_t": now})
+                if len(self.rec.goals) == 1:
+                    self.rec.goal["sent_wall_s"] = time.monotonic() - self.rec.start_wall
                 print(f"demo: ExecuteMission goal sent for plan {state.plan_id[:12]}", flush=True)
+        self._refly_step(state, now)
         executing = state.phase == MissionState.PHASE_EXECUTING and not state.joining
         pause_at = float(self.s["demo.pause.time"])
         p = self.rec.pause
@@ -129,6 +164,34 @@ class DemoSession:
         insp_at = float(self.s["demo.inspection.time"])
         if insp_at > 0 and executing and not self.rec.inspection and tau >= insp_at and self.rec.offsets:
             self._request_inspection(state, tau)
+
+    def _may_start(self, state: MissionState) -> bool:
+        """The first plan any time; a re-fly once mission/plan_refly has answered; either only
+        once its trajectory is here (the continuity check needs its speeds v_i)."""
+        r = self.rec
+        traj = r.refly.get("trajectory") if r.goals else r.trajectory
+        if traj is None or traj.plan_id != state.plan_id:
+            return False
+        return not r.goals or bool(r.refly.get("accepted"))
+
+    def _refly_step(self, state: MissionState, now: float) -> None:
+        """After the first mission: once the monitor has written its gaps, ask for the re-fly."""
+        r = self.rec
+        if not self.s["demo.refly"] or r.refly.get("requested") or len(r.goals) != 1 or self.result is None:
+            return
+        if self.result.outcome != ExecuteMission.Result.OUTCOME_COMPLETED:
+            return
+        if not (r.summary.get("final") and r.summary.get("plan_id") == r.goals[0]["plan_id"]):
+            return
+        r.refly.update(requested=True, requested_t=now, before=dict(r.summary))
+        gaps = self.out / "monitor.gaps.json" if self.out is not None else None
+        if gaps is not None and gaps.exists():
+            shutil.copyfile(gaps, self.out / "first_mission.gaps.json")
+        r.refly["before_ledger"] = dict(r.summary.get("ledger", {}))
+        self.results.append(self.result)
+        self.result = None
+        self._goal_future = self._result_future = None
+        self._call(self.refly_client, Trigger.Request(), "refly")
 
     def _fleet_ready(self) -> bool:
         """The simulated fleet spawns at its first setpoints: wait for them before starting."""
@@ -170,7 +233,9 @@ class DemoSession:
                 continue
             self._pending.remove((what, future))
             answer = future.result()
-            if what == "inspection":
+            if what == "refly":
+                self.rec.refly.update(accepted=bool(answer.success), message=answer.message)
+            elif what == "inspection":
                 self.rec.inspection.update(
                     accepted=answer.accepted,
                     code=int(answer.code),
@@ -197,11 +262,23 @@ class DemoSession:
             self._result_future = handle.get_result_async()
         if self._result_future is not None and self._result_future.done() and self.result is None:
             self.result = self._result_future.result().result
-            self.rec.goal.update(outcome=int(self.result.outcome), message=self.result.message)
+            if len(self.rec.goals) == 1:
+                self.rec.goal.update(outcome=int(self.result.outcome), message=self.result.message)
+            self.rec.goals[-1].update(outcome=int(self.result.outcome), message=self.result.message)
             print(f"demo: ExecuteMission result {self.result.outcome}: {self.result.message}", flush=True)
 
     def finished(self) -> bool:
-        return self.result is not None and bool(self.rec.summary.get("final"))
+        """The last goal has its result and the monitor has written its summary of that plan
+        (with demo.refly: of the re-fly, or the re-fly was refused)."""
+        r = self.rec
+        if self.s["demo.refly"] and r.refly.get("accepted") is False:
+            return True
+        if self.s["demo.refly"] and len(r.goals) < 2:
+            return False
+        final = bool(r.summary.get("final")) and r.summary.get(
+            "plan_id", r.goals[-1]["plan_id"] if r.goals else ""
+        ) == (r.goals[-1]["plan_id"] if r.goals else "")
+        return self.result is not None and final
 
     def progress_line(self) -> str:
         s = self.rec.state

@@ -1,4 +1,5 @@
-"""bringup: the four mission_manager nodes in one process on one single-threaded executor.
+"""bringup: the mission_manager nodes in one process on one single-threaded executor: the four
+of the plan and the coverage ledger (coverage_monitor).
 
 For machines without `ros2 launch` (and as the embedded default). Parameters come from the
 usual `--ros-args --params-file config/mission.yaml`; `/**` sections reach every node. No node
@@ -8,6 +9,7 @@ blocks the executor: the trajectory solve runs in a worker thread of the optimis
 from __future__ import annotations
 
 from ._main import run_all
+from .coverage_monitor import CoverageMonitor
 from .coverage_planner import CoveragePlanner
 from .distance_computer import DistanceComputer
 from .mode_supervisor import ModeSupervisor
@@ -15,4 +17,4 @@ from .trajectory_optimiser import TrajectoryOptimiser
 
 
 def main(args: list[str] | None = None) -> None:
-    run_all((CoveragePlanner, TrajectoryOptimiser, DistanceComputer, ModeSupervisor), args)
+    run_all((CoveragePlanner, TrajectoryOptimiser, DistanceComputer, ModeSupervisor, CoverageMonitor), args)

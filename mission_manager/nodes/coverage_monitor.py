@@ -1,12 +1,16 @@
-"""coverage_monitor: measures what the cameras imaged, independently of the planner.
+"""coverage_monitor: the coverage ledger of the product, independent of the planner.
 
 From uav_<i>/pose and its own camera and area parameters only (mission_manager.monitor, which
 imports nothing of the planning core; a test checks the imports) it accumulates every camera's
-footprint over the surveillance polygon and publishes a JSON summary on monitor/summary
-(std_msgs/String, every `monitor.summary_period` of pose time): fraction imaged, gap area, simultaneous overlap, area imaged at or below the
-surveillance GSD. When mission/state reports the mission complete (its phase is all it reads
-there) it writes the summary (`monitor.output`.json) and the recorded tracks and raster
-(`monitor.output`.npz), from which any area (an inspection square, say) can be checked.
+footprint over the surveillance polygon, twice: as exact polygons (``monitor.ledger``, shapely)
+for the live coverage/summary (formation_msgs/CoverageSummary) and coverage/gaps
+(formation_msgs/CoverageGaps, the unimaged parts as polygons in map) every
+`monitor.gaps_period` of pose time, and as a raster (``monitor.grid``) for the finest GSD per
+point and the overlap, summarised as JSON on monitor/summary (std_msgs/String). When
+mission/state reports the mission complete (its phase and plan id are all it reads there) it
+writes the summary (`monitor.output`.json), the tracks and raster (.npz) and the gaps
+(.gaps.json, the input of `mission-plan --refly`); a re-fly completing writes them again, for
+both flights.
 """
 
 from __future__ import annotations
@@ -17,24 +21,26 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point32, Polygon, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from formation_msgs.msg import MissionState
+from formation_msgs.msg import CoverageGaps, CoverageSummary, MissionState
 
 from ..errors import InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
 from ..monitor.grid import CameraModel, CoverageGrid
+from ..monitor.ledger import CoverageLedger, write_gaps
 from ..parameters import MONITOR
 from ..ros import params
 from ..ros.qos import LATCHED, POSES
-from ..ros.stamps import from_time, quaternion_yaw
+from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
 
 NAME = MONITOR
 PHASE_COMPLETE = 5  # MissionState.PHASE_COMPLETE
+SILENT = 30.0  # [s] of pose time: a camera silent this long is out (dropped) and not waited for
 COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end before writing anyway
 
 
@@ -76,6 +82,15 @@ class CoverageMonitor(Node):
         )
         polygon = monitored_area(list(p["area.polygon"]), str(p["area.file"]), list(p["area.origin"]))
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None)
+        self._ledger = CoverageLedger(
+            polygon, camera, self._required_gsd, float(p["monitor.min_gap_area"]), float(p["monitor.min_gap_width"])
+        )
+        self._gaps_period = float(p["monitor.gaps_period"])
+        self._next_gaps: float | None = None
+        self._gaps_wall = -1e9
+        self._last_stamp = 0.0
+        self._coverage_pub = self.create_publisher(CoverageSummary, "coverage/summary", LATCHED)
+        self._gaps_pub = self.create_publisher(CoverageGaps, "coverage/gaps", LATCHED)
         self._camera = camera
         self._output = Path(str(p["monitor.output"]))
         self._overlap_every = int(p["monitor.overlap_every"])
@@ -83,6 +98,7 @@ class CoverageMonitor(Node):
         self._instant: dict[float, dict[int, tuple[float, float, float, float]]] = {}
         self._instants = 0
         self._written = False
+        self._completed_plan = ""  # plan id of the last mission/state that said COMPLETE
         self._complete_at: float | None = None
         self._complete_wall = 0.0
         self._missed = 0  # poses of an instant that never arrived while the others did
@@ -106,6 +122,13 @@ class CoverageMonitor(Node):
         if self._all_since is None and all(self._tracks):
             self._all_since = max(tr[0][0] for tr in self._tracks)
         self._grid.add(i, p.x, p.y, p.z, yaw)
+        self._ledger.add(i, p.x, p.y, p.z, yaw)
+        self._last_stamp = max(self._last_stamp, t)
+        if self._next_gaps is None:
+            self._next_gaps = t + self._gaps_period
+        elif t >= self._next_gaps and time.monotonic() - self._gaps_wall >= 1.0:
+            self._next_gaps = t + self._gaps_period
+            self._publish_coverage()
         slot = self._instant.setdefault(t, {})
         slot[i] = (p.x, p.y, p.z, yaw)
         if len(slot) == self._n:
@@ -127,8 +150,11 @@ class CoverageMonitor(Node):
             self._publish()
 
     def _on_state(self, msg: MissionState) -> None:
-        if msg.phase == PHASE_COMPLETE and self._complete_at is None:
+        # A mission that completes after another (a re-fly) writes again: the ledger holds both.
+        if msg.phase == PHASE_COMPLETE and msg.plan_id != self._completed_plan:
             # Poses up to the end may still be queued: write once every track has reached it.
+            self._completed_plan = msg.plan_id
+            self._written = False
             self._complete_at = from_time(msg.header.stamp)
             self._complete_wall = time.monotonic()
             self._maybe_write()
@@ -136,7 +162,9 @@ class CoverageMonitor(Node):
     def _maybe_write(self) -> None:
         if self._written or self._complete_at is None:
             return
-        caught_up = all(track and track[-1][0] >= self._complete_at - 1e-6 for track in self._tracks)
+        newest = max((t[-1][0] for t in self._tracks if t), default=0.0)
+        live = [t for t in self._tracks if t and t[-1][0] > newest - SILENT]  # a dropped camera never catches up
+        caught_up = bool(live) and all(track[-1][0] >= self._complete_at - 1e-6 for track in live)
         if caught_up or time.monotonic() - self._complete_wall > COMPLETE_WAIT:
             self._write()
 
@@ -150,8 +178,38 @@ class CoverageMonitor(Node):
     def _publish(self) -> None:
         self._summary_pub.publish(String(data=json.dumps(self.summary())))
 
+    def _publish_coverage(self, final: bool = False) -> list:
+        """coverage/summary and coverage/gaps from the exact ledger; returns the gap polygons."""
+        self._gaps_wall = time.monotonic()
+        s = self._ledger.summary()
+        gaps = self._ledger.gaps()
+        stamp = header(self._last_stamp)
+        self._coverage_pub.publish(
+            CoverageSummary(
+                header=stamp,
+                polygon_area=s["polygon_area_m2"],
+                imaged_fraction=s["imaged_fraction"],
+                gap_area=s["gap_area_m2"],
+                gap_count=len(gaps),
+                fraction_at_required_gsd=s["fraction_at_required_gsd"],
+                required_gsd=float(self._required_gsd),
+                samples=int(s["samples"]),
+                final=final,
+            )
+        )
+        msg = CoverageGaps(header=stamp, areas=[float(g.area) for g in gaps], total_area=s["gap_area_m2"])
+        msg.polygons = [
+            Polygon(points=[Point32(x=float(x), y=float(y), z=0.0) for x, y in list(g.exterior.coords)[:-1]])
+            for g in gaps
+        ]
+        self._gaps_pub.publish(msg)
+        return gaps
+
     def _write(self) -> None:
+        write_gaps(self._output.with_suffix(".gaps.json"), self._ledger.gaps())
+        self._publish_coverage(final=True)
         summary = self.summary()
+        summary["ledger"] = self._ledger.summary()
         self._output.parent.mkdir(parents=True, exist_ok=True)
         self._output.with_suffix(".json").write_text(json.dumps(summary, indent=2))
         np.savez_compressed(
@@ -162,7 +220,7 @@ class CoverageMonitor(Node):
             cell=self._grid.cell,
             **{f"uav_{i + 1}": np.asarray(track) for i, track in enumerate(self._tracks)},
         )
-        self._summary_pub.publish(String(data=json.dumps({**summary, "final": True})))
+        self._summary_pub.publish(String(data=json.dumps({**summary, "final": True, "plan_id": self._completed_plan})))
         self._written = True
         self.get_logger().info(
             f"mission complete: {summary['imaged_fraction'] * 100:.3f} % imaged, gap {summary['gap_area_m2']:.1f} m^2; "

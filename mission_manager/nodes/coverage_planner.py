@@ -8,6 +8,11 @@ planner cannot use is refused with the reason, and so is any change while a miss
 executing or paused (the parameter lock); the current plan stays published. Building the
 messages of a large plan runs in a worker thread, off the executor (in `bringup` the setpoint
 stream shares it).
+
+Service mission/plan_refly (std_srvs/Trigger, SPEC section 9): plan a follow-up mission over
+the gap polygons of the last coverage/gaps (coverage_monitor's), as `mission-plan --refly`
+does, and publish it in place of the area's plan (refused while a mission is executing or
+paused). Any later change of a parameter plans the whole area again.
 """
 
 from __future__ import annotations
@@ -15,16 +20,19 @@ from __future__ import annotations
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
+import numpy as np
 from nav_msgs.msg import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
+from std_srvs.srv import Trigger
 
-from formation_msgs.msg import MissionGeometry
+from formation_msgs.msg import CoverageGaps, MissionGeometry
 
 from ..core.config import COVERAGE, area_notes, mission_geometry
 from ..core.coverage import CoveragePlan, plan_coverage
 from ..core.geometry import MissionGeometry as Geometry
+from ..core.refly import refly_inputs
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
@@ -47,6 +55,10 @@ class CoveragePlanner(Node):
         self._lock = PlanLock(self)
         self._path_pub = self.create_publisher(Path, "mission/waypoints", LATCHED)
         self._geometry_pub = self.create_publisher(MissionGeometry, "mission/geometry", LATCHED)
+        self._values = dict(values)
+        self._gaps: list[np.ndarray] | None = None
+        self.create_subscription(CoverageGaps, "coverage/gaps", self._on_gaps, LATCHED)
+        self.create_service(Trigger, "mission/plan_refly", self._on_plan_refly)
         params.on_change(self, NAME, self._plan, self._lock.why)
         self.add_post_set_parameters_callback(lambda _params: self._build_pending())
         self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -62,6 +74,37 @@ class CoveragePlanner(Node):
         """Plan with the candidate values; raises (refusing the change) if that fails."""
         geometry, spacing = mission_geometry(values)
         self._pending = (plan_coverage(geometry.polygon, geometry.swath, spacing), geometry)
+        self._values = dict(values)
+
+    def _on_gaps(self, msg: CoverageGaps) -> None:
+        self._gaps = [np.array([[p.x, p.y] for p in poly.points], dtype=float) for poly in msg.polygons]
+
+    def _on_plan_refly(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        why = self._lock.why()
+        if why is None and self._gaps is None:
+            why = "no coverage/gaps received yet (is coverage_monitor running?)"
+        if why is None and not self._gaps:
+            why = "the last coverage/gaps lists no gap: nothing to re-fly"
+        if why is None:
+            try:
+                refly, coverage = refly_inputs(self._values, self._gaps)
+                geometry, _ = mission_geometry(refly)
+            except MissionError as exc:
+                why = f"{exc} [{exc.code}]"
+        if why is not None:
+            response.success, response.message = False, f"re-fly refused: {why}"
+            self.get_logger().warning(response.message)
+            return response
+        self._pending = (coverage, geometry)
+        self._build_pending()
+        response.success = True
+        response.message = (
+            f"re-fly of {len(self._gaps)} gaps: {len(coverage.lanes)} lanes at L = {geometry.swath:.1f} m "
+            f"({geometry.surveillance_altitude:.1f} m), {coverage.path_length / 1000:.2f} km; "
+            "a new plan follows (READY, waiting for an ExecuteMission goal)"
+        )
+        self.get_logger().info(response.message)
+        return response
 
     def _build_pending(self) -> None:
         if self._pending is None:

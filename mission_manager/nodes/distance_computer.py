@@ -23,7 +23,7 @@ from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTraject
 
 from ..core import formation
 from ..core.config import DISTANCE
-from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets
+from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets, with_fleet
 from ..core.snapshot import Phase, Snapshot, TransitionMode
 from ..errors import MissionError
 from ..ros import params
@@ -142,7 +142,7 @@ class DistanceComputer(Node):
         self._paper = (plan.plan_id, state, tau)
         off = formation.offsets(state, target, geo.camera, yaw, geo.swath)
         velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
-        return Formation(off, velocity, snap.mode, snap.phase, tau, rate)
+        return with_fleet(Formation(off, velocity, snap.mode, snap.phase, tau, rate), snap)
 
     def _watch_rate(self) -> None:
         """Warn (at most every 10 s) when the timer runs late by more than a period."""

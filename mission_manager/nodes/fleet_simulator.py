@@ -5,7 +5,8 @@ every UAV has received its first setpoint (it spawns there), and every pose topi
 `sim.pose_subscribers` subscribers, time runs at real speed; then it
 advances by `sim.period` per wall tick of `sim.period / sim.speed_up`, in physics steps of
 `sim.step`, in lock-step: it waits for the setpoints of the last tick before advancing, so a
-slow machine slows the simulation instead of degrading it.
+slow machine slows the simulation instead of degrading it. `demo.faults` injects faults at
+simulated times (``sim.faults``): drop, freeze, slow.
 """
 
 from __future__ import annotations
@@ -22,10 +23,12 @@ from rosgraph_msgs.msg import Clock
 
 from formation_msgs.msg import FormationOffsets, MissionState
 
+from ..errors import InvalidParameter
 from ..parameters import SIMULATOR
 from ..ros import params
 from ..ros.qos import LATCHED, POSES, STREAM
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
+from ..sim.faults import FaultSpecError, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
 from ._main import run
 
@@ -46,6 +49,11 @@ class FleetSimulator(Node):
             float(p["sim.omega"]), float(p["sim.zeta"]), float(p["sim.max_speed"]), float(p["sim.max_acceleration"])
         )
         self._fleet = Fleet(self._n, gains)
+        try:
+            self._faults = parse_faults(list(p["demo.faults"]), self._n)
+        except FaultSpecError as exc:
+            raise InvalidParameter(str(exc)) from exc
+        self._announced: set = set()
         self._time = float(p["sim.start_time"])
         self._setpoint_stamp = np.full(self._n, -np.inf)
         self._last_progress = time.monotonic()
@@ -132,17 +140,22 @@ class FleetSimulator(Node):
     def _advance(self, advance: float) -> None:
         fleet = self._fleet
         now = time.monotonic()
+        faults = fault_state(self._faults, self._n, self._time)
+        for f in self._faults:
+            if self._time >= f.time and f not in self._announced:
+                self._announced.add(f)
+                self.get_logger().warning(f"fault injected at t = {self._time:.1f} s: {f.kind} UAV {f.uav}")
         if advance > 0.0:
             substeps = max(1, round(advance / self._step))
             for _ in range(substeps):
-                fleet.step(advance / substeps)
+                fleet.step(advance / substeps, faults.stopped, faults.speed_factor)
             self._time += advance
         self._last_wall = now
         self._last_progress = now
         self._due = max(self._due + self._wall_period, now - self._wall_period)
         self._clock_pub.publish(Clock(clock=to_time(self._time)))
         for i, pub in enumerate(self._pose_pubs):
-            if not fleet.spawned[i]:
+            if not fleet.spawned[i] or faults.silent[i]:
                 continue
             msg = PoseStamped(header=header(self._time))
             x, y, z = fleet.position[i]

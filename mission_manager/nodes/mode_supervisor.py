@@ -8,6 +8,10 @@
   consumer needs to compute the formation at any time (see MissionState.msg).
 - The setpoint stream (formation/offsets) silent for supervisor.stream_timeout (steady clock)
   pauses the mission; it resumes by itself when the stream is back (supervisor.resume_after_fault).
+- uav_<i>/pose (i = 1..N, when any arrives): per-UAV health (OK, LAGGING, LOST from the pose age
+  and the distance to where the formation law has the UAV; fleet.* parameters) in mission/state;
+  a LOST UAV leaves the line and the others re-spread over L (SPEC section 9). No pose at all:
+  open loop, as the paper, and mission/state says so (closed_loop false).
 - The execution state is written atomically to mission.state_file on every change and at 1 Hz.
   After a restart the recorded mission goes on if the setpoint stream is still live (only this
   node restarted), else it comes back PAUSED at the recorded tau; mission/resume continues.
@@ -18,10 +22,14 @@ Everything that decides lives in ``core.supervisor``; this node converts and sch
 from __future__ import annotations
 
 import os
+import struct
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.clock import Clock, ClockType
@@ -36,20 +44,31 @@ from formation_msgs.srv import RequestInspection
 
 from ..core import persistence
 from ..core.config import SUPERVISOR
+from ..core.health import HealthMonitor, HealthSettings
 from ..core.reference import FlightPlan
 from ..core.snapshot import Phase, Snapshot
 from ..core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
 from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
-from ..ros.qos import LATCHED, STREAM
+from ..ros.qos import LATCHED, LATEST_POSE, STREAM
+from ..ros.stamps import from_time
 from ._main import run
 
 NAME = SUPERVISOR
 RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
 FILE_PERIOD = 1.0  # [s] between state-file writes when nothing changes
 STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
+SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
+RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
+
+
+def _cdr_stamp(raw: bytes) -> float:
+    """header.stamp of a serialised message whose first field is a std_msgs/Header (CDR,
+    little endian: 4 bytes of encapsulation, then int32 sec, uint32 nanosec)."""
+    sec, nanosec = struct.unpack_from("<iI", raw, 4)
+    return sec + nanosec * 1e-9
 
 
 def default_state_file() -> Path:
@@ -69,7 +88,16 @@ class ModeSupervisor(Node):
             transition=str(v["formation.transition"]),
             lead_distance=float(v["inspection.lead_distance"]),
             join_layer_spacing=float(v["mission.join_layer_spacing"]),
+            slot_tolerance=float(v["fleet.slot_tolerance"]),
+            join_timeout=float(v["fleet.join_timeout"]),
         )
+        self._health_settings = HealthSettings(
+            float(v["fleet.pose_timeout"]), float(v["fleet.max_tracking_error"]), float(v["fleet.error_timeout"])
+        )
+        self._health: HealthMonitor | None = None
+        self._pose_subs: list = []
+        self._recent_offsets: deque[tuple[float, bytes]] = deque(maxlen=RECENT_OFFSETS)
+        self._fleet_tick = -1e9  # node time of the last health check
         self._autostart = bool(v["mission.autostart"])
         self._stream_timeout = float(v["supervisor.stream_timeout"])
         self._resume_after_fault = bool(v["supervisor.resume_after_fault"])
@@ -109,7 +137,8 @@ class ModeSupervisor(Node):
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _handle: CancelResponse.ACCEPT,
         )
-        self.create_timer(1.0 / float(v["supervisor.rate"]), self._tick)
+        self._tick_period = 1.0 / float(v["supervisor.rate"])
+        self.create_timer(self._tick_period, self._tick)
         # The stream watchdog runs on the steady clock: under sim time a stalled clock must not
         # hide a dead stream, nor a fast one fake it.
         self.create_timer(0.05, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -146,6 +175,7 @@ class ModeSupervisor(Node):
         wall = time.monotonic()
         signature = (snap.phase, snap.plan_id, snap.clock, snap.join is not None, snap.inspections, snap.hold is None)
         signature += (None if snap.transition is None else snap.transition.profile,)
+        signature += (None if snap.fleet is None else tuple(snap.fleet.active),)
         if not force and signature == self._written_signature and wall - self._file_wall < FILE_PERIOD:
             return
         try:
@@ -163,6 +193,7 @@ class ModeSupervisor(Node):
         except MissionError as exc:
             self.get_logger().error(f"ignored leader trajectory: {exc}")
             return
+        self._listen_to_fleet(plan.geometry.fleet_size)
         if self._record is not None:
             if self._record.plan_id == plan.plan_id:
                 self._pending_plan = plan
@@ -175,7 +206,54 @@ class ModeSupervisor(Node):
             self._record = None
         self._load(plan)
 
+    def _listen_to_fleet(self, size: int) -> None:
+        """uav_<i>/pose for i = 1..N (more subscriptions when a bigger fleet's plan arrives)."""
+        if self._health is None or self._health.size != size:
+            self._health = HealthMonitor(size, self._health_settings)
+        for i in range(len(self._pose_subs), size):
+            self._pose_subs.append(
+                self.create_subscription(
+                    PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), LATEST_POSE
+                )
+            )
+
+    def _on_pose(self, agent: int, msg: PoseStamped) -> None:
+        if self._health is not None:
+            p = msg.pose.position
+            self._health.pose(agent, self._now(), np.array([p.x, p.y, p.z]), from_time(msg.header.stamp))
+
+    def _watch_fleet(self, now: float) -> None:
+        health, sup = self._health, self._sup
+        if health is None or sup.plan is None or len(sup.active) != health.size:
+            return
+        since, self._fleet_tick = now - self._fleet_tick, now
+        if since > max(0.5 * health.settings.pose_timeout, 3.0 * self._tick_period):
+            # This node stalled (or its clock jumped, as a fast simulation's does): the poses
+            # that arrived meanwhile are still queued behind this timer. Judge next tick.
+            return
+        if health.updated:  # new poses: their distance to the setpoints of their time
+            health.measure(now, self._setpoints_at)
+        for line in sup.observe(now, health.classify(now), health.position.copy()):
+            self.get_logger().warning(line)
+
+    def _setpoints_at(self, t: float) -> np.ndarray:
+        """Every agent's setpoint as distance_computer published it at node time t (the latest
+        formation/offsets stamped at or before t, within SETPOINT_MATCH); the formation law
+        evaluated here when the stream has none (it does, unless it is dead)."""
+        best = None
+        for stamp, raw in reversed(self._recent_offsets):
+            if stamp <= t + 1e-6:
+                best = (stamp, raw)
+                break
+        plan = self._sup.plan
+        if best is not None and t - best[0] <= SETPOINT_MATCH:
+            msg = deserialize_message(best[1], FormationOffsets)
+            if plan is not None and msg.plan_id == plan.plan_id and len(msg.positions) == len(self._sup.active):
+                return np.array([[p.x, p.y, p.z] for p in msg.positions])
+        return self._sup.positions(t)
+
     def _load(self, plan: FlightPlan) -> None:
+        self._listen_to_fleet(plan.geometry.fleet_size)
         now = self._now()
         if now <= 0.0:
             self._unloaded = plan  # loaded by the tick once the clock runs (use_sim_time)
@@ -192,6 +270,7 @@ class ModeSupervisor(Node):
         self._publish()
 
     def _on_offsets(self, raw: bytes) -> None:
+        self._recent_offsets.append((_cdr_stamp(raw), raw))
         wall = time.monotonic()
         if wall - self._stream_read_wall >= STREAM_READ_PERIOD or not self._stream_live_plan:
             self._stream_read_wall = wall
@@ -336,6 +415,7 @@ class ModeSupervisor(Node):
             self._try_restore()
             return
         now = self._now()
+        self._watch_fleet(now)
         for line in self._sup.update(now):
             self.get_logger().info(line)
         if self._goal is not None:
@@ -374,8 +454,10 @@ class ModeSupervisor(Node):
         if self._record is not None:
             return  # nothing is said until the recorded state is restored or discarded
         wall = time.monotonic()
-        if periodic and self._sup.revision == self._published_revision and wall - self._published_wall < STATE_PERIOD:
+        fresh = self._sup.revision == self._published_revision and not self._sup.health_changed
+        if periodic and fresh and wall - self._published_wall < STATE_PERIOD:
             return
+        self._sup.health_changed = False
         snap = self._sup.snapshot(self._now())
         self._state_pub.publish(snapshot_to_msg(snap))
         self._published_revision, self._published_wall = snap.revision, wall

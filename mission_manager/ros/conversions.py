@@ -24,7 +24,7 @@ from ..core.polygon import polygon_from_flat
 from ..core.polynomial import PiecewisePolynomial
 from ..core.progress import LeaderReference
 from ..core.reference import FlightPlan, Formation
-from ..core.snapshot import Mode, Phase, Snapshot, TransitionMode
+from ..core.snapshot import FleetStatus, Mode, Phase, Snapshot, TransitionMode
 from ..core.supervisor import Acceptance
 from ..core.transition import LayoutTransition, Profile
 from ..errors import InvalidPolygon, MissionError
@@ -257,6 +257,7 @@ def formation_to_msg(f: Formation, stamp: float, plan_id: str, revision: int = 0
         gsd=off.gsd.tolist(),
         assigned=[bool(a) for a in off.assigned],
         positions=_points(off.positions),
+        active=[True] * len(off.lengths) if f.active is None else [bool(a) for a in f.active],
     )
 
 
@@ -276,7 +277,10 @@ def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
         swath=float(msg.length_surveillance),
     )
     v = msg.leader_velocity
-    f = Formation(off, np.array([v.x, v.y, v.z]), Mode(msg.mode), Phase(msg.phase), msg.mission_time, msg.time_rate)
+    active = np.asarray(msg.active, dtype=bool) if len(msg.active) else None
+    f = Formation(
+        off, np.array([v.x, v.y, v.z]), Mode(msg.mode), Phase(msg.phase), msg.mission_time, msg.time_rate, active
+    )
     return f, from_time(msg.header.stamp), msg.plan_id
 
 
@@ -344,6 +348,13 @@ def snapshot_to_msg(s: Snapshot) -> MissionState:
         msg.target_assigned = [bool(a) for a in (tr.assigned if p.target > 0.0 else np.zeros(len(tr.assigned), bool))]
         msg.formation_side = int(tr.side)
         msg.inspection_side = int(tr.side) if s.inspection is not None else 0
+    fl = s.fleet
+    if fl is not None:
+        msg.closed_loop = bool(fl.closed_loop)
+        msg.health = [int(h) for h in fl.health]
+        msg.health_reasons = list(fl.reasons) if fl.reasons else [""] * len(fl.active)
+        msg.active = [bool(a) for a in fl.active]
+        msg.lost_positions = _points(fl.lost_hold)
     i = s.inspection
     if i is not None:
         msg.inspection_center = Point(x=float(i.center[0]), y=float(i.center[1]), z=0.0)
@@ -414,7 +425,19 @@ def msg_to_snapshot(msg: MissionState) -> Snapshot:
         last_rejection=msg.last_rejection,
         last_rejection_code=int(msg.last_rejection_code),
         revision=int(msg.revision),
+        fleet=_msg_fleet(msg),
     )
+
+
+def _msg_fleet(msg: MissionState) -> FleetStatus | None:
+    if not msg.active:
+        return None
+    n = len(msg.active)
+    if len(msg.lost_positions) != n or len(msg.health) not in (0, n):
+        raise MalformedMessage("mission/state: active, lost_positions and health differ in size")
+    health = np.asarray(msg.health, dtype=np.uint8) if len(msg.health) else np.zeros(n, np.uint8)
+    reasons = tuple(msg.health_reasons) if len(msg.health_reasons) == n else ("",) * n
+    return FleetStatus(np.asarray(msg.active, dtype=bool), _array(msg.lost_positions), health, reasons, msg.closed_loop)
 
 
 # --- inspection requests ---------------------------------------------------------------------

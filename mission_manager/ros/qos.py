@@ -25,3 +25,12 @@ POSES = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+#: Poses for the supervisor's health check: only the newest matters, so a busy moment (or a
+#: simulation at hundreds of times real time) never leaves it judging a queue of old poses.
+LATEST_POSE = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)

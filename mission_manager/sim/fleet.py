@@ -51,10 +51,13 @@ class Fleet:
         self._sp_time[i] = stamp
         self.yaw[i] = yaw
 
-    def step(self, dt: float) -> None:
+    def step(self, dt: float, stopped: np.ndarray | None = None, speed_factor: np.ndarray | None = None) -> None:
+        """Advance dt; ``stopped`` UAVs (a dropped vehicle) do not move, ``speed_factor``
+        scales each UAV's speed limit (a slow one)."""
         g = self.gains
-        live = self.spawned[:, None]
+        live = self.spawned[:, None] if stopped is None else (self.spawned & ~stopped)[:, None]
         acc = g.omega**2 * (self._sp - self.position) + 2.0 * g.zeta * g.omega * (self._sp_vel - self.velocity)
         acc = _clip_norm(acc, g.max_acceleration)
-        self.velocity = np.where(live, _clip_norm(self.velocity + acc * dt, g.max_speed), 0.0)
+        limit = g.max_speed if speed_factor is None else (g.max_speed * speed_factor)[:, None]
+        self.velocity = np.where(live, _clip_norm(self.velocity + acc * dt, limit), 0.0)
         self.position = np.where(live, self.position + self.velocity * dt, self.position)

@@ -6,6 +6,7 @@
       polygon: [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0]
     fleet:
       size: 5
+      pose_timeout: 5.0        # [s] the simulator reports once per simulated second (sim.period)
     quality:
       coverage_length: 200.0
       gsd: 0.0

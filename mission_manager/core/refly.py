@@ -1,0 +1,242 @@
+"""Re-fly: a follow-up mission over the gap polygons only (SPEC section 9).
+
+Every gap is swept by a short boustrophedon along the area's own lane axis (gaps left by a
+dropout are strips along the lanes, and one lane axis keeps the formation frame of the plan).
+The swath is sized to the gaps: a gap of width w across track needs n = ceil(w / L) lanes of
+the surveillance swath L; flown with n lanes of w / n it is covered as well, lower and finer.
+One swath serves the whole plan, L_r = max over the gaps of w / n (never above L, so the GSD
+bound holds; never so low that limits.min_altitude breaks), so no gap gets more lanes than L
+would give it. Lanes alternate direction over the whole plan (that is what makes them lanes
+for the trajectory optimiser); the order of the gaps and which side of each is flown first are
+chosen to keep the transit between gaps short: exactly (Held-Karp over subsets) up to
+``EXACT_GAPS`` gaps, greedily beyond, and never longer than the gaps in file order.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidPolygon, MissionError
+from .config import mission_config
+from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
+from .plan import MissionPlan, plan_mission
+
+EXACT_GAPS = 8
+
+
+class GapsFileError(MissionError):
+    """A gaps file that cannot be read (what is wrong, and where)."""
+
+    code = "GAPS_FILE"
+
+
+def read_gaps(path: Path) -> list[np.ndarray]:
+    """The gap rings (k, 2) of a GAPS.json: {"frame": "map", "polygons": [[[x, y], ...], ...]}."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise GapsFileError(f"{path}: cannot read: {exc.strerror or exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise GapsFileError(f"{path}: not JSON: {exc}") from exc
+    return gaps_from_document(doc, str(path))
+
+
+def gaps_from_document(doc: Any, where: str = "gaps") -> list[np.ndarray]:
+    if not isinstance(doc, dict) or "polygons" not in doc:
+        raise GapsFileError(f'{where}: expected an object with "frame" and "polygons"')
+    if doc.get("frame", "map") != "map":
+        raise GapsFileError(f'{where}: frame {doc.get("frame")!r}: gaps must be in "map"')
+    rings = []
+    for k, ring in enumerate(doc["polygons"]):
+        try:
+            pts = np.asarray(ring, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise GapsFileError(f"{where}: polygon {k} is not a list of [x, y]") from exc
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3 or not np.isfinite(pts).all():
+            raise GapsFileError(f"{where}: polygon {k} needs at least 3 finite [x, y] vertices")
+        rings.append(pts)
+    return rings
+
+
+@dataclass(frozen=True)
+class GapLanes:
+    """The lanes of one gap: centre lines across track and the along-track extent of each."""
+
+    offsets: np.ndarray  # (n,) cross-track centre of each lane, ascending
+    extents: np.ndarray  # (n, 2) along-track [lo, hi]
+
+
+def gap_width(ring: np.ndarray, frame: SweepFrame) -> float:
+    _, across = frame.to_local(ring)
+    return float(across.max() - across.min())
+
+
+def refly_swath(rings: list[np.ndarray], frame: SweepFrame, swath: float, min_swath: float) -> float:
+    """L_r: the largest w / ceil(w / L) over the gaps, clamped to [min_swath, L]."""
+    best = 0.0
+    for ring in rings:
+        w = gap_width(ring, frame)
+        if w > 0.0:
+            best = max(best, w / math.ceil(w / swath - 1e-9))
+    return float(min(swath, max(best, min_swath)))
+
+
+def gap_lanes(ring: np.ndarray, frame: SweepFrame, swath: float) -> GapLanes | None:
+    """Lanes of width ``swath`` covering ``ring`` across track, centred on it."""
+    along, across = frame.to_local(ring)
+    c_lo, c_hi = float(across.min()), float(across.max())
+    n = max(1, math.ceil((c_hi - c_lo) / swath - 1e-9))
+    c0 = 0.5 * (c_lo + c_hi) - 0.5 * n * swath
+    offsets, extents = [], []
+    tol = 1e-9 * max(1.0, float(np.abs(along).max()), float(np.abs(across).max()))
+    for k in range(n):
+        iv = strip_intervals(along, across, c0 + k * swath, c0 + (k + 1) * swath, tol)
+        if iv:
+            offsets.append(c0 + (k + 0.5) * swath)
+            extents.append((iv[0][0], iv[-1][1]))
+    if not offsets:
+        return None
+    return GapLanes(np.array(offsets), np.array(extents, dtype=float))
+
+
+def _ends(g: GapLanes, reverse: bool, parity: int) -> tuple[np.ndarray, np.ndarray]:
+    """(along, across) of the first and last point of gap g flown in ``reverse`` cross-track
+    order with its first lane of direction parity ``parity`` (0: along +, 1: along -)."""
+    idx = np.arange(len(g.offsets))[::-1] if reverse else np.arange(len(g.offsets))
+    first, last = idx[0], idx[-1]
+    d_first = 1 if parity == 0 else -1
+    d_last = d_first if (len(idx) - 1) % 2 == 0 else -d_first
+    start = np.array([g.extents[first][0 if d_first > 0 else 1], g.offsets[first]])
+    end = np.array([g.extents[last][1 if d_last > 0 else 0], g.offsets[last]])
+    return start, end
+
+
+def transit(order: list[tuple[int, bool]], lanes: list[GapLanes]) -> float:
+    """Straight-line transit between consecutive gaps of an order [(gap, reverse), ...]."""
+    total, parity, prev = 0.0, 0, None
+    for gap, rev in order:
+        start, end = _ends(lanes[gap], rev, parity)
+        if prev is not None:
+            total += float(np.hypot(*(start - prev)))
+        prev = end
+        parity = (parity + len(lanes[gap].offsets)) % 2
+    return total
+
+
+def _exact(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
+    """Held-Karp: state (visited set, last gap, its orientation); the parity of the next lane
+    is the number of lanes visited so far, a function of the set."""
+    k = len(lanes)
+    count = [len(g.offsets) for g in lanes]
+    best: dict[tuple[int, int, bool], tuple[float, tuple[int, int, bool] | None]] = {}
+    for i, rev in itertools.product(range(k), (False, True)):
+        best[(1 << i, i, rev)] = (0.0, None)
+    for size in range(1, k):
+        for (mask, i, rev), (cost, _) in [item for item in best.items() if bin(item[0][0]).count("1") == size]:
+            parity = sum(count[j] for j in range(k) if mask >> j & 1) % 2
+            _, end = _ends(lanes[i], rev, (parity - count[i]) % 2)
+            for j, rj in itertools.product(range(k), (False, True)):
+                if mask >> j & 1:
+                    continue
+                start, _ = _ends(lanes[j], rj, parity)
+                key = (mask | 1 << j, j, rj)
+                c = cost + float(np.hypot(*(start - end)))
+                if key not in best or c < best[key][0]:
+                    best[key] = (c, (mask, i, rev))
+    full = (1 << k) - 1
+    key = min((s for s in best if s[0] == full), key=lambda s: best[s][0])
+    order = []
+    while key is not None:
+        order.append((key[1], key[2]))
+        key = best[key][1]
+    return order[::-1]
+
+
+def _greedy(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
+    """Nearest next gap (and side) from the end of the last, from every starting gap."""
+    best, best_cost = None, math.inf
+    for first in range(len(lanes)):
+        order, left, parity = [(first, False)], set(range(len(lanes))) - {first}, len(lanes[first].offsets) % 2
+        end = _ends(lanes[first], False, 0)[1]
+        while left:
+            j, rj = min(
+                ((j, r) for j in left for r in (False, True)),
+                key=lambda jr: float(np.hypot(*(_ends(lanes[jr[0]], jr[1], parity)[0] - end))),
+            )
+            order.append((j, rj))
+            end = _ends(lanes[j], rj, parity)[1]
+            parity = (parity + len(lanes[j].offsets)) % 2
+            left.discard(j)
+        cost = transit(order, lanes)
+        if cost < best_cost:
+            best, best_cost = order, cost
+    return best
+
+
+def order_gaps(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
+    """The visiting order [(gap, reverse)] with the shortest transit found (see module doc)."""
+    if not lanes:
+        return []
+    file_order = [(i, False) for i in range(len(lanes))]
+    found = _exact(lanes) if len(lanes) <= EXACT_GAPS else _greedy(lanes)
+    return found if transit(found, lanes) <= transit(file_order, lanes) else file_order
+
+
+def refly_coverage(rings: list[np.ndarray], frame: SweepFrame, swath: float, spacing: float) -> CoveragePlan:
+    """Boustrophedon waypoints over the gaps only, in the order of ``order_gaps``."""
+    lanes_of = [gap_lanes(r, frame, swath) for r in rings]
+    kept = [g for g in lanes_of if g is not None]
+    if not kept:
+        raise InvalidPolygon("no gap polygon gives a lane: nothing to re-fly")
+    order = order_gaps(kept)
+    pts_a, pts_c, lane_ids, lanes = [], [], [], []
+    first = 0
+    for gap, rev in order:
+        g = kept[gap]
+        idx = np.arange(len(g.offsets))[::-1] if rev else np.arange(len(g.offsets))
+        for k in idx:
+            index = len(lanes)
+            direction = 1 if index % 2 == 0 else -1
+            lo, hi = g.extents[k]
+            n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
+            a = np.linspace(lo, hi, n + 1)
+            if direction < 0:
+                a = a[::-1]
+            pts_a.append(a)
+            pts_c.append(np.full(a.size, g.offsets[k]))
+            lane_ids.append(np.full(a.size, index))
+            lanes.append(Lane(index, float(g.offsets[k]), direction, ((float(lo), float(hi)),), first, a.size))
+            first += a.size
+    a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
+    xy = frame.to_map(a, c)
+    dirs = np.array([lane.direction for lane in lanes])[lane_of]
+    headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
+    headings = np.arctan2(np.sin(headings), np.cos(headings))
+    return CoveragePlan(None, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
+
+
+def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[dict[str, Any], CoveragePlan]:
+    """The parameter values of the re-fly (L = L_r) and its waypoints over ``rings``, for the
+    mission of the parameter ``values`` (the area's lane axis, its envelope and camera)."""
+    base = mission_config(values)
+    frame = sweep_frame(base.polygon)
+    cam, env, n = base.camera, base.geometry.envelope, base.fleet_size
+    min_swath = n * float(cam.coverage_length(env.min_altitude)) if env.min_altitude > 0.0 else 1e-3 * base.swath
+    swath = refly_swath(rings, frame, base.swath, min_swath)
+    refly = {**values, "quality.coverage_length": swath, "quality.gsd": 0.0}
+    config = mission_config(refly)
+    return refly, refly_coverage(rings, frame, swath, config.spacing)
+
+
+def plan_refly(values: Mapping[str, Any], rings: list[np.ndarray], sample_dt: float = 1.0) -> MissionPlan:
+    """The follow-up mission over ``rings`` for the mission of the parameter ``values``."""
+    refly, coverage = refly_inputs(values, rings)
+    return plan_mission(mission_config(refly), sample_dt, coverage)

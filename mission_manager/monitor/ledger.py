@@ -1,0 +1,174 @@
+"""The coverage ledger: what the cameras have imaged, as exact polygons (shapely).
+
+From poses and the camera model only (like ``grid``, nothing of the planner): the ground a
+camera sweeps between two consecutive poses is the convex hull of its two footprint
+rectangles (exact for a straight move at constant altitude and heading). Consecutive poses on
+one straight line at one altitude and heading are merged into one hull first, so a lane is a
+single polygon however fast the poses come. The union of all hulls is the imaged ground; the
+area polygon minus it are the gaps (SPEC section 9), published live and written at the end for
+``mission-plan --refly``. A second union keeps only the ground imaged at or below the required
+GSD.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .grid import CameraModel, rectangle
+
+BATCH = 256  # hulls united together before they join the imaged ground
+STRAIGHT = 0.01  # [m] a pose this close to its run's line extends the run
+SAME = 1e-6  # relative change of footprint size or heading [rad] that still extends a run
+
+
+@dataclass
+class _Run:
+    """Poses of one camera on one straight line at one footprint size and heading."""
+
+    start: np.ndarray  # (x, y)
+    end: np.ndarray
+    yaw: float
+    length: float
+    width: float
+    gsd: float
+
+    def hull(self) -> Polygon:
+        a = rectangle(self.start[0], self.start[1], self.yaw, self.length, self.width)
+        b = rectangle(self.end[0], self.end[1], self.yaw, self.length, self.width)
+        return shapely.convex_hull(shapely.multipoints(np.vstack([a, b])))
+
+    def extends(self, xy: np.ndarray, yaw: float, length: float, width: float) -> bool:
+        if abs(length - self.length) > SAME * max(self.length, 1.0) or abs(width - self.width) > SAME * max(
+            self.width, 1.0
+        ):
+            return False
+        if abs(math.remainder(yaw - self.yaw, 2.0 * math.pi)) > SAME:
+            return False
+        d = self.end - self.start
+        step = xy - self.end
+        norm = float(np.hypot(*d))
+        if norm < 1e-12:
+            return True
+        lateral = abs(float(d[0] * (xy[1] - self.start[1]) - d[1] * (xy[0] - self.start[0]))) / norm
+        return lateral <= STRAIGHT and float(np.dot(step, d)) >= 0.0
+
+
+class CoverageLedger:
+    """The imaged ground of a polygon, at any GSD and at or below ``required_gsd``."""
+
+    def __init__(
+        self,
+        polygon: np.ndarray,
+        camera: CameraModel,
+        required_gsd: float = math.inf,
+        min_gap_area: float = 1.0,
+        min_gap_width: float = 0.0,
+    ) -> None:
+        self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float)))
+        self.camera = camera
+        self.required_gsd = required_gsd
+        self.min_gap_area = min_gap_area
+        self.min_gap_width = min_gap_width
+        self._runs: dict[int, _Run] = {}
+        self._pending: list[tuple[Polygon, float]] = []
+        self.imaged: BaseGeometry = Polygon()
+        self.imaged_fine: BaseGeometry = Polygon()
+        self.samples = 0
+
+    def add(self, agent: int, x: float, y: float, z: float, yaw: float) -> None:
+        """One pose of camera ``agent`` (map frame, camera centre and heading)."""
+        length, width = self.camera.footprint(z)
+        gsd = self.camera.gsd(z)
+        xy = np.array([x, y], dtype=float)
+        self.samples += 1
+        run = self._runs.get(agent)
+        if run is not None and run.extends(xy, yaw, length, width):
+            run.end = xy
+            return
+        if run is not None:
+            # the sweep from the run's last pose to this one (size and heading may change)
+            self._close(run)
+            prev = rectangle(run.end[0], run.end[1], run.yaw, run.length, run.width)
+            rect = rectangle(x, y, yaw, length, width)
+            if run.length > 0 and length > 0:
+                step = shapely.convex_hull(shapely.multipoints(np.vstack([prev, rect])))
+                self._pending.append((step, max(run.gsd, gsd)))
+        self._runs[agent] = _Run(xy, xy.copy(), yaw, length, width, gsd)
+        if len(self._pending) >= BATCH:
+            self.flush(keep_runs=True)
+
+    def _close(self, run: _Run) -> None:
+        if run.length > 0 and run.width > 0:
+            self._pending.append((run.hull(), run.gsd))
+
+    def flush(self, keep_runs: bool = True) -> None:
+        """Unite what has been added into the imaged ground (open runs included, and kept open)."""
+        pending = list(self._pending)
+        self._pending.clear()
+        pending += [(run.hull(), run.gsd) for run in self._runs.values() if run.length > 0 and run.width > 0]
+        if not keep_runs:
+            self._runs.clear()
+        if not pending:
+            return
+        polys = [p for p, _ in pending]
+        fine = [p for p, g in pending if g <= self.required_gsd * (1.0 + 1e-9)]
+        self.imaged = shapely.union_all([self.imaged, *polys])
+        if fine:
+            self.imaged_fine = shapely.union_all([self.imaged_fine, *fine])
+
+    def gaps(self) -> list[Polygon]:
+        """The unimaged parts of the area, largest first, without slivers: parts narrower than
+        min_gap_width everywhere (an opening: shrink by half of it, grow back, mitred so a
+        rectangle stays exact) or smaller than min_gap_area."""
+        self.flush()
+        rest = self.area.difference(self.imaged)
+        if self.min_gap_width > 0.0 and not rest.is_empty:
+            half = 0.5 * self.min_gap_width
+            opened = rest.buffer(-half, join_style="mitre", mitre_limit=1e3).buffer(
+                half, join_style="mitre", mitre_limit=1e3
+            )
+            rest = opened.intersection(rest)
+        parts = list(rest.geoms) if isinstance(rest, MultiPolygon) or hasattr(rest, "geoms") else [rest]
+        polys = [p for p in parts if isinstance(p, Polygon) and not p.is_empty and p.area >= self.min_gap_area]
+        polys = [p.buffer(0) if not p.is_valid else p for p in polys]
+        return sorted(polys, key=lambda p: -p.area)
+
+    def summary(self) -> dict:
+        self.flush()
+        total = float(self.area.area)
+        imaged = float(self.area.intersection(self.imaged).area)
+        fine = float(self.area.intersection(self.imaged_fine).area)
+        gaps = self.gaps()
+        return {
+            "polygon_area_m2": total,
+            "imaged_fraction": imaged / total if total > 0 else 0.0,
+            "gap_area_m2": max(total - imaged, 0.0),
+            "gap_count": len(gaps),
+            "fraction_at_required_gsd": fine / total if total > 0 else 0.0,
+            "required_gsd_m": self.required_gsd,
+            "samples": self.samples,
+        }
+
+
+def gaps_document(gaps: list[Polygon]) -> dict:
+    """GAPS.json (SPEC section 9): each gap polygon's outer ring in map metres."""
+    return {
+        "frame": "map",
+        "polygons": [[[float(x), float(y)] for x, y in list(p.exterior.coords)[:-1]] for p in gaps],
+        "areas_m2": [float(p.area) for p in gaps],
+    }
+
+
+def write_gaps(path: Path, gaps: list[Polygon]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(gaps_document(gaps), indent=1))
+    tmp.replace(path)

@@ -1,0 +1,50 @@
+"""The simulator's injected faults (``demo.faults``, SPEC section 9): the entry format with one
+refusal per rule, and what drop, freeze and slow do to the simulated fleet."""
+
+import numpy as np
+import pytest
+
+from mission_manager.sim.faults import Fault, FaultSpecError, fault_state, parse_faults
+from mission_manager.sim.fleet import Fleet, TrackingGains
+
+
+def test_entries_parse():
+    assert parse_faults(["drop 2 100", "freeze 1 5.5", "slow 3 10 0.5"], 3) == (
+        Fault("drop", 2, 100.0),
+        Fault("freeze", 1, 5.5),
+        Fault("slow", 3, 10.0, 0.5),
+    )
+
+
+@pytest.mark.parametrize(
+    ("entry", "words"),
+    [
+        ("explode 1 10", "KIND"),
+        ("drop 1", "KIND UAV TIME"),
+        ("drop one 10", "invalid literal"),
+        ("drop 4 10", "outside 1..3"),
+        ("slow 1 10 1.5", "(0, 1]"),
+        ("drop 1 10 0.5", "only slow"),
+    ],
+)
+def test_each_bad_entry_is_refused_with_its_rule(entry, words):
+    with pytest.raises(FaultSpecError) as info:
+        parse_faults([entry], 3)
+    assert words in str(info.value)
+
+
+def test_drop_stops_pose_and_motion_freeze_only_the_pose_slow_the_speed():
+    faults = parse_faults(["drop 1 10", "freeze 2 10", "slow 3 10 0.25"], 3)
+    before, after = fault_state(faults, 3, 9.9), fault_state(faults, 3, 10.0)
+    assert not before.silent.any() and not before.stopped.any() and (before.speed_factor == 1).all()
+    assert list(after.silent) == [True, True, False] and list(after.stopped) == [True, False, False]
+    assert list(after.speed_factor) == [1.0, 1.0, 0.25]
+    fleet = Fleet(3, TrackingGains(max_speed=20.0))
+    for i in range(3):
+        fleet.set_setpoint(i, np.zeros(3), 0.0, 0.0)
+        fleet.set_setpoint(i, np.array([1000.0, 0.0, 0.0]), 0.0, 0.1)  # far away: full speed
+    for _ in range(400):
+        fleet.step(0.05, after.stopped, after.speed_factor)
+    speed = np.linalg.norm(fleet.velocity, axis=1)
+    assert fleet.position[0, 0] == 0.0 and speed[0] == 0.0  # dropped: did not move
+    assert speed[1] == pytest.approx(20.0) and speed[2] == pytest.approx(5.0)

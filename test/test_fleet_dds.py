@@ -1,0 +1,69 @@
+"""Closing the loop over real DDS (SPEC section 9): the four nodes as separate processes on
+the wall clock, one stand-in vehicle process per UAV reporting uav_<i>/pose; `kill -9` of one
+vehicle's process stops its pose stream mid-mission, and the supervisor re-forms the line with
+N - 1 within fleet.pose_timeout + 1 s, with no setpoint jump."""
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from formation_msgs.msg import MissionState
+
+from dds import TEST_DIR, executable
+
+pytestmark = pytest.mark.dds
+EXECUTING = MissionState.PHASE_EXECUTING
+N, L, POSE_TIMEOUT = 5, 200.0, 2.0
+
+
+def start_vehicles(m, n=N):
+    for i in range(1, n + 1):
+        m.graph.start(
+            f"pose_echo_{i}", None, (), argv=[str(TEST_DIR / "pose_echo.py"), str(i)], exe=Path(sys.executable)
+        )
+
+
+def test_open_loop_without_poses_then_a_stopped_pose_stream_re_forms_the_line(start_mission):
+    m = start_mission(**{"fleet.pose_timeout": POSE_TIMEOUT})
+    m.spin_for(1.0)
+    assert not m.state.closed_loop and list(m.state.health) == [0] * N  # no pose: open loop, as before
+    start_vehicles(m)
+    m.spin_until(lambda: m.state.closed_loop and list(m.state.health) == [0] * N, 30, "every UAV reporting")
+    _, result = m.execute()
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > 4.0, 30, "tau running")
+    m.graph.kill("pose_echo_3")
+    killed = time.monotonic()
+    m.spin_until(lambda: len(m.state.active) == N and not m.state.active[2], POSE_TIMEOUT + 5, "UAV 3 out of the line")
+    detected = time.monotonic() - killed
+    assert detected <= POSE_TIMEOUT + 1.0, detected
+    assert m.state.health[2] == MissionState.HEALTH_LOST and "pose" in m.state.health_reasons[2]
+    assert any("UAV 3 lost" in s.reason for s in m.states), [s.reason for s in m.states][-5:]
+    assert "re-forming without UAVs [3]" in m.state.reason
+    assert m.state.phase == EXECUTING  # 4 UAVs cover 200 m within the envelope: the mission goes on
+    # the re-spread runs in mission time; wait for its end and read the layout the nodes publish
+    m.spin_until(lambda: abs(m.offsets[-1].coverage_lengths[0] - L / (N - 1)) < 1e-6, 60, "the line of 4 at L/4 each")
+    off = m.offsets[-1]
+    lengths = np.array(off.coverage_lengths)
+    active = np.array(off.active)
+    assert list(active) == [True, True, False, True, True]
+    np.testing.assert_allclose(lengths[active], L / (N - 1), atol=1e-6)
+    assert lengths[2] == 0.0
+    # the lost UAV's setpoint held still since it left, and no setpoint of anyone jumped
+    held = [p for t, p in m.setpoint_log[3] if t >= m.setpoint_log[3][-1][0] - 5.0]
+    assert np.ptp(np.array(held), axis=0).max() == 0.0
+    assert not m.recorder.violations, m.recorder.violations[:3]
+    assert not result.done() or result.result().result.outcome != 2
+
+
+def test_a_bad_fault_entry_stops_the_simulator_with_its_reason():
+    done = subprocess.run(
+        [str(executable("fleet_simulator")), "--ros-args", "-p", "fleet.size:=3", "-p", "demo.faults:=['drop 4 10']"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2 and "UAV 4 outside 1..3" in done.stderr
