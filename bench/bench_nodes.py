@@ -3,6 +3,7 @@ and how fast a command reaches the stream, for the four nodes as separate proces
 `bringup` (all four in one process), N = 7 and 50, at 20 and 100 Hz.
 
     python bench/bench_nodes.py [--sizes 7 50] [--rates 20 100] [--modes processes bringup] [--seconds 10]
+                                [--poses 0 10]
 
 For every combination it starts the graph (real time, localhost DDS, a domain of its own),
 starts the mission with an ExecuteMission goal, then measures over --seconds of wall time
@@ -10,6 +11,8 @@ starts the mission with an ExecuteMission goal, then measures over --seconds of 
 - the CPU of every process over the window (from /proc, % of one core);
 - the latency from a mission/pause (mission/resume) call to the first offsets computed from the
   new phase (median and max over --commands pauses and resumes).
+With --poses R > 0 the benchmark also plays the fleet: every UAV reports uav_<i>/pose at R Hz
+where its last setpoint was (the closed loop of SPEC section 9: the supervisor's health check).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(10, 99)))
 
 import rclpy
+from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -70,7 +74,7 @@ def spin_until(node: Node, predicate, timeout: float) -> bool:
     return predicate()
 
 
-def measure(mode: str, n: int, rate: float, seconds: float, commands: int) -> dict:
+def measure(mode: str, n: int, rate: float, seconds: float, commands: int, poses: float = 0.0) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="bench_nodes_"))
     cfg = config(n, rate, tmp)
     group = ProcessGroup(tmp / "logs")
@@ -83,6 +87,20 @@ def measure(mode: str, n: int, rate: float, seconds: float, commands: int) -> di
         FormationOffsets, "formation/offsets", lambda m: offsets.append((time.monotonic(), m)), POSES
     )
     node.create_subscription(MissionState, "mission/state", lambda m: state.__setitem__("s", m), POSES)
+    if poses > 0.0:
+        pubs = [node.create_publisher(PoseStamped, f"uav_{i}/pose", POSES) for i in range(1, n + 1)]
+
+        def report() -> None:
+            if not offsets:
+                return
+            m = offsets[-1][1]
+            for pub, p in zip(pubs, m.positions, strict=False):
+                msg = PoseStamped()
+                msg.header = m.header
+                msg.pose.position = p
+                pub.publish(msg)
+
+        node.create_timer(1.0 / poses, report)
     action = ActionClient(node, ExecuteMission, "mission/execute")
     pause = node.create_client(Trigger, "mission/pause")
     resume = node.create_client(Trigger, "mission/resume")
@@ -128,6 +146,9 @@ def measure(mode: str, n: int, rate: float, seconds: float, commands: int) -> di
             "cpu": cpu,
             "latency_med": statistics.median(latencies),
             "latency_max": max(latencies),
+            "poses": poses,
+            "closed_loop": bool(state["s"].closed_loop),
+            "lost": int(sum(h == MissionState.HEALTH_LOST for h in state["s"].health)),
         }
     finally:
         node.destroy_node()
@@ -141,23 +162,28 @@ def main() -> None:
     parser.add_argument("--modes", nargs="+", default=["processes", "bringup"])
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--commands", type=int, default=3)
+    parser.add_argument("--poses", type=float, nargs="+", default=[0.0], help="pose rates to play (0 = none)")
     args = parser.parse_args()
     rclpy.init()
     rows = [
-        measure(mode, n, rate, args.seconds, args.commands)
+        measure(mode, n, rate, args.seconds, args.commands, poses)
         for mode in args.modes
         for n in args.sizes
         for rate in args.rates
+        for poses in args.poses
     ]
     rclpy.shutdown()
     print(f"\nROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, localhost DDS, real time, {args.seconds:g} s windows")
-    print("| graph | N | rate (Hz) | achieved (Hz) | largest gap (ms) | command -> stream median / max (ms) | CPU % |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| graph | N | rate (Hz) | poses (Hz) | achieved (Hz) | largest gap (ms) | "
+        "command -> stream median / max (ms) | CPU % | lost |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         cpu = ", ".join(f"{k.split('_')[0]} {v:.0f}" for k, v in r["cpu"].items())
         print(
-            f"| {r['mode']} | {r['n']} | {r['rate']:g} | {r['achieved']:.2f} | {r['gap'] * 1000:.0f} | "
-            f"{r['latency_med'] * 1000:.1f} / {r['latency_max'] * 1000:.1f} | {cpu} |"
+            f"| {r['mode']} | {r['n']} | {r['rate']:g} | {r['poses']:g} | {r['achieved']:.2f} | {r['gap'] * 1000:.0f} | "
+            f"{r['latency_med'] * 1000:.1f} / {r['latency_max'] * 1000:.1f} | {cpu} | {r['lost']} |"
         )
     sys.stdout.flush()
 

@@ -117,3 +117,39 @@ def test_codes_agree_with_the_interfaces():
         assert getattr(ExecuteMission.Result, f"CODE_{name}") == getattr(Refusal, name)
     for phase in Phase:
         assert getattr(MissionState, f"PHASE_{phase.name}") == phase.value
+
+
+def test_the_fleet_survives_the_round_trips_of_the_message_and_the_state_file(tmp_path):
+    """A lost UAV (inactive, holding) with its health: mission/state and mission.state_file
+    give the same formation (the lost one where it holds) and the same active set."""
+    from mission_manager.core import persistence
+    from mission_manager.core.health import FleetHealth
+
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    n = plan.config.fleet_size
+    health = np.zeros(n, np.uint8)
+    health[3] = 2
+    reasons = tuple("last pose 3.0 s old" if i == 3 else "" for i in range(n))
+    sup.observe(40.0, FleetHealth(health, reasons, True), sup.positions(40.0))
+    run(sup, 40.0, 45.0)
+    snap = sup.snapshot(45.0)
+    assert not snap.fleet.active[3] and snap.transition.lengths_to[3] == 0.0
+    msg = cv.snapshot_to_msg(snap)
+    assert list(msg.health) == list(health) and msg.health_reasons[3] and msg.closed_loop
+    back = cv.msg_to_snapshot(msg)
+    path = tmp_path / "state.json"
+    persistence.write(path, snap, 1.0)
+    restored = persistence.read(path)
+    assert list(restored.fleet.active) == list(snap.fleet.active)
+    for other in (back, restored):
+        for t in (45.0, 47.0, 60.0):
+            a = formation_at(plan.flight, snap, t)
+            b = formation_at(plan.flight, other, t)
+            assert np.abs(a.offsets.positions - b.offsets.positions).max() < 1e-6
+            assert list(b.active) == list(a.active)
+    f = formation_at(plan.flight, snap, 60.0)
+    np.testing.assert_allclose(f.offsets.positions[3], snap.fleet.lost_hold[3])
+    assert list(cv.formation_to_msg(f, 60.0, plan.flight.plan_id).active) == list(snap.fleet.active)

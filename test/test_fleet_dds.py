@@ -67,3 +67,39 @@ def test_a_bad_fault_entry_stops_the_simulator_with_its_reason():
         timeout=60,
     )
     assert done.returncode == 2 and "UAV 4 outside 1..3" in done.stderr
+
+
+def test_plan_refly_is_refused_without_gaps_and_while_flying_and_plans_over_the_gaps(start_mission):
+    from geometry_msgs.msg import Point32, Polygon
+    from std_srvs.srv import Trigger
+
+    from formation_msgs.msg import CoverageGaps
+    from mission_manager.ros.qos import LATCHED
+
+    from dds import call
+
+    m = start_mission()
+    refly = m.node.create_client(Trigger, "mission/plan_refly")
+    answer = call(m.node, refly, Trigger.Request())
+    assert not answer.success and "no coverage/gaps received yet" in answer.message
+    pub = m.node.create_publisher(CoverageGaps, "coverage/gaps", LATCHED)
+    pub.publish(CoverageGaps())
+    m.spin_for(1.0)
+    answer = call(m.node, refly, Trigger.Request())
+    assert not answer.success and "lists no gap" in answer.message
+    gap = Polygon(
+        points=[Point32(x=x, y=y) for x, y in ((300.0, 100.0), (700.0, 100.0), (700.0, 140.0), (300.0, 140.0))]
+    )
+    pub.publish(CoverageGaps(polygons=[gap], areas=[16000.0], total_area=16000.0))
+    m.spin_for(1.0)
+    first = m.trajectory.plan_id
+    answer = call(m.node, refly, Trigger.Request())
+    assert answer.success and "1 lanes at L = 40.0 m" in answer.message, answer.message
+    m.spin_until(
+        lambda: m.trajectory.plan_id != first and m.state.plan_id == m.trajectory.plan_id, 30, "the re-fly plan"
+    )
+    assert m.state.phase == MissionState.PHASE_READY and m.trajectory.geometry.coverage_length == 40.0
+    m.execute()
+    m.spin_until(lambda: m.state.phase == EXECUTING, 20, "executing the re-fly")
+    answer = call(m.node, refly, Trigger.Request())
+    assert not answer.success and "executing" in answer.message

@@ -201,6 +201,17 @@ def _request_ahead(sup, t, distance=450.0, across=60.0, **kw):
     return sup.request(InspectionRequest(centre, 40.0, **kw), t)
 
 
+def test_the_mission_pauses_when_n_minus_1_would_break_max_gsd():
+    cam = mission().config.camera
+    gsd4 = float(cam.gsd(mission().config.swath / 4))
+    plan = mission(**{"quality.max_gsd": gsd4 * 0.99})  # 5 UAVs fit, 4 would image too coarse
+    sup = supervisor(plan, now=10.0)
+    sup.execute(10.0)
+    _fly(sup, 10.0, 60.0)
+    _fly(sup, 60.0, 80.0, drop=1, at=62.0)
+    assert sup.phase in (Phase.PAUSING, Phase.PAUSED) and "max_gsd" in sup.reason, sup.reason
+
+
 def test_an_inspection_that_loses_a_uav_ends_and_requests_use_the_line_left():
     plan, sup = _started()
     acc = _request_ahead(sup, 60.0, count=2)

@@ -123,6 +123,13 @@ def test_bad_gaps_documents_are_refused(doc):
         gaps_from_document(doc)
 
 
+def test_gaps_of_zero_area_are_refused():
+    from mission_manager.errors import InvalidPolygon
+
+    with pytest.raises(InvalidPolygon, match="zero area"):
+        plan_refly(SMALL, [np.zeros((4, 2)), np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]])])
+
+
 def test_cli_refly_writes_a_section_7_plan_and_refuses_a_bad_file(tmp_path):
     import yaml
 

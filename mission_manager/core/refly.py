@@ -28,6 +28,7 @@ from ..errors import InvalidPolygon, MissionError
 from .config import mission_config
 from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
 from .plan import MissionPlan, plan_mission
+from .polygon import signed_area
 
 EXACT_GAPS = 8
 
@@ -227,6 +228,9 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[di
     """The parameter values of the re-fly (L = L_r) and its waypoints over ``rings``, for the
     mission of the parameter ``values`` (the area's lane axis, its envelope and camera)."""
     base = mission_config(values)
+    rings = [r for r in rings if abs(signed_area(np.asarray(r, dtype=float))) > 1e-9]
+    if not rings:
+        raise InvalidPolygon("every gap polygon has zero area: nothing to re-fly")
     frame = sweep_frame(base.polygon)
     cam, env, n = base.camera, base.geometry.envelope, base.fleet_size
     min_swath = n * float(cam.coverage_length(env.min_altitude)) if env.min_altitude > 0.0 else 1e-3 * base.swath

@@ -102,7 +102,7 @@ class MissionSupervisor:
         self.poses: np.ndarray | None = None
         self._respread_pending = False  # re-spread the line over the active UAVs when the layout rests
         self._waiting_since: float | None = None  # the join has ended, waiting for the UAVs in their slots
-        self._posed_hold = False  # READY: the hold was taken from the reported poses
+        self._posed_hold = np.zeros(0, dtype=bool)  # READY: agents whose hold was checked against their pose
         self.health_changed = False  # health changed since the node last published the state
         self._loss_note = ""  # the last loss, said again in the reason of the re-spread it causes
 
@@ -188,7 +188,7 @@ class MissionSupervisor:
         self._sweep = reference_frame(plan.reference)
         self._respread_pending = not bool(self.active.all())
         self._waiting_since = None
-        self._posed_hold = False
+        self._posed_hold = np.zeros(n, dtype=bool)
         self.phase = Phase.READY
         self.clock = MissionClock.hold(now, 0.0, plan.duration)
         self.hold = held
@@ -503,11 +503,19 @@ class MissionSupervisor:
         if self.plan is None or len(health.health) != len(self.active):
             return events
         known = np.isfinite(self.poses).all(axis=1)
-        if health.closed_loop and self.phase is Phase.READY and not self._posed_hold and known.any():
+        if len(self._posed_hold) != len(known):
+            self._posed_hold = np.zeros(len(known), dtype=bool)
+        fresh = known & ~self._posed_hold
+        if health.closed_loop and self.phase is Phase.READY and fresh.any():
+            # A UAV not near its held setpoint (on the ground, say) is held where it is, once per
+            # plan: the goal's join then starts from the vehicles, and nothing moves before it.
             hold = self.positions(now).copy()
-            hold[known] = self.poses[known]
-            self.hold, self._posed_hold = hold, True
-            events.append(f"loop closed: holding where UAVs {[int(i) + 1 for i in np.flatnonzero(known)]} report")
+            away = fresh & ~(np.linalg.norm(self.poses - hold, axis=1) <= self.settings.slot_tolerance)
+            self._posed_hold = self._posed_hold | known
+            if away.any():
+                hold[away] = self.poses[away]
+                self.hold = hold
+                events.append(f"loop closed: holding where UAVs {[int(i) + 1 for i in np.flatnonzero(away)]} report")
         for i in np.flatnonzero((health.health == Health.LOST) & self.active):
             events.append(self._deactivate(now, int(i), health.reasons[int(i)]))
         changed = before is None or before.closed_loop != health.closed_loop
