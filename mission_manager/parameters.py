@@ -420,9 +420,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     _p(
         "monitor.output",
-        "out/monitor",
+        "",
         "path prefix of what is written when the mission completes: summary (.json), tracks and raster (.npz), "
-        "gaps (.gaps.json, for mission-plan --refly)",
+        "gaps (.gaps.json, for mission-plan --refly); empty = $ROS_HOME/mission_manager/monitor",
         nodes=(MONITOR,),
     ),
     _p(
