@@ -339,6 +339,13 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     # --- the fleet's health and the closed loop (SPEC section 9)
     _p(
+        "coverage.refly_file",
+        "",
+        "where coverage_planner keeps the gaps of a mission/plan_refly, so a restart republishes that re-fly; "
+        "empty = $ROS_HOME/mission_manager/refly.json, 'none' = not kept",
+        nodes=(COVERAGE,),
+    ),
+    _p(
         "fleet.pose_timeout",
         2.0,
         "a UAV whose uav_<i>/pose is older than this is LOST (its share of the swath goes to the others)",

@@ -102,6 +102,7 @@ def start_mission(probe, graph, tmp_path):
     def start(config: Path = SMALL_CONFIG, fleet_size: int = 5, nodes=NODES, wait_ready: bool = True, **params):
         state_file = tmp_path / "mission_state.json"
         params.setdefault("mission.state_file", str(state_file))
+        params.setdefault("coverage.refly_file", str(tmp_path / "refly.json"))
         args = [f"{k}:={v}" for k, v in params.items()]
         mission = Mission(probe, graph, config, fleet_size, state_file)
         mission.args = args

@@ -99,7 +99,22 @@ def test_plan_refly_is_refused_without_gaps_and_while_flying_and_plans_over_the_
         lambda: m.trajectory.plan_id != first and m.state.plan_id == m.trajectory.plan_id, 30, "the re-fly plan"
     )
     assert m.state.phase == MissionState.PHASE_READY and m.trajectory.geometry.coverage_length == 40.0
-    m.execute()
+    refly_id = m.trajectory.plan_id
+    record = m.state_file.parent / "refly.json"
+    assert record.exists()
+    handle, _ = m.execute()
     m.spin_until(lambda: m.state.phase == EXECUTING, 20, "executing the re-fly")
     answer = call(m.node, refly, Trigger.Request())
     assert not answer.success and "executing" in answer.message
+    # kill -9 of the planner mid re-fly: restarted, it republishes the re-fly, not the area
+    m.graph.kill("coverage_planner")
+    m.graph.start("coverage_planner", m.config, m.args)
+    m.spin_until(lambda: "restored" in m.graph.log("coverage_planner"), 30, "the re-fly restored")
+    m.spin_for(2.0)
+    assert m.trajectory.plan_id == refly_id and m.state.plan_id == refly_id and m.state.phase == EXECUTING
+    assert "trajectory_optimiser" not in m.graph.dead()
+    # the re-fly ends (cancelled: aborted): the record is dropped, a restart plans the area again
+    cancel = handle.cancel_goal_async()
+    m.spin_until(cancel.done, 10, "the cancel answer")
+    m.spin_until(lambda: m.state.phase == MissionState.PHASE_ABORTED, 30, "the re-fly aborted")
+    m.spin_until(lambda: not record.exists(), 10, "the re-fly record dropped")

@@ -190,6 +190,16 @@ def test_the_mission_pauses_when_n_minus_1_would_break_max_altitude():
             sup.update(float(t))
         sup.resume(130.0)
     assert info.value.reason_code == Refusal.NO_FLEET
+    # UAV 1 reports again at its hold, on track: the resume re-admits it and the five go on
+    h = HealthMonitor(len(sup.active), S)
+    for t in np.arange(130.0, 133.0, 0.1):
+        pos = sup.positions(float(t))
+        for i in range(len(pos)):
+            h.pose(i, float(t), pos[i])
+        h.measure(float(t), sup.positions)
+        sup.observe(float(t), h.classify(float(t)), h.position.copy())
+    line = sup.resume(133.0)
+    assert sup.active.all() and "re-admitted" in line and sup.phase is Phase.EXECUTING
 
 
 def _request_ahead(sup, t, distance=450.0, across=60.0, **kw):

@@ -151,3 +151,20 @@ def test_cli_refly_writes_a_section_7_plan_and_refuses_a_bad_file(tmp_path):
         [sys.executable, "-m", "mission_manager.cli", str(cfg), "--refly", str(gaps)], capture_output=True, text=True
     )
     assert run.returncode == 2 and "not JSON" in run.stderr
+
+
+def test_the_refly_record_restores_only_for_the_same_parameters(tmp_path):
+    from mission_manager.core.refly import read_refly_record, write_refly_record
+
+    rings = [np.array([[100.0, 100.0], [900.0, 100.0], [900.0, 140.0], [100.0, 140.0]])]
+    path = tmp_path / "refly.json"
+    assert read_refly_record(path, SMALL)[0] is None  # nothing recorded
+    write_refly_record(path, SMALL, rings)
+    back, why = read_refly_record(path, dict(SMALL))
+    assert "restored" in why and np.array_equal(back[0], rings[0])
+    assert plan_refly(SMALL, back).flight.plan_id == plan_refly(SMALL, rings).flight.plan_id
+    other, why = read_refly_record(path, {**SMALL, "quality.coverage_length": 150.0})
+    assert other is None and "other parameters" in why
+    path.write_text("{broken")
+    with pytest.raises(GapsFileError):
+        read_refly_record(path, SMALL)

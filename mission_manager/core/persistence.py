@@ -174,9 +174,13 @@ def from_record(rec: dict[str, Any]) -> Snapshot:
 
 
 def write(path: Path, snap: Snapshot, wall_time: float) -> None:
-    """Write atomically: a reader sees the old record or the new one, never half of one."""
+    """Write the record of ``snap`` atomically."""
+    atomic_write(path, json.dumps(to_record(snap, wall_time)))
+
+
+def atomic_write(path: Path, data: str) -> None:
+    """Write atomically: a reader sees the old file or the new one, never half of one."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = json.dumps(to_record(snap, wall_time))
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -14,6 +14,7 @@ chosen to keep the transit between gaps short: exactly (Held-Karp over subsets) 
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
@@ -27,6 +28,7 @@ import numpy as np
 from ..errors import InvalidPolygon, MissionError
 from .config import mission_config
 from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
+from .persistence import atomic_write
 from .plan import MissionPlan, plan_mission
 from .polygon import signed_area
 
@@ -238,6 +240,39 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[di
     refly = {**values, "quality.coverage_length": swath, "quality.gsd": 0.0}
     config = mission_config(refly)
     return refly, refly_coverage(rings, frame, swath, config.spacing)
+
+
+def values_digest(values: Mapping[str, Any]) -> str:
+    """sha256 of parameter values (sorted, JSON): the area plan a re-fly record belongs to."""
+    canonical = json.dumps({k: values[k] for k in sorted(values)}, sort_keys=True, default=list)
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def write_refly_record(path: Path, values: Mapping[str, Any], rings: list[np.ndarray]) -> None:
+    """Keep the gaps a re-fly was planned over, with the parameters it was planned for, so a
+    restarted coverage_planner plans the same re-fly again (the same plan id)."""
+    doc = {
+        "version": 1,
+        "values_digest": values_digest(values),
+        "frame": "map",
+        "polygons": [np.asarray(r, dtype=float).tolist() for r in rings],
+    }
+    atomic_write(path, json.dumps(doc))
+
+
+def read_refly_record(path: Path, values: Mapping[str, Any]) -> tuple[list[np.ndarray] | None, str]:
+    """The recorded gaps when the record belongs to these parameters, else None; and why."""
+    if not path.exists():
+        return None, f"no re-fly recorded in {path}"
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise GapsFileError(f"{path}: unreadable re-fly record: {exc}") from exc
+    if not isinstance(doc, dict) or doc.get("version") != 1:
+        raise GapsFileError(f"{path}: not a re-fly record (version 1)")
+    if doc.get("values_digest") != values_digest(values):
+        return None, f"the re-fly recorded in {path} was planned for other parameters: planning the area"
+    return gaps_from_document(doc, str(path)), f"re-fly of {len(doc['polygons'])} gaps restored from {path}"
 
 
 def plan_refly(values: Mapping[str, Any], rings: list[np.ndarray], sample_dt: float = 1.0) -> MissionPlan:

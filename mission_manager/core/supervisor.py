@@ -344,12 +344,12 @@ class MissionSupervisor:
             raise CommandRefused("the mission is aborting: it cannot be resumed", Refusal.NOT_APPLICABLE)
         if self.phase not in (Phase.PAUSED, Phase.PAUSING):
             raise CommandRefused(f"the mission is not paused (phase {self.phase.name.lower()})", Refusal.NOT_APPLICABLE)
-        if self._respread_pending:
-            self._check_line()  # a line that cannot cover L (a loss paused it) stays paused
         if self.phase is Phase.PAUSED and self.join is None:
-            rejoin = self._rejoin(now)
+            rejoin = self._rejoin(now)  # re-admits the recovered, refuses a line that cannot cover L
             if rejoin:
                 return rejoin
+        if self._respread_pending:
+            self._check_line()  # a line that cannot cover L (a loss paused it) stays paused
         self.clock = self._ramp(now, 1.0)
         self.phase = Phase.EXECUTING
         self.fault = ""

@@ -58,6 +58,8 @@ def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: 
             extra.append(f"monitor.output:={out / 'monitor'}")
         if name == "mode_supervisor":
             extra.append(f"mission.state_file:={out / 'mission_state.json'}")
+        if name == "coverage_planner":
+            extra.append(f"coverage.refly_file:={out / 'refly.json'}")
         group.start(name, config, extra)
 
 
@@ -79,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     env = environment(out)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID", "ROS_HOME")})
     (out / "mission_state.json").unlink(missing_ok=True)  # a demo starts from nothing
+    (out / "refly.json").unlink(missing_ok=True)
     speed = float(args.speed_up or settings["demo.speed_up"])
     group = ProcessGroup(out / "logs", env)
     for stale in (out / "logs").glob("*.log"):

@@ -12,12 +12,17 @@ stream shares it).
 Service mission/plan_refly (std_srvs/Trigger, SPEC section 9): plan a follow-up mission over
 the gap polygons of the last coverage/gaps (coverage_monitor's), as `mission-plan --refly`
 does, and publish it in place of the area's plan (refused while a mission is executing or
-paused). Any later change of a parameter plans the whole area again.
+paused). The gaps are kept in `coverage.refly_file` with the parameters they were planned
+for, so a restarted planner republishes the same re-fly (the same plan id) until a mission has
+executed and ended (complete or aborted) after it; a change of a parameter plans the whole area
+again. Either drops the record.
 """
 
 from __future__ import annotations
 
+import os
 from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path as PathLike
 from typing import Any
 
 import numpy as np
@@ -32,7 +37,8 @@ from formation_msgs.msg import CoverageGaps, MissionGeometry
 from ..core.config import COVERAGE, area_notes, mission_geometry
 from ..core.coverage import CoveragePlan, plan_coverage
 from ..core.geometry import MissionGeometry as Geometry
-from ..core.refly import refly_inputs
+from ..core.refly import read_refly_record, refly_inputs, write_refly_record
+from ..core.snapshot import LOCKED, Phase
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
@@ -52,20 +58,23 @@ class CoveragePlanner(Node):
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="waypoints")
         self._building: Future | None = None
         values = params.declare(self, NAME)
-        self._lock = PlanLock(self)
+        self._refly_file = refly_file(str(values["coverage.refly_file"]))
+        self._lock = PlanLock(self, self._on_phase)
+        self._refly_flying = False  # a mission was seen executing since the re-fly was recorded
         self._path_pub = self.create_publisher(Path, "mission/waypoints", LATCHED)
         self._geometry_pub = self.create_publisher(MissionGeometry, "mission/geometry", LATCHED)
         self._values = dict(values)
         self._gaps: list[np.ndarray] | None = None
         self.create_subscription(CoverageGaps, "coverage/gaps", self._on_gaps, LATCHED)
         self.create_service(Trigger, "mission/plan_refly", self._on_plan_refly)
-        params.on_change(self, NAME, self._plan, self._lock.why)
+        params.on_change(self, NAME, self._replan, self._lock.why)
         self.add_post_set_parameters_callback(lambda _params: self._build_pending())
         self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))
         try:
             for note in area_notes(values):
                 self.get_logger().warning(note)
-            self._plan(values)
+            if not self._restore_refly(values):
+                self._plan(values)
             self._build_pending()
         except MissionError as exc:
             self.get_logger().error(f"no plan from the start-up parameters: {exc} [{exc.code}]")
@@ -75,6 +84,43 @@ class CoveragePlanner(Node):
         geometry, spacing = mission_geometry(values)
         self._pending = (plan_coverage(geometry.polygon, geometry.swath, spacing), geometry)
         self._values = dict(values)
+
+    def _on_phase(self, phase: Phase, _plan_id: str) -> None:
+        """A recorded re-fly is over once a mission executed after it and then ended."""
+        if self._refly_file is None or not self._refly_file.exists():
+            return
+        if phase in LOCKED:
+            self._refly_flying = True
+        elif phase in (Phase.COMPLETE, Phase.ABORTED) and self._refly_flying:
+            self._refly_flying = False
+            self._refly_file.unlink(missing_ok=True)
+            self.get_logger().info(f"the re-fly has ended ({phase.name.lower()}): {self._refly_file} dropped")
+
+    def _replan(self, values: dict[str, Any]) -> None:
+        """A parameter change: the area again (a re-fly on record is over)."""
+        self._plan(values)
+        if self._refly_file is not None and self._refly_file.exists():
+            self._refly_file.unlink(missing_ok=True)
+            self.get_logger().info(f"parameters changed: the re-fly recorded in {self._refly_file} is dropped")
+
+    def _restore_refly(self, values: dict[str, Any]) -> bool:
+        """At start-up: the re-fly on record for these parameters, if any."""
+        if self._refly_file is None:
+            return False
+        try:
+            rings, why = read_refly_record(self._refly_file, values)
+            if rings is None:
+                self.get_logger().info(why)
+                return False
+            refly, coverage = refly_inputs(values, rings)
+            geometry, _ = mission_geometry(refly)
+        except MissionError as exc:
+            self.get_logger().error(f"re-fly record not used: {exc} [{exc.code}]; planning the area")
+            return False
+        self._pending = (coverage, geometry)
+        self._values = dict(values)
+        self.get_logger().warning(why)
+        return True
 
     def _on_gaps(self, msg: CoverageGaps) -> None:
         self._gaps = [np.array([[p.x, p.y] for p in poly.points], dtype=float) for poly in msg.polygons]
@@ -95,6 +141,12 @@ class CoveragePlanner(Node):
             response.success, response.message = False, f"re-fly refused: {why}"
             self.get_logger().warning(response.message)
             return response
+        if self._refly_file is not None:
+            self._refly_flying = False
+            try:
+                write_refly_record(self._refly_file, self._values, self._gaps)
+            except OSError as exc:
+                self.get_logger().error(f"cannot record the re-fly in {self._refly_file}: {exc}")
         self._pending = (coverage, geometry)
         self._build_pending()
         response.success = True
@@ -126,6 +178,15 @@ class CoveragePlanner(Node):
     def destroy_node(self) -> None:
         self._worker.shutdown(wait=False, cancel_futures=True)
         super().destroy_node()
+
+
+def refly_file(value: str) -> PathLike | None:
+    """coverage.refly_file: '' = $ROS_HOME/mission_manager/refly.json, 'none' = not kept."""
+    if value.lower() == "none":
+        return None
+    if value:
+        return PathLike(value).expanduser()
+    return PathLike(os.environ.get("ROS_HOME") or PathLike.home() / ".ros") / "mission_manager" / "refly.json"
 
 
 def build(plan: CoveragePlan, geometry: Geometry) -> tuple[bytes, MissionGeometry, str]:

@@ -13,7 +13,8 @@ from .qos import LATCHED
 class PlanLock:
     """Follows mission/state; ``why()`` says why the plan may not change now (None if it may)."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, on_phase=None) -> None:
+        self._on_phase = on_phase  # called with (phase, plan_id) on every state received
         self.phase = Phase.IDLE
         self.plan_id = ""
         self.seen = False
@@ -23,6 +24,8 @@ class PlanLock:
         self.seen = True
         self.phase = Phase(msg.phase)
         self.plan_id = msg.plan_id
+        if self._on_phase is not None:
+            self._on_phase(self.phase, self.plan_id)
 
     def why(self) -> str | None:
         if self.phase in LOCKED:
