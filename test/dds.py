@@ -52,8 +52,12 @@ def spin_for(node: Node, seconds: float) -> None:
 
 
 def call(node: Node, client, request, timeout: float = 10.0):
-    """Call a service and wait for the answer."""
-    assert client.wait_for_service(timeout_sec=timeout), f"service {client.srv_name} not available"
+    """Call a service and wait for the answer. A service just discovered gets half a second
+    more: wait_for_service sees the server's request reader, but the server may not have matched
+    this client's response reader yet, and a response sent before that is lost (DDS, volatile)."""
+    if not client.service_is_ready():
+        assert client.wait_for_service(timeout_sec=timeout), f"service {client.srv_name} not available"
+        spin_for(node, 0.5)
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"the answer of {client.srv_name}")
     return future.result()
