@@ -32,9 +32,18 @@ def test_open_loop_without_poses_then_a_stopped_pose_stream_re_forms_the_line(st
     m.spin_for(1.0)
     assert not m.state.closed_loop and list(m.state.health) == [0] * N  # no pose: open loop, as before
     start_vehicles(m)
-    m.spin_until(lambda: m.state.closed_loop and list(m.state.health) == [0] * N, 30, "every UAV reporting")
+    m.spin_until(lambda: m.state.closed_loop, 30, "the first pose")
+    closed = time.monotonic()
+    # every UAV reporting for longer than the timeout (a vehicle process still starting after it is
+    # LOST in READY, and re-admitted by the goal once it reports: wait for that to settle)
+    m.spin_until(
+        lambda: time.monotonic() - closed > POSE_TIMEOUT + 0.5 and list(m.state.health) == [0] * N,
+        30,
+        "every UAV reporting",
+    )
     _, result = m.execute()
     m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > 4.0, 30, "tau running")
+    assert list(m.state.active) == [True] * N
     m.graph.kill("pose_echo_3")
     killed = time.monotonic()
     m.spin_until(lambda: len(m.state.active) == N and not m.state.active[2], POSE_TIMEOUT + 5, "UAV 3 out of the line")

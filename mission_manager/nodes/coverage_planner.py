@@ -13,9 +13,10 @@ Service mission/plan_refly (std_srvs/Trigger, SPEC section 9): plan a follow-up 
 the gap polygons of the last coverage/gaps (coverage_monitor's), as `mission-plan --refly`
 does, and publish it in place of the area's plan (refused while a mission is executing or
 paused). The gaps are kept in `coverage.refly_file` with the parameters they were planned
-for, so a restarted planner republishes the same re-fly (the same plan id) until a mission has
-executed and ended (complete or aborted) after it; a change of a parameter plans the whole area
-again. Either drops the record.
+for, so a restarted planner republishes the same re-fly (the same plan id) until mission/state
+says that plan completed or was aborted (the planner learns the re-fly's plan id from the
+trajectory carrying its waypoints digest); a change of a parameter plans the whole area again.
+Either drops the record.
 """
 
 from __future__ import annotations
@@ -32,13 +33,13 @@ from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_srvs.srv import Trigger
 
-from formation_msgs.msg import CoverageGaps, MissionGeometry
+from formation_msgs.msg import CoverageGaps, MissionGeometry, PolynomialTrajectory
 
 from ..core.config import COVERAGE, area_notes, mission_geometry
 from ..core.coverage import CoveragePlan, plan_coverage
 from ..core.geometry import MissionGeometry as Geometry
 from ..core.refly import read_refly_record, refly_inputs, write_refly_record
-from ..core.snapshot import LOCKED, Phase
+from ..core.snapshot import Phase
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
@@ -57,10 +58,14 @@ class CoveragePlanner(Node):
         self._pending: tuple[CoveragePlan, Geometry] | None = None
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="waypoints")
         self._building: Future | None = None
+        self._building_refly = False
         values = params.declare(self, NAME)
         self._refly_file = refly_file(str(values["coverage.refly_file"]))
         self._lock = PlanLock(self, self._on_phase)
-        self._refly_flying = False  # a mission was seen executing since the re-fly was recorded
+        self._pending_refly = False  # the plan being built is a re-fly
+        self._refly_digest = ""  # waypoints digest of the published re-fly ("" = the area's plan)
+        self._refly_plan_id = ""  # its plan id, from the optimiser's trajectory
+        self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self._path_pub = self.create_publisher(Path, "mission/waypoints", LATCHED)
         self._geometry_pub = self.create_publisher(MissionGeometry, "mission/geometry", LATCHED)
         self._values = dict(values)
@@ -83,16 +88,18 @@ class CoveragePlanner(Node):
         """Plan with the candidate values; raises (refusing the change) if that fails."""
         geometry, spacing = mission_geometry(values)
         self._pending = (plan_coverage(geometry.polygon, geometry.swath, spacing), geometry)
+        self._pending_refly = False
         self._values = dict(values)
 
-    def _on_phase(self, phase: Phase, _plan_id: str) -> None:
-        """A recorded re-fly is over once a mission executed after it and then ended."""
-        if self._refly_file is None or not self._refly_file.exists():
+    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
+        if self._refly_digest and msg.geometry.waypoints_digest == self._refly_digest:
+            self._refly_plan_id = msg.plan_id
+
+    def _on_phase(self, phase: Phase, plan_id: str) -> None:
+        """A recorded re-fly is over once its own plan has completed or been aborted."""
+        if not self._refly_plan_id or plan_id != self._refly_plan_id:
             return
-        if phase in LOCKED:
-            self._refly_flying = True
-        elif phase in (Phase.COMPLETE, Phase.ABORTED) and self._refly_flying:
-            self._refly_flying = False
+        if phase in (Phase.COMPLETE, Phase.ABORTED) and self._refly_file is not None and self._refly_file.exists():
             self._refly_file.unlink(missing_ok=True)
             self.get_logger().info(f"the re-fly has ended ({phase.name.lower()}): {self._refly_file} dropped")
 
@@ -117,7 +124,7 @@ class CoveragePlanner(Node):
         except MissionError as exc:
             self.get_logger().error(f"re-fly record not used: {exc} [{exc.code}]; planning the area")
             return False
-        self._pending = (coverage, geometry)
+        self._pending, self._pending_refly = (coverage, geometry), True
         self._values = dict(values)
         self.get_logger().warning(why)
         return True
@@ -142,12 +149,11 @@ class CoveragePlanner(Node):
             self.get_logger().warning(response.message)
             return response
         if self._refly_file is not None:
-            self._refly_flying = False
             try:
                 write_refly_record(self._refly_file, self._values, self._gaps)
             except OSError as exc:
                 self.get_logger().error(f"cannot record the re-fly in {self._refly_file}: {exc}")
-        self._pending = (coverage, geometry)
+        self._pending, self._pending_refly = (coverage, geometry), True
         self._build_pending()
         response.success = True
         response.message = (
@@ -164,12 +170,15 @@ class CoveragePlanner(Node):
         plan, geometry = self._pending
         self._pending = None
         self._building = self._worker.submit(build, plan, geometry)
+        self._building_refly = self._pending_refly
 
     def _publish_built(self) -> None:
         if self._building is None or not self._building.done():
             return
         path, geometry, summary = self._building.result()
         self._building = None
+        self._refly_digest = geometry.waypoints_digest if self._building_refly else ""
+        self._refly_plan_id = ""
         # Geometry first: the optimiser pairs the waypoints with the geometry of their digest.
         self._geometry_pub.publish(geometry)
         self._path_pub.publish(path)

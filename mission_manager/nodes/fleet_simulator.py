@@ -1,8 +1,9 @@
 """fleet_simulator: N point-mass quadcopters tracking uav_<i>/setpoint; owns simulated time.
 
 Publishes /clock (every other node runs with use_sim_time) and uav_<i>/pose (map frame). Until
-every UAV has received its first setpoint (it spawns there), and every pose topic has
-`sim.pose_subscribers` subscribers, time runs at real speed; then it
+every UAV has received its first setpoint (it spawns there), every pose topic has
+`sim.pose_subscribers` subscribers and mission/state has said EXECUTING once, time runs at
+real speed; then it
 advances by `sim.period` per wall tick of `sim.period / sim.speed_up`, in physics steps of
 `sim.step`, in lock-step: it waits for the setpoints of the last tick before advancing, so a
 slow machine slows the simulation instead of degrading it. `demo.faults` injects faults at
@@ -64,9 +65,13 @@ class FleetSimulator(Node):
         # latest mission/state revision (a command): at a high speed-up, simulated time must not
         # outrun the state's way to the distance computer.
         self._revision_seen = self._revision_used = 0
+        self._offsets_input = p["sim.input"] == "offsets"
+        # Simulated time runs fast only once a mission has executed: before the first goal it
+        # runs at real speed, so demo.faults' times count from about the mission's start.
+        self._mission_started = False
+        self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         if p["sim.input"] == "offsets":
             self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
-            self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         else:
             for i in range(self._n):
                 self.create_subscription(
@@ -86,7 +91,10 @@ class FleetSimulator(Node):
         self._step_if_due()
 
     def _on_state(self, msg: MissionState) -> None:
-        self._revision_seen = max(self._revision_seen, msg.revision)
+        if self._offsets_input:
+            self._revision_seen = max(self._revision_seen, msg.revision)
+        if msg.phase >= MissionState.PHASE_EXECUTING:
+            self._mission_started = True
 
     def _on_offsets(self, msg: FormationOffsets) -> None:
         """Every agent's setpoint at once: the same positions and yaw as uav_<i>/setpoint."""
@@ -105,8 +113,10 @@ class FleetSimulator(Node):
             self._advance(self._period)
 
     def _ready(self) -> bool:
-        return bool(self._fleet.spawned.all()) and all(
-            pub.get_subscription_count() >= self._pose_subscribers for pub in self._pose_pubs
+        return (
+            self._mission_started
+            and bool(self._fleet.spawned.all())
+            and all(pub.get_subscription_count() >= self._pose_subscribers for pub in self._pose_pubs)
         )
 
     def _caught_up(self) -> bool:
