@@ -38,7 +38,7 @@
       speed_up: 50.0         # fleet.pose_timeout 5 s simulated = 0.1 s of wall time
       timeout: 900.0
       min_imaged: 0.999
-      faults: ["drop 3 900"]   # simulated time: mid-lane 2 (the mission starts 1-100 s into the simulation)
+      faults: ["drop 3 900"]   # simulated time (fast only once the mission executes): mid-lane 2
       refly: true
       pause:
         time: 0.0
