@@ -1,6 +1,6 @@
 """Node benchmark over real DDS: the setpoint stream's rate, its largest gap, each process's CPU,
 and how fast a command reaches the stream, for the four nodes as separate processes and for
-`bringup` (all four in one process), N = 7 and 50, at 20 and 100 Hz.
+`bringup` (all four and coverage_monitor in one process), N = 7 and 50, at 20 and 100 Hz.
 
     python bench/bench_nodes.py [--sizes 7 50] [--rates 20 100] [--modes processes bringup] [--seconds 10]
                                 [--poses 0 10]

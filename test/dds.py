@@ -4,6 +4,7 @@ run's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set in conftest
 
 from __future__ import annotations
 
+import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -29,7 +30,7 @@ TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
 NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
 
-__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "set_param", "spin_until"]
+__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "run_demo", "set_param", "spin_until"]
 
 
 class Graph(ProcessGroup):
@@ -61,6 +62,18 @@ def call(node: Node, client, request, timeout: float = 10.0):
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"the answer of {client.srv_name}")
     return future.result()
+
+
+def run_demo(config: Path, out: Path, timeout: float) -> subprocess.CompletedProcess:
+    """``mission-demo CONFIG --out OUT`` as a user runs it; fails with its output if it fails."""
+    done = subprocess.run(
+        [str(executable("mission-demo")), str(config), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return done
 
 
 def set_param(m: Mission, node_name: str, param: Parameter):

@@ -9,7 +9,7 @@ import pytest
 
 from mission_manager.monitor.grid import inside_polygon, rectangle
 
-from dds import TEST_DIR, executable
+from dds import TEST_DIR, executable, run_demo
 
 pytestmark = pytest.mark.dds
 
@@ -17,13 +17,7 @@ pytestmark = pytest.mark.dds
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
-    done = subprocess.run(
-        [str(executable("mission-demo")), str(TEST_DIR / "config" / "demo_short.yaml"), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    done = run_demo(TEST_DIR / "config" / "demo_short.yaml", out, 300)
     return out, done.stdout, json.loads((out / "run.json").read_text())
 
 

@@ -5,13 +5,12 @@ second ExecuteMission goal flies it; the independent raster monitor then measure
 imaged in full."""
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from dds import TEST_DIR, executable
+from dds import TEST_DIR, run_demo
 
 pytestmark = pytest.mark.dds
 
@@ -19,13 +18,7 @@ pytestmark = pytest.mark.dds
 @pytest.fixture(scope="module")
 def dropout(tmp_path_factory):
     out = tmp_path_factory.mktemp("dropout")
-    done = subprocess.run(
-        [str(executable("mission-demo")), str(TEST_DIR / "config" / "dropout_short.yaml"), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=400,
-    )
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    run_demo(TEST_DIR / "config" / "dropout_short.yaml", out, 400)
     return out, json.loads((out / "run.json").read_text())
 
 

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidPolygon, MissionError
-from .config import mission_config
+from .config import MissionConfig, mission_config
 from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
 from .persistence import atomic_write
 from .plan import MissionPlan, plan_mission
@@ -226,8 +226,8 @@ def refly_coverage(rings: list[np.ndarray], frame: SweepFrame, swath: float, spa
     return CoveragePlan(None, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
 
 
-def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[dict[str, Any], CoveragePlan]:
-    """The parameter values of the re-fly (L = L_r) and its waypoints over ``rings``, for the
+def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[MissionConfig, CoveragePlan]:
+    """The configuration of the re-fly (L = L_r) and its waypoints over ``rings``, for the
     mission of the parameter ``values`` (the area's lane axis, its envelope and camera)."""
     base = mission_config(values)
     rings = [r for r in rings if abs(signed_area(np.asarray(r, dtype=float))) > 1e-9]
@@ -239,7 +239,7 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[di
     swath = refly_swath(rings, frame, base.swath, min_swath)
     refly = {**values, "quality.coverage_length": swath, "quality.gsd": 0.0}
     config = mission_config(refly)
-    return refly, refly_coverage(rings, frame, swath, config.spacing)
+    return config, refly_coverage(rings, frame, swath, config.spacing)
 
 
 def values_digest(values: Mapping[str, Any]) -> str:
@@ -277,5 +277,5 @@ def read_refly_record(path: Path, values: Mapping[str, Any]) -> tuple[list[np.nd
 
 def plan_refly(values: Mapping[str, Any], rings: list[np.ndarray], sample_dt: float = 1.0) -> MissionPlan:
     """The follow-up mission over ``rings`` for the mission of the parameter ``values``."""
-    refly, coverage = refly_inputs(values, rings)
-    return plan_mission(mission_config(refly), sample_dt, coverage)
+    config, coverage = refly_inputs(values, rings)
+    return plan_mission(config, sample_dt, coverage)

@@ -227,6 +227,26 @@ class MissionSupervisor:
             return False
         return True
 
+    def _new_line(self) -> list[int]:
+        """Re-admit the recovered UAVs and check that the line covers L; when it cannot, nothing
+        changes (CommandRefused, NO_FLEET). Returns the ids re-admitted."""
+        before = self.active.copy()
+        back = self._readmit()
+        try:
+            self._check_line()
+        except CommandRefused:
+            self.active = before
+            raise
+        return back
+
+    def _join(self, here: np.ndarray, tau: float) -> Join | None:
+        """The join from ``here`` to the surveillance slots of the active UAVs at tau (an
+        inactive UAV stays where it holds)."""
+        slots = surveillance_slots(self.plan, tau, self.active)
+        slots[~self.active] = here[~self.active]
+        geo = self.plan.geometry
+        return plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+
     def _readmit(self) -> list[int]:
         """Inactive UAVs whose health is OK again rejoin the line (re-admission rule, SPEC 9):
         only here, when a join is about to lead them to their slots (start or resume)."""
@@ -266,18 +286,9 @@ class MissionSupervisor:
                 Refusal.BAD_START_TIME,
             )
         here = self.positions(now)
-        before = self.active.copy()
-        back = self._readmit()
-        try:
-            self._check_line()
-        except CommandRefused:
-            self.active = before
-            raise
+        back = self._new_line()
         self._respread_pending = False
-        slots = surveillance_slots(self.plan, start_time, self.active)
-        slots[~self.active] = here[~self.active]
-        geo = self.plan.geometry
-        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        join = self._join(here, start_time)
         self._waiting_since = None
         self.hold = None
         self.inspection = None
@@ -361,26 +372,17 @@ class MissionSupervisor:
         """Resume with a changed line (UAVs re-admitted, or a re-spread the pause deferred): a
         join leads every UAV from its setpoint to its slot of the new line at the paused tau,
         then the clock starts from rest. Returns "" when the line is unchanged."""
-        before = self.active.copy()
-        back = self._readmit()
+        here = self.positions(now)  # the setpoints now (an inactive UAV at its hold)
+        back = self._new_line()
         if not back and not self._respread_pending:
             return ""
-        try:
-            self._check_line()
-        except CommandRefused:
-            self.active = before
-            raise
-        here = self.positions(now)  # the setpoints now (the re-admitted ones at their holds)
-        here[self.active & ~before] = self.lost_hold[self.active & ~before]
         tau = self.tau(now)
         dropped = self.inspection
         self.inspection = None
         self.transition = self._surveillance()
         self._respread_pending = False
-        slots = surveillance_slots(self.plan, tau, self.active)
-        slots[~self.active] = here[~self.active]
+        join = self._join(here, tau)
         geo = self.plan.geometry
-        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
         self.phase = Phase.EXECUTING
         self.fault = ""
         self._waiting_since = None

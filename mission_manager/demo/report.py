@@ -301,15 +301,7 @@ def _figures(out: Path, run: dict) -> list[str]:
     if insp.get("accepted"):
         sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
         ax.add_patch(PolygonPatch(sq / 1000, closed=True, fill=False, ec="tab:orange", lw=2, label="inspection area"))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (km)")
-    ax.set_ylabel("y (km)")
-    ax.set_title("Leader and agent paths, camera footprints")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.autoscale_view()
-    fig.tight_layout()
-    fig.savefig(out / "paths.png", dpi=130)
-    plt.close(fig)
+    _save_map(fig, ax, "Leader and agent paths, camera footprints", out / "paths.png")
 
     figures = ["paths.png", "speed.png", "altitude.png"]
     if run.get("faults") or run.get("refly"):
@@ -326,6 +318,19 @@ def _figures(out: Path, run: dict) -> list[str]:
         _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
         figures.append("altitude_inspection.png")
     return figures
+
+
+def _save_map(fig, ax, title: str, path: Path) -> None:
+    """Finish and write a map figure (km, equal axes)."""
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (km)")
+    ax.set_ylabel("y (km)")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.autoscale_view()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
 
 
 def _fault_time(run: dict) -> float | None:
@@ -387,15 +392,7 @@ def _dropout_figures(out: Path, run: dict, tracks: list[np.ndarray], poly: np.nd
             sel = tr[:, 0] >= t0 if len(tr) else []
             if len(tr) and np.any(sel):
                 ax.plot(tr[sel, 1] / 1000, tr[sel, 2] / 1000, lw=0.8, color=plt.cm.viridis(i / max(n - 1, 1)))
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (km)")
-        ax.set_ylabel("y (km)")
-        ax.set_title("Gaps after the mission and the re-fly's tracks")
-        ax.legend(loc="upper right", fontsize=8)
-        ax.autoscale_view()
-        fig.tight_layout()
-        fig.savefig(out / "refly.png", dpi=130)
-        plt.close(fig)
+        _save_map(fig, ax, "Gaps after the mission and the re-fly's tracks", out / "refly.png")
         names.append("refly.png")
     return names
 

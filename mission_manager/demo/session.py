@@ -275,10 +275,8 @@ class DemoSession:
             return True
         if self.s["demo.refly"] and len(r.goals) < 2:
             return False
-        final = bool(r.summary.get("final")) and r.summary.get(
-            "plan_id", r.goals[-1]["plan_id"] if r.goals else ""
-        ) == (r.goals[-1]["plan_id"] if r.goals else "")
-        return self.result is not None and final
+        last = r.goals[-1]["plan_id"] if r.goals else ""
+        return self.result is not None and bool(r.summary.get("final")) and r.summary.get("plan_id", last) == last
 
     def progress_line(self) -> str:
         s = self.rec.state

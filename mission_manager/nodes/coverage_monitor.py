@@ -16,7 +16,6 @@ both flights.
 from __future__ import annotations
 
 import json
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from ..monitor.grid import CameraModel, CoverageGrid
 from ..monitor.ledger import CoverageLedger, write_gaps
 from ..parameters import MONITOR
 from ..ros import params
+from ..ros.files import mission_home
 from ..ros.qos import LATCHED, POSES
 from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
@@ -43,12 +43,6 @@ NAME = MONITOR
 PHASE_COMPLETE = 5  # MissionState.PHASE_COMPLETE
 SILENT = 30.0  # [s] of pose time: a camera silent this long is out (dropped) and not waited for
 COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end before writing anyway
-
-
-def default_output() -> Path:
-    """$ROS_HOME/mission_manager/monitor (~/.ros when ROS_HOME is unset), beside the state file."""
-    home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
-    return home / "mission_manager" / "monitor"
 
 
 def required_gsd(coverage_length: float, gsd: float, fleet_size: int, width_px: int) -> float:
@@ -99,7 +93,9 @@ class CoverageMonitor(Node):
         self._coverage_pub = self.create_publisher(CoverageSummary, "coverage/summary", LATCHED)
         self._gaps_pub = self.create_publisher(CoverageGaps, "coverage/gaps", LATCHED)
         self._camera = camera
-        self._output = Path(str(p["monitor.output"])).expanduser() if p["monitor.output"] else default_output()
+        self._output = (
+            Path(str(p["monitor.output"])).expanduser() if p["monitor.output"] else mission_home() / "monitor"
+        )
         self._overlap_every = int(p["monitor.overlap_every"])
         self._tracks: list[list[tuple[float, float, float, float, float]]] = [[] for _ in range(self._n)]
         self._instant: dict[float, dict[int, tuple[float, float, float, float]]] = {}

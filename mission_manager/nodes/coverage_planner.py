@@ -21,9 +21,7 @@ Either drops the record.
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import Future, ThreadPoolExecutor
-from pathlib import Path as PathLike
 from typing import Any
 
 import numpy as np
@@ -43,6 +41,7 @@ from ..core.snapshot import Phase
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
+from ..ros.files import mission_file
 from ..ros.lock import PlanLock
 from ..ros.qos import LATCHED
 from ._main import run
@@ -60,7 +59,7 @@ class CoveragePlanner(Node):
         self._building: Future | None = None
         self._building_refly = False
         values = params.declare(self, NAME)
-        self._refly_file = refly_file(str(values["coverage.refly_file"]))
+        self._refly_file = mission_file(str(values["coverage.refly_file"]), "refly.json")
         self._lock = PlanLock(self, self._on_phase)
         self._pending_refly = False  # the plan being built is a re-fly
         self._refly_digest = ""  # waypoints digest of the published re-fly ("" = the area's plan)
@@ -119,12 +118,11 @@ class CoveragePlanner(Node):
             if rings is None:
                 self.get_logger().info(why)
                 return False
-            refly, coverage = refly_inputs(values, rings)
-            geometry, _ = mission_geometry(refly)
+            config, coverage = refly_inputs(values, rings)
         except MissionError as exc:
             self.get_logger().error(f"re-fly record not used: {exc} [{exc.code}]; planning the area")
             return False
-        self._pending, self._pending_refly = (coverage, geometry), True
+        self._pending, self._pending_refly = (coverage, config.geometry), True
         self._values = dict(values)
         self.get_logger().warning(why)
         return True
@@ -140,8 +138,7 @@ class CoveragePlanner(Node):
             why = "the last coverage/gaps lists no gap: nothing to re-fly"
         if why is None:
             try:
-                refly, coverage = refly_inputs(self._values, self._gaps)
-                geometry, _ = mission_geometry(refly)
+                config, coverage = refly_inputs(self._values, self._gaps)
             except MissionError as exc:
                 why = f"{exc} [{exc.code}]"
         if why is not None:
@@ -153,6 +150,7 @@ class CoveragePlanner(Node):
                 write_refly_record(self._refly_file, self._values, self._gaps)
             except OSError as exc:
                 self.get_logger().error(f"cannot record the re-fly in {self._refly_file}: {exc}")
+        geometry = config.geometry
         self._pending, self._pending_refly = (coverage, geometry), True
         self._build_pending()
         response.success = True
@@ -187,15 +185,6 @@ class CoveragePlanner(Node):
     def destroy_node(self) -> None:
         self._worker.shutdown(wait=False, cancel_futures=True)
         super().destroy_node()
-
-
-def refly_file(value: str) -> PathLike | None:
-    """coverage.refly_file: '' = $ROS_HOME/mission_manager/refly.json, 'none' = not kept."""
-    if value.lower() == "none":
-        return None
-    if value:
-        return PathLike(value).expanduser()
-    return PathLike(os.environ.get("ROS_HOME") or PathLike.home() / ".ros") / "mission_manager" / "refly.json"
 
 
 def build(plan: CoveragePlan, geometry: Geometry) -> tuple[bytes, MissionGeometry, str]:

@@ -21,11 +21,8 @@ Everything that decides lives in ``core.supervisor``; this node converts and sch
 
 from __future__ import annotations
 
-import os
-import struct
 import time
 from collections import deque
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -51,6 +48,8 @@ from ..core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
 from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
+from ..ros.files import mission_file
+from ..ros.path_cdr import header_stamp
 from ..ros.qos import LATCHED, LATEST_POSE, STREAM
 from ..ros.stamps import from_time
 from ._main import run
@@ -62,18 +61,6 @@ STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arriv
 SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
-
-
-def _cdr_stamp(raw: bytes) -> float:
-    """header.stamp of a serialised message whose first field is a std_msgs/Header (CDR,
-    little endian: 4 bytes of encapsulation, then int32 sec, uint32 nanosec)."""
-    sec, nanosec = struct.unpack_from("<iI", raw, 4)
-    return sec + nanosec * 1e-9
-
-
-def default_state_file() -> Path:
-    home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
-    return home / "mission_manager" / "mission_state.json"
 
 
 class ModeSupervisor(Node):
@@ -118,7 +105,7 @@ class ModeSupervisor(Node):
         self._pending_plan: FlightPlan | None = None
         self._unloaded: FlightPlan | None = None
         self._restoring_since: float | None = None
-        self._file = self._state_file(str(v["mission.state_file"]))
+        self._file = mission_file(str(v["mission.state_file"]), "mission_state.json")
         self._load_record()
         self._state_pub = self.create_publisher(MissionState, "mission/state", LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
@@ -149,11 +136,6 @@ class ModeSupervisor(Node):
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def _state_file(self, value: str) -> Path | None:
-        if value.lower() == "none":
-            return None
-        return Path(value).expanduser() if value else default_state_file()
 
     def _load_record(self) -> None:
         if self._file is None:
@@ -270,7 +252,7 @@ class ModeSupervisor(Node):
         self._publish()
 
     def _on_offsets(self, raw: bytes) -> None:
-        self._recent_offsets.append((_cdr_stamp(raw), raw))
+        self._recent_offsets.append((header_stamp(raw), raw))
         wall = time.monotonic()
         if wall - self._stream_read_wall >= STREAM_READ_PERIOD or not self._stream_live_plan:
             self._stream_read_wall = wall

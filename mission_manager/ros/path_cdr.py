@@ -16,6 +16,7 @@ string frame_id}`` (string = uint32 length with the NUL, the bytes, the NUL),
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,14 @@ def from_message(msg: Path) -> PathArrays:
         dtype=float,
     )
     return PathArrays(msg.header.frame_id, pos.reshape(-1, 3), q.reshape(-1, 4))
+
+
+def header_stamp(raw: bytes) -> float:
+    """header.stamp [s] of any serialised message whose first field is a std_msgs/Header
+    (int32 sec, uint32 nanosec right after the encapsulation), without deserialising it."""
+    order = "<" if raw[1] == 1 else ">"
+    sec, nanosec = struct.unpack_from(order + "iI", raw, ENCAPSULATION)
+    return sec + nanosec * 1e-9
 
 
 def _align(offset: int, n: int) -> int:
