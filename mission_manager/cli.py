@@ -16,6 +16,7 @@ import math
 import sys
 from pathlib import Path
 
+from .core.cells import CellPlan
 from .core.config import area_notes, load_parameters, mission_config
 from .core.plan import MissionPlan, plan_mission
 from .core.refly import plan_refly, read_gaps
@@ -43,6 +44,10 @@ def plan_to_json(plan: MissionPlan) -> dict:
         "coverage_length_m": plan.config.swath,
         "lane_axis_yaw_rad": traj.lane_axis_yaw,
         "polygon": plan.config.polygon.tolist(),
+        "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in plan.config.geometry.holes],
+        "hole_margin_m": plan.config.geometry.hole_margin,
+        "sweep": plan.config.sweep,
+        **({"cells": cells_json(plan.area.cells)} if plan.area is not None and plan.area.cells is not None else {}),
         "agents": [
             {
                 "id": a.id,
@@ -56,6 +61,18 @@ def plan_to_json(plan: MissionPlan) -> dict:
             }
             for a in plan.agents
         ],
+    }
+
+
+def cells_json(cells: CellPlan) -> dict:
+    """The decomposition of an area with holes (SPEC section 11), in map metres."""
+    return {
+        "layout": cells.layout,
+        "count": len(cells.cells),
+        "cells": [[list(xy) for xy in c.exterior.coords[:-1]] for c in cells.cells],
+        "fill_lanes": cells.fill_lanes,
+        "unreachable_m2": cells.unreachable.area,
+        "residual_m2": cells.residual.area,
     }
 
 
@@ -79,6 +96,10 @@ def summary(plan: MissionPlan) -> str:
         f"solve time         {plan.solve_time:.3f} s",
         f"plan id            {plan.flight.plan_id}",
     ]
+    if plan.area is not None:
+        from .core.sweep import area_report
+
+        lines += [f"area               {line}" for line in area_report(plan.area)]
     return "\n".join(lines)
 
 

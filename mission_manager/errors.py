@@ -115,6 +115,7 @@ class Rejection(IntEnum):
     ABOVE_MAX_GSD = 18
     TOO_CLOSE = 19
     AGENT_INACTIVE = 20
+    NO_FLY = 21
 
 
 class InspectionRejected(MissionError):

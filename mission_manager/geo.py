@@ -70,6 +70,7 @@ class GeoArea:
     source: str = ""
     altitude: float = 0.0  # the altitude of the file's first vertex, if it gives one [m]
     notes: tuple[str, ...] = field(default_factory=tuple)
+    hole_kinds: tuple[str, ...] = ()  # from the file (GeoJSON properties); () = every hole no_fly
 
 
 def check_lat_lon(lat: float, lon: float, where: str) -> None:
@@ -103,18 +104,30 @@ def _ring(points: list, where: str, lon_first: bool) -> np.ndarray:
     return pts
 
 
-def _geojson(doc: dict, where: str) -> tuple[list, float]:
-    """Rings of the first Polygon of a GeoJSON document ([lon, lat] order)."""
+def _feature_kinds(feature: dict) -> tuple[str, ...]:
+    """The hole kinds a GeoJSON Feature's properties give: ``kind`` (every hole) or
+    ``hole_kinds`` (one per hole); () = the default (no_fly)."""
+    props = feature.get("properties") or {}
+    kinds = props.get("hole_kinds", props.get("kind"))
+    if kinds is None:
+        return ()
+    return (kinds,) if isinstance(kinds, str) else tuple(str(k) for k in kinds)
+
+
+def _geojson(doc: dict, where: str) -> tuple[list, float, tuple[str, ...]]:
+    """Rings of the first Polygon of a GeoJSON document ([lon, lat] order) and the kinds of its
+    holes from the Feature's properties."""
     if doc.get("type") == "FeatureCollection":
         for feature in doc.get("features") or []:
             geom = (feature or {}).get("geometry") or {}
             if geom.get("type") == "Polygon":
-                return geom.get("coordinates") or [], 0.0
+                return geom.get("coordinates") or [], 0.0, _feature_kinds(feature)
         raise AreaFileError(f"{where}: the FeatureCollection holds no Polygon", AreaProblem.NO_POLYGON)
     if doc.get("type") == "Feature":
-        return _geojson(doc.get("geometry") or {}, where)
+        rings, alt, _ = _geojson(doc.get("geometry") or {}, where)
+        return rings, alt, _feature_kinds(doc)
     if doc.get("type") == "Polygon":
-        return doc.get("coordinates") or [], 0.0
+        return doc.get("coordinates") or [], 0.0, ()
     kind = doc.get("type")
     raise AreaFileError(
         f"{where}: no Polygon (GeoJSON type {kind!r}; of a MultiPolygon export one)", AreaProblem.NO_POLYGON
@@ -152,7 +165,8 @@ def _kml(text: str, where: str) -> list:
 
 def _qgc_plan(doc: dict, where: str) -> tuple[list, float]:
     """The first survey polygon of a QGroundControl .plan, else its first inclusion geofence
-    polygon ([lat, lon] order); the planned home's altitude."""
+    polygon ([lat, lon] order), then its exclusion geofence polygons as (no-fly) holes; the
+    planned home's altitude."""
     if doc.get("fileType") != "Plan":
         raise AreaFileError(
             f"{where}: not a QGroundControl plan (fileType {doc.get('fileType')!r})", AreaProblem.NOT_PARSED
@@ -160,12 +174,14 @@ def _qgc_plan(doc: dict, where: str) -> tuple[list, float]:
     mission = doc.get("mission") or {}
     home = mission.get("plannedHomePosition") or [0.0, 0.0, 0.0]
     altitude = float(home[2]) if len(home) > 2 and home[2] is not None else 0.0
+    fences = (doc.get("geoFence") or {}).get("polygons") or []
+    exclusions = [f["polygon"] for f in fences if not f.get("inclusion", True) and f.get("polygon")]
     for item in mission.get("items") or []:
         if item.get("type") == "ComplexItem" and item.get("complexItemType") == "survey" and item.get("polygon"):
-            return [item["polygon"]], altitude
-    for fence in (doc.get("geoFence") or {}).get("polygons") or []:
+            return [item["polygon"], *exclusions], altitude
+    for fence in fences:
         if fence.get("inclusion", True) and fence.get("polygon"):
-            return [fence["polygon"]], altitude
+            return [fence["polygon"], *exclusions], altitude
     raise AreaFileError(
         f"{where}: no survey polygon and no inclusion geofence polygon in the plan", AreaProblem.NO_POLYGON
     )
@@ -183,6 +199,7 @@ def read_area(path: str | Path) -> GeoArea:
         raise AreaFileError(f"{where}: cannot read it ({exc.strerror})", AreaProblem.NOT_FOUND) from exc
     suffix = path.suffix.lower()
     altitude = 0.0
+    kinds: tuple[str, ...] = ()
     if suffix == ".kml":
         rings, lon_first = _kml(text, where), True
     else:
@@ -196,19 +213,16 @@ def read_area(path: str | Path) -> GeoArea:
             rings, altitude = _qgc_plan(doc, where)
             lon_first = False
         else:
-            rings, altitude = _geojson(doc, where)
+            rings, altitude, kinds = _geojson(doc, where)
             lon_first = True
     if not rings:
         raise AreaFileError(f"{where}: the polygon has no rings", AreaProblem.BAD_RING)
     outer = _ring(rings[0], where, lon_first)
     holes = tuple(_ring(r, f"{where} (hole {k + 1})", lon_first) for k, r in enumerate(rings[1:]))
-    notes = ()
-    if holes:
-        notes = (
-            f"{where}: {len(holes)} hole(s) read and reported; they are covered like the rest of the area "
-            "(hole-aware planning is not there yet)",
-        )
-    return GeoArea(outer, holes, where, altitude, notes)
+    if len(kinds) == 1 and len(holes) > 1:
+        kinds = kinds * len(holes)
+    notes = (f"{where}: {len(holes)} hole(s) read: {', '.join(kinds) or 'no_fly'}",) if holes else ()
+    return GeoArea(outer, holes, where, altitude, notes, kinds)
 
 
 def area_in_map(area: GeoArea, origin: GeoOrigin | None) -> tuple[np.ndarray, GeoOrigin, tuple[np.ndarray, ...]]:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 FORMATION_FRAMES = ("lane_axis", "heading")
+SWEEPS = ("longest_edge", "best")
 COVERAGE, TRAJECTORY, DISTANCE, SUPERVISOR = (
     "coverage_planner",
     "trajectory_optimiser",
@@ -50,6 +51,8 @@ def _p(
 
 
 _CAMERA_READERS = (COVERAGE, MONITOR)
+# The optimiser's settings; coverage_planner reads them too, to time candidate sweeps (coverage.sweep: best).
+_SWEEP_READERS = (TRAJECTORY, COVERAGE)
 PARAMETERS: tuple[ParamSpec, ...] = (
     # --- the mission geometry: coverage_planner (the monitor reads its own copy, independently)
     _p(
@@ -74,6 +77,54 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "Needed to export a plan drawn as area.polygon",
         nodes=_CAMERA_READERS,
         group=(0, 2, 3),
+    ),
+    _p(
+        "area.holes",
+        [],
+        "vertices of every hole in the area, flat [x1, y1, ...] in map metres, the holes one after another "
+        "(area.hole_vertex_counts splits them)",
+        "m",
+        nodes=_CAMERA_READERS,
+        group=(2,),
+    ),
+    _p(
+        "area.hole_vertex_counts",
+        [],
+        "number of vertices of each hole of area.holes, in order (at least 3 each)",
+        nodes=_CAMERA_READERS,
+        item="int",
+    ),
+    _p(
+        "area.hole_kinds",
+        [],
+        "kind of each hole: no_fly (no camera centre within area.hole_margin) or no_care (need not be imaged, "
+        "may be overflown); empty = every hole no_fly",
+        nodes=_CAMERA_READERS,
+        item="str",
+    ),
+    _p(
+        "area.hole_margin",
+        10.0,
+        "no camera centre comes closer than this to a no-fly hole, in lanes, turns, transits and inspections",
+        "m",
+        0.0,
+        10000.0,
+        nodes=_CAMERA_READERS,
+    ),
+    _p(
+        "coverage.sweep",
+        "longest_edge",
+        "lane direction: longest_edge (the paper) or best (the direction of least flight time, lane changes and "
+        "turns included, among the area's and the holes' edge directions and every 10 deg)",
+        choices=SWEEPS,
+    ),
+    _p(
+        "coverage.start",
+        [],
+        "[x, y] map metres: start the plan at the corner nearest this point (e.g. the launch site); empty = the "
+        "paper's start",
+        "m",
+        group=(0, 2),
     ),
     _p(
         "camera.horizontal_fov",
@@ -151,8 +202,8 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ),
     _p("limits.max_agent_acceleration", 4.0, "horizontal acceleration bound of every UAV", "m/s^2", 0.01, 50.0),
     # --- the leader trajectory: trajectory_optimiser
-    _p("limits.cruise_speed", 10.0, "leader cruise speed on the lanes", "m/s", 0.1, 100.0, nodes=(TRAJECTORY,)),
-    _p("limits.max_speed", 12.0, "bound on the leader's speed norm", "m/s", 0.1, 100.0, nodes=(TRAJECTORY,)),
+    _p("limits.cruise_speed", 10.0, "leader cruise speed on the lanes", "m/s", 0.1, 100.0, nodes=_SWEEP_READERS),
+    _p("limits.max_speed", 12.0, "bound on the leader's speed norm", "m/s", 0.1, 100.0, nodes=_SWEEP_READERS),
     _p(
         "limits.max_acceleration",
         2.5,
@@ -160,7 +211,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "m/s^2",
         0.01,
         50.0,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p(
         "trajectory.degree",
@@ -169,7 +220,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "",
         5,
         15,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p(
         "trajectory.samples_per_segment",
@@ -178,13 +229,13 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "",
         2,
         10000,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p(
         "trajectory.merge_collinear",
         True,
         "one segment for the straight middle of each lane (still through every waypoint); false = a segment per waypoint as in the paper",
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p(
         "trajectory.keep_segments",
@@ -193,7 +244,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "",
         1,
         1000,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p(
         "trajectory.max_stretch_rounds",
@@ -202,7 +253,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "",
         0,
         100,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     _p("trajectory.path_dt", 1.0, "sample period of mission/leader_path", "s", 0.01, 600.0, nodes=(TRAJECTORY,)),
     _p(
@@ -210,7 +261,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "lane_axis",
         "frame the offsets rotate with: lane_axis (fixed across lane changes) or heading (the paper: the leader heading)",
         choices=FORMATION_FRAMES,
-        nodes=(TRAJECTORY,),
+        nodes=_SWEEP_READERS,
     ),
     # --- the setpoint stream: distance_computer
     _p(

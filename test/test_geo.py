@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pymap3d
 import pytest
+from shapely.geometry import Polygon
 
 from mission_manager.core.config import load_parameters, mission_config
 from mission_manager.core.plan import plan_mission
@@ -275,6 +276,18 @@ def test_the_independent_monitor_reads_the_same_area(tmp_path):
 
     path = write_geojson(tmp_path / "a.geojson", polygon_doc([HOLE]))
     origin = [ORIGIN.latitude, ORIGIN.longitude, ORIGIN.altitude]
-    planner, _, notes = area_from({"area.polygon": [], "area.file": str(path), "area.origin": origin})
+    planner, _, notes, holes = area_from({"area.polygon": [], "area.file": str(path), "area.origin": origin})
     assert notes  # the hole is reported
-    assert np.abs(monitored_area([], str(path), origin) - planner).max() < 1e-9
+    assert len(holes) == 1 and holes[0].no_fly  # an interior ring without a kind is a no-fly hole
+    ring, seen = monitored_area(
+        {
+            "area.polygon": [],
+            "area.file": str(path),
+            "area.origin": origin,
+            "area.hole_margin": 10.0,
+            "area.hole_kinds": [],
+        }
+    )
+    assert np.abs(ring - planner).max() < 1e-9
+    assert seen.kinds == ("no_fly",)
+    assert Polygon(seen.rings[0]).symmetric_difference(Polygon(holes[0].ring)).area < 1e-6

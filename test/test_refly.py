@@ -17,13 +17,13 @@ from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
 from mission_manager.core.coverage import sweep_frame
+from mission_manager.core.order import transit
 from mission_manager.core.refly import (
     GapsFileError,
     gap_lanes,
     gaps_from_document,
     order_gaps,
     plan_refly,
-    transit,
 )
 from mission_manager.monitor.grid import convex_hull, rectangle
 

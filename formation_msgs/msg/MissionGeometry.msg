@@ -36,3 +36,12 @@ float64 max_descent_rate          # [m/s], positive
 float64 max_agent_speed           # horizontal speed bound of every agent [m/s]
 float64 max_agent_acceleration    # horizontal acceleration bound of every agent [m/s^2]
 float64 max_gsd                   # coarsest GSD any layout may give [m/px]; 0 = no bound
+
+# Holes in the area (SPEC section 11): their vertices flat [x1, y1, ...] one hole after another,
+# the vertex count and kind of each; no camera centre within hole_margin of a no-fly hole.
+uint8 HOLE_NO_FLY = 0
+uint8 HOLE_NO_CARE = 1
+float64[] holes
+uint32[] hole_vertex_counts
+uint8[] hole_kinds
+float64 hole_margin               # [m]

@@ -41,6 +41,7 @@ from ..parameters import (  # noqa: F401  (the schema's names, re-exported for t
 from .camera import Camera, formation_coverage_length
 from .envelope import Envelope
 from .geometry import MissionGeometry
+from .holes import NO_FLY, Hole, HoleProblem, InvalidHoles, holes_from_flat, validate_holes
 from .polygon import polygon_from_flat, validate_polygon
 from .settings import TrajectorySettings
 
@@ -118,9 +119,10 @@ def camera_from(v: Mapping[str, Any]) -> Camera:
     )
 
 
-def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple[str, ...]]:
+def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple[str, ...], tuple[Hole, ...]]:
     """The surveillance polygon in `map` metres, the frame's WGS84 origin (if known) and notes
-    for the log: from area.file (WGS84, about area.origin) or area.polygon (map metres).
+    for the log, and its holes: from area.file (WGS84, about area.origin; its interior rings) or
+    area.polygon and area.holes (map metres).
     Raises InvalidPolygon when neither is set (there is no default area), AreaFileError for a
     bad file or mixed origins, InvalidPolygon for a polygon that is not simple."""
     flat, path, given = list(v["area.polygon"]), str(v["area.file"]), list(v["area.origin"])
@@ -132,16 +134,30 @@ def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple
         )
     if path:
         area = read_area(path)
-        ring, origin, _holes = area_in_map(area, origin)
+        ring, origin, rings = area_in_map(area, origin)
         try:
-            return validate_polygon(ring), origin, area.notes
+            outer = validate_polygon(ring)
         except InvalidPolygon as exc:
             raise AreaFileError(f"{path}: {exc}", AreaProblem.NOT_SIMPLE) from exc
+        if list(v.get("area.holes", [])) or list(v.get("area.hole_vertex_counts", [])):
+            raise AreaFileError(
+                f"area.file = {path!r} and area.holes are both set: give the holes as the file's interior rings",
+                AreaProblem.MIXED_ORIGIN,
+            )
+        kinds = list(v.get("area.hole_kinds", [])) or list(area.hole_kinds) or [NO_FLY] * len(rings)
+        if len(kinds) != len(rings):
+            raise InvalidHoles(
+                f"area.hole_kinds has {len(kinds)} entries for the {len(rings)} holes of {path}", HoleProblem.KINDS
+            )
+        holes = tuple(Hole(r, k) for r, k in zip(rings, kinds, strict=True))
+        return outer, origin, area.notes, validate_holes(outer, holes)
     if not flat:
         raise InvalidPolygon(
             "area.polygon is not set (nor area.file): there is no default surveillance area (no polygon, no plan)"
         )
-    return polygon_from_flat(flat), origin, ()
+    outer = polygon_from_flat(flat)
+    holes = holes_from_flat(v.get("area.holes", []), v.get("area.hole_vertex_counts", []), v["area.hole_kinds"])
+    return outer, origin, (), validate_holes(outer, holes)
 
 
 def area_notes(values: Mapping[str, Any]) -> tuple[str, ...]:
@@ -156,7 +172,7 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
     geographic area that cannot be used, InvalidParameter for a value outside its rule, and the
     envelope's error types when the surveillance layout breaks a bound (with the numbers)."""
     v = validate(with_defaults(values, node_parameter_names(COVERAGE)))
-    polygon, origin, _notes = area_from(v)
+    polygon, origin, _notes, holes = area_from(v)
     camera = camera_from(v)
     n = int(v["fleet.size"])
     swath = formation_coverage_length(camera, n, float(v["quality.coverage_length"]), float(v["quality.gsd"]))
@@ -169,7 +185,7 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
         float(v["limits.max_agent_acceleration"]),
         float(v["quality.max_gsd"]),
     )
-    geometry = MissionGeometry(polygon, camera, n, swath, envelope, origin)
+    geometry = MissionGeometry(polygon, camera, n, swath, envelope, origin, holes, float(v["area.hole_margin"]))
     envelope.check_layout(
         np.array([geometry.surveillance_length]), camera, f"the surveillance plan (L = {swath:.1f} m over {n} UAVs)"
     )
@@ -202,6 +218,8 @@ class MissionConfig:
     spacing: float  # Delta (resolved)
     trajectory: TrajectorySettings
     formation_frame: str
+    sweep: str = "longest_edge"  # coverage.sweep
+    start: np.ndarray | None = None  # coverage.start [x, y], or None
 
     @property
     def polygon(self) -> np.ndarray:
@@ -232,4 +250,12 @@ def mission_config(values: Mapping[str, Any]) -> MissionConfig:
     """Geometry and trajectory settings from flattened parameter values (defaults filled)."""
     geometry, spacing = mission_geometry(values)
     settings, frame = trajectory_settings(values, geometry.surveillance_altitude)
-    return MissionConfig(geometry, spacing, settings, frame)
+    sweep, start = sweep_choice(values)
+    return MissionConfig(geometry, spacing, settings, frame, sweep, start)
+
+
+def sweep_choice(values: Mapping[str, Any]) -> tuple[str, np.ndarray | None]:
+    """coverage.sweep and coverage.start (None when empty)."""
+    v = validate(with_defaults(values, node_parameter_names(COVERAGE)))
+    start = list(v["coverage.start"])
+    return str(v["coverage.sweep"]), (np.array(start, dtype=float) if start else None)

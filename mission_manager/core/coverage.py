@@ -136,14 +136,15 @@ def strip_intervals(
     return [(s, e) for s, e in merged]
 
 
-def plan_coverage(polygon: np.ndarray, swath: float, spacing: float) -> CoveragePlan:
+def plan_coverage(polygon: np.ndarray, swath: float, spacing: float, frame: SweepFrame | None = None) -> CoveragePlan:
     """Boustrophedon waypoints covering ``polygon`` with lanes ``swath`` = L apart, points
-    at most ``spacing`` = Delta apart along each lane."""
+    at most ``spacing`` = Delta apart along each lane; in ``frame`` (default: the longest
+    edge's, the paper's), whose across-track origin the strips are laid from."""
     poly = validate_polygon(polygon)
     for name, value in (("coverage length L", swath), ("waypoint spacing", spacing)):
         if not (math.isfinite(value) and value > 0.0):
             raise InvalidQuality(f"{name} = {value!r}: must be finite and > 0")
-    frame = sweep_frame(poly)
+    frame = frame or sweep_frame(poly)
     along, across = frame.to_local(poly)
     c_min, c_max = float(across.min()), float(across.max())
     tol = 1e-9 * max(1.0, float(np.abs(along).max()), float(np.abs(across).max()))
@@ -225,7 +226,9 @@ def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6)
         direction = 1 if math.cos(float(headings[first]) - float(headings[0])) > 0 else -1
         canonical[seg] = yaw if direction > 0 else math.atan2(-float(along_axis[1]), -float(along_axis[0]))
         lo, hi = float(a[seg].min()), float(a[seg].max())
-        lanes.append(Lane(i, float(np.mean(c[seg])), direction, ((lo, hi),), int(first), int(count)))
+        # The lane's centre line is where it ends: a transit round a hole (SPEC section 11) runs
+        # ahead of the lane under the lane's heading, so its first points may lie off the line.
+        lanes.append(Lane(i, float(c[first + count - 1]), direction, ((lo, hi),), int(first), int(count)))
     spacing = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1))) if len(xy) > 1 else 0.0
     offsets = np.array([lane.offset for lane in lanes])
     swath = float(np.median(np.abs(np.diff(offsets)))) if len(lanes) > 1 else 0.0

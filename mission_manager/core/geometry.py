@@ -12,6 +12,7 @@ import numpy as np
 from ..geo import GeoOrigin
 from .camera import Camera
 from .envelope import Envelope
+from .holes import Hole
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,12 @@ class MissionGeometry:
     swath: float  # L
     envelope: Envelope
     origin: GeoOrigin | None = None  # WGS84 of the map frame's origin, when the area is geographic or given
+    holes: tuple[Hole, ...] = ()  # no-fly and no-care holes inside the polygon (SPEC section 11)
+    hole_margin: float = 0.0  # no camera centre within this of a no-fly hole [m]
+
+    @property
+    def has_no_fly(self) -> bool:
+        return any(h.no_fly for h in self.holes)
 
     @property
     def surveillance_length(self) -> float:

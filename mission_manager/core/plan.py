@@ -7,10 +7,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from shapely.ops import unary_union
 
 from ..errors import InvalidLimits
 from .config import MissionConfig
-from .coverage import CoveragePlan, plan_coverage, plan_from_waypoints
+from .coverage import CoveragePlan, plan_from_waypoints
 from .feasibility import dense_samples
 from .formation import footprint_intervals, rotate, surveillance_layout
 from .geometry import MissionGeometry
@@ -18,7 +19,8 @@ from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
 from .reference import FlightPlan, plan_digest
 from .settings import TrajectorySettings
-from .trajectory import LeaderTrajectory, LineSwing, optimise_trajectory
+from .sweep import AreaPlan, plan_area
+from .trajectory import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,7 @@ class MissionPlan:
     flight: FlightPlan
     agents: tuple[AgentFlight, ...]
     solve_time: float  # wall time of coverage + trajectory + formation [s]
+    area: AreaPlan | None = None  # how the area's coverage was chosen (None for a coverage given)
 
 
 def line_swing(geometry: MissionGeometry, frame: str) -> LineSwing | None:
@@ -52,6 +55,24 @@ def line_swing(geometry: MissionGeometry, frame: str) -> LineSwing | None:
         return None
     env = geometry.envelope
     return LineSwing(0.5 * geometry.swath, env.max_agent_speed, env.max_agent_acceleration)
+
+
+def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
+    """The no-fly check of the trajectory (SPEC section 11), from the plan's own geometry."""
+    zone = [h.shape for h in geometry.holes if h.no_fly]
+    if not zone:
+        return None
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
+    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)
+    return Clearance(unary_union(zone), geometry.hole_margin, x, frame)
+
+
+def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTrajectory:
+    """The optimiser's trajectory of a coverage plan, as the graph would solve it: over the
+    waypoints as received (mission/waypoints), within the line's swing and the no-fly check."""
+    geometry, frame = config.geometry, config.formation_frame
+    received = plan_from_waypoints(coverage.waypoints, coverage.headings)
+    return optimise_trajectory(received, config.trajectory, line_swing(geometry, frame), clearance(geometry, frame))
 
 
 def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> None:
@@ -168,12 +189,13 @@ def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: Covera
     start = time.perf_counter()
     geometry = config.geometry
     check_envelope(geometry, config.trajectory)
+    area = None
     if coverage is None:
-        coverage = plan_coverage(config.polygon, config.swath, config.spacing)
+        area = plan_area(config, lambda cov: solve_leader(cov, config))
+        coverage = area.coverage
     # The optimiser flies the waypoints as the graph receives them (mission/waypoints): the same
     # rebuilt plan gives the same trajectory, to the bit, and so the same plan id.
-    received = plan_from_waypoints(coverage.waypoints, coverage.headings)
-    trajectory = optimise_trajectory(received, config.trajectory, line_swing(geometry, config.formation_frame))
+    trajectory = solve_leader(coverage, config)
     flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
     agents = surveillance_flights(geometry, flight, lengths, sample_dt)
-    return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start)
+    return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start, area)

@@ -18,10 +18,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from . import formation
 from .clock import Derivatives
 from .geometry import MissionGeometry, digest
+from .holes import holes_to_flat
 from .progress import LeaderReference, formation_yaw
 from .snapshot import Mode, Phase, Snapshot
 
@@ -97,7 +99,16 @@ def plan_digest(
         np.asarray(agent_max_speeds, dtype=float),
         formation_frame,
         origin,
+        *_holes_digest(geometry),
     )
+
+
+def _holes_digest(geometry: MissionGeometry) -> tuple:
+    """The holes' part of the plan id (nothing without holes: ids of hole-free plans unchanged)."""
+    if not geometry.holes:
+        return ()
+    flat, counts, kinds = holes_to_flat(geometry.holes)
+    return (np.asarray(flat), np.asarray(counts, dtype=float), ",".join(kinds), geometry.hole_margin)
 
 
 @dataclass(frozen=True)
@@ -172,3 +183,35 @@ def _with_positions(off: formation.Offsets, positions: np.ndarray) -> formation.
     """The offsets of the slots, with the camera centres where the agents actually are sent
     (join or hold): the chain offsets then describe the layout to be flown."""
     return replace(off, positions=np.asarray(positions, dtype=float).copy())
+
+
+def no_fly_breach(
+    plan: FlightPlan,
+    start: np.ndarray,
+    target: np.ndarray,
+    assigned: np.ndarray,
+    side: int,
+    t0: float,
+    t1: float,
+    dt: float = 0.5,
+) -> tuple[float, int, float] | None:
+    """The first (tau, agent, distance) in [t0, t1] at which a layout between ``start`` and
+    ``target`` lengths (either end, or a quarter, half, three quarters of the way: where a
+    tiling transition passes) brings a camera centre within the plan's margin of a no-fly
+    hole (SPEC section 11); None when clear or without no-fly holes."""
+    geo = plan.geometry
+    zone = [h.shape for h in geo.holes if h.no_fly]
+    if not zone or t1 < t0:
+        return None
+    holes = shapely.union_all(zone)
+    shapely.prepare(holes)
+    taus = np.append(np.arange(t0, t1, dt), t1)
+    for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
+        lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
+        for tau in taus:
+            pos = formation_offsets(plan, float(tau), lengths, assigned, side).positions[:, :2]
+            near = shapely.dwithin(holes, shapely.points(pos), geo.hole_margin * (1.0 - 1e-9))
+            if near.any():
+                i = int(np.flatnonzero(near)[0])
+                return float(tau), i + 1, float(shapely.distance(holes, shapely.Point(pos[i])))
+    return None

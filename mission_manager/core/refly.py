@@ -8,31 +8,31 @@ One swath serves the whole plan, L_r = max over the gaps of w / n (never above L
 bound holds; never so low that limits.min_altitude breaks), so no gap gets more lanes than L
 would give it. Lanes alternate direction over the whole plan (that is what makes them lanes
 for the trajectory optimiser); the order of the gaps and which side of each is flown first are
-chosen to keep the transit between gaps short: exactly (Held-Karp over subsets) up to
-``EXACT_GAPS`` gaps, greedily beyond, and never longer than the gaps in file order.
+chosen to keep the transit between gaps short: as ``order`` does for
+any blocks of lanes.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from shapely.geometry import Polygon
+from shapely.ops import unary_union
 
 from ..errors import InvalidPolygon, MissionError
+from .cells import plan_cells
 from .config import MissionConfig, mission_config
 from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
+from .order import LaneBlock, Order, order_blocks
 from .persistence import atomic_write
 from .plan import MissionPlan, plan_mission
 from .polygon import signed_area
-
-EXACT_GAPS = 8
 
 
 class GapsFileError(MissionError):
@@ -69,12 +69,7 @@ def gaps_from_document(doc: Any, where: str = "gaps") -> list[np.ndarray]:
     return rings
 
 
-@dataclass(frozen=True)
-class GapLanes:
-    """The lanes of one gap: centre lines across track and the along-track extent of each."""
-
-    offsets: np.ndarray  # (n,) cross-track centre of each lane, ascending
-    extents: np.ndarray  # (n, 2) along-track [lo, hi]
+GapLanes = LaneBlock  # the lanes of one gap
 
 
 def gap_width(ring: np.ndarray, frame: SweepFrame) -> float:
@@ -110,87 +105,9 @@ def gap_lanes(ring: np.ndarray, frame: SweepFrame, swath: float) -> GapLanes | N
     return GapLanes(np.array(offsets), np.array(extents, dtype=float))
 
 
-def _ends(g: GapLanes, reverse: bool, parity: int) -> tuple[np.ndarray, np.ndarray]:
-    """(along, across) of the first and last point of gap g flown in ``reverse`` cross-track
-    order with its first lane of direction parity ``parity`` (0: along +, 1: along -)."""
-    idx = np.arange(len(g.offsets))[::-1] if reverse else np.arange(len(g.offsets))
-    first, last = idx[0], idx[-1]
-    d_first = 1 if parity == 0 else -1
-    d_last = d_first if (len(idx) - 1) % 2 == 0 else -d_first
-    start = np.array([g.extents[first][0 if d_first > 0 else 1], g.offsets[first]])
-    end = np.array([g.extents[last][1 if d_last > 0 else 0], g.offsets[last]])
-    return start, end
-
-
-def transit(order: list[tuple[int, bool]], lanes: list[GapLanes]) -> float:
-    """Straight-line transit between consecutive gaps of an order [(gap, reverse), ...]."""
-    total, parity, prev = 0.0, 0, None
-    for gap, rev in order:
-        start, end = _ends(lanes[gap], rev, parity)
-        if prev is not None:
-            total += float(np.hypot(*(start - prev)))
-        prev = end
-        parity = (parity + len(lanes[gap].offsets)) % 2
-    return total
-
-
-def _exact(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
-    """Held-Karp: state (visited set, last gap, its orientation); the parity of the next lane
-    is the number of lanes visited so far, a function of the set."""
-    k = len(lanes)
-    count = [len(g.offsets) for g in lanes]
-    best: dict[tuple[int, int, bool], tuple[float, tuple[int, int, bool] | None]] = {}
-    for i, rev in itertools.product(range(k), (False, True)):
-        best[(1 << i, i, rev)] = (0.0, None)
-    for size in range(1, k):
-        for (mask, i, rev), (cost, _) in [item for item in best.items() if bin(item[0][0]).count("1") == size]:
-            parity = sum(count[j] for j in range(k) if mask >> j & 1) % 2
-            _, end = _ends(lanes[i], rev, (parity - count[i]) % 2)
-            for j, rj in itertools.product(range(k), (False, True)):
-                if mask >> j & 1:
-                    continue
-                start, _ = _ends(lanes[j], rj, parity)
-                key = (mask | 1 << j, j, rj)
-                c = cost + float(np.hypot(*(start - end)))
-                if key not in best or c < best[key][0]:
-                    best[key] = (c, (mask, i, rev))
-    full = (1 << k) - 1
-    key = min((s for s in best if s[0] == full), key=lambda s: best[s][0])
-    order = []
-    while key is not None:
-        order.append((key[1], key[2]))
-        key = best[key][1]
-    return order[::-1]
-
-
-def _greedy(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
-    """Nearest next gap (and side) from the end of the last, from every starting gap."""
-    best, best_cost = None, math.inf
-    for first in range(len(lanes)):
-        order, left, parity = [(first, False)], set(range(len(lanes))) - {first}, len(lanes[first].offsets) % 2
-        end = _ends(lanes[first], False, 0)[1]
-        while left:
-            j, rj = min(
-                ((j, r) for j in left for r in (False, True)),
-                key=lambda jr: float(np.hypot(*(_ends(lanes[jr[0]], jr[1], parity)[0] - end))),
-            )
-            order.append((j, rj))
-            end = _ends(lanes[j], rj, parity)[1]
-            parity = (parity + len(lanes[j].offsets)) % 2
-            left.discard(j)
-        cost = transit(order, lanes)
-        if cost < best_cost:
-            best, best_cost = order, cost
-    return best
-
-
-def order_gaps(lanes: list[GapLanes]) -> list[tuple[int, bool]]:
-    """The visiting order [(gap, reverse)] with the shortest transit found (see module doc)."""
-    if not lanes:
-        return []
-    file_order = [(i, False) for i in range(len(lanes))]
-    found = _exact(lanes) if len(lanes) <= EXACT_GAPS else _greedy(lanes)
-    return found if transit(found, lanes) <= transit(file_order, lanes) else file_order
+def order_gaps(lanes: list[GapLanes]) -> Order:
+    """The visiting order [(gap, reverse)] with the shortest transit found (see ``order``)."""
+    return order_blocks(lanes)
 
 
 def refly_coverage(rings: list[np.ndarray], frame: SweepFrame, swath: float, spacing: float) -> CoveragePlan:
@@ -239,6 +156,23 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[Mi
     swath = refly_swath(rings, frame, base.swath, min_swath)
     refly = {**values, "quality.coverage_length": swath, "quality.gsd": 0.0}
     config = mission_config(refly)
+    geo = config.geometry
+    if geo.holes:
+        # Holes (SPEC section 11): the gaps are covered as cells of the area, so the line keeps
+        # clear of the no-fly holes in the re-fly as in the mission.
+        region = unary_union([Polygon(r).buffer(0) for r in rings])
+        coverage, _ = plan_cells(
+            geo.polygon,
+            geo.holes,
+            geo.hole_margin,
+            geo.swath,
+            geo.fleet_size,
+            float(geo.camera.footprint_width(geo.surveillance_length)),
+            config.spacing,
+            frame,
+            region=region,
+        )
+        return config, coverage
     return config, refly_coverage(rings, frame, swath, config.spacing)
 
 

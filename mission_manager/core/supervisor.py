@@ -33,7 +33,7 @@ from .health import FleetHealth, Health
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join
 from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
-from .reference import FlightPlan, formation_at, surveillance_slots
+from .reference import FlightPlan, formation_at, no_fly_breach, surveillance_slots
 from .snapshot import LOCKED, FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 from .transition import LayoutTransition, Pace, Profile, pace
 
@@ -667,6 +667,15 @@ class MissionSupervisor:
             start, end, fwd, back = self._timed_start(area, current, layout, tau, near_time, far_time)
             profile = Profile(start, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel)
             back_rate, back_accel = back.max_rate, back.max_accel
+        window_end = min(far_time + max(profile.end - start, 0.0) + 1.0, plan.duration)
+        breach = no_fly_breach(plan, current, layout.targets, layout.assigned, area.side, tau, window_end)
+        if breach is not None:
+            at, agent, dist = breach
+            raise InspectionRejected(
+                f"the inspection layout would bring UAV {agent} within {dist:.1f} m of a no-fly hole at tau = "
+                f"{at:.1f} s (area.hole_margin = {geo.hole_margin:g} m)",
+                Rejection.NO_FLY,
+            )
         ids = tuple(int(i) + 1 for i in np.flatnonzero(layout.assigned))
         self.inspections += 1
         insp = Inspection(

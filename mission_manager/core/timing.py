@@ -40,10 +40,13 @@ def _arcs(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return d, phi, radius
 
 
-def speed_profile(xy: np.ndarray, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
+def speed_profile(
+    xy: np.ndarray, settings: TrajectorySettings, rest: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Passing speed at every waypoint and the arc length of every segment.
 
-    Speeds are cruise where possible, zero at the ends, and on a turning segment at most what
+    Speeds are cruise where possible, zero at the ends and at the waypoints ``rest``, and on a
+    turning segment at most what
     the lateral acceleration a_max / 2 allows on its radius. They are then made reachable from
     their neighbours at a_max / 2 in both directions (v_b^2 <= v_a^2 + a_max s), a min-plus
     recurrence that ``minimum.accumulate`` solves without a Python loop.
@@ -54,6 +57,8 @@ def speed_profile(xy: np.ndarray, settings: TrajectorySettings) -> tuple[np.ndar
     arc[bent] = radius[bent] * phi[bent]
     seg_cap = np.minimum(settings.cruise_speed, np.sqrt(0.5 * settings.max_acceleration * radius))
     cap = np.concatenate([[0.0], np.minimum(seg_cap[:-1], seg_cap[1:]), [0.0]]) ** 2
+    if rest is not None and len(rest):
+        cap[np.asarray(rest, dtype=int)] = 0.0
     gain = settings.max_acceleration * arc
     fwd = np.concatenate([[0.0], np.cumsum(gain)])
     w = fwd + np.minimum.accumulate(cap - fwd)
@@ -76,7 +81,9 @@ def allocate_times(xy: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
     return segment_durations(*speed_profile(xy, settings), settings)
 
 
-def select_knots(plan: CoveragePlan, settings: TrajectorySettings, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def select_knots(
+    plan: CoveragePlan, settings: TrajectorySettings, speeds: np.ndarray, rest: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs.
 
     A lane's waypoint is dropped only if its neighbours on the same lane are flown at cruise
@@ -86,14 +93,25 @@ def select_knots(plan: CoveragePlan, settings: TrajectorySettings, speeds: np.nd
     m_total = len(plan.waypoints)
     if not settings.merge_collinear:
         return np.arange(m_total), np.zeros(m_total - 1, dtype=bool)
+    # (waypoints ``rest``, where the leader stops, always stay knots)
     at_cruise = speeds >= settings.cruise_speed * (1.0 - 1e-12)
-    keep = ~(at_cruise & np.roll(at_cruise, 1) & np.roll(at_cruise, -1))
+    # Only runs along the lane axis merge (their segment is pinned straight along it): a
+    # transit point off the axis (round a hole) stays a knot.
+    _, across = plan.frame.to_local(plan.waypoints)
+    scale = 1e-9 * max(1.0, float(np.abs(across).max()))
+    on_axis = np.ones(m_total, dtype=bool)
+    if m_total > 2:
+        flat = np.abs(np.diff(across)) <= scale
+        on_axis[1:-1] = flat[:-1] & flat[1:]
+    keep = ~(at_cruise & np.roll(at_cruise, 1) & np.roll(at_cruise, -1) & on_axis)
     keep[[0, -1]] = True
     k = settings.keep_segments
     for lane in plan.lanes:
         lo, hi = lane.first, lane.first + lane.count - 1
         keep[lo : min(lo + k, hi) + 1] = True
         keep[max(hi - k, lo) : hi + 1] = True
+    if rest is not None and len(rest):
+        keep[np.asarray(rest, dtype=int)] = True
     knots = np.flatnonzero(keep)
     merged = np.diff(knots) > 1
     return knots, merged

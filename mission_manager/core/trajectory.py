@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import shapely
 
 from ..errors import TrajectoryInfeasible
 from .coverage import CoveragePlan
@@ -47,7 +48,9 @@ from .qp import BandedQP
 from .settings import TrajectorySettings
 from .timing import segment_durations, select_knots, speed_profile
 
-__all__ = ["LeaderTrajectory", "LineSwing", "TrajectorySettings", "optimise_trajectory"]
+__all__ = ["Clearance", "LeaderTrajectory", "LineSwing", "TrajectorySettings", "optimise_trajectory"]
+
+MAX_CLEARANCE_ROUNDS = 8
 
 
 @dataclass(frozen=True)
@@ -193,11 +196,64 @@ def swing_excess(poly: PiecewisePolynomial, swing: LineSwing, settings: Trajecto
     return np.unique(seg[bad])
 
 
+@dataclass(frozen=True)
+class Clearance:
+    """The no-fly holes the line must keep clear of (SPEC section 11): the holes (shapely, map
+    frame), the margin, the camera centres' offsets across the formation frame and the frame."""
+
+    zone: object  # shapely geometry of the no-fly holes
+    margin: float
+    offsets_x: np.ndarray  # (N,) camera centres in F in surveillance [m]
+    frame: str  # formation frame: lane_axis or heading
+
+
+def clearance_breaches(
+    poly: PiecewisePolynomial, lane_axis_yaw: float, clearance: Clearance, settings: TrajectorySettings
+) -> np.ndarray:
+    """Segments on which some camera centre comes within the margin of a no-fly hole (dense)."""
+    seg, s = dense_samples(poly.durations, settings)
+    pose = poly.evaluate_local(seg, s * poly.durations[seg], 0)
+    yaw = pose[:, 3] if clearance.frame == "heading" else np.full(len(seg), lane_axis_yaw)
+    right = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    bad = np.zeros(len(seg), dtype=bool)
+    for x in clearance.offsets_x:
+        pts = pose[:, :2] + x * right
+        bad |= shapely.dwithin(clearance.zone, shapely.points(pts), clearance.margin * (1.0 - 1e-9))
+    return np.unique(seg[bad])
+
+
 def optimise_trajectory(
-    plan: CoveragePlan, settings: TrajectorySettings, swing: LineSwing | None = None
+    plan: CoveragePlan,
+    settings: TrajectorySettings,
+    swing: LineSwing | None = None,
+    clearance: Clearance | None = None,
 ) -> LeaderTrajectory:
     """Constrained minimum-jerk leader trajectory through every waypoint of ``plan``; with a
-    ``swing``, also within the agents' bounds for a line rotating with the heading."""
+    ``swing``, also within the agents' bounds for a line rotating with the heading; with a
+    ``clearance``, no camera centre within the margin of a no-fly hole: a segment whose curve
+    breaks it is flown from rest to rest, so exactly along the planned straight line (the
+    planner keeps those clear), and the trajectory is solved again."""
+    rest = np.zeros(0, dtype=int)  # waypoints where the leader stops
+    for _ in range(MAX_CLEARANCE_ROUNDS + 1):
+        trajectory, knots = _optimise(plan, settings, swing, rest)
+        if clearance is None or clearance.zone is None or clearance.zone.is_empty:
+            return trajectory
+        breach = clearance_breaches(trajectory.polynomial, plan.frame.yaw, clearance, settings)
+        if breach.size == 0:
+            return trajectory
+        rest = np.union1d(rest, knots[np.concatenate([breach, breach + 1])])
+    raise TrajectoryInfeasible(
+        f"no-fly clearance: {breach.size} segment(s) still bring a camera within {clearance.margin:g} m of a no-fly "
+        f"hole after {MAX_CLEARANCE_ROUNDS} rounds of flying them from rest to rest (first at segment "
+        f"{int(breach[0])}); in the heading frame the line swings into the margin: use formation.frame lane_axis"
+    )
+
+
+def _optimise(
+    plan: CoveragePlan, settings: TrajectorySettings, swing: LineSwing | None, rest: np.ndarray
+) -> tuple[LeaderTrajectory, np.ndarray]:
+    """One solve of ``optimise_trajectory`` with the leader at rest at the waypoints ``rest``
+    (they stay knots); returns the trajectory and its knots (waypoint indices)."""
     if len(plan.waypoints) < 2:
         raise TrajectoryInfeasible(
             "the coverage plan has a single waypoint: the polygon fits in one footprint, no "
@@ -206,8 +262,9 @@ def optimise_trajectory(
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     r = settings.order
-    speeds, arc = speed_profile(plan.waypoints, settings)
-    knots, merged = select_knots(plan, settings, speeds)
+    speeds, arc = speed_profile(plan.waypoints, settings, rest)
+    knots, merged = select_knots(plan, settings, speeds, rest)
+    rest = np.searchsorted(knots, rest)
     base = segment_durations(speeds, arc, settings)
     cum = np.concatenate([[0.0], np.cumsum(base)])
     durations = np.diff(cum[knots])
@@ -219,6 +276,7 @@ def optimise_trajectory(
     # segment is an exact straight line at cruise speed through every dropped waypoint.
     runs = np.flatnonzero(merged)
     pinned[runs] = pinned[runs + 1] = True
+    pinned[rest] = True
     timings["allocation"] = time.perf_counter() - t0
 
     tol = 1e-6
@@ -230,6 +288,7 @@ def optimise_trajectory(
         run_speed = np.diff(along)[runs] / durations[runs]
         values[runs, 0, 0] = run_speed
         values[runs + 1, 0, 0] = run_speed
+        values[rest] = 0.0
         problem = KnotProblem(KnotConstraints(np.stack([along, across], axis=1), pinned, values), durations)
         tb = time.perf_counter()
         z, offending, rounds, cuts = _solve_with_cuts(problem, settings, tol, timings)
@@ -271,7 +330,7 @@ def optimise_trajectory(
     times = _passage_times(plan, knots, poly)
     timings["check"] = time.perf_counter() - tc
     timings["total"] = time.perf_counter() - t0
-    return LeaderTrajectory(
+    trajectory = LeaderTrajectory(
         polynomial=poly,
         segment_lanes=lanes,
         waypoint_times=times,
@@ -285,6 +344,7 @@ def optimise_trajectory(
         cuts=n_cuts,
         timings=timings,
     )
+    return trajectory, knots
 
 
 def _passage_times(plan: CoveragePlan, knots: np.ndarray, poly: PiecewisePolynomial) -> np.ndarray:

@@ -101,7 +101,12 @@ class CameraModel:
 
 class CoverageGrid:
     def __init__(
-        self, polygon: np.ndarray, camera: CameraModel, cell: float | None = None, max_cells: int = 4_000_000
+        self,
+        polygon: np.ndarray,
+        camera: CameraModel,
+        cell: float | None = None,
+        max_cells: int = 4_000_000,
+        holes: tuple[np.ndarray, ...] = (),
     ) -> None:
         self.polygon = np.asarray(polygon, dtype=float)
         self.camera = camera
@@ -116,6 +121,9 @@ class CoverageGrid:
         self.xs, self.ys = xs, ys
         gx, gy = np.meshgrid(xs, ys)
         self.mask = inside_polygon(self.polygon, gx, gy)
+        for ring in holes:  # holes need no imaging (SPEC section 11)
+            self.mask &= ~inside_polygon(np.asarray(ring, dtype=float), gx, gy)
+        self.holes = tuple(np.asarray(r, dtype=float) for r in holes)
         self.best_gsd = np.full(self.shape, np.inf)
         self.overlap_max = 0.0  # largest area seen by 2+ cameras at one instant [m^2]
         self.overlap_sum = 0.0  # sum over instants of that area [m^2 x instants]

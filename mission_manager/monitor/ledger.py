@@ -71,8 +71,11 @@ class CoverageLedger:
         required_gsd: float = math.inf,
         min_gap_area: float = 1.0,
         min_gap_width: float = 0.0,
+        holes: tuple[np.ndarray, ...] = (),
     ) -> None:
-        self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float)))
+        # Holes (no-fly and no-care) need no imaging (SPEC section 11): they are not gaps.
+        rings = [np.asarray(r, dtype=float) for r in holes]
+        self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float), rings))
         self.camera = camera
         self.required_gsd = required_gsd
         self.min_gap_area = min_gap_area

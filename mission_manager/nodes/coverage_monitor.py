@@ -32,6 +32,7 @@ from ..errors import InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
 from ..monitor.grid import CameraModel, CoverageGrid
 from ..monitor.ledger import CoverageLedger, write_gaps
+from ..monitor.zones import MonitoredHoles, NoFlyWatch
 from ..parameters import MONITOR
 from ..ros import params
 from ..ros.files import mission_home
@@ -54,18 +55,30 @@ def required_gsd(coverage_length: float, gsd: float, fleet_size: int, width_px: 
     return gsd if gsd > 0.0 else coverage_length / fleet_size / width_px
 
 
-def monitored_area(flat: list[float], path: str, origin: list[float]) -> np.ndarray:
-    """The area to measure (k, 2) in map metres, from this node's own parameters: area.polygon,
-    or area.file (WGS84) about area.origin, read with the same geodesy as the planner's input."""
+def monitored_area(p: dict[str, Any]) -> tuple[np.ndarray, MonitoredHoles]:
+    """The area to measure (k, 2) in map metres and its holes, from this node's own parameters:
+    area.polygon and area.holes, or area.file (WGS84, its interior rings) about area.origin,
+    read with the same geodesy as the planner's input."""
+    flat, path, origin = list(p["area.polygon"]), str(p["area.file"]), list(p["area.origin"])
+    margin = float(p["area.hole_margin"])
     if path and flat:
         raise InvalidParameter("area.file and area.polygon are both set: give the monitor one area")
     if path:
         area = read_area(path)
-        ring, _, _ = area_in_map(area, GeoOrigin(*origin) if origin else None)
-        return ring
+        ring, _, rings = area_in_map(area, GeoOrigin(*origin) if origin else None)
+        kinds = tuple(p["area.hole_kinds"]) or area.hole_kinds or ("no_fly",) * len(rings)
+        if len(kinds) == 1 and len(rings) > 1:
+            kinds = kinds * len(rings)
+        return ring, MonitoredHoles(tuple(rings), tuple(kinds), margin)
     if len(flat) < 6:
         raise InvalidParameter("area.polygon (or area.file) is not set: the monitor needs the area to measure")
-    return np.asarray(flat, dtype=float).reshape(-1, 2)
+    try:
+        holes = MonitoredHoles.from_flat(
+            list(p["area.holes"]), list(p["area.hole_vertex_counts"]), list(p["area.hole_kinds"]), margin
+        )
+    except ValueError as exc:
+        raise InvalidParameter(str(exc)) from exc
+    return np.asarray(flat, dtype=float).reshape(-1, 2), holes
 
 
 class CoverageMonitor(Node):
@@ -81,11 +94,17 @@ class CoverageMonitor(Node):
         self._required_gsd = required_gsd(
             float(p["quality.coverage_length"]), float(p["quality.gsd"]), self._n, camera.image_width_px
         )
-        polygon = monitored_area(list(p["area.polygon"]), str(p["area.file"]), list(p["area.origin"]))
-        self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None)
+        polygon, holes = monitored_area(p)
+        self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None, holes=holes.rings)
         self._ledger = CoverageLedger(
-            polygon, camera, self._required_gsd, float(p["monitor.min_gap_area"]), float(p["monitor.min_gap_width"])
+            polygon,
+            camera,
+            self._required_gsd,
+            float(p["monitor.min_gap_area"]),
+            float(p["monitor.min_gap_width"]),
+            holes.rings,
         )
+        self._no_fly = NoFlyWatch(holes)
         self._gaps_period = float(p["monitor.gaps_period"])
         self._next_gaps: float | None = None
         self._gaps_wall = -1e9
@@ -126,6 +145,13 @@ class CoverageMonitor(Node):
             self._all_since = max(tr[0][0] for tr in self._tracks)
         self._grid.add(i, p.x, p.y, p.z, yaw)
         self._ledger.add(i, p.x, p.y, p.z, yaw)
+        entries = self._no_fly.entries
+        self._no_fly.add(i, t, p.x, p.y)
+        if self._no_fly.entries > entries and entries == 0:
+            self.get_logger().error(
+                f"UAV {i + 1} at ({p.x:.1f}, {p.y:.1f}) is within area.hole_margin = {self._no_fly.holes.margin:g} m "
+                "of a no-fly hole"
+            )
         self._last_stamp = max(self._last_stamp, t)
         if self._next_gaps is None:
             self._next_gaps = t + self._gaps_period
@@ -176,6 +202,7 @@ class CoverageMonitor(Node):
         out["samples"] = int(sum(len(t) for t in self._tracks))
         out["missed_samples"] = int(self._missed)
         out["sim_time"] = max((t[-1][0] for t in self._tracks if t), default=0.0)
+        out["no_fly"] = self._no_fly.summary()
         return out
 
     def _publish(self) -> None:
@@ -198,6 +225,8 @@ class CoverageMonitor(Node):
                 required_gsd=float(self._required_gsd),
                 samples=int(s["samples"]),
                 final=final,
+                no_fly_entries=int(self._no_fly.entries),
+                min_no_fly_distance=float(self._no_fly.min_distance),
             )
         )
         msg = CoverageGaps(header=stamp, areas=[float(g.area) for g in gaps], total_area=s["gap_area_m2"])

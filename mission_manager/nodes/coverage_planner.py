@@ -33,11 +33,13 @@ from std_srvs.srv import Trigger
 
 from formation_msgs.msg import CoverageGaps, MissionGeometry, PolynomialTrajectory
 
-from ..core.config import COVERAGE, area_notes, mission_geometry
-from ..core.coverage import CoveragePlan, plan_coverage
+from ..core.config import COVERAGE, area_notes, mission_config
+from ..core.coverage import CoveragePlan
 from ..core.geometry import MissionGeometry as Geometry
+from ..core.plan import solve_leader
 from ..core.refly import read_refly_record, refly_inputs, write_refly_record
 from ..core.snapshot import Phase
+from ..core.sweep import area_report, plan_area
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
@@ -85,10 +87,13 @@ class CoveragePlanner(Node):
 
     def _plan(self, values: dict[str, Any]) -> None:
         """Plan with the candidate values; raises (refusing the change) if that fails."""
-        geometry, spacing = mission_geometry(values)
-        self._pending = (plan_coverage(geometry.polygon, geometry.swath, spacing), geometry)
+        config = mission_config(values)
+        area = plan_area(config, lambda coverage: solve_leader(coverage, config))
+        self._pending = (area.coverage, config.geometry)
         self._pending_refly = False
         self._values = dict(values)
+        for line in area_report(area):
+            self.get_logger().info(line)
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
         if self._refly_digest and msg.geometry.waypoints_digest == self._refly_digest:

@@ -18,6 +18,7 @@ from ..core.clock import MissionClock
 from ..core.coverage import CoveragePlan, plan_from_waypoints
 from ..core.envelope import Envelope
 from ..core.formation import Offsets
+from ..core.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
 from ..core.inspection import InspectionRequest
 from ..core.join import Join
 from ..core.polygon import polygon_from_flat
@@ -94,6 +95,7 @@ def waypoints_digest(msg: Path | path_cdr.PathArrays) -> str:
 def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> MissionGeometry:
     cam, env = g.camera, g.envelope
     o = g.origin
+    flat, counts, kinds = holes_to_flat(g.holes)
     return MissionGeometry(
         waypoints_digest=waypoints_digest,
         polygon=np.asarray(g.polygon, dtype=float).ravel().tolist(),
@@ -116,6 +118,10 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         max_agent_speed=env.max_agent_speed,
         max_agent_acceleration=env.max_agent_acceleration,
         max_gsd=env.max_gsd,
+        holes=flat,
+        hole_vertex_counts=counts,
+        hole_kinds=[HOLE_KIND_CODES[k] for k in kinds],
+        hole_margin=float(g.hole_margin),
     )
 
 
@@ -133,9 +139,25 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         msg.max_gsd,
     )
     origin = GeoOrigin(msg.origin_latitude, msg.origin_longitude, msg.origin_altitude) if msg.origin_set else None
+    names = {code: kind for kind, code in HOLE_KIND_CODES.items()}
+    try:
+        kinds = [names[int(k)] for k in msg.hole_kinds]
+    except KeyError as exc:
+        raise MalformedMessage(f"mission geometry with an unknown hole kind {exc}") from exc
+    holes = holes_from_flat(list(msg.holes), list(msg.hole_vertex_counts), kinds)
     return geo.MissionGeometry(
-        polygon_from_flat(list(msg.polygon)), camera, int(msg.fleet_size), float(msg.coverage_length), envelope, origin
+        polygon_from_flat(list(msg.polygon)),
+        camera,
+        int(msg.fleet_size),
+        float(msg.coverage_length),
+        envelope,
+        origin,
+        holes,
+        float(msg.hole_margin),
     )
+
+
+HOLE_KIND_CODES = {NO_FLY: MissionGeometry.HOLE_NO_FLY, NO_CARE: MissionGeometry.HOLE_NO_CARE}
 
 
 # --- flight plan (FlightPlan <-> PolynomialTrajectory) ---------------------------------------

@@ -1,0 +1,509 @@
+"""Coverage of an area with holes (SPEC section 11): cells, lanes that keep the line clear,
+fill lanes, and transits round the no-fly zones.
+
+Everything is computed in the sweep frame (along a, across c) with exact polygons (shapely).
+
+- **Where the leader may be.** In the ``lane_axis`` formation frame the line is a fixed row of
+  camera centres at cross-track offsets c_i from the leader; no centre may come within the
+  margin of a no-fly hole, so the leader must stay out of K' = union_i (K - c_i), K the no-fly
+  holes grown by the margin (and a small ``CLEARANCE`` more, so the transits have room).
+- **Cells** (boustrophedon decomposition, along the lane axis): the area minus the holes is cut
+  at the cross-track extremes of every no-fly hole (with its margin) into slabs; each
+  slab falls into pieces between the holes, and pieces that meet one-to-one across a cut are
+  one cell again (so a hole splits only the cells it touches). Boustrophedon rather than
+  trapezoidal: it cuts only at the holes' extremes, so cells are fewer and lanes longer.
+- **No-care holes** only leave the required area: they cut no cell, a lane flies over them
+  and ends where what must be imaged ends (so a lake at the edge shortens the lanes).
+- **Lanes of a cell**: n = ceil(w / L) lanes over its cross-track width w, their strips of
+  width L spread evenly over the cell (they overlap when w is not a whole number of swaths; a
+  cell narrower than L gets one lane placed where the line keeps clearest), each lane flown
+  over the cell's along-track extent in its strip, minus where the line would enter K'.
+- **Fill lanes.** A line of equal footprints flying across a slanted no-fly edge stops when its
+  first camera reaches the margin, which leaves wedges unimaged beside the others. What is left
+  outside the margin band is measured exactly (footprint rectangles) and filled greedily: a
+  short lane placed so that one camera reaches the wedge while the rest of the line is clear,
+  until nothing is left or no lane helps. What no camera can image from outside the margin
+  (the band within ``hole_margin`` of a no-fly hole, beyond the footprints' reach) is reported.
+- **Order and transits**: cells and fill lanes are ordered by ``order.order_blocks`` (lanes
+  alternate direction over the whole plan), from ``start`` when given; a transit whose straight
+  line would bring the line into K' follows the shortest path round it (visibility graph).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.affinity import affine_transform, translate
+from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.ops import unary_union
+from shapely.prepared import prep
+
+from ..errors import InvalidPolygon
+from .coverage import CoveragePlan, Lane, SweepFrame
+from .holes import Hole, no_fly_zone, required_area
+from .order import LaneBlock, order_blocks
+
+CLEARANCE = 1.0  # [m] kept between the leader's lanes and K' beyond the margin itself
+MAX_FILL_LANES = 400
+
+
+@dataclass(frozen=True)
+class CellPlan:
+    """What the planner made of an area with holes (map frame), for the log, the report and
+    the plots."""
+
+    cells: tuple[Polygon, ...]  # the cells of the decomposition
+    fill_lanes: int  # lanes added for wedges beside slanted no-fly edges
+    unreachable: Polygon | MultiPolygon  # predicted unimaged area within the margin band
+    residual: Polygon | MultiPolygon  # predicted unimaged area outside it (empty when complete)
+    layout: str = "cells"  # "cells" (the decomposition) or "strips" (the area's strips, cut at the holes)
+
+
+def local(geom, frame: SweepFrame):
+    """A map-frame geometry in the sweep frame (a, c)."""
+    al, ac, o = frame.along, frame.across, frame.origin
+    return affine_transform(geom, [al[0], al[1], ac[0], ac[1], -float(o @ al), -float(o @ ac)])
+
+
+def to_map(geom, frame: SweepFrame):
+    """A sweep-frame geometry (a, c) in the map frame."""
+    al, ac, o = frame.along, frame.across, frame.origin
+    return affine_transform(geom, [al[0], ac[0], al[1], ac[1], float(o[0]), float(o[1])])
+
+
+def line_offsets(swath: float, fleet_size: int) -> np.ndarray:
+    """Cross-track offsets of the N camera centres from the leader in surveillance."""
+    cov = swath / fleet_size
+    return -0.5 * swath + cov * (np.arange(fleet_size) + 0.5)
+
+
+def leader_obstacle(zone_local, offsets: np.ndarray):
+    """K' = union_i (K - c_i): where the leader would put a camera centre in K."""
+    if zone_local.is_empty:
+        return zone_local
+    return unary_union([translate(zone_local, 0.0, -float(c)) for c in offsets])
+
+
+def _parts(geom) -> list[Polygon]:
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
+
+
+class _Sweep:
+    """The geometry of one plan in the sweep frame."""
+
+    def __init__(
+        self,
+        polygon: np.ndarray,
+        holes: Sequence[Hole],
+        margin: float,
+        swath: float,
+        fleet_size: int,
+        footprint_width: float,
+        frame: SweepFrame,
+        region=None,
+    ) -> None:
+        self.frame = frame
+        self.swath = swath
+        self.reach = 0.5 * footprint_width  # along-track half footprint
+        self.offsets = line_offsets(swath, fleet_size)
+        required = required_area(polygon, holes)
+        if region is not None:  # a re-fly: only its gaps
+            required = required.intersection(region)
+        self.required = local(required, frame)
+        self.zone = local(no_fly_zone(holes, margin), frame)
+        # Lanes stop at K' with CLEARANCE (``obstacle``); transits may not cut K' with half of
+        # it (``_transit``), so a lane's end is always a valid start of a transit.
+        self.hard = leader_obstacle(self.zone, self.offsets)
+        self.obstacle = self.hard.buffer(CLEARANCE, quad_segs=2) if not self.hard.is_empty else self.hard
+        self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
+        self._transit_geom = self.hard.buffer(0.5 * CLEARANCE, quad_segs=2) if not self.hard.is_empty else None
+        self._transit = prep(self._transit_geom) if self._transit_geom is not None else None
+        a0, c0, a1, c1 = self.required.bounds
+        span = max(a1 - a0, c1 - c0, swath)
+        self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
+        self.tol = 1e-9 * max(1.0, span)
+        self.holes_local = [(local(h.shape, frame), h) for h in holes]
+        self.margin = margin
+
+    # --- lanes
+    def blocked(self, c: float) -> list[tuple[float, float]]:
+        """Along-track intervals where a leader at cross-track c puts a camera in K'."""
+        if self._obstacle is None:
+            return []
+        line = LineString([(self.a_lo, c), (self.a_hi, c)])
+        if not self._obstacle.intersects(line):
+            return []
+        hit = self.obstacle.intersection(line)
+        spans = []
+        for g in getattr(hit, "geoms", [hit]):
+            if g.is_empty:
+                continue
+            xs = np.asarray(g.coords)[:, 0] if hasattr(g, "coords") else np.array([g.bounds[0], g.bounds[2]])
+            spans.append((float(xs.min()), float(xs.max())))
+        return sorted(spans)
+
+    def pieces(self, target, c: float) -> list[tuple[float, float]]:
+        """The lane at cross-track c over the along-track extent of ``target``, minus where
+        the line is blocked."""
+        if target.is_empty:
+            return []
+        a0, _, a1, _ = target.bounds
+        out = [(a0, a1)]
+        for s, e in self.blocked(c):
+            nxt = []
+            for lo, hi in out:
+                if e <= lo or s >= hi:
+                    nxt.append((lo, hi))
+                    continue
+                if s > lo:
+                    nxt.append((lo, s))
+                if e < hi:
+                    nxt.append((e, hi))
+            out = nxt
+        return [self._lengthen(lo, hi, c) for lo, hi in out if hi - lo > 1e-3]
+
+    def _lengthen(self, lo: float, hi: float, c: float) -> tuple[float, float]:
+        """A lane piece grown to at least the footprint's along-track width where the line
+        stays clear: a lane of a few decimetres would cost the trajectory a stop for nothing."""
+        need = 2.0 * self.reach - (hi - lo)
+        if need <= 0.0:
+            return lo, hi
+        free_lo, free_hi = self.a_lo, self.a_hi
+        for s, e in self.blocked(c):
+            if e <= lo:
+                free_lo = max(free_lo, e)
+            elif s >= hi:
+                free_hi = min(free_hi, s)
+        new_lo = max(free_lo, lo - 0.5 * need)
+        new_hi = min(free_hi, new_lo + 2.0 * self.reach)
+        return max(free_lo, min(new_lo, new_hi - 2.0 * self.reach)), new_hi
+
+    def imaged(self, c: float, pieces: list[tuple[float, float]]):
+        half = 0.5 * self.swath
+        return unary_union([box(s - self.reach, c - half, e + self.reach, c + half) for s, e in pieces])
+
+    # --- cells
+    def cells(self) -> list[tuple[Polygon, float, float]]:
+        """(cell, c_lo, c_hi) of the boustrophedon decomposition of what may hold the leader's
+        lanes: the required area out of K (the margin band is imaged from outside it). A cell
+        side that is a cut at a no-fly hole extends by half a camera's swath l / 2: the camera
+        next to the hole then flies on the margin, and its footprint reaches into the band."""
+        kept = self.zone.buffer(CLEARANCE, quad_segs=2) if not self.zone.is_empty else self.zone
+        region = self.required.difference(kept) if not kept.is_empty else self.required
+        _, c_min, _, c_max = region.bounds
+        cuts = {c_min, c_max}
+        at_hole: set[float] = set()
+        for part in _parts(kept):
+            _, lo, _, hi = part.bounds
+            inside = {v for v in (lo, hi) if c_min < v < c_max}
+            cuts |= inside
+            at_hole |= inside
+        cuts = sorted(cuts)
+        slabs: list[list[Polygon]] = []
+        for u, v in itertools.pairwise(cuts):
+            if v - u <= self.tol:
+                continue
+            part = region.intersection(box(self.a_lo, u, self.a_hi, v))
+            slabs.append([p for p in _parts(part) if p.area > self.tol])
+        cells: list[list[Polygon]] = []
+        open_chains: dict[int, int] = {}  # piece index in the last slab -> cell index
+        for j, slab in enumerate(slabs):
+            up: dict[int, int] = {}
+            prev = slabs[j - 1] if j else []
+            touch = [[q_i for q_i, q in enumerate(slab) if p.intersection(q).length > 1e-6] for p in prev]
+            below = {q_i: [p_i for p_i in range(len(prev)) if q_i in touch[p_i]] for q_i in range(len(slab))}
+            for q_i, piece in enumerate(slab):
+                parents = below[q_i]
+                if len(parents) == 1 and len(touch[parents[0]]) == 1 and parents[0] in open_chains:
+                    k = open_chains[parents[0]]
+                    cells[k].append(piece)
+                else:
+                    cells.append([piece])
+                    k = len(cells) - 1
+                up[q_i] = k
+            open_chains = up
+        out = []
+        half = 0.5 * self.swath / len(self.offsets)
+        for pieces in cells:
+            cell = unary_union(pieces)
+            _, lo, _, hi = cell.bounds
+            near = [v for v in at_hole if abs(v - lo) <= 1e-6]
+            far = [v for v in at_hole if abs(v - hi) <= 1e-6]
+            out.append((cell, lo - (half if near else 0.0), hi + (half if far else 0.0)))
+        return out
+
+    def cell_lanes(self, cell, lo: float, hi: float) -> list[tuple[float, list[tuple[float, float]]]]:
+        """The lanes of one cell: (cross-track centre, along-track pieces)."""
+        L = self.swath
+        w = hi - lo
+        n = max(1, math.ceil(w / L - 1e-9))
+        if n > 1:
+            centres = np.linspace(lo + 0.5 * L, hi - 0.5 * L, n)
+            return [(float(c), self._lane(cell, float(c), lo, hi)) for c in centres]
+        best = None
+        for c in (0.5 * (lo + hi), lo + 0.5 * L, hi - 0.5 * L):
+            pieces = self._lane(cell, c, lo, hi)
+            gain = cell.intersection(self.imaged(c, pieces)).area if pieces else 0.0
+            if best is None or gain > best[0] + 1e-6:
+                best = (gain, c, pieces)
+        return [(best[1], best[2])]
+
+    def _lane(self, cell, c: float, lo: float, hi: float) -> list[tuple[float, float]]:
+        half = 0.5 * self.swath
+        target = cell.intersection(box(self.a_lo, max(lo, c - half), self.a_hi, min(hi, c + half)))
+        return self.pieces(target, c)
+
+    def strip_lanes(self) -> list[tuple[float, list[tuple[float, float]]]]:
+        """The paper's strips over the whole area (L apart from its first edge), each lane cut
+        where the line would enter K': the alternative to cells when holes are small."""
+        _, c_min, _, c_max = self.required.bounds
+        n = max(1, math.ceil((c_max - c_min) / self.swath - 1e-9))
+        half = 0.5 * self.swath
+        lanes = []
+        for k in range(n):
+            c = c_min + (k + 0.5) * self.swath
+            target = self.required.intersection(box(self.a_lo, c - half, self.a_hi, c + half))
+            lanes.append((c, self.pieces(target, c)))
+        return lanes
+
+    # --- fill
+    def residual(self, imaged):
+        """(outside the margin band, inside it) of the required area not in ``imaged``."""
+        left = self.required.difference(imaged)
+        if self.zone.is_empty:
+            return left, Polygon()
+        return left.difference(self.zone), left.intersection(self.zone)
+
+    def fill(self, imaged, min_area: float) -> list[tuple[float, list[tuple[float, float]]]]:
+        """Fill lanes for what is left (greedy, see the module doc): first everything outside the
+        margin band, then the band where a camera on its edge can still reach a camera
+        footprint's worth of it (``band_gain``); slivers below that are not worth a lane."""
+        lanes: list[tuple[float, list[tuple[float, float]]]] = []
+        stuck: set[tuple[float, float, float, float]] = set()
+        cam = self.swath / len(self.offsets)
+        band_gain = max(min_area, 0.5 * cam * self.reach)
+        while len(lanes) < MAX_FILL_LANES:
+            out, band = self.residual(imaged)
+            parts = [(p, min_area) for p in _parts(out) if p.area > min_area]
+            parts += [(p, band_gain) for p in _parts(band) if p.area > band_gain]
+            parts = [(p, need) for p, need in parts if tuple(round(b, 6) for b in p.bounds) not in stuck]
+            if not parts:
+                break
+            g, need = max(parts, key=lambda pn: (pn[1] == min_area, pn[0].area))
+            _, g0, _, g1 = g.bounds
+            best = None
+            marks = np.concatenate([np.linspace(g0, g1, 7), [g0 + 0.5 * cam, g1 - 0.5 * cam]])
+            for ci in self.offsets:
+                for gc in marks:
+                    c = float(gc - ci)
+                    half = 0.5 * self.swath
+                    pieces = self.pieces(g.intersection(box(self.a_lo, c - half, self.a_hi, c + half)), c)
+                    if not pieces:
+                        continue
+                    gain = g.intersection(self.imaged(c, pieces)).area
+                    if best is None or gain > best[0]:
+                        best = (gain, c, pieces)
+            if best is None or best[0] <= need:
+                stuck.add(tuple(round(b, 6) for b in g.bounds))
+                continue
+            lanes.append((best[1], best[2]))
+            imaged = unary_union([imaged, self.imaged(best[1], best[2])])
+        return lanes
+
+    # --- transits
+    def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
+        """Interior points of the shortest path p -> q that keeps the leader out of K'."""
+        if self._transit is None or not self._transit.intersects(LineString([p, q])):
+            return []
+        # Nodes on K' grown by 3/4 of the clearance; edges may not cut K' grown by half of it.
+        ring_geom = self.hard.buffer(0.75 * CLEARANCE, quad_segs=2, join_style="mitre")
+        inner = self._transit
+        nodes = [np.asarray(p, float), np.asarray(q, float)]
+        for poly in _parts(ring_geom):
+            for ring in (poly.exterior, *poly.interiors):
+                nodes.extend(np.asarray(ring.coords)[:-1])
+        pts = np.array(nodes)
+        k = len(pts)
+        dist = np.full(k, math.inf)
+        prev = np.full(k, -1)
+        dist[0] = 0.0
+        heap = [(0.0, 0)]
+        seen = np.zeros(k, dtype=bool)
+        while heap:
+            d, i = heapq.heappop(heap)
+            if seen[i]:
+                continue
+            seen[i] = True
+            if i == 1:
+                break
+            for j in range(k):
+                if seen[j]:
+                    continue
+                step = float(np.hypot(*(pts[j] - pts[i])))
+                if d + step >= dist[j]:
+                    continue
+                if inner.intersects(LineString([pts[i], pts[j]])):
+                    continue
+                dist[j] = d + step
+                prev[j] = i
+                heapq.heappush(heap, (dist[j], j))
+        if not math.isfinite(dist[1]):
+            raise InvalidPolygon(
+                "no transit keeps the line clear of the no-fly holes between two cells (a hole with its margin "
+                "closes the way): lower area.hole_margin or move the hole"
+            )
+        path = []
+        i = int(prev[1])
+        while i > 0:
+            path.append(pts[i])
+            i = int(prev[i])
+        return path[::-1]
+
+
+def _blocks(lanes: list[tuple[float, list[tuple[float, float]]]]) -> list[list[tuple[float, float, float]]]:
+    """Blocks of (c, lo, hi) lanes of one cell (or of the strips): runs of consecutive lanes
+    that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
+    blocks: list[list[tuple[float, float, float]]] = []
+    run: list[tuple[float, float, float]] = []
+    for c, pieces in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
+        if len(pieces) == 1:
+            run.append((c, pieces[0][0], pieces[0][1]))
+            continue
+        if run:
+            blocks.append(run)
+            run = []
+        blocks.extend([[(c, lo, hi)] for lo, hi in pieces])
+    if run:
+        blocks.append(run)
+    return blocks
+
+
+def plan_cells(
+    polygon: np.ndarray,
+    holes: Sequence[Hole],
+    margin: float,
+    swath: float,
+    fleet_size: int,
+    footprint_width: float,
+    spacing: float,
+    frame: SweepFrame,
+    start: np.ndarray | None = None,
+    region=None,
+) -> tuple[CoveragePlan, CellPlan]:
+    """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
+    with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps)."""
+    sw = _Sweep(polygon, holes, margin, swath, fleet_size, footprint_width, frame, region)
+    start_local = None
+    if start is not None:
+        a, c = frame.to_local(np.asarray(start, dtype=float)[None, :])
+        start_local = np.array([a[0], c[0]])
+    min_area = max(1.0, 1e-9 * sw.required.area)
+    cells = sw.cells()
+    options = []
+    for layout in ("cells", "strips"):
+        if layout == "cells":
+            lanes_of = [sw.cell_lanes(cell, lo, hi) for cell, lo, hi in cells]
+        else:
+            lanes_of = [sw.strip_lanes()]
+        lanes = [ln for group in lanes_of for ln in group]
+        imaged = unary_union([sw.imaged(c, p) for c, p in lanes if p] or [Polygon()])
+        fills = sw.fill(imaged, min_area)
+        imaged = unary_union([imaged] + [sw.imaged(c, p) for c, p in fills])
+        blocks = [b for group in lanes_of for b in _blocks(group)] + [
+            [(c, lo, hi)] for c, pieces in fills for lo, hi in pieces
+        ]
+        if not blocks:
+            continue
+        plan = _assemble(sw, blocks, start_local, polygon, spacing)
+        out, band = sw.residual(imaged)
+        cost = plan.path_length + swath * len(plan.lanes)
+        # Coverage first (nothing left outside the band, then the least of the band), then cost.
+        options.append(
+            (out.area > min_area, round(band.area / (swath * sw.reach)), cost, layout, plan, len(fills), out, band)
+        )
+    if not options:
+        raise InvalidPolygon(
+            "the area with its holes produced no lane: every lane would bring a UAV into a no-fly hole"
+        )
+    _, _, _, layout, plan, n_fill, out, band = min(options, key=lambda o: o[:3])
+    info = CellPlan(
+        cells=tuple(to_map(cell, frame) for cell, _, _ in cells)
+        if layout == "cells"
+        else (to_map(sw.required, frame),),
+        fill_lanes=n_fill,
+        unreachable=to_map(band, frame),
+        residual=to_map(out, frame),
+        layout=layout,
+    )
+    return plan, info
+
+
+def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: float) -> CoveragePlan:
+    """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating, with
+    the transits routed round K'."""
+    frame = sw.frame
+    lane_blocks = [LaneBlock(np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk])) for blk in blocks]
+    order = order_blocks(lane_blocks, start_local)
+    pts_a: list[np.ndarray] = []
+    pts_c: list[np.ndarray] = []
+    lane_ids: list[np.ndarray] = []
+    lanes: list[Lane] = []
+    first = 0
+    last: np.ndarray | None = None
+    for b, rev in order:
+        blk = blocks[b][::-1] if rev else blocks[b]
+        for c, lo, hi in blk:
+            index = len(lanes)
+            direction = 1 if index % 2 == 0 else -1
+            n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
+            a = np.linspace(lo, hi, n + 1)
+            if direction < 0:
+                a = a[::-1]
+            cc = np.full(a.size, c)
+            if last is not None:
+                via = sw.route(last, np.array([a[0], c]))
+                if via:
+                    via_pts = _densify([last, *via, np.array([a[0], c])], spacing)[1:-1]
+                    a = np.concatenate([via_pts[:, 0], a])
+                    cc = np.concatenate([via_pts[:, 1], cc])
+            pts_a.append(a)
+            pts_c.append(cc)
+            lane_ids.append(np.full(a.size, index))
+            lanes.append(Lane(index, float(c), direction, ((float(lo), float(hi)),), first, a.size))
+            first += a.size
+            last = np.array([a[-1], c])
+    a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
+    xy = frame.to_map(a, c)
+    dirs = np.array([lane.direction for lane in lanes])[lane_of]
+    headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
+    headings = np.arctan2(np.sin(headings), np.cos(headings))
+    return CoveragePlan(
+        np.asarray(polygon, float), frame, float(sw.swath), float(spacing), tuple(lanes), xy, headings, lane_of
+    )
+
+
+def _densify(points: list[np.ndarray], spacing: float) -> np.ndarray:
+    """A polyline with points at most ``spacing`` apart (its vertices kept)."""
+    out = [np.asarray(points[0], float)]
+    for p, q in itertools.pairwise(points):
+        n = max(1, math.ceil(float(np.hypot(*(q - p))) / spacing - 1e-9))
+        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        out.extend(p + t * (q - p))
+    return np.array(out)
+
+
+def leader_clear(obstacle, xy_local: np.ndarray) -> np.ndarray:
+    """Whether each leader position (k, 2), sweep frame, is outside K' (tests, checks)."""
+    if obstacle.is_empty:
+        return np.ones(len(xy_local), dtype=bool)
+    return ~shapely.intersects(obstacle, shapely.points(xy_local))

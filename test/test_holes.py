@@ -1,0 +1,264 @@
+"""Holes, no-fly zones, the sweep and the start (SPEC section 11), against exact geometry.
+
+Every plan here is checked on what the formation flies: each camera centre sampled every
+0.25 s along the optimised trajectory, consecutive samples joined, against the holes (shapely
+distance), and the footprints swept between consecutive samples against the area minus the
+holes.
+"""
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from shapely.affinity import rotate as shp_rotate
+from shapely.geometry import LineString, Polygon, box
+from shapely.ops import unary_union
+
+from mission_manager.core.config import mission_config
+from mission_manager.core.coverage import plan_coverage, sweep_frame
+from mission_manager.core.holes import HoleProblem, InvalidHoles, grown
+from mission_manager.core.inspection import InspectionRequest
+from mission_manager.core.plan import plan_mission
+from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.sweep import frame_at, variants
+from mission_manager.demo.geometry import ahead_of
+from mission_manager.errors import InspectionRejected, Rejection
+from mission_manager.monitor.grid import convex_hull, rectangle
+
+from factories import SMALL, run
+
+MARGIN = 10.0
+
+
+def values(holes=(), kinds=None, **extra):
+    """The small mission (1.5 km x 0.6 km, L = 200 m, 5 UAVs) with ``holes`` (rings)."""
+    flat = [float(v) for ring in holes for xy in ring for v in xy]
+    out = {
+        **SMALL,
+        "area.holes": flat,
+        "area.hole_vertex_counts": [len(r) for r in holes],
+        "area.hole_kinds": list(kinds) if kinds else [],
+        "area.hole_margin": MARGIN,
+    }
+    out.update(extra)
+    return out
+
+
+def tracks(plan):
+    """Per camera: its sampled centre path (LineString) and its swept footprints (Polygon)."""
+    paths, sweeps = [], []
+    for a in plan.agents:
+        s = a.samples
+        paths.append(LineString(s[:, 1:3]))
+        rects = [rectangle(x, y, yaw, a.coverage_length, a.footprint_width) for _, x, y, _, yaw in s]
+        sweeps += [Polygon(convex_hull(np.vstack([p, q]))) for p, q in itertools.pairwise(rects)]
+    return paths, unary_union(sweeps)
+
+
+def check_plan(plan, area: Polygon, no_fly: list[Polygon], no_care: list[Polygon]):
+    """No camera within the margin of a no-fly hole; everything but the holes imaged, except
+    what lies within the margin of a no-fly hole (out of the cameras' reach). Returns the
+    unimaged area."""
+    paths, imaged = tracks(plan)
+    if no_fly:
+        zone = unary_union(no_fly)
+        closest = min(p.distance(zone) for p in paths)
+        assert closest >= MARGIN - 0.01, f"a camera came {closest:.3f} m from a no-fly hole"
+    required = area.difference(unary_union(no_fly + no_care)) if no_fly or no_care else area
+    left = required.difference(imaged)
+    band = unary_union([grown(h, MARGIN) for h in no_fly]) if no_fly else Polygon()
+    outside = left.difference(band.buffer(1e-6)) if no_fly else left
+    assert outside.area < 1.0, f"{outside.area:.2f} m^2 unimaged farther than the margin from any no-fly hole"
+    return left.area
+
+
+# --- input and its errors -------------------------------------------------------------------
+
+
+SQUARE = [(600.0, 200.0), (800.0, 200.0), (800.0, 400.0), (600.0, 400.0)]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "problem"),
+    [
+        ({"area.hole_vertex_counts": [3]}, HoleProblem.COUNTS),  # 4 vertices given, 3 counted
+        ({"area.hole_kinds": ["no_fly", "no_care"]}, HoleProblem.KINDS),  # two kinds, one hole
+        ({"area.hole_kinds": ["forbidden"]}, HoleProblem.KINDS),  # not a kind
+        ({"area.holes": [600.0, 200.0, 800.0, 400.0, 800.0, 200.0, 600.0, 400.0]}, HoleProblem.NOT_SIMPLE),  # bow tie
+        ({"area.holes": [1400.0, 200.0, 1600.0, 200.0, 1600.0, 400.0, 1400.0, 400.0]}, HoleProblem.OUTSIDE),
+    ],
+)
+def test_each_bad_hole_is_refused_with_its_problem(overrides, problem):
+    v = {**values([SQUARE]), **overrides}
+    with pytest.raises(InvalidHoles) as info:
+        mission_config(v)
+    assert info.value.problem is problem and info.value.code == "INVALID_HOLES", str(info.value)
+
+
+def test_overlapping_holes_are_refused():
+    other = [(700.0, 300.0), (900.0, 300.0), (900.0, 500.0), (700.0, 500.0)]
+    with pytest.raises(InvalidHoles) as info:
+        mission_config(values([SQUARE, other]))
+    assert info.value.problem is HoleProblem.OVERLAP and "holes 1 and 2" in str(info.value)
+    apart = [(900.0, 300.0), (1000.0, 300.0), (1000.0, 500.0), (900.0, 500.0)]
+    assert len(mission_config(values([SQUARE, apart])).geometry.holes) == 2  # the same two, apart: fine
+
+
+# --- exact geometry ---------------------------------------------------------------------------
+
+
+def test_rectangular_no_fly_hole_along_the_lanes_the_area_is_imaged_in_full():
+    """A hole whose edges run along and across the lanes: every point but the hole is imaged
+    (the footprints reach the margin band from outside it), and no camera comes near."""
+    hole = [(500.0, 250.0), (800.0, 250.0), (800.0, 330.0), (500.0, 330.0)]
+    plan = plan_mission(mission_config(values([hole])), sample_dt=0.25)
+    left = check_plan(plan, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [Polygon(hole)], [])
+    assert left < 1.0
+    assert plan.area.cells.residual.area < 1.0
+
+
+@st.composite
+def area_with_holes(draw):
+    """A rotated rectangle (0.9-1.5 km by 0.4-0.7 km) with one or two convex holes inside."""
+    w, h = draw(st.floats(900, 1500)), draw(st.floats(400, 700))
+    angle = draw(st.floats(0, 180))
+    outer = shp_rotate(box(0, 0, w, h), angle, origin=(0, 0))
+    holes = []
+    for _ in range(draw(st.integers(1, 2))):
+        cx, cy = draw(st.floats(0.2, 0.8)), draw(st.floats(0.25, 0.75))
+        size = draw(st.floats(40, 180))
+        k = draw(st.integers(3, 5))
+        turn = draw(st.floats(0, 2 * math.pi))
+        radii = [draw(st.floats(0.6, 1.0)) for _ in range(k)]
+        ring = [
+            (
+                cx * w + size * r * math.cos(turn + 2 * math.pi * i / k),
+                cy * h + size * r * math.sin(turn + 2 * math.pi * i / k),
+            )
+            for i, r in enumerate(radii)
+        ]
+        holes.append(shp_rotate(Polygon(ring), angle, origin=(0, 0)))
+    assume(all(outer.buffer(-5).contains(p) for p in holes))
+    assume(all(not a.buffer(5).intersects(b) for a, b in itertools.combinations(holes, 2)))
+    return outer, holes
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(area_with_holes())
+def test_generated_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
+    outer, holes = case
+    rings = [np.array(p.exterior.coords)[:-1] for p in holes]
+    v = values(rings)
+    v["area.polygon"] = np.array(outer.exterior.coords)[:-1].ravel().tolist()
+    plan = plan_mission(mission_config(v), sample_dt=0.25)
+    check_plan(plan, outer, holes, [])
+    # The planner's own prediction of what stays out of reach is what the flight leaves.
+    assert plan.area.cells.residual.area < 1.0
+
+
+def test_no_care_hole_is_overflown_not_imaged_and_shortens_the_plan():
+    """A lake at the edge of the area: the lanes across it end at it, so the plan is shorter
+    than covering it; flying over it is allowed."""
+    lake = [(1100.0, 0.0), (1500.0, 0.0), (1500.0, 600.0), (1100.0, 600.0)]  # on the edge: inside
+    with_lake = plan_mission(mission_config(values([lake], kinds=["no_care"])), sample_dt=0.25)
+    without = plan_mission(mission_config(values()), sample_dt=0.25)
+    assert with_lake.trajectory.duration < without.trajectory.duration - 60.0
+    check_plan(with_lake, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [], [Polygon(lake)])
+    inner = [(600.0, 200.0), (800.0, 200.0), (800.0, 400.0), (600.0, 400.0)]
+    middle = plan_mission(mission_config(values([inner], kinds=["no_care"])), sample_dt=0.25)
+    paths, _ = tracks(middle)
+    assert any(p.intersects(Polygon(inner)) for p in paths)  # overflown
+
+
+# --- sweep and start -----------------------------------------------------------------------------
+
+
+POLYGONS = [
+    [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0],  # the rectangle: the longest edge is best
+    [0.0, 0.0, 1600.0, 0.0, 1900.0, 900.0, 300.0, 900.0],  # a parallelogram
+    [0.0, 0.0, 1400.0, 200.0, 1000.0, 900.0, 100.0, 700.0],  # an irregular quad
+]
+
+
+@pytest.mark.parametrize("polygon", POLYGONS)
+def test_best_never_flies_longer_than_the_longest_edge(polygon):
+    paper = plan_mission(mission_config({**SMALL, "area.polygon": polygon}))
+    best = plan_mission(mission_config({**SMALL, "area.polygon": polygon, "coverage.sweep": "best"}))
+    assert best.trajectory.duration <= paper.trajectory.duration + 1e-9
+    timed = dict(best.area.candidates)
+    assert min(timed.values()) == pytest.approx(best.trajectory.duration)
+
+
+@pytest.mark.parametrize("corner", [(0.0, 0.0), (1500.0, 0.0), (1500.0, 600.0), (0.0, 600.0)])
+def test_the_plan_starts_at_the_corner_nearest_the_start_point(corner):
+    """The possible starts are the ends of the first and last lanes of the paper's plan; the
+    plan starts at the one nearest the point (a launch site 50 m outside the corner)."""
+    start = np.array(corner) + 50.0 * np.sign(np.array(corner) - np.array([750.0, 300.0]))
+    plan = plan_mission(mission_config({**SMALL, "coverage.start": start.tolist()}))
+    paper = plan_coverage(np.reshape(SMALL["area.polygon"], (-1, 2)), 200.0, plan.config.spacing)
+    first, last = paper.lanes[0], paper.lanes[-1]
+    ends = paper.waypoints[[first.first, first.first + first.count - 1, last.first, last.first + last.count - 1]]
+    nearest = ends[np.argmin(np.linalg.norm(ends - start, axis=1))]
+    assert np.allclose(plan.coverage.waypoints[0], nearest, atol=1e-6)
+    assert np.linalg.norm(plan.coverage.waypoints[0] - np.array(corner)) < 150.0
+
+
+def test_start_with_holes_moves_the_first_waypoint_to_the_near_corner():
+    hole = [(600.0, 200.0), (800.0, 200.0), (800.0, 400.0), (600.0, 400.0)]
+    for corner in ((0.0, 0.0), (1500.0, 600.0)):
+        plan = plan_mission(mission_config(values([hole], **{"coverage.start": list(corner)})))
+        assert np.linalg.norm(plan.coverage.waypoints[0] - np.array(corner)) < 250.0, corner
+
+
+def test_frame_variants_are_the_four_corners():
+    poly = np.reshape(SMALL["area.polygon"], (-1, 2))
+    firsts = {
+        tuple(np.round(plan_coverage(poly, 200.0, 50.0, f).waypoints[0])) for f in variants(sweep_frame(poly), False)
+    }
+    assert len(firsts) == 4
+    frame = frame_at(poly, math.radians(30.0))
+    _, across = frame.to_local(poly)
+    assert across.min() == pytest.approx(0.0, abs=1e-9)
+
+
+# --- inspections ------------------------------------------------------------------------------------
+
+
+def test_an_inspection_whose_layout_enters_a_no_fly_margin_is_refused_with_its_code():
+    """Lane 0 flies +x along y = 100 (band 0-200 m; cameras at 20 ... 180 m). A no-fly hole
+    above it (y from 225 m, margin 40 m) leaves the surveillance line clear (45 m); an
+    inspection at the band's edge puts the edge camera at 190 m (35 m): refused, NO_FLY. The
+    same request without the hole is accepted."""
+    hole = [(1100.0, 225.0), (1250.0, 225.0), (1250.0, 260.0), (1100.0, 260.0)]
+    common = {"coverage.start": [0.0, 0.0], "area.hole_margin": 40.0}
+    outcomes = {}
+    for name, holes in (("hole", [hole]), ("free", [])):
+        plan = plan_mission(mission_config(values(holes, **common)))
+        sup = MissionSupervisor(SupervisorSettings(), 9.0)
+        sup.load(plan.flight, 10.0)
+        sup.execute(11.0)
+        run(sup, 11.0, 20.0)
+        f = sup.positions(20.0).mean(axis=0)
+        prog = sup.progress(20.0)
+        assert prog.lane == 0 and abs(f[1] - 100.0) < 1.0
+        centre = ahead_of(f[0], f[1], prog.formation_yaw, prog.lane, 1175.0 - f[0], -70.0)
+        try:
+            sup.request(InspectionRequest(centre, 60.0, count=3), 20.0)
+            outcomes[name] = None
+        except InspectionRejected as exc:
+            outcomes[name] = exc.rule
+    assert outcomes == {"hole": Rejection.NO_FLY, "free": None}
+
+
+def test_the_plan_json_and_the_message_carry_the_holes():
+    from mission_manager.cli import plan_to_json as plan_json
+
+    hole = [(600.0, 200.0), (800.0, 200.0), (800.0, 400.0), (600.0, 400.0)]
+    plan = plan_mission(mission_config(values([hole])))
+    doc = json.loads(json.dumps(plan_json(plan)))
+    assert doc["holes"][0]["kind"] == "no_fly" and len(doc["holes"][0]["ring"]) == 4
+    assert doc["cells"]["count"] >= 1 and doc["cells"]["residual_m2"] < 1.0
