@@ -67,10 +67,15 @@ def agent_positions(plan: MissionPlan, t: np.ndarray) -> np.ndarray:
 
 
 def lane_end_times(plan: MissionPlan) -> np.ndarray:
-    """Mission times the leader passes every lane's first and last waypoint, in order."""
+    """Mission times the leader passes every lane's first and last waypoint and every corner of
+    a transit round a hole (SPEC section 11), in order: the legs between them are straight."""
     cov = plan.coverage
-    idx = sorted({i for lane in cov.lanes for i in (lane.first, lane.first + lane.count - 1)})
-    return plan.trajectory.waypoint_times[np.asarray(idx, dtype=int)]
+    idx = {i for lane in cov.lanes for i in (lane.first, lane.first + lane.count - 1)}
+    d = np.diff(cov.waypoints, axis=0)
+    d = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
+    turn = np.abs(d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]) > 1e-9
+    idx |= {int(i) + 1 for i in np.flatnonzero(turn)}
+    return plan.trajectory.waypoint_times[np.asarray(sorted(idx), dtype=int)]
 
 
 def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sample_dt: float) -> dict:
@@ -206,6 +211,11 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
             "polygons": [
                 {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(cfg.polygon)), "version": 1},
                 {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(grown)), "version": 1},
+                *(
+                    {"inclusion": False, "polygon": _lat_lon(origin.to_geodetic(h.ring)), "version": 1}
+                    for h in cfg.geometry.holes
+                    if h.no_fly
+                ),
             ],
         },
         "rallyPoints": {"version": 2, "points": []},

@@ -182,3 +182,33 @@ def test_yaw_convention_of_footprints_matches_the_monitor():
         a = footprint_corners(np.array([3.0, 4.0]), yaw, 80.0, 30.0)
         b = monitor_rectangle(3.0, 4.0, yaw, 80.0, 30.0)
         assert np.allclose(a, b)
+
+
+def test_exported_plans_of_an_area_with_a_no_fly_hole_keep_clear_and_fence_it(tmp_path):
+    """Each UAV's QGroundControl waypoints, joined by the straight legs the autopilot flies,
+    keep the margin of the no-fly hole; the hole is an exclusion geofence, which reads back as
+    a no-fly hole."""
+    from mission_manager.core.holes import NO_FLY, grown
+
+    values = load_parameters(ROOT / "test" / "config" / "nofly_short.yaml")
+    values["area.origin"] = [47.3977, 8.5456, 488.0]
+    plan = plan_mission(mission_config(values))
+    export(plan, values, tmp_path, sample_dt=1.0, firmware="px4")
+    hole = plan.config.geometry.holes[0]
+    margin = plan.config.geometry.hole_margin
+    o = plan.config.geometry.origin
+    for a in plan.agents:
+        doc = json.loads((tmp_path / f"uav_{a.id}.plan").read_text())
+        wps = [it["params"][4:6] for it in doc["mission"]["items"] if it["command"] == 16]
+        xy = o.to_enu(np.array([w[0] for w in wps]), np.array([w[1] for w in wps]), o.altitude)[:, :2]
+        from shapely.geometry import LineString
+
+        assert LineString(xy).distance(hole.shape) >= margin - 0.01, a.id
+        assert not LineString(xy).intersects(grown(hole.shape, margin - 0.05)), a.id
+    area = read_area(tmp_path / "uav_1.plan")
+    _, _, rings = area_in_map(area, o)
+    assert len(rings) == 1 and Polygon(rings[0]).symmetric_difference(hole.shape).area < 1.0
+    values_back = {**values, "area.polygon": [], "area.holes": [], "area.hole_vertex_counts": []}
+    values_back["area.file"] = str(tmp_path / "uav_1.plan")
+    back = mission_config(values_back)
+    assert [h.kind for h in back.geometry.holes] == [NO_FLY]

@@ -11,5 +11,5 @@ float64 required_gsd             # the surveillance GSD the area must be imaged 
 uint64 samples                   # poses counted
 bool final                       # the mission has completed and the gaps file is written
 # No-fly holes (SPEC section 11), as the monitor's own parameters give them:
-uint32 no_fly_entries            # poses within area.hole_margin of a no-fly hole (0 when the plan is honoured)
+uint32 no_fly_entries            # poses inside a no-fly hole (the plan keeps setpoints area.hole_margin away)
 float64 min_no_fly_distance      # smallest distance of any pose to a no-fly hole [m]; +inf without no-fly holes

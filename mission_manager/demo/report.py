@@ -17,9 +17,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
+from shapely.geometry import Polygon as ShapelyPolygon
 
 from ..core.formation import footprint_intervals, surveillance_layout
 from ..core.plan import agent_kinematics
+from ..core.sweep import plan_area
 from ..monitor.grid import CameraModel, inside_polygon, rectangle
 from ..ros.conversions import msg_to_plan
 
@@ -129,6 +131,33 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "coverage_log": rec.coverage_log,
         "goals": rec.goals,
         "refly": _refly_figures(rec.refly, out),
+        **_holes_figures(cfg, wp),
+    }
+
+
+def _holes_figures(cfg, published: np.ndarray) -> dict:
+    """The holes and the planner's cells (SPEC section 11), for the report. The cells are the
+    planner's own decomposition, recomputed from the same parameters; the waypoints it gives
+    must be those the graph published (else the figure would not show this plan)."""
+    geo = cfg.geometry
+    if not geo.holes:
+        return {}
+    area = plan_area(cfg)
+    same = area.coverage.waypoints.shape == published.shape and bool(
+        np.allclose(area.coverage.waypoints, published, atol=1e-3)
+    )
+    cells = area.cells
+    return {
+        "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in geo.holes],
+        "hole_margin_m": geo.hole_margin,
+        "cells": {
+            "layout": cells.layout,
+            "polygons": [np.asarray(c.exterior.coords)[:-1].tolist() for c in cells.cells],
+            "fill_lanes": cells.fill_lanes,
+            "unreachable_m2": cells.unreachable.area,
+            "residual_m2": cells.residual.area,
+            "matches_published_waypoints": same,
+        },
     }
 
 
@@ -264,12 +293,31 @@ def _coverage(run: dict) -> str:
         f"| imaged at ≤ surveillance GSD {m['required_gsd_m'] * 1000:.2f} mm/px | {m['area_at_required_gsd_fraction'] * 100:.3f} % |",
         f"| simultaneous overlap (max / mean over instants) | {m['overlap_max_m2']:.1f} m² / {m['overlap_mean_m2']:.1f} m² |",
         f"| pose samples missed | {m['missed_samples']} |",
+        *_no_fly_rows(run),
         "",
         f"Leader dense check: max speed {run['max_speed_mps']:.3f} m/s, max acceleration {run['max_acceleration_mps2']:.3f} m/s². "
         f"Wall time {run['wall_time_s']:.0f} s at up to {run['speed_up']:g}x real time. Plan {run['plan_id'][:12]}.",
         "",
     ]
     return "\n".join(rows)
+
+
+def _no_fly_rows(run: dict) -> list[str]:
+    """The monitor's no-fly check and the planner's prediction (SPEC section 11)."""
+    nf = run["monitor"].get("no_fly") or {}
+    if not nf.get("no_fly_holes"):
+        return []
+    cells = run.get("cells") or {}
+    closest = nf.get("min_distance_m")
+    return [
+        f"| poses inside a no-fly hole | {nf['entries']} |",
+        f"| poses within area.hole_margin = {nf['margin_m']:g} m of one (the plan's setpoints keep it; tracking "
+        f"error) | {nf.get('within_margin', 0)} |",
+        f"| closest camera to a no-fly hole | {closest:.2f} m |" if closest is not None else "| closest camera | - |",
+        f"| planner: {cells.get('layout', '?')}, {len(cells.get('polygons', []))} cells, "
+        f"{cells.get('fill_lanes', 0)} fill lanes | predicted unimaged {cells.get('unreachable_m2', 0.0):.1f} m² "
+        f"within the margin band (out of reach), {cells.get('residual_m2', 0.0):.1f} m² elsewhere |",
+    ]
 
 
 # --- figures ------------------------------------------------------------------------------------
@@ -298,6 +346,7 @@ def _figures(out: Path, run: dict) -> list[str]:
                 PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue")
             )
     ax.plot(leader[:, 0] / 1000, leader[:, 1] / 1000, "r--", lw=0.8, label="virtual leader")
+    _draw_holes(ax, run)
     if insp.get("accepted"):
         sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
         ax.add_patch(PolygonPatch(sq / 1000, closed=True, fill=False, ec="tab:orange", lw=2, label="inspection area"))
@@ -318,6 +367,36 @@ def _figures(out: Path, run: dict) -> list[str]:
         _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
         figures.append("altitude_inspection.png")
     return figures
+
+
+def _draw_holes(ax, run: dict) -> None:
+    """Holes (no-fly red and hatched, with the margin dotted; no-care blue) and the cells."""
+    for k, c in enumerate((run.get("cells") or {}).get("polygons", [])):
+        label = "cells" if k == 0 else None
+        ax.add_patch(PolygonPatch(np.asarray(c) / 1000, closed=True, fill=False, ec="0.5", lw=0.6, ls="-", label=label))
+    seen = set()
+    for h in run.get("holes", []):
+        ring = np.asarray(h["ring"])
+        no_fly = h["kind"] == "no_fly"
+        label = None if h["kind"] in seen else ("no-fly hole" if no_fly else "no-care hole")
+        seen.add(h["kind"])
+        ax.add_patch(
+            PolygonPatch(
+                ring / 1000,
+                closed=True,
+                fill=no_fly,
+                fc=(0.85, 0.1, 0.1, 0.25) if no_fly else "none",
+                ec="tab:red" if no_fly else "tab:blue",
+                hatch="xx" if no_fly else None,
+                lw=1.5,
+                ls="-" if no_fly else "--",
+                label=label,
+            )
+        )
+        if no_fly and run.get("hole_margin_m", 0.0) > 0.0:
+            band = ShapelyPolygon(ring).buffer(run["hole_margin_m"])
+            xy = np.asarray(band.exterior.coords)
+            ax.plot(xy[:, 0] / 1000, xy[:, 1] / 1000, ":", color="tab:red", lw=0.8)
 
 
 def _save_map(fig, ax, title: str, path: Path) -> None:

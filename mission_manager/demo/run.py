@@ -10,7 +10,8 @@ until the goal completes (with `demo.refly`, then plans the re-fly over the moni
 mission/plan_refly and flies it with a second goal), then writes ``report.md`` and the figures.
 
 Exit status 0 only when the goal completed, no process died, the run finished within
-`demo.timeout`, the monitor measured at least `demo.min_imaged` of the area imaged, and every
+`demo.timeout`, the monitor measured at least `demo.min_imaged` of the area imaged, no pose inside a no-fly
+hole, and every
 setpoint step kept within its continuity bound; otherwise 1 (2 for a configuration error).
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own.
 """
@@ -136,6 +137,11 @@ def main(argv: list[str] | None = None) -> int:
         )
         if imaged < float(settings["demo.min_imaged"]):
             failures.append(f"imaged {imaged * 100:.3f} % < demo.min_imaged = {settings['demo.min_imaged'] * 100:g} %")
+        no_fly = run["monitor"].get("no_fly") or {}
+        if no_fly.get("entries"):
+            failures.append(
+                f"{no_fly['entries']} pose(s) inside a no-fly hole, first [uav, t, x, y] = {no_fly['first_entry']}"
+            )
         if rec.continuity.violations:
             agent, step = rec.continuity.violations[0]
             failures.append(

@@ -41,11 +41,13 @@ class MonitoredHoles:
 
 @dataclass
 class NoFlyWatch:
-    """Every camera centre's distance to the nearest no-fly hole: the smallest seen and how
-    many poses came within the margin (an entry)."""
+    """Every camera centre's distance to the nearest no-fly hole: the smallest seen, how many
+    poses were inside one (an entry) and how many within the margin. The plan keeps every
+    setpoint out of the margin; a pose may come a little closer by its tracking error."""
 
     holes: MonitoredHoles
     entries: int = 0
+    within_margin: int = 0
     min_distance: float = math.inf
     first_entry: tuple[int, float, float, float] | None = None  # (uav, t, x, y)
     _zone: object = field(default=None, repr=False)
@@ -62,6 +64,8 @@ class NoFlyWatch:
         d = float(shapely.distance(self._zone, shapely.Point(x, y)))
         self.min_distance = min(self.min_distance, d)
         if d < self.holes.margin - 1e-6:
+            self.within_margin += 1
+        if d <= 0.0:
             self.entries += 1
             if self.first_entry is None:
                 self.first_entry = (agent + 1, t, x, y)
@@ -71,6 +75,7 @@ class NoFlyWatch:
             "no_fly_holes": len(self.holes.no_fly),
             "margin_m": self.holes.margin,
             "entries": self.entries,
+            "within_margin": self.within_margin,
             "min_distance_m": self.min_distance if math.isfinite(self.min_distance) else None,
             "first_entry": list(self.first_entry) if self.first_entry else None,
         }

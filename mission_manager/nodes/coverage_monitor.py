@@ -148,10 +148,7 @@ class CoverageMonitor(Node):
         entries = self._no_fly.entries
         self._no_fly.add(i, t, p.x, p.y)
         if self._no_fly.entries > entries and entries == 0:
-            self.get_logger().error(
-                f"UAV {i + 1} at ({p.x:.1f}, {p.y:.1f}) is within area.hole_margin = {self._no_fly.holes.margin:g} m "
-                "of a no-fly hole"
-            )
+            self.get_logger().error(f"UAV {i + 1} at ({p.x:.1f}, {p.y:.1f}) is inside a no-fly hole")
         self._last_stamp = max(self._last_stamp, t)
         if self._next_gaps is None:
             self._next_gaps = t + self._gaps_period

@@ -1,0 +1,91 @@
+"""Holes and the sweep (SPEC section 11): planning time and flight against the polygon without
+holes and against longest_edge, on several polygons; ratios within one run.
+
+    python bench/bench_holes.py
+
+For each polygon (5 UAVs, L = 300 m, the dropout field's camera and limits): no holes, one tilted
+no-fly hole, and a no-fly hole with a no-care lake; each with coverage.sweep longest_edge and
+best. Planning time is the offline pipeline's (coverage + trajectory, and for best its
+candidate search), median of 3; flight is the optimised trajectory's duration and length.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mission_manager.core.config import load_parameters, mission_config
+from mission_manager.core.plan import plan_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+
+POLYGONS = {
+    "rectangle 3.0 x 1.2 km": [0.0, 0.0, 3000.0, 0.0, 3000.0, 1200.0, 0.0, 1200.0],
+    "parallelogram": [0.0, 0.0, 2600.0, 0.0, 3200.0, 1500.0, 600.0, 1500.0],
+    "irregular quad": [0.0, 0.0, 2800.0, 400.0, 2200.0, 1800.0, 200.0, 1400.0],
+}
+
+
+def holes_for(poly: list[float]) -> dict[str, dict]:
+    """Holes placed at fixed fractions of the polygon's bounding box."""
+    xy = np.reshape(poly, (-1, 2))
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+
+    def at(fx: float, fy: float) -> np.ndarray:
+        return lo + np.array([fx, fy]) * (hi - lo)
+
+    c = at(0.4, 0.5)
+    building = [c + d for d in ([-200, -150], [200, -100], [100, 250], [-150, 150])]
+    m = at(0.7, 0.35)
+    lake = [m + d for d in ([-200, -120], [200, -120], [200, 120], [-200, 120])]
+    flat = lambda rings: [float(v) for r in rings for p in r for v in p]  # noqa: E731
+    return {
+        "no holes": {},
+        "1 no-fly": {"area.holes": flat([building]), "area.hole_vertex_counts": [4]},
+        "no-fly + no-care": {
+            "area.holes": flat([building, lake]),
+            "area.hole_vertex_counts": [4, 4],
+            "area.hole_kinds": ["no_fly", "no_care"],
+        },
+    }
+
+
+def main() -> None:
+    base = load_parameters(ROOT / "config" / "dropout.yaml")
+    base = {k: v for k, v in base.items() if not k.startswith("demo.")}
+    print(
+        "| polygon | holes | sweep | plan time | flight | flown length | cells / fill lanes | vs no holes | best gains |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, poly in POLYGONS.items():
+        free = None
+        for holes, extra in holes_for(poly).items():
+            longest = None
+            for sweep in ("longest_edge", "best"):
+                values = {**base, "area.polygon": poly, "coverage.sweep": sweep, **extra}
+                times, plan = [], None
+                for _ in range(3):
+                    t0 = time.perf_counter()
+                    plan = plan_mission(mission_config(values))
+                    times.append(time.perf_counter() - t0)
+                dur, length = plan.trajectory.duration, plan.trajectory.length
+                cells = plan.area.cells
+                shape = f"{cells.layout} {len(cells.cells)} / {cells.fill_lanes}" if cells else "-"
+                if sweep == "longest_edge":
+                    longest = dur
+                    if holes == "no holes":
+                        free = dur
+                vs_free = f"{dur / free:.2f}x" if free else "-"
+                gain = f"{(1.0 - dur / longest) * 100:.1f} %" if sweep == "best" else "-"
+                print(
+                    f"| {name} | {holes} | {sweep} | {statistics.median(times):.2f} s | {dur:.0f} s | "
+                    f"{length / 1000:.2f} km | {shape} | {vs_free} | {gain} |",
+                    flush=True,
+                )
+
+
+if __name__ == "__main__":
+    main()
