@@ -128,6 +128,7 @@ class _Sweep:
         self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
         self._transit_geom = self.hard.buffer(0.5 * CLEARANCE, quad_segs=2) if not self.hard.is_empty else None
         self._transit = prep(self._transit_geom) if self._transit_geom is not None else None
+        self._route_nodes: np.ndarray | None = None
         a0, c0, a1, c1 = self.required.bounds
         span = max(a1 - a0, c1 - c0, swath)
         self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
@@ -326,13 +327,12 @@ class _Sweep:
         if self._transit is None or not self._transit.intersects(LineString([p, q])):
             return []
         # Nodes on K' grown by 3/4 of the clearance; edges may not cut K' grown by half of it.
-        ring_geom = self.hard.buffer(0.75 * CLEARANCE, quad_segs=2, join_style="mitre")
         inner = self._transit
-        nodes = [np.asarray(p, float), np.asarray(q, float)]
-        for poly in _parts(ring_geom):
-            for ring in (poly.exterior, *poly.interiors):
-                nodes.extend(np.asarray(ring.coords)[:-1])
-        pts = np.array(nodes)
+        if self._route_nodes is None:
+            ring_geom = self.hard.buffer(0.75 * CLEARANCE, quad_segs=2, join_style="mitre")
+            nodes = [np.asarray(r.coords)[:-1] for poly in _parts(ring_geom) for r in (poly.exterior, *poly.interiors)]
+            self._route_nodes = np.vstack(nodes) if nodes else np.zeros((0, 2))
+        pts = np.vstack([np.asarray(p, float), np.asarray(q, float), self._route_nodes])
         k = len(pts)
         dist = np.full(k, math.inf)
         prev = np.full(k, -1)
@@ -399,9 +399,11 @@ def plan_cells(
     frame: SweepFrame,
     start: np.ndarray | None = None,
     region=None,
+    quick: bool = False,
 ) -> tuple[CoveragePlan, CellPlan]:
     """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
-    with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps)."""
+    with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps).
+    ``quick``: no fill lanes and straight transits, a sketch to rank sweep directions by."""
     sw = _Sweep(polygon, holes, margin, swath, fleet_size, footprint_width, frame, region)
     start_local = None
     if start is not None:
@@ -417,14 +419,14 @@ def plan_cells(
             lanes_of = [sw.strip_lanes()]
         lanes = [ln for group in lanes_of for ln in group]
         imaged = unary_union([sw.imaged(c, p) for c, p in lanes if p] or [Polygon()])
-        fills = sw.fill(imaged, min_area)
+        fills = [] if quick else sw.fill(imaged, min_area)
         imaged = unary_union([imaged] + [sw.imaged(c, p) for c, p in fills])
         blocks = [b for group in lanes_of for b in _blocks(group)] + [
             [(c, lo, hi)] for c, pieces in fills for lo, hi in pieces
         ]
         if not blocks:
             continue
-        plan = _assemble(sw, blocks, start_local, polygon, spacing)
+        plan = _assemble(sw, blocks, start_local, polygon, spacing, route=not quick)
         out, band = sw.residual(imaged)
         cost = plan.path_length + swath * len(plan.lanes)
         # Coverage first (nothing left outside the band, then the least of the band), then cost.
@@ -448,12 +450,12 @@ def plan_cells(
     return plan, info
 
 
-def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: float) -> CoveragePlan:
+def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True) -> CoveragePlan:
     """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating, with
     the transits routed round K'."""
     frame = sw.frame
     lane_blocks = [LaneBlock(np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk])) for blk in blocks]
-    order = order_blocks(lane_blocks, start_local)
+    order = order_blocks(lane_blocks, start_local, exact=route)
     pts_a: list[np.ndarray] = []
     pts_c: list[np.ndarray] = []
     lane_ids: list[np.ndarray] = []
@@ -470,7 +472,7 @@ def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: flo
             if direction < 0:
                 a = a[::-1]
             cc = np.full(a.size, c)
-            if last is not None:
+            if last is not None and route:
                 via = sw.route(last, np.array([a[0], c]))
                 if via:
                     via_pts = _densify([last, *via, np.array([a[0], c])], spacing)[1:-1]

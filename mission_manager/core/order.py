@@ -61,58 +61,83 @@ def _exact(blocks: list[LaneBlock], start: np.ndarray | None) -> Order:
     """Held-Karp: state (visited set, last block, its orientation); the parity of the next lane
     is the number of lanes visited so far, a function of the set."""
     k = len(blocks)
-    count = [len(b) for b in blocks]
-    best: dict[tuple[int, int, bool], tuple[float, tuple[int, int, bool] | None]] = {}
-    for i, rev in itertools.product(range(k), (False, True)):
-        first, _ = block_ends(blocks[i], rev, 0)
-        best[(1 << i, i, rev)] = (0.0 if start is None else float(np.hypot(*(first - start))), None)
-    for size in range(1, k):
-        for (mask, i, rev), (cost, _) in [item for item in best.items() if bin(item[0][0]).count("1") == size]:
-            parity = sum(count[j] for j in range(k) if mask >> j & 1) % 2
-            _, end = block_ends(blocks[i], rev, (parity - count[i]) % 2)
-            for j, rj in itertools.product(range(k), (False, True)):
-                if mask >> j & 1:
-                    continue
-                first, _ = block_ends(blocks[j], rj, parity)
-                key = (mask | 1 << j, j, rj)
-                c = cost + float(np.hypot(*(first - end)))
-                if key not in best or c < best[key][0]:
-                    best[key] = (c, (mask, i, rev))
+    first_pt, last_pt = _ends_table(blocks)
+    sizes = np.array([len(b) for b in blocks])
     full = (1 << k) - 1
-    key = min((s for s in best if s[0] == full), key=lambda s: best[s][0])
-    order = []
-    while key is not None:
-        order.append((key[1], key[2]))
-        key = best[key][1]
+    cost = np.full((1 << k, k, 2), np.inf)
+    back = np.full((1 << k, k, 2, 2), -1, dtype=int)  # (previous block, its orientation)
+    for i, rev in itertools.product(range(k), (0, 1)):
+        cost[1 << i, i, rev] = 0.0 if start is None else float(np.hypot(*(first_pt[i, rev, 0] - start)))
+    member = (np.arange(1 << k)[:, None] >> np.arange(k)[None, :]) & 1  # (masks, k)
+    parity_of = (member @ sizes) % 2
+    for mask in sorted(range(1, full + 1), key=lambda m: bin(m).count("1")):
+        parity = int(parity_of[mask])
+        free = member[mask] == 0
+        if not free.any():
+            continue
+        for i, rev in itertools.product(np.flatnonzero(member[mask]), (0, 1)):
+            c = cost[mask, i, rev]
+            if not np.isfinite(c):
+                continue
+            end = last_pt[i, rev, int((parity - sizes[i]) % 2)]
+            step = c + np.linalg.norm(first_pt[:, :, parity] - end, axis=-1)  # (k, 2)
+            for j in np.flatnonzero(free):
+                nxt = mask | 1 << int(j)
+                better = step[j] < cost[nxt, j]
+                cost[nxt, j] = np.where(better, step[j], cost[nxt, j])
+                back[nxt, j][better] = (i, rev)
+    i, rev = np.unravel_index(int(np.argmin(cost[full])), (k, 2))
+    order, mask = [], full
+    while i >= 0:
+        order.append((int(i), bool(rev)))
+        pi, prev = back[mask, i, rev]
+        mask &= ~(1 << int(i))
+        i, rev = int(pi), int(prev)
     return order[::-1]
+
+
+def _ends_table(blocks: list[LaneBlock]) -> tuple[np.ndarray, np.ndarray]:
+    """First and last points of every block, orientation and parity: (k, 2, 2, 2) each."""
+    first = np.empty((len(blocks), 2, 2, 2))
+    last = np.empty((len(blocks), 2, 2, 2))
+    for b, blk in enumerate(blocks):
+        for rev in (0, 1):
+            for parity in (0, 1):
+                first[b, rev, parity], last[b, rev, parity] = block_ends(blk, bool(rev), parity)
+    return first, last
 
 
 def _greedy(blocks: list[LaneBlock], start: np.ndarray | None) -> Order:
     """Nearest next block (and orientation) from the end of the last, from every first block."""
+    first_pt, last_pt = _ends_table(blocks)
+    sizes = np.array([len(b) for b in blocks])
+    k = len(blocks)
     best, best_cost = None, math.inf
-    for first, rev0 in itertools.product(range(len(blocks)), (False, True)):
-        order, left = [(first, rev0)], set(range(len(blocks))) - {first}
-        parity = len(blocks[first]) % 2
-        end = block_ends(blocks[first], rev0, 0)[1]
-        while left:
-            j, rj = min(
-                ((j, r) for j in sorted(left) for r in (False, True)),
-                key=lambda jr: float(np.hypot(*(block_ends(blocks[jr[0]], jr[1], parity)[0] - end))),
-            )
-            order.append((j, rj))
-            end = block_ends(blocks[j], rj, parity)[1]
-            parity = (parity + len(blocks[j])) % 2
-            left.discard(j)
+    for b0, rev0 in itertools.product(range(k), (0, 1)):
+        order = [(b0, bool(rev0))]
+        left = np.ones(k, dtype=bool)
+        left[b0] = False
+        parity = int(sizes[b0] % 2)
+        end = last_pt[b0, rev0, 0]
+        for _ in range(k - 1):
+            d = np.linalg.norm(first_pt[:, :, parity] - end, axis=-1)  # (k, 2)
+            d[~left] = np.inf
+            j, rj = np.unravel_index(int(np.argmin(d)), d.shape)
+            order.append((int(j), bool(rj)))
+            end = last_pt[j, rj, parity]
+            parity = int((parity + sizes[j]) % 2)
+            left[j] = False
         cost = transit(order, blocks, start)
         if cost < best_cost:
             best, best_cost = order, cost
     return best
 
 
-def order_blocks(blocks: list[LaneBlock], start: np.ndarray | None = None) -> Order:
-    """The visiting order with the shortest transit found (see the module docstring)."""
+def order_blocks(blocks: list[LaneBlock], start: np.ndarray | None = None, exact: bool = True) -> Order:
+    """The visiting order with the shortest transit found (see the module docstring);
+    ``exact`` False: greedy whatever the number of blocks (a sketch)."""
     if not blocks:
         return []
     given = [(i, False) for i in range(len(blocks))]
-    found = _exact(blocks, start) if len(blocks) <= EXACT_BLOCKS else _greedy(blocks, start)
+    found = _exact(blocks, start) if exact and len(blocks) <= EXACT_BLOCKS else _greedy(blocks, start)
     return found if transit(found, blocks, start) <= transit(given, blocks, start) else given

@@ -2,11 +2,12 @@
 
 - ``longest_edge`` (the paper): lanes parallel to the area's longest edge.
 - ``best``: the direction of least flight time. Candidates are the directions of every edge of
-  the area and of its holes and every ``GRID_STEP`` degrees; each is planned and timed by a
-  kinematic estimate (lanes at cruise speed, each turn of theta costing (v / a)(1 - cos theta)
-  more), and the ``SHORTLIST`` best by the estimate, with the longest edge always among them,
-  are timed by the trajectory optimiser itself. So ``best`` never flies longer than
-  ``longest_edge``: it is the fastest of a set that holds it.
+  the area and of its holes and every ``GRID_STEP`` degrees; each is sketched (with holes:
+  without fill lanes, straight transits) and timed by a kinematic estimate (lanes at cruise
+  speed, each turn of theta costing (v / a)(1 - cos theta) more); the ``SHORTLIST`` best by the
+  estimate, and the longest edge always with them, are planned in full and timed by the
+  trajectory optimiser itself. So ``best`` never flies longer than ``longest_edge``: it is the
+  fastest of a set that holds it.
 - ``coverage.start`` [x, y]: of the corners the boustrophedon can start from (the lane order
   and the first lane's direction, or for an area with holes the cell order), the one nearest
   the point.
@@ -61,7 +62,11 @@ def variants(frame: SweepFrame, holes: bool) -> list[SweepFrame]:
 
 
 def cover(
-    geometry: MissionGeometry, spacing: float, frame: SweepFrame, start: np.ndarray | None = None
+    geometry: MissionGeometry,
+    spacing: float,
+    frame: SweepFrame,
+    start: np.ndarray | None = None,
+    quick: bool = False,
 ) -> tuple[CoveragePlan, CellPlan | None]:
     """The boustrophedon of the area in ``frame``: the paper's, or the cells' with holes."""
     if not geometry.holes:
@@ -76,16 +81,18 @@ def cover(
         spacing,
         frame,
         start,
+        quick=quick,
     )
 
 
 def oriented(
-    geometry: MissionGeometry, spacing: float, frame: SweepFrame, start: np.ndarray | None
+    geometry: MissionGeometry, spacing: float, frame: SweepFrame, start: np.ndarray | None, quick: bool = False
 ) -> tuple[CoveragePlan, CellPlan | None]:
-    """The plan in ``frame`` starting at the corner nearest ``start`` (or as the frame gives)."""
+    """The plan in ``frame`` starting at the corner nearest ``start`` (or as the frame gives);
+    ``quick``: a sketch of it (see ``plan_cells``)."""
     if start is None:
-        return cover(geometry, spacing, frame)
-    plans = [cover(geometry, spacing, f, start) for f in variants(frame, bool(geometry.holes))]
+        return cover(geometry, spacing, frame, quick=quick)
+    plans = [cover(geometry, spacing, f, start, quick) for f in variants(frame, bool(geometry.holes))]
     return min(plans, key=lambda p: float(np.hypot(*(p[0].waypoints[0] - start))))
 
 
@@ -123,14 +130,14 @@ def plan_area(config: MissionConfig, time_plan=None) -> AreaPlan:
     settings = config.trajectory
     scored = []
     for yaw in candidate_yaws(geometry):
-        frame = frame_at(geometry.polygon, yaw)
-        coverage, cells = oriented(geometry, spacing, frame, start)
-        scored.append(
-            (estimated_time(coverage, settings.cruise_speed, settings.max_acceleration), yaw, coverage, cells)
-        )
+        sketch, _ = oriented(geometry, spacing, frame_at(geometry.polygon, yaw), start, quick=True)
+        scored.append((estimated_time(sketch, settings.cruise_speed, settings.max_acceleration), yaw))
     scored.sort(key=lambda s: s[0])
-    shortlist = [(yaw, cov, cells) for _, yaw, cov, cells in scored[:SHORTLIST]]
-    shortlist.append((longest.yaw, *oriented(geometry, spacing, longest, start)))
+    shortlist = [
+        (yaw, *oriented(geometry, spacing, frame_at(geometry.polygon, yaw), start)) for _, yaw in scored[:SHORTLIST]
+    ]
+    if all(abs(math.remainder(yaw - longest.yaw, math.pi)) > 1e-9 for yaw, _, _ in shortlist):
+        shortlist.append((longest.yaw, *oriented(geometry, spacing, longest, start)))
     timed = []
     for yaw, cov, cells in shortlist:
         trajectory: LeaderTrajectory = time_plan(plan_from_waypoints(cov.waypoints, cov.headings))
