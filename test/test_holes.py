@@ -23,6 +23,7 @@ from mission_manager.core.coverage import plan_coverage, sweep_frame
 from mission_manager.core.holes import HoleProblem, InvalidHoles, grown
 from mission_manager.core.inspection import InspectionRequest
 from mission_manager.core.plan import plan_mission
+from mission_manager.core.refly import plan_refly
 from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.sweep import frame_at, variants
 from mission_manager.demo.geometry import ahead_of
@@ -59,19 +60,27 @@ def tracks(plan):
     return paths, unary_union(sweeps)
 
 
-def check_plan(plan, area: Polygon, no_fly: list[Polygon], no_care: list[Polygon]):
-    """No camera within the margin of a no-fly hole; everything but the holes imaged, except
-    what lies within the margin of a no-fly hole (out of the cameras' reach). Returns the
-    unimaged area."""
+def check_plan(plan, area: Polygon, no_fly: list[Polygon], no_care: list[Polygon], also=None):
+    """No camera within the margin of a no-fly hole; returns what the flight (with the
+    footprints ``also`` of another flight) leaves unimaged: (all of it, the part farther than
+    the margin from any no-fly hole), in m^2 and as geometry."""
     paths, imaged = tracks(plan)
     if no_fly:
         zone = unary_union(no_fly)
         closest = min(p.distance(zone) for p in paths)
         assert closest >= MARGIN - 0.01, f"a camera came {closest:.3f} m from a no-fly hole"
+    if also is not None:
+        imaged = imaged.union(also)
     required = area.difference(unary_union(no_fly + no_care)) if no_fly or no_care else area
     left = required.difference(imaged)
     band = unary_union([grown(h, MARGIN) for h in no_fly]) if no_fly else Polygon()
     outside = left.difference(band.buffer(1e-6)) if no_fly else left
+    return left, outside, imaged
+
+
+def assert_covered(plan, area, no_fly, no_care):
+    """Everything but the holes imaged, except what lies within the margin of a no-fly hole."""
+    left, outside, _ = check_plan(plan, area, no_fly, no_care)
     assert outside.area < 1.0, f"{outside.area:.2f} m^2 unimaged farther than the margin from any no-fly hole"
     return left.area
 
@@ -116,7 +125,7 @@ def test_rectangular_no_fly_hole_along_the_lanes_the_area_is_imaged_in_full():
     (the footprints reach the margin band from outside it), and no camera comes near."""
     hole = [(500.0, 250.0), (800.0, 250.0), (800.0, 330.0), (500.0, 330.0)]
     plan = plan_mission(mission_config(values([hole])), sample_dt=0.25)
-    left = check_plan(plan, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [Polygon(hole)], [])
+    left = assert_covered(plan, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [Polygon(hole)], [])
     assert left < 1.0
     assert plan.area.cells.residual.area < 1.0
 
@@ -150,14 +159,25 @@ def area_with_holes(draw):
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(area_with_holes())
 def test_generated_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
+    """The plan keeps every camera out of the margins and images everything farther than the
+    margin, but for what its own prediction says it cannot reach with the whole line (a
+    corridor between two holes narrower than the line); the re-fly of that prediction, with a
+    narrower line flying lower, images it, keeping clear too."""
     outer, holes = case
     rings = [np.array(p.exterior.coords)[:-1] for p in holes]
     v = values(rings)
     v["area.polygon"] = np.array(outer.exterior.coords)[:-1].ravel().tolist()
     plan = plan_mission(mission_config(v), sample_dt=0.25)
-    check_plan(plan, outer, holes, [])
-    # The planner's own prediction of what stays out of reach is what the flight leaves.
-    assert plan.area.cells.residual.area < 1.0
+    _, outside, imaged = check_plan(plan, outer, holes, [])
+    predicted = plan.area.cells.residual
+    assert outside.difference(predicted.buffer(1.0)).area < 1.0  # nothing unimaged it did not predict
+    if predicted.area < 1.0:
+        return
+    parts = [g for g in getattr(predicted, "geoms", [predicted]) if g.area > 1.0]
+    refly = plan_refly(v, [np.array(g.exterior.coords)[:-1] for g in parts], sample_dt=0.25)
+    assert refly.config.swath < plan.config.swath  # narrower, lower
+    _, outside, _ = check_plan(refly, outer, holes, [], also=imaged)
+    assert outside.area < 1.0, f"{outside.area:.2f} m^2 left after the re-fly"
 
 
 def test_no_care_hole_is_overflown_not_imaged_and_shortens_the_plan():
@@ -167,7 +187,7 @@ def test_no_care_hole_is_overflown_not_imaged_and_shortens_the_plan():
     with_lake = plan_mission(mission_config(values([lake], kinds=["no_care"])), sample_dt=0.25)
     without = plan_mission(mission_config(values()), sample_dt=0.25)
     assert with_lake.trajectory.duration < without.trajectory.duration - 60.0
-    check_plan(with_lake, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [], [Polygon(lake)])
+    assert_covered(with_lake, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [], [Polygon(lake)])
     inner = [(600.0, 200.0), (800.0, 200.0), (800.0, 400.0), (600.0, 400.0)]
     middle = plan_mission(mission_config(values([inner], kinds=["no_care"])), sample_dt=0.25)
     paths, _ = tracks(middle)
@@ -262,3 +282,112 @@ def test_the_plan_json_and_the_message_carry_the_holes():
     doc = json.loads(json.dumps(plan_json(plan)))
     assert doc["holes"][0]["kind"] == "no_fly" and len(doc["holes"][0]["ring"]) == 4
     assert doc["cells"]["count"] >= 1 and doc["cells"]["residual_m2"] < 1.0
+
+
+# --- the re-fly, the ledger, the monitor's watch, the messages ------------------------------------
+
+
+def test_a_refly_of_gaps_beside_a_no_fly_hole_keeps_clear_and_covers_them():
+    hole = [(600.0, 250.0), (820.0, 280.0), (780.0, 420.0), (620.0, 380.0)]
+    v = values([hole])
+    gaps = [
+        np.array([(560.0, 200.0), (900.0, 200.0), (900.0, 245.0), (560.0, 245.0)]),  # below the hole
+        np.array([(830.0, 260.0), (900.0, 260.0), (900.0, 440.0), (830.0, 440.0)]),  # beside it
+    ]
+    plan = plan_refly(v, gaps, sample_dt=0.25)
+    paths, imaged = tracks(plan)
+    assert min(p.distance(Polygon(hole)) for p in paths) >= MARGIN - 0.01
+    band = grown(Polygon(hole), MARGIN)
+    left = unary_union([Polygon(g) for g in gaps]).difference(Polygon(hole)).difference(imaged)
+    assert left.difference(band.buffer(1e-6)).area < 1.0
+
+
+def test_the_ledger_counts_no_hole_as_a_gap():
+    from mission_manager.monitor.grid import CameraModel
+    from mission_manager.monitor.ledger import CoverageLedger
+
+    cam = CameraModel(2 * math.atan(0.5), 2 * math.atan(0.25), 100)
+    area = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 60.0], [0.0, 60.0]])
+    hole = np.array([[40.0, 20.0], [60.0, 20.0], [60.0, 40.0], [40.0, 40.0]])
+    led = CoverageLedger(area, cam, holes=(hole,))
+    for agent, y in enumerate((10.0, 50.0)):  # two cameras imaging y 0-20 and 40-60 (20 m wide footprints)
+        for x in np.arange(0.0, 100.0 + 1e-9, 1.0):
+            led.add(agent, float(x), y, 20.0, 0.0)
+    gaps = unary_union(led.gaps())
+    # What is left: the strip y 20-40 beside the hole, not the hole itself.
+    expected = box(0, 20, 100, 40).difference(Polygon(hole))
+    assert gaps.symmetric_difference(expected).area < 1.0
+    assert led.summary()["polygon_area_m2"] == pytest.approx(6000.0 - 400.0)
+
+
+def test_the_monitor_watch_counts_entries_and_the_margin_on_hand_made_poses():
+    from mission_manager.monitor.zones import MonitoredHoles, NoFlyWatch
+
+    holes = MonitoredHoles.from_flat(
+        [0, 0, 10, 0, 10, 10, 0, 10, 50, 50, 60, 50, 60, 60], [4, 3], ["no_fly", "no_care"], 5.0
+    )
+    watch = NoFlyWatch(holes)
+    for x, y in ((20.0, 5.0), (13.0, 5.0), (5.0, 5.0), (55.0, 52.0)):  # 10 m, 3 m, inside, in the no-care hole
+        watch.add(0, 0.0, x, y)
+    s = watch.summary()
+    assert s["entries"] == 1 and s["within_margin"] == 2 and s["min_distance_m"] == 0.0
+    assert s["first_entry"][0] == 1 and s["no_fly_holes"] == 1
+    with pytest.raises(ValueError):
+        MonitoredHoles.from_flat([0, 0, 1, 0, 1, 1], [4], [], 5.0)
+
+
+def test_the_geometry_message_carries_the_holes_both_ways():
+    from mission_manager.ros import conversions as cv
+    from mission_manager.ros.conversions import MalformedMessage
+
+    lake = [(1100.0, 0.0), (1500.0, 0.0), (1500.0, 600.0), (1100.0, 600.0)]
+    geo = mission_config(values([SQUARE, lake], kinds=["no_fly", "no_care"])).geometry
+    msg = cv.geometry_to_msg(geo, "abc")
+    back = cv.msg_to_geometry(msg)
+    assert [h.kind for h in back.holes] == ["no_fly", "no_care"] and back.hole_margin == MARGIN
+    assert all(np.array_equal(a.ring, b.ring) for a, b in zip(geo.holes, back.holes, strict=True))
+    msg.hole_kinds = [0, 7]
+    with pytest.raises(MalformedMessage):
+        cv.msg_to_geometry(msg)
+
+
+def test_a_geojson_hole_takes_its_kind_from_the_feature(tmp_path):
+    from mission_manager.core.config import area_from
+
+    o = (47.0, 8.0)
+    ring = [[8.0, 47.0], [8.02, 47.0], [8.02, 47.01], [8.0, 47.01], [8.0, 47.0]]
+    lake = [[8.005, 47.002], [8.01, 47.002], [8.01, 47.006], [8.005, 47.006], [8.005, 47.002]]
+    doc = {
+        "type": "Feature",
+        "properties": {"kind": "no_care"},
+        "geometry": {"type": "Polygon", "coordinates": [ring, lake]},
+    }
+    path = tmp_path / "a.geojson"
+    path.write_text(json.dumps(doc))
+    _, _, _, holes = area_from({"area.polygon": [], "area.file": str(path), "area.origin": [o[0], o[1], 0.0]})
+    assert [h.kind for h in holes] == ["no_care"]
+
+
+def test_a_start_whose_join_would_cross_a_no_fly_hole_is_refused_with_its_code():
+    """The fleet holds at the plan's start (lane 0 from the corner (0, 0)); a goal starting the
+    mission where the leader is beyond the hole would lead the UAVs straight across it:
+    refused with NO_FLY, and the fleet stays where it is; a start short of the hole joins."""
+    from mission_manager.core.supervisor import Refusal
+    from mission_manager.errors import CommandRefused
+
+    hole = [(600.0, 220.0), (820.0, 260.0), (760.0, 420.0), (620.0, 380.0)]
+    plan = plan_mission(mission_config(values([hole], **{"coverage.start": [0.0, 0.0]})))
+    ref = plan.flight.reference.polynomial
+    taus = np.linspace(0.0, plan.flight.duration * 0.999, 4000)
+    xy = ref.evaluate(taus)[:, :2]
+    beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 1400.0, xy[:, 1] - 500.0))])
+    short = float(taus[np.argmin(np.hypot(xy[:, 0] - 300.0, xy[:, 1] - 100.0))])
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(plan.flight, 10.0)
+    held = sup.positions(10.5).copy()
+    with pytest.raises(CommandRefused) as info:
+        sup.execute(11.0, start_time=beyond)
+    assert info.value.reason_code == Refusal.NO_FLY and "no-fly hole" in str(info.value)
+    assert np.allclose(sup.positions(11.5), held) and sup.join is None
+    sup.execute(12.0, start_time=short)
+    assert sup.join is not None

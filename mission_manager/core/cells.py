@@ -90,6 +90,13 @@ def leader_obstacle(zone_local, offsets: np.ndarray):
     return unary_union([translate(zone_local, 0.0, -float(c)) for c in offsets])
 
 
+def _filled(geom):
+    """``geom`` with the holes of its polygons filled."""
+    if geom.is_empty:
+        return geom
+    return unary_union([Polygon(p.exterior) for p in _parts(geom)])
+
+
 def _parts(geom) -> list[Polygon]:
     if geom.is_empty:
         return []
@@ -123,10 +130,12 @@ class _Sweep:
         self.zone = local(no_fly_zone(holes, margin), frame)
         # Lanes stop at K' with CLEARANCE (``obstacle``); transits may not cut K' with half of
         # it (``_transit``), so a lane's end is always a valid start of a transit.
-        self.hard = leader_obstacle(self.zone, self.offsets)
-        self.obstacle = self.hard.buffer(CLEARANCE, quad_segs=2) if not self.hard.is_empty else self.hard
+        # A pocket K' encloses (between holes closer than the line is wide) cannot be reached
+        # by the leader: it counts as K' (its area is left to a narrower line, the re-fly).
+        self.hard = _filled(leader_obstacle(self.zone, self.offsets))
+        self.obstacle = _filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
         self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
-        self._transit_geom = self.hard.buffer(0.5 * CLEARANCE, quad_segs=2) if not self.hard.is_empty else None
+        self._transit_geom = _filled(self.hard.buffer(0.5 * CLEARANCE, quad_segs=2)) if not self.hard.is_empty else None
         self._transit = prep(self._transit_geom) if self._transit_geom is not None else None
         self._route_nodes: np.ndarray | None = None
         a0, c0, a1, c1 = self.required.bounds
@@ -472,10 +481,16 @@ def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: flo
             if direction < 0:
                 a = a[::-1]
             cc = np.full(a.size, c)
+            if last is not None and np.hypot(a[0] - last[0], c - last[1]) <= 1e-6:
+                if a.size == 1:
+                    continue  # a point lane where the last one ended: nothing to fly
+                a, cc = a[1:], cc[1:]  # the lane starts where the last one ended
             if last is not None and route:
                 via = sw.route(last, np.array([a[0], c]))
                 if via:
                     via_pts = _densify([last, *via, np.array([a[0], c])], spacing)[1:-1]
+                    keep = np.hypot(*(via_pts - np.array([a[0], c])).T) > 1e-6
+                    via_pts = via_pts[keep]
                     a = np.concatenate([via_pts[:, 0], a])
                     cc = np.concatenate([via_pts[:, 1], cc])
             pts_a.append(a)

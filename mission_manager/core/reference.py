@@ -215,3 +215,15 @@ def no_fly_breach(
                 i = int(np.flatnonzero(near)[0])
                 return float(tau), i + 1, float(shapely.distance(holes, shapely.Point(pos[i])))
     return None
+
+
+def join_breaches(geometry: MissionGeometry, start: np.ndarray, goal: np.ndarray) -> list[tuple[int, float]]:
+    """(agent, distance) of every join whose level leg, the straight line from ``start`` to
+    ``goal`` (N, 2), passes within the margin of a no-fly hole (SPEC section 11)."""
+    zone = [h.shape for h in geometry.holes if h.no_fly]
+    if not zone:
+        return []
+    holes = shapely.union_all(zone)
+    legs = shapely.linestrings(np.stack([start, goal], axis=1))
+    dist = shapely.distance(holes, legs)
+    return [(int(i) + 1, float(dist[i])) for i in np.flatnonzero(dist < geometry.hole_margin * (1.0 - 1e-9))]

@@ -70,6 +70,7 @@ def gaps_from_document(doc: Any, where: str = "gaps") -> list[np.ndarray]:
 
 
 GapLanes = LaneBlock  # the lanes of one gap
+NARROWER = 6  # re-fly swaths tried beside holes: L_r, L_r / 2, ..., L_r / NARROWER
 
 
 def gap_width(ring: np.ndarray, frame: SweepFrame) -> float:
@@ -154,14 +155,33 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[Mi
     cam, env, n = base.camera, base.geometry.envelope, base.fleet_size
     min_swath = n * float(cam.coverage_length(env.min_altitude)) if env.min_altitude > 0.0 else 1e-3 * base.swath
     swath = refly_swath(rings, frame, base.swath, min_swath)
+    if base.geometry.holes:
+        return _refly_with_holes(values, rings, frame, swath, min_swath)
     refly = {**values, "quality.coverage_length": swath, "quality.gsd": 0.0}
     config = mission_config(refly)
-    geo = config.geometry
-    if geo.holes:
-        # Holes (SPEC section 11): the gaps are covered as cells of the area, so the line keeps
-        # clear of the no-fly holes in the re-fly as in the mission.
-        region = unary_union([Polygon(r).buffer(0) for r in rings])
-        coverage, _ = plan_cells(
+    return config, refly_coverage(rings, frame, swath, config.spacing)
+
+
+def _refly_with_holes(
+    values: Mapping[str, Any], rings: list[np.ndarray], frame: SweepFrame, swath: float, min_swath: float
+) -> tuple[MissionConfig, CoveragePlan]:
+    """Holes (SPEC section 11): the gaps are covered as cells of the area, so the line keeps
+    clear of the no-fly holes in the re-fly as in the mission. Where the line of L_r cannot
+    reach a gap without a camera entering a margin (a corridor between two holes), a narrower
+    line flying lower can: L_r, L_r / 2, ... down to limits.min_altitude's swath, the widest
+    that leaves nothing outside the margin bands (or else the one that leaves least)."""
+    region = unary_union([Polygon(r).buffer(0) for r in rings])
+    best = None
+    for k in range(1, NARROWER + 1):
+        width = swath / k
+        if width < min_swath * (1.0 - 1e-9):
+            break
+        try:
+            config = mission_config({**values, "quality.coverage_length": width, "quality.gsd": 0.0})
+        except MissionError:
+            continue
+        geo = config.geometry
+        coverage, cells = plan_cells(
             geo.polygon,
             geo.holes,
             geo.hole_margin,
@@ -172,8 +192,13 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[Mi
             frame,
             region=region,
         )
-        return config, coverage
-    return config, refly_coverage(rings, frame, swath, config.spacing)
+        if best is None or cells.residual.area < best[0] - 1.0:
+            best = (cells.residual.area, config, coverage)
+        if cells.residual.area < 1.0:
+            break
+    if best is None:
+        raise InvalidPolygon(f"no re-fly swath between {min_swath:.1f} m and {swath:.1f} m fits the envelope")
+    return best[1], best[2]
 
 
 def values_digest(values: Mapping[str, Any]) -> str:

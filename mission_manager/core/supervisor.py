@@ -33,7 +33,7 @@ from .health import FleetHealth, Health
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join
 from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
-from .reference import FlightPlan, formation_at, no_fly_breach, surveillance_slots
+from .reference import FlightPlan, formation_at, join_breaches, no_fly_breach, surveillance_slots
 from .snapshot import LOCKED, FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 from .transition import LayoutTransition, Pace, Profile, pace
 
@@ -49,6 +49,7 @@ class Refusal:
     ENDED = 5
     NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
     NO_FLEET = 7  # the active UAVs cannot cover the swath within the envelope, or none is active
+    NO_FLY = 8  # a join leg would bring a UAV within the margin of a no-fly hole (SPEC section 11)
 
 
 @dataclass(frozen=True)
@@ -245,7 +246,15 @@ class MissionSupervisor:
         slots = surveillance_slots(self.plan, tau, self.active)
         slots[~self.active] = here[~self.active]
         geo = self.plan.geometry
-        return plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        if join is not None:
+            for agent, dist in join_breaches(geo, join.start[:, :2], join.goal[:, :2]):
+                raise CommandRefused(
+                    f"the join of UAV {agent} to its slot passes {dist:.1f} m from a no-fly hole (area.hole_margin = "
+                    f"{geo.hole_margin:g} m): fly it clear of the hole first, or start where the fleet is",
+                    Refusal.NO_FLY,
+                )
+        return join
 
     def _readmit(self) -> list[int]:
         """Inactive UAVs whose health is OK again rejoin the line (re-admission rule, SPEC 9):
@@ -286,9 +295,14 @@ class MissionSupervisor:
                 Refusal.BAD_START_TIME,
             )
         here = self.positions(now)
+        before = self.active.copy()
         back = self._new_line()
+        try:
+            join = self._join(here, start_time)
+        except CommandRefused:
+            self.active = before
+            raise
         self._respread_pending = False
-        join = self._join(here, start_time)
         self._waiting_since = None
         self.hold = None
         self.inspection = None
@@ -373,15 +387,20 @@ class MissionSupervisor:
         join leads every UAV from its setpoint to its slot of the new line at the paused tau,
         then the clock starts from rest. Returns "" when the line is unchanged."""
         here = self.positions(now)  # the setpoints now (an inactive UAV at its hold)
+        before = self.active.copy()
         back = self._new_line()
         if not back and not self._respread_pending:
             return ""
         tau = self.tau(now)
+        try:
+            join = self._join(here, tau)
+        except CommandRefused:
+            self.active = before
+            raise
         dropped = self.inspection
         self.inspection = None
         self.transition = self._surveillance()
         self._respread_pending = False
-        join = self._join(here, tau)
         geo = self.plan.geometry
         self.phase = Phase.EXECUTING
         self.fault = ""
