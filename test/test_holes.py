@@ -27,7 +27,7 @@ from mission_manager.core.refly import plan_refly
 from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.sweep import frame_at, variants
 from mission_manager.demo.geometry import ahead_of
-from mission_manager.errors import InspectionRejected, Rejection
+from mission_manager.errors import InspectionRejected, InvalidPolygon, Rejection
 from mission_manager.monitor.grid import convex_hull, rectangle
 
 from factories import SMALL, run
@@ -171,13 +171,25 @@ def test_generated_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
     _, outside, imaged = check_plan(plan, outer, holes, [])
     predicted = plan.area.cells.residual
     assert outside.difference(predicted.buffer(1.0)).area < 1.0  # nothing unimaged it did not predict
-    if predicted.area < 1.0:
+    # What the whole line cannot reach lies beside a no-fly hole, within the line's width of its
+    # margin (a corridor between holes), never out in the open.
+    near = unary_union([grown(h, MARGIN + plan.config.swath) for h in holes])
+    assert predicted.difference(near).area < 1.0
+    parts = [g for g in getattr(predicted, "geoms", [predicted]) if g.area > 1.0]  # the planner's min gap
+    if not parts:
         return
-    parts = [g for g in getattr(predicted, "geoms", [predicted]) if g.area > 1.0]
-    refly = plan_refly(v, [np.array(g.exterior.coords)[:-1] for g in parts], sample_dt=0.25)
+    narrowest = 5 * float(plan.config.camera.coverage_length(10.0))  # N cameras at limits.min_altitude
+    try:
+        refly = plan_refly(v, [np.array(g.exterior.coords)[:-1] for g in parts], sample_dt=0.25)
+    except InvalidPolygon as exc:  # no line of any legal width reaches them: they lie in a corridor
+        assert "closer than that" in str(exc)
+        assert predicted.difference(unary_union([grown(h, MARGIN + narrowest) for h in holes])).area < 1.0
+        return
     assert refly.config.swath < plan.config.swath  # narrower, lower
     _, outside, _ = check_plan(refly, outer, holes, [], also=imaged)
-    assert outside.area < 1.0, f"{outside.area:.2f} m^2 left after the re-fly"
+    # Left after the re-fly: only where even the narrowest line cannot reach.
+    near = unary_union([grown(h, MARGIN + narrowest) for h in holes])
+    assert outside.difference(near).area < 1.0, f"{outside.difference(near).area:.2f} m^2 left after the re-fly"
 
 
 def test_no_care_hole_is_overflown_not_imaged_and_shortens_the_plan():

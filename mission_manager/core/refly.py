@@ -181,23 +181,29 @@ def _refly_with_holes(
         except MissionError:
             continue
         geo = config.geometry
-        coverage, cells = plan_cells(
-            geo.polygon,
-            geo.holes,
-            geo.hole_margin,
-            geo.swath,
-            geo.fleet_size,
-            float(geo.camera.footprint_width(geo.surveillance_length)),
-            config.spacing,
-            frame,
-            region=region,
-        )
+        try:
+            coverage, cells = plan_cells(
+                geo.polygon,
+                geo.holes,
+                geo.hole_margin,
+                geo.swath,
+                geo.fleet_size,
+                float(geo.camera.footprint_width(geo.surveillance_length)),
+                config.spacing,
+                frame,
+                region=region,
+            )
+        except InvalidPolygon:
+            continue  # no lane of this width keeps clear: try a narrower line
         if best is None or cells.residual.area < best[0] - 1.0:
             best = (cells.residual.area, config, coverage)
         if cells.residual.area < 1.0:
             break
     if best is None:
-        raise InvalidPolygon(f"no re-fly swath between {min_swath:.1f} m and {swath:.1f} m fits the envelope")
+        raise InvalidPolygon(
+            f"no line between {min_swath:.1f} m and {swath:.1f} m wide (limits.min_altitude, the envelope) reaches the "
+            "gaps without a camera within area.hole_margin of a no-fly hole: they lie between holes closer than that"
+        )
     return best[1], best[2]
 
 
