@@ -3,10 +3,11 @@ holes and against longest_edge, on several polygons; ratios within one run.
 
     python bench/bench_holes.py
 
-For each polygon (5 UAVs, L = 300 m, the dropout field's camera and limits): no holes, one tilted
-no-fly hole, and a no-fly hole with a no-care lake; each with coverage.sweep longest_edge and
-best. Planning time is the offline pipeline's (coverage + trajectory, and for best its
-candidate search), median of 3; flight is the optimised trajectory's duration and length.
+For each polygon (5 UAVs, L = 300 m, the dropout field's camera and limits): no holes, one
+tilted no-fly hole, and that hole with a no-care lake on the border (the polygon beyond 85 % of
+its width); each with coverage.sweep longest_edge and best. Planning time is the offline
+pipeline's (coverage + trajectory, and for best its candidate search), median of 3; flight is
+the optimised trajectory's duration and length.
 """
 
 from __future__ import annotations
@@ -39,15 +40,18 @@ def holes_for(poly: list[float]) -> dict[str, dict]:
 
     c = at(0.4, 0.5)
     building = [c + d for d in ([-200, -150], [200, -100], [100, 250], [-150, 150])]
-    m = at(0.7, 0.35)
-    lake = [m + d for d in ([-200, -120], [200, -120], [200, 120], [-200, 120])]
+    # A lake on the border: the polygon's part beyond 85 % of its width (it touches the edge).
+    from shapely.geometry import Polygon, box
+
+    part = Polygon(xy).intersection(box(*at(0.85, -1.0), *at(2.0, 2.0)))
+    lake = [np.asarray(part.exterior.coords)[:-1]]
     flat = lambda rings: [float(v) for r in rings for p in r for v in p]  # noqa: E731
     return {
         "no holes": {},
         "1 no-fly": {"area.holes": flat([building]), "area.hole_vertex_counts": [4]},
         "no-fly + no-care": {
-            "area.holes": flat([building, lake]),
-            "area.hole_vertex_counts": [4, 4],
+            "area.holes": flat([building, *lake]),
+            "area.hole_vertex_counts": [4, len(lake[0])],
             "area.hole_kinds": ["no_fly", "no_care"],
         },
     }
