@@ -34,7 +34,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +45,9 @@ from shapely.prepared import prep
 
 from ..errors import InvalidPolygon
 from .coverage import CoveragePlan, Lane, SweepFrame
-from .holes import Hole, no_fly_zone, required_area
+from .formation import surveillance_centres
+from .geometry import MissionGeometry
+from .holes import no_fly_zone, required_area
 from .order import LaneBlock, order_blocks
 
 CLEARANCE = 1.0  # [m] kept between the leader's lanes and K' beyond the margin itself
@@ -77,12 +78,6 @@ def to_map(geom, frame: SweepFrame):
     return affine_transform(geom, [al[0], ac[0], al[1], ac[1], float(o[0]), float(o[1])])
 
 
-def line_offsets(swath: float, fleet_size: int) -> np.ndarray:
-    """Cross-track offsets of the N camera centres from the leader in surveillance."""
-    cov = swath / fleet_size
-    return -0.5 * swath + cov * (np.arange(fleet_size) + 0.5)
-
-
 def leader_obstacle(zone_local, offsets: np.ndarray):
     """K' = union_i (K - c_i): where the leader would put a camera centre in K."""
     if zone_local.is_empty:
@@ -108,21 +103,13 @@ def _parts(geom) -> list[Polygon]:
 class _Sweep:
     """The geometry of one plan in the sweep frame."""
 
-    def __init__(
-        self,
-        polygon: np.ndarray,
-        holes: Sequence[Hole],
-        margin: float,
-        swath: float,
-        fleet_size: int,
-        footprint_width: float,
-        frame: SweepFrame,
-        region=None,
-    ) -> None:
+    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region=None) -> None:
+        polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
+        footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
         self.frame = frame
         self.swath = swath
         self.reach = 0.5 * footprint_width  # along-track half footprint
-        self.offsets = line_offsets(swath, fleet_size)
+        self.offsets = surveillance_centres(geometry.fleet_size, swath)  # the set is symmetric: F or c alike
         required = required_area(polygon, holes)
         if region is not None:  # a re-fly: only its gaps
             required = required.intersection(region)
@@ -398,12 +385,7 @@ def _blocks(lanes: list[tuple[float, list[tuple[float, float]]]]) -> list[list[t
 
 
 def plan_cells(
-    polygon: np.ndarray,
-    holes: Sequence[Hole],
-    margin: float,
-    swath: float,
-    fleet_size: int,
-    footprint_width: float,
+    geometry: MissionGeometry,
     spacing: float,
     frame: SweepFrame,
     start: np.ndarray | None = None,
@@ -413,7 +395,8 @@ def plan_cells(
     """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
     with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps).
     ``quick``: no fill lanes and straight transits, a sketch to rank sweep directions by."""
-    sw = _Sweep(polygon, holes, margin, swath, fleet_size, footprint_width, frame, region)
+    sw = _Sweep(geometry, frame, region)
+    polygon, swath = geometry.polygon, geometry.swath
     start_local = None
     if start is not None:
         a, c = frame.to_local(np.asarray(start, dtype=float)[None, :])

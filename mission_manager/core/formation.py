@@ -301,3 +301,10 @@ def footprint_intervals(lengths: np.ndarray, swath: float, side: int) -> np.ndar
     start = line_start(lengths, swath, side)
     right = start + np.cumsum(lengths)
     return np.stack([right - lengths, right], axis=1)
+
+
+def surveillance_centres(fleet_size: int, swath: float) -> np.ndarray:
+    """Camera centres across track in F (N,) of the surveillance layout: L / N apart about the
+    lane centre."""
+    layout = surveillance_layout(fleet_size, swath)
+    return footprint_intervals(layout.targets, swath, layout.side).mean(axis=1)

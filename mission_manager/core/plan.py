@@ -13,7 +13,7 @@ from ..errors import InvalidLimits
 from .config import MissionConfig
 from .coverage import CoveragePlan, plan_from_waypoints
 from .feasibility import dense_samples
-from .formation import footprint_intervals, rotate, surveillance_layout
+from .formation import rotate, surveillance_centres, surveillance_layout
 from .geometry import MissionGeometry
 from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
@@ -62,8 +62,7 @@ def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
     zone = [h.shape for h in geometry.holes if h.no_fly]
     if not zone:
         return None
-    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
-    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)
+    x = surveillance_centres(geometry.fleet_size, geometry.swath)
     return Clearance(unary_union(zone), geometry.hole_margin, x, frame)
 
 
@@ -120,8 +119,7 @@ def build_flight_plan(
 ) -> tuple[FlightPlan, np.ndarray]:
     """The plan as published, and every agent's surveillance path length."""
     reference = LeaderReference(trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw)
-    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
-    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)
+    x = surveillance_centres(geometry.fleet_size, geometry.swath)
     speeds, lengths = agent_kinematics(trajectory.polynomial, x, frame, settings)
     plan_id = plan_digest(
         reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
@@ -146,7 +144,7 @@ def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarr
     sigma = ref.polynomial.evaluate(t)
     yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
-    x = footprint_intervals(layout.targets, geometry.swath, layout.side).mean(axis=1)  # centres in F
+    x = surveillance_centres(geometry.fleet_size, geometry.swath)
     h = np.asarray(geometry.camera.altitude(layout.targets), dtype=float)
     out = np.empty((geometry.fleet_size, len(t), 3))
     for i in range(geometry.fleet_size):
@@ -194,8 +192,9 @@ def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: Covera
         area = plan_area(config, lambda cov: solve_leader(cov, config))
         coverage = area.coverage
     # The optimiser flies the waypoints as the graph receives them (mission/waypoints): the same
-    # rebuilt plan gives the same trajectory, to the bit, and so the same plan id.
-    trajectory = solve_leader(coverage, config)
+    # rebuilt plan gives the same trajectory, to the bit, and so the same plan id (best has
+    # solved it already, the same way).
+    trajectory = area.trajectory if area is not None and area.trajectory is not None else solve_leader(coverage, config)
     flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
     agents = surveillance_flights(geometry, flight, lengths, sample_dt)
     return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start, area)

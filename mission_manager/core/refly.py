@@ -180,19 +180,8 @@ def _refly_with_holes(
             config = mission_config({**values, "quality.coverage_length": width, "quality.gsd": 0.0})
         except MissionError:
             continue
-        geo = config.geometry
         try:
-            coverage, cells = plan_cells(
-                geo.polygon,
-                geo.holes,
-                geo.hole_margin,
-                geo.swath,
-                geo.fleet_size,
-                float(geo.camera.footprint_width(geo.surveillance_length)),
-                config.spacing,
-                frame,
-                region=region,
-            )
+            coverage, cells = plan_cells(config.geometry, config.spacing, frame, region=region)
         except InvalidPolygon:
             continue  # no lane of this width keeps clear: try a narrower line
         if best is None or cells.residual.area < best[0] - 1.0:

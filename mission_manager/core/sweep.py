@@ -38,6 +38,7 @@ class AreaPlan:
     cells: CellPlan | None  # the decomposition, when the area has holes
     sweep_yaw: float  # lane direction chosen [rad]
     candidates: tuple[tuple[float, float], ...] = ()  # (yaw, flight time [s]) timed by the optimiser (best)
+    trajectory: LeaderTrajectory | None = None  # the chosen coverage's, when best timed it
 
 
 def frame_at(polygon: np.ndarray, yaw: float) -> SweepFrame:
@@ -71,18 +72,7 @@ def cover(
     """The boustrophedon of the area in ``frame``: the paper's, or the cells' with holes."""
     if not geometry.holes:
         return plan_coverage(geometry.polygon, geometry.swath, spacing, frame), None
-    return plan_cells(
-        geometry.polygon,
-        geometry.holes,
-        geometry.hole_margin,
-        geometry.swath,
-        geometry.fleet_size,
-        float(geometry.camera.footprint_width(geometry.surveillance_length)),
-        spacing,
-        frame,
-        start,
-        quick=quick,
-    )
+    return plan_cells(geometry, spacing, frame, start, quick=quick)
 
 
 def oriented(
@@ -141,9 +131,9 @@ def plan_area(config: MissionConfig, time_plan=None) -> AreaPlan:
     timed = []
     for yaw, cov, cells in shortlist:
         trajectory: LeaderTrajectory = time_plan(plan_from_waypoints(cov.waypoints, cov.headings))
-        timed.append((trajectory.polynomial.duration, yaw, cov, cells))
-    _, yaw, coverage, cells = min(timed, key=lambda t: t[0])
-    return AreaPlan(coverage, cells, yaw, tuple((t[1], t[0]) for t in timed))
+        timed.append((trajectory.polynomial.duration, yaw, cov, cells, trajectory))
+    _, yaw, coverage, cells, trajectory = min(timed, key=lambda t: t[0])
+    return AreaPlan(coverage, cells, yaw, tuple((t[1], t[0]) for t in timed), trajectory)
 
 
 def area_report(area: AreaPlan) -> list[str]:

@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 from shapely.geometry import Polygon as ShapelyPolygon
 
-from ..core.formation import footprint_intervals, surveillance_layout
+from ..core.formation import surveillance_centres
 from ..core.plan import agent_kinematics
 from ..core.sweep import plan_area
 from ..monitor.grid import CameraModel, inside_polygon, rectangle
@@ -81,8 +81,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
     path_length = float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
     data = np.load(out / "monitor.npz")
     tracks = [data[f"uav_{i}"] for i in range(1, cfg.fleet_size + 1)]
-    layout = surveillance_layout(cfg.fleet_size, cfg.swath)
-    x = footprint_intervals(layout.targets, cfg.swath, 0).mean(axis=1)
+    x = surveillance_centres(cfg.fleet_size, cfg.swath)
     _, planned = agent_kinematics(plan.reference.polynomial, x, plan.formation_frame, cfg.trajectory)
     insp = dict(rec.inspection)
     if insp.get("accepted"):
