@@ -18,12 +18,18 @@ Everything is computed in the sweep frame (along a, across c) with exact polygon
   width L spread evenly over the cell (they overlap when w is not a whole number of swaths; a
   cell narrower than L gets one lane placed where the line keeps clearest), each lane flown
   over the cell's along-track extent in its strip, minus where the line would enter K'.
+- **Two layouts**, both planned and the better kept (nothing left unimaged outside the margin
+  band, then the least of the band, then the shorter path plus a U-turn per lane): the cells
+  above, and the paper's **strips** over the whole area cut where the line would enter K'
+  (better when the holes are small against L).
 - **Fill lanes.** A line of equal footprints flying across a slanted no-fly edge stops when its
   first camera reaches the margin, which leaves wedges unimaged beside the others. What is left
-  outside the margin band is measured exactly (footprint rectangles) and filled greedily: a
-  short lane placed so that one camera reaches the wedge while the rest of the line is clear,
-  until nothing is left or no lane helps. What no camera can image from outside the margin
-  (the band within ``hole_margin`` of a no-fly hole, beyond the footprints' reach) is reported.
+  is measured exactly (footprint rectangles) and filled greedily: a short lane placed so that
+  one camera reaches the wedge while the rest of the line is clear; first everything outside the
+  margin band, then the band where a camera on its edge still reaches a useful part of it.
+  What no camera can image from outside the margin (the band within ``hole_margin`` of a no-fly
+  hole, beyond the footprints' reach) is reported, and so is what the whole line cannot reach
+  (a pocket or corridor between holes closer than the line is wide: the re-fly's narrower line).
 - **Order and transits**: cells and fill lanes are ordered by ``order.order_blocks`` (lanes
   alternate direction over the whole plan), from ``start`` when given; a transit whose straight
   line would bring the line into K' follows the shortest path round it (visibility graph).
@@ -37,7 +43,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from shapely.affinity import affine_transform, translate
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.ops import unary_union
@@ -129,8 +134,6 @@ class _Sweep:
         span = max(a1 - a0, c1 - c0, swath)
         self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
         self.tol = 1e-9 * max(1.0, span)
-        self.holes_local = [(local(h.shape, frame), h) for h in holes]
-        self.margin = margin
 
     # --- lanes
     def blocked(self, c: float) -> list[tuple[float, float]]:
@@ -500,10 +503,3 @@ def _densify(points: list[np.ndarray], spacing: float) -> np.ndarray:
         t = np.linspace(0.0, 1.0, n + 1)[1:, None]
         out.extend(p + t * (q - p))
     return np.array(out)
-
-
-def leader_clear(obstacle, xy_local: np.ndarray) -> np.ndarray:
-    """Whether each leader position (k, 2), sweep frame, is outside K' (tests, checks)."""
-    if obstacle.is_empty:
-        return np.ones(len(xy_local), dtype=bool)
-    return ~shapely.intersects(obstacle, shapely.points(xy_local))
