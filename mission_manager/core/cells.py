@@ -49,7 +49,7 @@ from shapely.ops import unary_union
 from shapely.prepared import prep
 
 from ..errors import InvalidPolygon
-from .coverage import CoveragePlan, Lane, SweepFrame
+from .coverage import CoveragePlan, Lane, SweepFrame, lane_headings
 from .formation import surveillance_centres
 from .geometry import MissionGeometry
 from .holes import no_fly_zone, required_area
@@ -487,9 +487,7 @@ def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: flo
             last = np.array([a[-1], c])
     a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
     xy = frame.to_map(a, c)
-    dirs = np.array([lane.direction for lane in lanes])[lane_of]
-    headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
-    headings = np.arctan2(np.sin(headings), np.cos(headings))
+    headings = lane_headings(frame, lanes, lane_of)
     return CoveragePlan(
         np.asarray(polygon, float), frame, float(sw.swath), float(spacing), tuple(lanes), xy, headings, lane_of
     )

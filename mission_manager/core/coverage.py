@@ -185,10 +185,15 @@ def plan_coverage(polygon: np.ndarray, swath: float, spacing: float, frame: Swee
     c = np.concatenate(pts_c)
     lane_of = np.concatenate(lane_ids)
     xy = frame.to_map(a, c)
+    headings = lane_headings(frame, lanes, lane_of)
+    return CoveragePlan(poly, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
+
+
+def lane_headings(frame: SweepFrame, lanes: tuple[Lane, ...] | list[Lane], lane_of: np.ndarray) -> np.ndarray:
+    """Every waypoint's heading: its lane's direction of travel along the lane axis [rad]."""
     dirs = np.array([lane.direction for lane in lanes])[lane_of]
     headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
-    headings = np.arctan2(np.sin(headings), np.cos(headings))
-    return CoveragePlan(poly, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
+    return np.arctan2(np.sin(headings), np.cos(headings))
 
 
 def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6) -> CoveragePlan:

@@ -145,14 +145,14 @@ def required_area(polygon: np.ndarray, holes: Sequence[Hole]):
     return area.difference(unary_union([h.shape for h in holes]))
 
 
-def entry_distance(holes: Sequence[Hole], points: np.ndarray) -> np.ndarray:
-    """Distance of each point (k, 2) to the nearest no-fly hole (0 inside one; inf without)."""
+def no_fly_union(holes: Sequence[Hole]):
+    """The no-fly holes themselves as one prepared shapely geometry, or None without any."""
     shapes = [h.shape for h in holes if h.no_fly]
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if not shapes:
-        return np.full(len(pts), math.inf)
+        return None
     zone = unary_union(shapes)
-    return shapely.distance(zone, shapely.points(pts))
+    shapely.prepare(zone)
+    return zone
 
 
 def holes_to_flat(holes: Sequence[Hole]) -> tuple[list[float], list[int], list[str]]:

@@ -7,7 +7,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from shapely.ops import unary_union
 
 from ..errors import InvalidLimits
 from .config import MissionConfig
@@ -15,6 +14,7 @@ from .coverage import CoveragePlan, plan_from_waypoints
 from .feasibility import dense_samples
 from .formation import rotate, surveillance_centres, surveillance_layout
 from .geometry import MissionGeometry
+from .holes import no_fly_union
 from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
 from .reference import FlightPlan, plan_digest
@@ -59,11 +59,11 @@ def line_swing(geometry: MissionGeometry, frame: str) -> LineSwing | None:
 
 def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
     """The no-fly check of the trajectory (SPEC section 11), from the plan's own geometry."""
-    zone = [h.shape for h in geometry.holes if h.no_fly]
-    if not zone:
+    zone = no_fly_union(geometry.holes)
+    if zone is None:
         return None
     x = surveillance_centres(geometry.fleet_size, geometry.swath)
-    return Clearance(unary_union(zone), geometry.hole_margin, x, frame)
+    return Clearance(zone, geometry.hole_margin, x, frame)
 
 
 def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTrajectory:

@@ -23,7 +23,7 @@ import shapely
 from . import formation
 from .clock import Derivatives
 from .geometry import MissionGeometry, digest
-from .holes import holes_to_flat
+from .holes import holes_to_flat, no_fly_union
 from .progress import LeaderReference, formation_yaw
 from .snapshot import Mode, Phase, Snapshot
 
@@ -200,11 +200,9 @@ def no_fly_breach(
     tiling transition passes) brings a camera centre within the plan's margin of a no-fly
     hole (SPEC section 11); None when clear or without no-fly holes."""
     geo = plan.geometry
-    zone = [h.shape for h in geo.holes if h.no_fly]
-    if not zone or t1 < t0:
+    holes = no_fly_union(geo.holes)
+    if holes is None or t1 < t0:
         return None
-    holes = shapely.union_all(zone)
-    shapely.prepare(holes)
     taus = np.append(np.arange(t0, t1, dt), t1)
     for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
         lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
@@ -220,10 +218,9 @@ def no_fly_breach(
 def join_breaches(geometry: MissionGeometry, start: np.ndarray, goal: np.ndarray) -> list[tuple[int, float]]:
     """(agent, distance) of every join whose level leg, the straight line from ``start`` to
     ``goal`` (N, 2), passes within the margin of a no-fly hole (SPEC section 11)."""
-    zone = [h.shape for h in geometry.holes if h.no_fly]
-    if not zone:
+    holes = no_fly_union(geometry.holes)
+    if holes is None:
         return []
-    holes = shapely.union_all(zone)
     legs = shapely.linestrings(np.stack([start, goal], axis=1))
     dist = shapely.distance(holes, legs)
     return [(int(i) + 1, float(dist[i])) for i in np.flatnonzero(dist < geometry.hole_margin * (1.0 - 1e-9))]

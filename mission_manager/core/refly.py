@@ -28,7 +28,7 @@ from shapely.ops import unary_union
 from ..errors import InvalidPolygon, MissionError
 from .cells import plan_cells
 from .config import MissionConfig, mission_config
-from .coverage import CoveragePlan, Lane, SweepFrame, strip_intervals, sweep_frame
+from .coverage import CoveragePlan, Lane, SweepFrame, lane_headings, strip_intervals, sweep_frame
 from .order import LaneBlock, Order, order_blocks
 from .persistence import atomic_write
 from .plan import MissionPlan, plan_mission
@@ -138,9 +138,7 @@ def refly_coverage(rings: list[np.ndarray], frame: SweepFrame, swath: float, spa
             first += a.size
     a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
     xy = frame.to_map(a, c)
-    dirs = np.array([lane.direction for lane in lanes])[lane_of]
-    headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
-    headings = np.arctan2(np.sin(headings), np.cos(headings))
+    headings = lane_headings(frame, lanes, lane_of)
     return CoveragePlan(None, frame, float(swath), float(spacing), tuple(lanes), xy, headings, lane_of)
 
 
