@@ -4,6 +4,7 @@ run's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set in conftest
 
 from __future__ import annotations
 
+import math
 import subprocess
 import time
 from collections.abc import Callable
@@ -52,16 +53,28 @@ def spin_for(node: Node, seconds: float) -> None:
         rclpy.spin_once(node, timeout_sec=0.02)
 
 
-def call(node: Node, client, request, timeout: float = 10.0):
+def call(node: Node, client, request, timeout: float = 10.0, resend: float | None = None):
     """Call a service and wait for the answer. A service just discovered gets half a second
     more: wait_for_service sees the server's request reader, but the server may not have matched
-    this client's response reader yet, and a response sent before that is lost (DDS, volatile)."""
+    this client's response reader yet, and a response sent before that is lost (DDS, volatile).
+    ``resend`` [s]: for a request that may safely be made twice (``set_parameters`` of the same
+    value), send it again when no answer came in that time; the first answer is taken."""
     if not client.service_is_ready():
         assert client.wait_for_service(timeout_sec=timeout), f"service {client.srv_name} not available"
         spin_for(node, 0.5)
-    future = client.call_async(request)
-    spin_until(node, future.done, timeout, f"the answer of {client.srv_name}")
-    return future.result()
+    futures = [client.call_async(request)]
+    now = time.monotonic()
+    deadline = now + timeout
+    send_again = now + resend if resend is not None else math.inf
+    while not any(f.done() for f in futures):
+        now = time.monotonic()
+        if now > deadline:
+            raise AssertionError(f"timed out after {timeout:.0f} s waiting for the answer of {client.srv_name}")
+        if now >= send_again:
+            futures.append(client.call_async(request))
+            send_again = now + resend
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return next(f for f in futures if f.done()).result()
 
 
 def run_demo(config: Path, out: Path, timeout: float) -> subprocess.CompletedProcess:
@@ -79,7 +92,9 @@ def run_demo(config: Path, out: Path, timeout: float) -> subprocess.CompletedPro
 def set_param(m: Mission, node_name: str, param: Parameter):
     """``ros2 param set`` of one parameter on a running node; the SetParametersResult."""
     client = m.node.create_client(SetParameters, f"/{node_name}/set_parameters")
-    result = call(m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]))
+    result = call(
+        m.node, client, SetParameters.Request(parameters=[param.to_parameter_msg()]), timeout=20.0, resend=3.0
+    )
     m.node.destroy_client(client)
     return result.results[0]
 
