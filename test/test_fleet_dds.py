@@ -54,7 +54,14 @@ def test_open_loop_without_poses_then_a_stopped_pose_stream_re_forms_the_line(st
     assert "re-forming without UAVs [3]" in m.state.reason
     assert m.state.phase == EXECUTING  # 4 UAVs cover 200 m within the envelope: the mission goes on
     # the re-spread runs in mission time; wait for its end and read the layout the nodes publish
-    m.spin_until(lambda: abs(m.offsets[-1].coverage_lengths[0] - L / (N - 1)) < 1e-6, 60, "the line of 4 at L/4 each")
+    # (its end: the lost UAV's length exactly 0, which the last microns before it are not)
+    m.spin_until(
+        lambda: (
+            abs(m.offsets[-1].coverage_lengths[0] - L / (N - 1)) < 1e-6 and m.offsets[-1].coverage_lengths[2] == 0.0
+        ),
+        60,
+        "the line of 4 at L/4 each, UAV 3 at 0",
+    )
     off = m.offsets[-1]
     lengths = np.array(off.coverage_lengths)
     active = np.array(off.active)

@@ -380,26 +380,87 @@ def test_a_geojson_hole_takes_its_kind_from_the_feature(tmp_path):
     assert [h.kind for h in holes] == ["no_care"]
 
 
-def test_a_start_whose_join_would_cross_a_no_fly_hole_is_refused_with_its_code():
-    """The fleet holds at the plan's start (lane 0 from the corner (0, 0)); a goal starting the
-    mission where the leader is beyond the hole would lead the UAVs straight across it:
-    refused with NO_FLY, and the fleet stays where it is; a start short of the hole joins."""
-    from mission_manager.core.supervisor import Refusal
-    from mission_manager.errors import CommandRefused
-
-    hole = [(600.0, 220.0), (820.0, 260.0), (760.0, 420.0), (620.0, 380.0)]
-    plan = plan_mission(mission_config(values([hole], **{"coverage.start": [0.0, 0.0]})))
+def _join_case():
+    """The 1.5 km x 0.6 km area with the tilted no-fly hole; the fleet holds at the plan's
+    start (lane 0 from the corner (0, 0)), and ``beyond`` is a mission time whose slots lie on
+    the far side of the hole."""
+    hole = Polygon([(600.0, 220.0), (820.0, 260.0), (760.0, 420.0), (620.0, 380.0)])
+    plan = plan_mission(mission_config(values([list(hole.exterior.coords)[:-1]], **{"coverage.start": [0.0, 0.0]})))
     ref = plan.flight.reference.polynomial
     taus = np.linspace(0.0, plan.flight.duration * 0.999, 4000)
     xy = ref.evaluate(taus)[:, :2]
     beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 1400.0, xy[:, 1] - 500.0))])
-    short = float(taus[np.argmin(np.hypot(xy[:, 0] - 300.0, xy[:, 1] - 100.0))])
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
     sup.load(plan.flight, 10.0)
+    return hole, plan, sup, beyond
+
+
+def test_a_join_across_a_no_fly_hole_flies_round_it_from_rest_to_rest():
+    """A goal starting the mission beyond the hole: the straight level legs would cross it, so
+    every UAV flies round it (corners of the shortest clear path, at rest at each); sampled
+    densely, consecutive samples joined, no path comes within the margin, and the motion
+    keeps the cruise speed and the agents' acceleration bound with no jump."""
+    from mission_manager.core.reference import join_breaches
+
+    hole, plan, sup, beyond = _join_case()
+    geo = plan.flight.geometry
+    sup.execute(11.0, start_time=beyond)
+    join = sup.join
+    straight = np.stack([join.start[:, :2], join.goal[:, :2]], axis=1)
+    assert join_breaches(geo, straight), "the case must need a detour"
+    assert len(join.corners) >= 1 and len(join.durations) == len(join.corners) + 3
+    u = np.linspace(0.0, join.duration, 20001)
+    pos, vel, acc = join.state(u)
+    for i in range(geo.fleet_size):
+        assert LineString(pos[:, i, :2]).distance(hole) >= geo.hole_margin, i
+    assert np.allclose(pos[0], join.start) and np.allclose(pos[-1], join.goal)
+    step = np.linalg.norm(np.diff(pos, axis=0), axis=2).max()
+    assert step <= np.linalg.norm(vel, axis=2).max() * (u[1] - u[0]) * 1.01  # no jump
+    assert np.linalg.norm(vel[:, :, :2], axis=2).max() <= plan.flight.cruise_speed * (1 + 1e-6)
+    assert np.linalg.norm(acc, axis=2).max() <= geo.envelope.max_agent_acceleration * (1 + 1e-6)
+    # At rest at every corner: the level sub-legs start and end with zero velocity.
+    ends = np.cumsum(join.durations)[:-1]
+    assert np.abs(join.state(ends)[1]).max() < 1e-9
+
+
+def test_a_join_from_within_the_margin_is_refused_with_its_code_and_nothing_moves():
+    """A UAV holding within the margin of the hole has no clear level path: NO_FLY, the fleet
+    stays where it holds; held just outside the margin's clearance it joins round the hole."""
+    from mission_manager.core.supervisor import Refusal
+    from mission_manager.errors import CommandRefused
+
+    hole, _, sup, beyond = _join_case()
     held = sup.positions(10.5).copy()
+    inside = held.copy()
+    inside[2, :2] = (600.0 - 5.0, 220.0)  # 5 m from the hole's corner, margin 10 m
+    sup.hold = inside
     with pytest.raises(CommandRefused) as info:
         sup.execute(11.0, start_time=beyond)
-    assert info.value.reason_code == Refusal.NO_FLY and "no-fly hole" in str(info.value)
-    assert np.allclose(sup.positions(11.5), held) and sup.join is None
-    sup.execute(12.0, start_time=short)
-    assert sup.join is not None
+    assert info.value.reason_code == Refusal.NO_FLY and "UAV 3" in str(info.value)
+    assert np.allclose(sup.positions(11.5), inside) and sup.join is None
+    outside = held.copy()
+    outside[2, :2] = (600.0 - 12.0, 220.0)
+    sup.hold = outside
+    sup.execute(12.0, start_time=beyond)
+    assert sup.join is not None and LineString(sup.join.level_paths()[2]).distance(hole) >= 10.0
+
+
+def test_a_routed_join_survives_mission_state_and_the_state_file(tmp_path):
+    """The corners travel in MissionState.join_via and in the state file: every consumer
+    puts every UAV where the supervisor does at any time of the join."""
+    from mission_manager.core import persistence
+    from mission_manager.core.reference import formation_at
+    from mission_manager.ros import conversions as cv
+
+    _, plan, sup, beyond = _join_case()
+    sup.execute(11.0, start_time=beyond)
+    assert len(sup.join.corners) >= 1
+    snap = sup.snapshot(12.0)
+    path = tmp_path / "state.json"
+    persistence.write(path, snap, 12.0)
+    for back in (cv.msg_to_snapshot(cv.snapshot_to_msg(snap)), persistence.read(path)):
+        assert len(back.join.corners) == len(sup.join.corners)
+        for t in np.linspace(11.0, 11.0 + sup.join.duration, 41):
+            a = formation_at(plan.flight, snap, t).offsets.positions
+            b = formation_at(plan.flight, back, t).offsets.positions
+            assert np.abs(a - b).max() < 1e-6, t

@@ -47,3 +47,35 @@ def test_the_area_minus_the_hole_is_imaged_and_the_report_draws_it(nofly):
     assert cells["matches_published_waypoints"] and cells["residual_m2"] < 1.0
     report = (out / "report.md").read_text()
     assert "| poses inside a no-fly hole | 0 |" in report
+
+
+def test_a_goal_beyond_the_hole_joins_round_it_over_dds(start_mission):
+    """The four nodes as processes, open loop: a goal starting the mission where the leader is
+    beyond the hole. The supervisor's join (mission/state join_via) leads every UAV round the
+    hole; every UAV's setpoint stream, consecutive setpoints joined, keeps out of the margin,
+    never jumps, and the mission clock starts once the join is flown."""
+    from formation_msgs.msg import MissionState
+    from mission_manager.ros.conversions import msg_to_plan
+
+    hole = Polygon([(85.0, 30.0), (115.0, 30.0), (115.0, 70.0), (85.0, 70.0)])
+    m = start_mission(config=TEST_DIR / "config" / "nofly_join.yaml")
+    plan = msg_to_plan(m.trajectory)
+    taus = np.linspace(0.0, plan.duration * 0.999, 4000)
+    xy = plan.reference.polynomial.evaluate(taus)[:, :2]
+    beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 150.0, xy[:, 1] - 50.0))])
+    first = {i: len(log) for i, log in m.setpoint_log.items()}
+    m.execute(plan_id=m.trajectory.plan_id, start_time=beyond)
+    m.spin_until(lambda: m.state.joining, 20, "the join")
+    join = m.state
+    assert len(join.join_via) >= len(join.join_from), "a corner round the hole for every UAV at least"
+    m.spin_until(
+        lambda: m.state.phase == MissionState.PHASE_EXECUTING and not m.state.joining,
+        sum(join.join_durations) + 30.0,
+        "the mission clock after the join",
+    )
+    m.spin_for(1.0)
+    for i, log in m.setpoint_log.items():
+        track = np.array([p for _, p in log[first[i] :]])
+        assert len(track) > 100, i
+        assert LineString(track[:, :2]).distance(hole) >= 3.0, i  # the margin
+    assert not m.recorder.violations, m.recorder.violations[:3]

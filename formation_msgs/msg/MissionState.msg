@@ -54,13 +54,17 @@ geometry_msgs/Point[] hold_positions
 # Join: before the mission clock starts, every agent flies from join_from[i] to its slot
 # join_to[i] on its own altitude layer join_altitudes[i]: climb or descend to the layer, fly
 # level to above the slot, climb or descend to it, each leg a rest-to-rest minimum-jerk move of
-# the durations join_durations (3 legs, shared by all agents). The clock above drives the join
-# time in [0, sum of join_durations]; the mission then starts at join_mission_time.
+# the durations join_durations (shared by all agents). The level flight passes the K corners
+# join_via round the no-fly holes (SPEC section 11; z unused): K + 1 level sub-legs, so
+# join_durations has K + 3 entries (climb, K + 1 level, descend) and join_via K * N points,
+# corner-major (corner k of agent i at k * N + i - 1). The clock above drives the join time in
+# [0, sum of join_durations]; the mission then starts at join_mission_time.
 bool joining
 geometry_msgs/Point[] join_from
 geometry_msgs/Point[] join_to
 float64[] join_altitudes
 float64[] join_durations
+geometry_msgs/Point[] join_via
 float64 join_mission_time
 
 # Layout transition in mission time (SPEC section 8 "Physical envelope"): every agent's

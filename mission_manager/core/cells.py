@@ -37,7 +37,6 @@ Everything is computed in the sweep frame (along a, across c) with exact polygon
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from dataclasses import dataclass
@@ -54,6 +53,7 @@ from .formation import surveillance_centres
 from .geometry import MissionGeometry
 from .holes import no_fly_zone, required_area
 from .order import LaneBlock, order_blocks
+from .route import NoRoute, Router, filled, parts
 
 CLEARANCE = 1.0  # [m] kept between the leader's lanes and K' beyond the margin itself
 MAX_FILL_LANES = 400
@@ -90,21 +90,6 @@ def leader_obstacle(zone_local, offsets: np.ndarray):
     return unary_union([translate(zone_local, 0.0, -float(c)) for c in offsets])
 
 
-def _filled(geom):
-    """``geom`` with the holes of its polygons filled."""
-    if geom.is_empty:
-        return geom
-    return unary_union([Polygon(p.exterior) for p in _parts(geom)])
-
-
-def _parts(geom) -> list[Polygon]:
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Polygon):
-        return [geom]
-    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
-
-
 class _Sweep:
     """The geometry of one plan in the sweep frame."""
 
@@ -121,15 +106,13 @@ class _Sweep:
         self.required = local(required, frame)
         self.zone = local(no_fly_zone(holes, margin), frame)
         # Lanes stop at K' with CLEARANCE (``obstacle``); transits may not cut K' with half of
-        # it (``_transit``), so a lane's end is always a valid start of a transit.
+        # it (the router), so a lane's end is always a valid start of a transit.
         # A pocket K' encloses (between holes closer than the line is wide) cannot be reached
         # by the leader: it counts as K' (its area is left to a narrower line, the re-fly).
-        self.hard = _filled(leader_obstacle(self.zone, self.offsets))
-        self.obstacle = _filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
+        self.hard = filled(leader_obstacle(self.zone, self.offsets))
+        self.obstacle = filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
         self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
-        self._transit_geom = _filled(self.hard.buffer(0.5 * CLEARANCE, quad_segs=2)) if not self.hard.is_empty else None
-        self._transit = prep(self._transit_geom) if self._transit_geom is not None else None
-        self._route_nodes: np.ndarray | None = None
+        self._router = Router(self.hard, CLEARANCE)
         a0, c0, a1, c1 = self.required.bounds
         span = max(a1 - a0, c1 - c0, swath)
         self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
@@ -203,7 +186,7 @@ class _Sweep:
         _, c_min, _, c_max = region.bounds
         cuts = {c_min, c_max}
         at_hole: set[float] = set()
-        for part in _parts(kept):
+        for part in parts(kept):
             _, lo, _, hi = part.bounds
             inside = {v for v in (lo, hi) if c_min < v < c_max}
             cuts |= inside
@@ -214,7 +197,7 @@ class _Sweep:
             if v - u <= self.tol:
                 continue
             part = region.intersection(box(self.a_lo, u, self.a_hi, v))
-            slabs.append([p for p in _parts(part) if p.area > self.tol])
+            slabs.append([p for p in parts(part) if p.area > self.tol])
         cells: list[list[Polygon]] = []
         open_chains: dict[int, int] = {}  # piece index in the last slab -> cell index
         for j, slab in enumerate(slabs):
@@ -294,12 +277,12 @@ class _Sweep:
         band_gain = max(min_area, 0.5 * cam * self.reach)
         while len(lanes) < MAX_FILL_LANES:
             out, band = self.residual(imaged)
-            parts = [(p, min_area) for p in _parts(out) if p.area > min_area]
-            parts += [(p, band_gain) for p in _parts(band) if p.area > band_gain]
-            parts = [(p, need) for p, need in parts if tuple(round(b, 6) for b in p.bounds) not in stuck]
-            if not parts:
+            todo = [(p, min_area) for p in parts(out) if p.area > min_area]
+            todo += [(p, band_gain) for p in parts(band) if p.area > band_gain]
+            todo = [(p, need) for p, need in todo if tuple(round(b, 6) for b in p.bounds) not in stuck]
+            if not todo:
                 break
-            g, need = max(parts, key=lambda pn: (pn[1] == min_area, pn[0].area))
+            g, need = max(todo, key=lambda pn: (pn[1] == min_area, pn[0].area))
             _, g0, _, g1 = g.bounds
             best = None
             marks = np.concatenate([np.linspace(g0, g1, 7), [g0 + 0.5 * cam, g1 - 0.5 * cam]])
@@ -323,50 +306,13 @@ class _Sweep:
     # --- transits
     def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
         """Interior points of the shortest path p -> q that keeps the leader out of K'."""
-        if self._transit is None or not self._transit.intersects(LineString([p, q])):
-            return []
-        # Nodes on K' grown by 3/4 of the clearance; edges may not cut K' grown by half of it.
-        inner = self._transit
-        if self._route_nodes is None:
-            ring_geom = self.hard.buffer(0.75 * CLEARANCE, quad_segs=2, join_style="mitre")
-            nodes = [np.asarray(r.coords)[:-1] for poly in _parts(ring_geom) for r in (poly.exterior, *poly.interiors)]
-            self._route_nodes = np.vstack(nodes) if nodes else np.zeros((0, 2))
-        pts = np.vstack([np.asarray(p, float), np.asarray(q, float), self._route_nodes])
-        k = len(pts)
-        dist = np.full(k, math.inf)
-        prev = np.full(k, -1)
-        dist[0] = 0.0
-        heap = [(0.0, 0)]
-        seen = np.zeros(k, dtype=bool)
-        while heap:
-            d, i = heapq.heappop(heap)
-            if seen[i]:
-                continue
-            seen[i] = True
-            if i == 1:
-                break
-            for j in range(k):
-                if seen[j]:
-                    continue
-                step = float(np.hypot(*(pts[j] - pts[i])))
-                if d + step >= dist[j]:
-                    continue
-                if inner.intersects(LineString([pts[i], pts[j]])):
-                    continue
-                dist[j] = d + step
-                prev[j] = i
-                heapq.heappush(heap, (dist[j], j))
-        if not math.isfinite(dist[1]):
+        try:
+            return self._router.route(p, q)
+        except NoRoute:
             raise InvalidPolygon(
                 "no transit keeps the line clear of the no-fly holes between two cells (a hole with its margin "
                 "closes the way): lower area.hole_margin or move the hole"
-            )
-        path = []
-        i = int(prev[1])
-        while i > 0:
-            path.append(pts[i])
-            i = int(prev[i])
-        return path[::-1]
+            ) from None
 
 
 def _blocks(lanes: list[tuple[float, list[tuple[float, float]]]]) -> list[list[tuple[float, float, float]]]:

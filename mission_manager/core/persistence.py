@@ -70,6 +70,7 @@ def to_record(snap: Snapshot, wall_time: float) -> dict[str, Any]:
             "goal": _arr(j.goal),
             "layers": _arr(j.layers),
             "durations": _arr(j.durations),
+            "via": _arr(j.corners),
         }
     if snap.transition is not None:
         tr, p = snap.transition, snap.transition.profile
@@ -118,7 +119,14 @@ def from_record(rec: dict[str, Any]) -> Snapshot:
         join = None
         if rec["join"] is not None:
             j = rec["join"]
-            join = Join(np.array(j["start"]), np.array(j["goal"]), np.array(j["layers"]), np.array(j["durations"]))
+            via = np.array(j.get("via", []), dtype=float)  # absent in records from before routed joins
+            join = Join(
+                np.array(j["start"]),
+                np.array(j["goal"]),
+                np.array(j["layers"]),
+                np.array(j["durations"]),
+                via.reshape(-1, len(j["start"]), 2) if via.size else None,
+            )
         transition = None
         if rec["transition"] is not None:
             tr = rec["transition"]

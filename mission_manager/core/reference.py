@@ -23,9 +23,12 @@ import shapely
 from . import formation
 from .clock import Derivatives
 from .geometry import MissionGeometry, digest
-from .holes import holes_to_flat, no_fly_union
+from .holes import holes_to_flat, no_fly_union, no_fly_zone
 from .progress import LeaderReference, formation_yaw
+from .route import Router
 from .snapshot import Mode, Phase, Snapshot
+
+JOIN_CLEARANCE = 1.0  # [m] a join's level path keeps at least half of it beyond the margin
 
 
 @dataclass(frozen=True)
@@ -215,12 +218,19 @@ def no_fly_breach(
     return None
 
 
-def join_breaches(geometry: MissionGeometry, start: np.ndarray, goal: np.ndarray) -> list[tuple[int, float]]:
-    """(agent, distance) of every join whose level leg, the straight line from ``start`` to
-    ``goal`` (N, 2), passes within the margin of a no-fly hole (SPEC section 11)."""
+def join_breaches(geometry: MissionGeometry, paths: np.ndarray) -> list[tuple[int, float]]:
+    """(agent, distance) of every join whose level path ``paths`` (N, k, 2; from above its
+    start to above its slot) passes within the margin of a no-fly hole (SPEC section 11)."""
     holes = no_fly_union(geometry.holes)
     if holes is None:
         return []
-    legs = shapely.linestrings(np.stack([start, goal], axis=1))
+    legs = shapely.linestrings(np.asarray(paths, dtype=float))
     dist = shapely.distance(holes, legs)
     return [(int(i) + 1, float(dist[i])) for i in np.flatnonzero(dist < geometry.hole_margin * (1.0 - 1e-9))]
+
+
+def join_router(geometry: MissionGeometry) -> Router | None:
+    """The router of the joins' level paths: round the no-fly holes grown by their margin
+    (None without no-fly holes)."""
+    zone = no_fly_zone(geometry.holes, geometry.hole_margin)
+    return None if zone.is_empty else Router(zone, JOIN_CLEARANCE)

@@ -33,7 +33,8 @@ from .health import FleetHealth, Health
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join
 from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
-from .reference import FlightPlan, formation_at, join_breaches, no_fly_breach, surveillance_slots
+from .reference import FlightPlan, formation_at, join_breaches, join_router, no_fly_breach, surveillance_slots
+from .route import NoRoute, Router
 from .snapshot import LOCKED, FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 from .transition import LayoutTransition, Pace, Profile, pace
 
@@ -49,7 +50,7 @@ class Refusal:
     ENDED = 5
     NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
     NO_FLEET = 7  # the active UAVs cannot cover the swath within the envelope, or none is active
-    NO_FLY = 8  # a join leg would bring a UAV within the margin of a no-fly hole (SPEC section 11)
+    NO_FLY = 8  # no join path keeps a UAV out of the margin of the no-fly holes (SPEC section 11)
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,7 @@ class MissionSupervisor:
         self._stop_reason = ""
         self.revision = 0  # bumped by every change of what the snapshot describes
         self._sweep: SweepFrame | None = None
+        self._join_router: Router | None = None  # the level paths of joins, round the no-fly holes
         # The fleet (SPEC section 9): who shares the swath, where the others hold, their health.
         self.active: np.ndarray = np.ones(0, dtype=bool)
         self.lost_hold: np.ndarray = np.zeros((0, 3))
@@ -187,6 +189,7 @@ class MissionSupervisor:
             held = None if held is None or len(held) != n else held
         self.plan = plan
         self._sweep = reference_frame(plan.reference)
+        self._join_router = join_router(plan.geometry)
         self._respread_pending = not bool(self.active.all())
         self._waiting_since = None
         self._posed_hold = np.zeros(n, dtype=bool)
@@ -246,12 +249,19 @@ class MissionSupervisor:
         slots = surveillance_slots(self.plan, tau, self.active)
         slots[~self.active] = here[~self.active]
         geo = self.plan.geometry
-        join = plan_join(here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing)
+        try:
+            join = plan_join(
+                here, slots, geo.envelope, self.plan.cruise_speed, self.settings.join_layer_spacing, self._join_router
+            )
+        except NoRoute as exc:
+            raise CommandRefused(
+                f"{exc} (area.hole_margin = {geo.hole_margin:g} m): fly it clear of the hole first", Refusal.NO_FLY
+            ) from None
         if join is not None:
-            for agent, dist in join_breaches(geo, join.start[:, :2], join.goal[:, :2]):
+            for agent, dist in join_breaches(geo, join.level_paths()):  # the router's promise, checked
                 raise CommandRefused(
                     f"the join of UAV {agent} to its slot passes {dist:.1f} m from a no-fly hole (area.hole_margin = "
-                    f"{geo.hole_margin:g} m): fly it clear of the hole first, or start where the fleet is",
+                    f"{geo.hole_margin:g} m)",
                     Refusal.NO_FLY,
                 )
         return join
@@ -843,6 +853,7 @@ class MissionSupervisor:
             )
         self.plan = plan
         self._sweep = reference_frame(plan.reference)
+        self._join_router = join_router(plan.geometry)
         n = plan.geometry.fleet_size
         fleet = record.fleet
         if fleet is not None and len(fleet.active) == n:

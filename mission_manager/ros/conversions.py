@@ -354,6 +354,8 @@ def snapshot_to_msg(s: Snapshot) -> MissionState:
         msg.join_to = _points(s.join.goal)
         msg.join_altitudes = s.join.layers.tolist()
         msg.join_durations = s.join.durations.tolist()
+        corners = s.join.corners
+        msg.join_via = [Point(x=float(x), y=float(y), z=0.0) for x, y in corners.reshape(-1, 2)]
     tr = s.transition
     if tr is not None:
         p = tr.profile
@@ -401,10 +403,16 @@ def msg_to_snapshot(msg: MissionState) -> Snapshot:
     )
     join = None
     if msg.joining:
-        if not (len(msg.join_from) == len(msg.join_to) == len(msg.join_altitudes)) or len(msg.join_durations) != 3:
+        n, k = len(msg.join_from), len(msg.join_durations) - 3
+        if not (n == len(msg.join_to) == len(msg.join_altitudes)) or k < 0 or len(msg.join_via) != k * n:
             raise MalformedMessage("mission/state: join fields of different sizes")
+        via = _array(msg.join_via)[:, :2].reshape(k, n, 2) if k else None
         join = Join(
-            _array(msg.join_from), _array(msg.join_to), np.asarray(msg.join_altitudes), np.asarray(msg.join_durations)
+            _array(msg.join_from),
+            _array(msg.join_to),
+            np.asarray(msg.join_altitudes),
+            np.asarray(msg.join_durations),
+            via,
         )
     transition = None
     if msg.layout_from:
