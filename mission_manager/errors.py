@@ -116,6 +116,7 @@ class Rejection(IntEnum):
     TOO_CLOSE = 19
     AGENT_INACTIVE = 20
     NO_FLY = 21
+    NARROWED = 22
 
 
 class InspectionRejected(MissionError):

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.affinity import rotate as shp_rotate
-from shapely.geometry import LineString, Polygon, box
+from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import unary_union
 
 from mission_manager.core.config import mission_config
@@ -50,12 +50,17 @@ def values(holes=(), kinds=None, **extra):
 
 
 def tracks(plan):
-    """Per camera: its sampled centre path (LineString) and its swept footprints (Polygon)."""
+    """Per camera: its sampled centre path (LineString) and its swept footprints (Polygon), each
+    footprint from the sample's own altitude (a fitted cell's narrower line flies lower)."""
+    cam = plan.config.camera
     paths, sweeps = [], []
     for a in plan.agents:
         s = a.samples
         paths.append(LineString(s[:, 1:3]))
-        rects = [rectangle(x, y, yaw, a.coverage_length, a.footprint_width) for _, x, y, _, yaw in s]
+        rects = []
+        for _, x, y, z, yaw in s:
+            length = float(cam.coverage_length(z))
+            rects.append(rectangle(x, y, yaw, length, float(cam.footprint_width(length))))
         sweeps += [Polygon(convex_hull(np.vstack([p, q]))) for p, q in itertools.pairwise(rects)]
     return paths, unary_union(sweeps)
 
@@ -464,3 +469,87 @@ def test_a_routed_join_survives_mission_state_and_the_state_file(tmp_path):
             a = formation_at(plan.flight, snap, t).offsets.positions
             b = formation_at(plan.flight, back, t).offsets.positions
             assert np.abs(a - b).max() < 1e-6, t
+
+
+# --- a swath fitted to each cell (core/respace.py) ----------------------------------------------
+
+CORRIDOR = (
+    [(500.0, 150.0), (900.0, 150.0), (900.0, 250.0), (500.0, 250.0)],
+    [(500.0, 330.0), (900.0, 330.0), (900.0, 430.0), (500.0, 430.0)],
+)
+
+
+def test_a_corridor_narrower_than_the_line_is_flown_by_a_narrower_line_lower():
+    """Two no-fly holes 80 m apart across the lanes: the line of L = 200 m (cameras over
+    160 m) cannot pass between them with 10 m margins, so the corridor's cell is flown by a
+    narrower line flying lower. Every camera's sampled path keeps the margin, and the
+    footprints (each from its sample's altitude) image the whole area minus the holes outside
+    the margin band, in one flight."""
+    v = values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})
+    plan = plan_mission(mission_config(v))
+    geo = plan.flight.geometry
+    n = geo.fleet_size
+    assert 200.0 * (n - 1) / n > 80.0 - 2 * MARGIN  # the whole line cannot fit between them
+    assert geo.lane_swaths and min(geo.lane_swaths) < 200.0 and geo.respace
+    area = Polygon(np.reshape(SMALL["area.polygon"], (-1, 2)))
+    holes = [Polygon(r) for r in CORRIDOR]
+    assert_covered(plan, area, holes, [])
+    heights = np.concatenate([a.samples[:, 3] for a in plan.agents])
+    nominal = geo.surveillance_altitude
+    low = float(geo.camera.altitude(min(geo.lane_swaths) / n))
+    assert heights.min() == pytest.approx(low, rel=1e-6) and low < nominal and low >= geo.envelope.min_altitude
+    assert heights.max() == pytest.approx(nominal, rel=1e-9)
+
+
+def test_the_line_re_spaces_at_rest_continuously_and_clear_of_the_holes():
+    """Flown by the supervisor (the formation law every node evaluates): while the line narrows
+    the leader holds still; no camera jumps (steps within its speed bound), none comes within
+    the margin, and after the hold the line is the narrower one."""
+    from mission_manager.core.reference import formation_at
+
+    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    flight, geo = plan.flight, plan.flight.geometry
+    ref = flight.reference
+    hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
+    assert hold.size >= 1
+    j = int(hold[0])
+    t0 = float(ref.polynomial.starts[j])
+    t1 = t0 + float(ref.polynomial.durations[j])
+    assert np.ptp(ref.polynomial.evaluate(np.linspace(t0, t1, 50))[:, :3], axis=0).max() < 1e-9  # at rest
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(flight, 10.0)
+    sup.execute(11.0, start_time=max(0.0, t0 - 5.0))
+    dt = 0.02
+    t, prev, zone = 11.0, None, unary_union([Polygon(r) for r in CORRIDOR])
+    end = 11.0 + sup.join.duration + (t1 - t0) + 15.0
+    while t < end:
+        sup.update(t)
+        pos = formation_at(flight, sup.snapshot(t), t).offsets.positions
+        assert min(zone.distance(Point(p)) for p in pos[:, :2]) >= MARGIN - 1e-6, t
+        if prev is not None:
+            step = np.linalg.norm(pos - prev, axis=1).max()
+            assert step <= geo.envelope.max_agent_speed * dt * 1.001 + 1e-9, (t, step)
+        prev, t = pos, t + dt
+    lengths = formation_at(flight, sup.snapshot(t), t).offsets.lengths
+    assert lengths.sum() == pytest.approx(ref.segment_swaths[j], rel=1e-9)
+
+
+def test_the_fitted_swaths_travel_in_the_messages_and_name_the_plan():
+    """Geometry (lane_coverage_lengths, respace_waypoints) and trajectory
+    (segment_coverage_lengths) round trips give the same slots at any time and the same plan
+    id; the swaths are part of the id."""
+    from dataclasses import replace
+
+    from mission_manager.core.reference import plan_digest, surveillance_slots
+    from mission_manager.ros import conversions as cv
+
+    flight = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]}))).flight
+    back = cv.msg_to_plan(cv.plan_to_msg(flight, 200.0, 1.0, 1.0, 0, 1.0))
+    assert back.geometry.lane_swaths == flight.geometry.lane_swaths and back.geometry.respace == flight.geometry.respace
+    assert np.array_equal(back.reference.segment_swaths, flight.reference.segment_swaths)
+    for tau in np.linspace(0.0, flight.duration, 97):
+        assert np.abs(surveillance_slots(back, tau) - surveillance_slots(flight, tau)).max() < 1e-9
+    args = (flight.formation_frame, flight.speed_limit, flight.acceleration_limit, flight.cruise_speed)
+    assert plan_digest(back.reference, back.geometry, *args, back.agent_max_speeds) == flight.plan_id
+    other = replace(flight.reference, segment_swaths=flight.reference.segment_swaths * 0.99)
+    assert plan_digest(other, flight.geometry, *args, flight.agent_max_speeds) != flight.plan_id

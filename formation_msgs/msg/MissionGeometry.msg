@@ -45,3 +45,11 @@ float64[] holes
 uint32[] hole_vertex_counts
 uint8[] hole_kinds
 float64 hole_margin               # [m]
+
+# A swath fitted to each cell (SPEC section 11): the coverage length each lane is flown at [m]
+# (lane k at index k; empty = every lane at coverage_length), and the waypoints (indices into
+# mission/waypoints) at which the line re-spaces from the swath before to the next lane's: the
+# leader holds there while the line narrows or widens (PolynomialTrajectory
+# segment_coverage_lengths has the timing).
+float64[] lane_coverage_lengths
+uint32[] respace_waypoints

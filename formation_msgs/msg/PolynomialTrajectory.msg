@@ -39,6 +39,13 @@ float64[] coefficients_yaw
 # lanes carry the index of the lane they lead to. Length m.
 uint32[] segment_lanes
 
+# The formation's coverage length L at the end of each segment [m] (SPEC section 11, a swath
+# fitted to each cell); empty = geometry.coverage_length throughout. On a segment whose value
+# differs from the one before it (a hold: the leader at rest) L goes from the one to the other
+# as L_a + (L_b - L_a) s(u), s(u) = 10u^3 - 15u^4 + 6u^5, u = tau / T_j; elsewhere it is constant.
+# Length m.
+float64[] segment_coverage_lengths
+
 # Map-frame angle of the lane axis: the direction lane 0 is flown in (the sweep direction).
 # Lanes alternate: even lanes are flown along it, odd lanes against it. +y of the formation
 # frame in the default formation.frame = lane_axis.

@@ -39,9 +39,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 from shapely.affinity import affine_transform, translate
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.ops import unary_union
@@ -56,6 +57,8 @@ from .order import LaneBlock, order_blocks
 from .route import NoRoute, Router, filled, parts
 
 CLEARANCE = 1.0  # [m] kept between the leader's lanes and K' beyond the margin itself
+OVERLAP = 0.02  # neighbouring lanes of a fitted cell overlap by this share of L_c (the turns round the corners)
+SLACK = 0.05  # [m] a fitted line's camera next to a hole flies this far inside its cell's edge (room to fly)
 MAX_FILL_LANES = 400
 
 
@@ -69,6 +72,18 @@ class CellPlan:
     unreachable: Polygon | MultiPolygon  # predicted unimaged area within the margin band
     residual: Polygon | MultiPolygon  # predicted unimaged area outside it (empty when complete)
     layout: str = "cells"  # "cells" (the decomposition) or "strips" (the area's strips, cut at the holes)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A cell of the decomposition (sweep frame): its shape, cross-track bounds, and whether
+    the low / high side is a cut at a no-fly hole."""
+
+    shape: Polygon
+    lo: float
+    hi: float
+    near: bool
+    far: bool
 
 
 def local(geom, frame: SweepFrame):
@@ -93,8 +108,9 @@ def leader_obstacle(zone_local, offsets: np.ndarray):
 class _Sweep:
     """The geometry of one plan in the sweep frame."""
 
-    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region=None) -> None:
+    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region=None, slack: float = 0.0) -> None:
         polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
+        self.slack, self.margin = slack, margin
         footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
         self.frame = frame
         self.swath = swath
@@ -176,11 +192,10 @@ class _Sweep:
         return unary_union([box(s - self.reach, c - half, e + self.reach, c + half) for s, e in pieces])
 
     # --- cells
-    def cells(self) -> list[tuple[Polygon, float, float]]:
-        """(cell, c_lo, c_hi) of the boustrophedon decomposition of what may hold the leader's
-        lanes: the required area out of K (the margin band is imaged from outside it). A cell
-        side that is a cut at a no-fly hole extends by half a camera's swath l / 2: the camera
-        next to the hole then flies on the margin, and its footprint reaches into the band."""
+    def cells(self) -> list[Cell]:
+        """The cells of the boustrophedon decomposition of what may hold the leader's lanes:
+        the required area out of K (the margin band is imaged from outside it), with their
+        cross-track bounds and which of them are cuts at a no-fly hole (see ``extent``)."""
         kept = self.zone.buffer(CLEARANCE, quad_segs=2) if not self.zone.is_empty else self.zone
         region = self.required.difference(kept) if not kept.is_empty else self.required
         _, c_min, _, c_max = region.bounds
@@ -216,18 +231,40 @@ class _Sweep:
                 up[q_i] = k
             open_chains = up
         out = []
-        half = 0.5 * self.swath / len(self.offsets)
         for pieces in cells:
             cell = unary_union(pieces)
             _, lo, _, hi = cell.bounds
-            near = [v for v in at_hole if abs(v - lo) <= 1e-6]
-            far = [v for v in at_hole if abs(v - hi) <= 1e-6]
-            out.append((cell, lo - (half if near else 0.0), hi + (half if far else 0.0)))
+            near = any(abs(v - lo) <= 1e-6 for v in at_hole)
+            far = any(abs(v - hi) <= 1e-6 for v in at_hole)
+            out.append(Cell(cell, lo, hi, near, far))
         return out
 
-    def cell_lanes(self, cell, lo: float, hi: float) -> list[tuple[float, list[tuple[float, float]]]]:
+    def extent(self, cell: Cell) -> tuple[float, float]:
+        """The cross-track extent the lanes of ``cell`` tile with this line: a side at a hole
+        extended by half a camera's swath l / 2 (the camera next to it flies on the margin and
+        its clearance; a fitted line ``SLACK`` inside, so that it fits between two holes)."""
+        half = 0.5 * self.swath / len(self.offsets) - self.slack
+        return cell.lo - (half if cell.near else 0.0), cell.hi + (half if cell.far else 0.0)
+
+    def fitted_swath(self, cell: Cell, min_swath: float) -> float:
+        """The swath that tiles ``cell`` with whole lanes: L_c = w / n for the n = ceil(w / L)
+        lanes of the full line (``OVERLAP`` between neighbours), its sides at holes extended by
+        L_c / (2N); not below
+        ``min_swath`` (the lowest altitude), and L itself when within 5 % of it."""
+        n_fleet = len(self.offsets)
+        lo, hi = self.extent(cell)
+        n = max(1, math.ceil((hi - lo) / self.swath - 1e-9))
+        sides = int(cell.near) + int(cell.far)
+        fitted = (cell.hi - cell.lo - SLACK * sides) / (n - sides / (2.0 * n_fleet) - OVERLAP * (n - 1))
+        if fitted >= 0.95 * self.swath or fitted < min_swath:
+            return self.swath
+        return float(fitted)
+
+    def cell_lanes(self, cell: Cell) -> list[tuple[float, list[tuple[float, float]]]]:
         """The lanes of one cell: (cross-track centre, along-track pieces)."""
         L = self.swath
+        lo, hi = self.extent(cell)
+        cell = cell.shape
         w = hi - lo
         n = max(1, math.ceil(w / L - 1e-9))
         if n > 1:
@@ -315,22 +352,69 @@ class _Sweep:
             ) from None
 
 
-def _blocks(lanes: list[tuple[float, list[tuple[float, float]]]]) -> list[list[tuple[float, float, float]]]:
-    """Blocks of (c, lo, hi) lanes of one cell (or of the strips): runs of consecutive lanes
+def _blocks(lanes: list[tuple[float, list[tuple[float, float]], float]]) -> list[list[tuple[float, float, float, float]]]:
+    """Blocks of (c, lo, hi, L) lanes of one cell (or of the strips): runs of consecutive lanes
     that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
-    blocks: list[list[tuple[float, float, float]]] = []
-    run: list[tuple[float, float, float]] = []
-    for c, pieces in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
+    blocks: list[list[tuple[float, float, float, float]]] = []
+    run: list[tuple[float, float, float, float]] = []
+    for c, pieces, swath in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
         if len(pieces) == 1:
-            run.append((c, pieces[0][0], pieces[0][1]))
+            run.append((c, pieces[0][0], pieces[0][1], swath))
             continue
         if run:
             blocks.append(run)
             run = []
-        blocks.extend([[(c, lo, hi)] for lo, hi in pieces])
+        blocks.extend([[(c, lo, hi, swath)] for lo, hi in pieces])
     if run:
         blocks.append(run)
     return blocks
+
+
+def min_line_swath(geometry: MissionGeometry) -> float:
+    """The narrowest line the envelope allows: every camera at the lowest altitude."""
+    env = geometry.envelope
+    if env.min_altitude <= 0.0:
+        return 1e-3 * geometry.swath
+    return float(geometry.fleet_size * geometry.camera.coverage_length(env.min_altitude))
+
+
+class _Sweeps:
+    """The sweep-frame geometry of one plan for each swath its lanes fly at."""
+
+    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region) -> None:
+        self._geometry, self._frame, self._region = geometry, frame, region
+        self.nominal = _Sweep(geometry, frame, region)
+        self._by_swath = {self.nominal.swath: self.nominal}
+
+    def __getitem__(self, swath: float) -> _Sweep:
+        if swath not in self._by_swath:
+            self._by_swath[swath] = _Sweep(replace(self._geometry, swath=swath), self._frame, self._region, SLACK)
+        return self._by_swath[swath]
+
+
+def _cell_lanes(sweeps: _Sweeps, cell: Cell, min_swath: float) -> list[tuple[float, list[tuple[float, float]], float]]:
+    """The lanes (c, pieces, L) of one cell: of the whole line, or of the line fitted to the
+    cell (``fitted_swath``) where that images more of it (a corridor the whole line cannot
+    enter, a cell narrower than the line); elsewhere the whole line's overlapping lanes image
+    it as well without the re-spacing holds."""
+    sw = sweeps.nominal
+    lanes = [(c, p, sw.swath) for c, p in sw.cell_lanes(cell)]
+    fitted = sw.fitted_swath(cell, min_swath)
+    if fitted == sw.swath:
+        return lanes
+    narrow = sweeps[fitted]
+    alt = [(c, p, fitted) for c, p in narrow.cell_lanes(cell)]
+
+    # What they image of the cell and of the margin band beside it.
+    near = sw.required.intersection(cell.shape.buffer(sw.margin + 2.0 * CLEARANCE, quad_segs=2))
+
+    def gain(sweep: _Sweep, lns) -> float:
+        shapes = [sweep.imaged(c, p) for c, p, _ in lns if p]
+        return near.intersection(unary_union(shapes)).area if shapes else 0.0
+
+    if gain(narrow, alt) > gain(sw, lanes) + max(1.0, 0.01 * cell.shape.area):  # worth the re-spacing
+        return alt
+    return lanes
 
 
 def plan_cells(
@@ -344,7 +428,8 @@ def plan_cells(
     """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
     with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps).
     ``quick``: no fill lanes and straight transits, a sketch to rank sweep directions by."""
-    sw = _Sweep(geometry, frame, region)
+    sweeps = _Sweeps(geometry, frame, region)
+    sw = sweeps.nominal
     polygon, swath = geometry.polygon, geometry.swath
     start_local = None
     if start is not None:
@@ -352,37 +437,46 @@ def plan_cells(
         start_local = np.array([a[0], c[0]])
     min_area = max(1.0, 1e-9 * sw.required.area)
     cells = sw.cells()
+    min_swath = min_line_swath(geometry)
     options = []
     for layout in ("cells", "strips"):
-        if layout == "cells":
-            lanes_of = [sw.cell_lanes(cell, lo, hi) for cell, lo, hi in cells]
-        else:
-            lanes_of = [sw.strip_lanes()]
-        lanes = [ln for group in lanes_of for ln in group]
-        imaged = unary_union([sw.imaged(c, p) for c, p in lanes if p] or [Polygon()])
-        fills = [] if quick else sw.fill(imaged, min_area)
-        imaged = unary_union([imaged] + [sw.imaged(c, p) for c, p in fills])
-        blocks = [b for group in lanes_of for b in _blocks(group)] + [
-            [(c, lo, hi)] for c, pieces in fills for lo, hi in pieces
-        ]
-        if not blocks:
-            continue
-        plan = _assemble(sw, blocks, start_local, polygon, spacing, route=not quick)
-        out, band = sw.residual(imaged)
-        cost = plan.path_length + swath * len(plan.lanes)
-        # Coverage first (nothing left outside the band, then the least of the band), then cost.
-        options.append(
-            (out.area > min_area, round(band.area / (swath * sw.reach)), cost, layout, plan, len(fills), out, band)
-        )
+        fits = (True, False) if layout == "cells" else (False,)
+        for fit in fits:
+            if layout == "cells":
+                lanes_of = [_cell_lanes(sweeps, cell, min_swath if fit else math.inf) for cell in cells]
+            else:
+                lanes_of = [[(c, p, swath) for c, p in sw.strip_lanes()]]
+            lanes = [ln for group in lanes_of for ln in group]
+            imaged = unary_union([sweeps[L].imaged(c, p) for c, p, L in lanes if p] or [Polygon()])
+            fills = [] if quick else sw.fill(imaged, min_area)
+            imaged = unary_union([imaged] + [sw.imaged(c, p) for c, p in fills])
+            blocks = [b for group in lanes_of for b in _blocks(group)] + [
+                [(c, lo, hi, swath)] for c, pieces in fills for lo, hi in pieces
+            ]
+            if not blocks:
+                continue
+            fitted = any(L != swath for _, _, L in lanes)
+            if fit and not fitted:
+                continue  # no cell worth a narrower line: the same as the whole line's
+            try:
+                plan = _assemble(sweeps, blocks, start_local, polygon, spacing, route=not quick)
+            except InvalidPolygon:
+                if fitted:
+                    continue  # no clear re-space point: the whole line throughout
+                raise
+            out, band = sw.residual(imaged)
+            cost = plan.path_length + swath * len(plan.lanes)
+            # Coverage first (nothing left outside the band, then the least of the band), then the
+            # whole line (a narrower one only where it images more: no holds), then cost.
+            key = (out.area > min_area, round(band.area / (swath * sw.reach)), fitted, cost)
+            options.append((key, layout, plan, len(fills), out, band))
     if not options:
         raise InvalidPolygon(
             "the area with its holes produced no lane: every lane would bring a UAV into a no-fly hole"
         )
-    _, _, _, layout, plan, n_fill, out, band = min(options, key=lambda o: o[:3])
+    _, layout, plan, n_fill, out, band = min(options, key=lambda o: o[0])
     info = CellPlan(
-        cells=tuple(to_map(cell, frame) for cell, _, _ in cells)
-        if layout == "cells"
-        else (to_map(sw.required, frame),),
+        cells=tuple(to_map(cell.shape, frame) for cell in cells) if layout == "cells" else (to_map(sw.required, frame),),
         fill_lanes=n_fill,
         unreachable=to_map(band, frame),
         residual=to_map(out, frame),
@@ -391,9 +485,62 @@ def plan_cells(
     return plan, info
 
 
-def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True) -> CoveragePlan:
+def _respace_route(a: _Sweep, b: _Sweep, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+    """A transit from ``p`` (line a) to ``q`` (line b) with the re-space point X on it, where
+    the leader clears the holes for line a, line b and every line between (each camera's span
+    between its two offsets swept over the grown holes; convex hulls, so never less). Narrowing,
+    the path runs round the narrower line's K' to q and X is its last such point (walking back
+    from q in 1 m steps), reached round line a's K'; widening, the mirror image. Returns the
+    interior points of the transit (X among them unless X = q) and X."""
+    narrowing = b.swath < a.swath
+    inner, outer = (b, a) if narrowing else (a, b)  # the narrower line's path, the wider's detour
+    path = [np.asarray(p, float), *inner.route(p, q), np.asarray(q, float)]
+    if not narrowing:
+        path = path[::-1]  # widening: walk from p, the narrow end (the search below walks to path[0])
+    zone = a.zone
+    blocked = None
+    if not zone.is_empty:
+        hulls = [
+            translate(part, 0.0, -float(ca)).union(translate(part, 0.0, -float(cb))).convex_hull
+            for part in parts(zone)
+            for ca, cb in zip(a.offsets, b.offsets, strict=True)
+        ]
+        blocked = filled(unary_union(hulls).buffer(CLEARANCE, quad_segs=2))
+        shapely.prepare(blocked)
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    for k in range(len(path) - 1, 0, -1):  # from the far end of the walk backwards
+        u, v = path[k - 1], path[k]
+        length = float(np.hypot(*(v - u)))
+        steps = np.arange(0.0, length, 1.0)
+        pts = v + (u - v) * (steps / max(length, 1e-12))[:, None]
+        clear = np.hypot(*(pts - p).T) >= 1.0
+        if blocked is not None:
+            clear &= ~shapely.intersects(blocked, shapely.points(pts))
+        if not clear.any():
+            continue
+        x = pts[int(np.argmax(clear))]
+        at_q = float(np.hypot(*(x - q))) <= 1e-6
+        try:
+            detour = outer._router.route(p, x) if narrowing else outer._router.route(x, q)
+        except NoRoute:
+            continue
+        if narrowing:  # p -> round line a's K' -> X -> the narrower line's path on to q
+            return [*detour, *([] if at_q else [x]), *path[k:-1]], x
+        # widening (the path reversed, q ... p): p -> the narrower line's path to X -> X -> on to q
+        return [*path[k:-1][::-1], *([] if at_q else [x]), *detour], x
+    raise InvalidPolygon(
+        f"no point of the transit between lines of L = {a.swath:.1f} m and L = {b.swath:.1f} m lets the line "
+        "re-space clear of the no-fly holes"
+    )
+
+
+def _assemble(
+    sweeps: _Sweeps, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True
+) -> CoveragePlan:
     """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating, with
-    the transits routed round K'."""
+    the transits routed round K' (of the line of the lanes they join) and a re-space point on
+    each transit between lanes of different swaths."""
+    sw = sweeps.nominal
     frame = sw.frame
     lane_blocks = [LaneBlock(np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk])) for blk in blocks]
     order = order_blocks(lane_blocks, start_local, exact=route)
@@ -401,11 +548,13 @@ def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: flo
     pts_c: list[np.ndarray] = []
     lane_ids: list[np.ndarray] = []
     lanes: list[Lane] = []
+    swaths: list[float] = []
+    respace: list[int] = []
     first = 0
     last: np.ndarray | None = None
     for b, rev in order:
         blk = blocks[b][::-1] if rev else blocks[b]
-        for c, lo, hi in blk:
+        for c, lo, hi, swath in blk:
             index = len(lanes)
             direction = 1 if index % 2 == 0 else -1
             n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
@@ -417,25 +566,44 @@ def _assemble(sw: _Sweep, blocks, start_local, polygon: np.ndarray, spacing: flo
                 if a.size == 1:
                     continue  # a point lane where the last one ended: nothing to fly
                 a, cc = a[1:], cc[1:]  # the lane starts where the last one ended
+            x = None
             if last is not None and route:
-                via = sw.route(last, np.array([a[0], c]))
+                entry = np.array([a[0], c])
+                if swath == swaths[-1]:
+                    via = sweeps[swath].route(last, entry)
+                else:
+                    via, x = _respace_route(sweeps[swaths[-1]], sweeps[swath], last, entry)
                 if via:
-                    via_pts = _densify([last, *via, np.array([a[0], c])], spacing)[1:-1]
-                    keep = np.hypot(*(via_pts - np.array([a[0], c])).T) > 1e-6
+                    via_pts = _densify([last, *via, entry], spacing)[1:-1]
+                    keep = np.hypot(*(via_pts - entry).T) > 1e-6
                     via_pts = via_pts[keep]
                     a = np.concatenate([via_pts[:, 0], a])
                     cc = np.concatenate([via_pts[:, 1], cc])
+            if x is not None:
+                at = np.flatnonzero((np.abs(a - x[0]) < 1e-9) & (np.abs(cc - x[1]) < 1e-9))
+                respace.append(first + int(at[0]))
             pts_a.append(a)
             pts_c.append(cc)
             lane_ids.append(np.full(a.size, index))
             lanes.append(Lane(index, float(c), direction, ((float(lo), float(hi)),), first, a.size))
+            swaths.append(float(swath))
             first += a.size
             last = np.array([a[-1], c])
     a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
     xy = frame.to_map(a, c)
     headings = lane_headings(frame, lanes, lane_of)
+    fitted = route and any(abs(v - sw.swath) > 1e-9 for v in swaths)
     return CoveragePlan(
-        np.asarray(polygon, float), frame, float(sw.swath), float(spacing), tuple(lanes), xy, headings, lane_of
+        np.asarray(polygon, float),
+        frame,
+        float(sw.swath),
+        float(spacing),
+        tuple(lanes),
+        xy,
+        headings,
+        lane_of,
+        tuple(swaths) if fitted else (),
+        tuple(respace) if fitted else (),
     )
 
 

@@ -70,6 +70,8 @@ class CoveragePlan:
     waypoints: np.ndarray  # (M, 2) map frame [m]
     headings: np.ndarray  # (M,) direction of travel of each waypoint's lane [rad]
     lane_of: np.ndarray  # (M,) lane index of each waypoint
+    lane_swaths: tuple[float, ...] = ()  # per lane where cells fit their own swath (core/respace.py)
+    respace: tuple[int, ...] = ()  # waypoints where the line re-spaces between them
 
     @property
     def path_length(self) -> float:

@@ -27,6 +27,13 @@ class MissionGeometry:
     origin: GeoOrigin | None = None  # WGS84 of the map frame's origin, when the area is geographic or given
     holes: tuple[Hole, ...] = ()  # no-fly and no-care holes inside the polygon (SPEC section 11)
     hole_margin: float = 0.0  # no camera centre within this of a no-fly hole [m]
+    lane_swaths: tuple[float, ...] = ()  # per lane, when cells fit their own (core/respace.py); () = all L
+    respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces between lane swaths
+
+    @property
+    def min_swath(self) -> float:
+        """The narrowest swath any lane is flown at."""
+        return min(self.lane_swaths, default=self.swath)
 
     @property
     def has_no_fly(self) -> bool:

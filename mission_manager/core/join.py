@@ -34,7 +34,7 @@ PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max of |s''(u)| T^2 / D
 MIN_MOVE = 0.5  # [m]: closer than this to its slot, an agent needs no join
 
 
-def _s(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def minimum_jerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-jerk shape and its first two derivatives at normalised times u in [0, 1]."""
     u = np.clip(u, 0.0, 1.0)
     u2 = u * u
@@ -92,7 +92,7 @@ class Join:
                 continue
             sel = (u > t0) & (u <= t0 + d)
             if sel.any():
-                s, ds, dds = _s((u[sel] - t0) / d)
+                s, ds, dds = minimum_jerk((u[sel] - t0) / d)
                 delta = pts[leg + 1] - pts[leg]
                 pos[sel] = pts[leg] + s[:, None, None] * delta
                 vel[sel] = ds[:, None, None] * delta / d

@@ -18,6 +18,7 @@ from .holes import no_fly_union
 from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
 from .reference import FlightPlan, plan_digest
+from .respace import fitted_geometry, respacing, swath_at, swath_rate
 from .settings import TrajectorySettings
 from .sweep import AreaPlan, plan_area
 from .trajectory import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
@@ -63,15 +64,29 @@ def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
     if zone is None:
         return None
     x = surveillance_centres(geometry.fleet_size, geometry.swath)
-    return Clearance(zone, geometry.hole_margin, x, frame)
+    return Clearance(zone, geometry.hole_margin, x, frame, geometry.swath)
 
 
 def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTrajectory:
     """The optimiser's trajectory of a coverage plan, as the graph would solve it: over the
-    waypoints as received (mission/waypoints), within the line's swing and the no-fly check."""
-    geometry, frame = config.geometry, config.formation_frame
+    waypoints as received (mission/waypoints) with the geometry published beside them, within
+    the line's swing, the no-fly check and the re-spacing of fitted cells."""
+    geometry, frame = fitted_geometry(config.geometry, coverage), config.formation_frame
     received = plan_from_waypoints(coverage.waypoints, coverage.headings)
-    return optimise_trajectory(received, config.trajectory, line_swing(geometry, frame), clearance(geometry, frame))
+    return solve_received(received, geometry, config.trajectory, frame)
+
+
+def solve_received(
+    received: CoveragePlan, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
+) -> LeaderTrajectory:
+    """The trajectory optimiser's solve of received waypoints with their geometry."""
+    return optimise_trajectory(
+        received,
+        settings,
+        line_swing(geometry, frame),
+        clearance(geometry, frame),
+        respacing(geometry, received.lane_of),
+    )
 
 
 def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> None:
@@ -91,23 +106,42 @@ def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> N
 
 
 def agent_kinematics(
-    poly: PiecewisePolynomial, offsets_x: np.ndarray, frame: str, settings: TrajectorySettings
+    poly: PiecewisePolynomial,
+    offsets_x: np.ndarray,
+    frame: str,
+    settings: TrajectorySettings,
+    swaths: np.ndarray | None = None,
+    swath: float = 1.0,
+    altitudes: np.ndarray | None = None,
+    axis_yaw: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Largest speed and path length of every agent at across-track offsets ``offsets_x`` (in
-    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i, 0, 0]."""
+    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i, 0, 0]; with
+    ``swaths`` (per segment, core/respace.py) the offsets and ``altitudes`` scale with L(t) / L
+    and the re-spacing's motion counts too."""
     seg, s = dense_samples(poly.durations, settings)
     tau = s * poly.durations[seg]
     v = poly.evaluate_local(seg, tau, 1)
     dt = np.diff(poly.starts[seg] + tau)
     same = seg[1:] == seg[:-1]
+    t = poly.starts[seg] + tau
+    scale = np.ones(len(t)) if swaths is None else swath_at(poly, swaths, t) / swath
+    rate = np.zeros(len(t)) if swaths is None else swath_rate(poly, swaths, t) / swath
+    psi = poly.evaluate_local(seg, tau, 0)[:, 3]
     speeds, lengths = [], []
-    for x in offsets_x:
+    for i, x in enumerate(offsets_x):
         if frame == "heading":
-            psi = poly.evaluate_local(seg, tau, 0)[:, 3]
             w = v[:, 3]
-            vel = v[:, :3] + np.stack([x * w * np.cos(psi), x * w * np.sin(psi), np.zeros_like(w)], axis=1)
+            xs = x * scale
+            vel = v[:, :3] + np.stack([xs * w * np.cos(psi), xs * w * np.sin(psi), np.zeros_like(w)], axis=1)
         else:
-            vel = v[:, :3]
+            vel = v[:, :3].copy()
+        if swaths is not None:  # the line re-spacing: across track along R(psi_f) +x, and in altitude
+            yaw = psi if frame == "heading" else axis_yaw
+            vel[:, 0] += x * rate * np.sin(yaw)
+            vel[:, 1] += -x * rate * np.cos(yaw)
+            if altitudes is not None:
+                vel[:, 2] += altitudes[i] * rate
         speed = np.linalg.norm(vel, axis=1)
         speeds.append(float(speed.max()))
         lengths.append(float((0.5 * (speed[1:] + speed[:-1]) * dt)[same].sum()))
@@ -118,9 +152,14 @@ def build_flight_plan(
     trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
 ) -> tuple[FlightPlan, np.ndarray]:
     """The plan as published, and every agent's surveillance path length."""
-    reference = LeaderReference(trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw)
+    reference = LeaderReference(
+        trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw, trajectory.segment_swaths
+    )
     x = surveillance_centres(geometry.fleet_size, geometry.swath)
-    speeds, lengths = agent_kinematics(trajectory.polynomial, x, frame, settings)
+    h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
+    speeds, lengths = agent_kinematics(
+        trajectory.polynomial, x, frame, settings, trajectory.segment_swaths, geometry.swath, h, trajectory.lane_axis_yaw
+    )
     plan_id = plan_digest(
         reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
     )
@@ -146,11 +185,13 @@ def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarr
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
     x = surveillance_centres(geometry.fleet_size, geometry.swath)
     h = np.asarray(geometry.camera.altitude(layout.targets), dtype=float)
+    scale = np.asarray(ref.swath_scale(t, geometry.swath), dtype=float)  # 1 but in fitted cells
     out = np.empty((geometry.fleet_size, len(t), 3))
     for i in range(geometry.fleet_size):
-        offset = np.broadcast_to(np.array([x[i], 0.0, 0.0]), (len(t), 3))
+        offset = np.zeros((len(t), 3))
+        offset[:, 0] = x[i] * scale
         out[i, :, :2] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
-        out[i, :, 2] = h[i]
+        out[i, :, 2] = h[i] * scale
     return out, yaw
 
 
@@ -195,6 +236,7 @@ def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: Covera
     # rebuilt plan gives the same trajectory, to the bit, and so the same plan id (best has
     # solved it already, the same way).
     trajectory = area.trajectory if area is not None and area.trajectory is not None else solve_leader(coverage, config)
+    geometry = fitted_geometry(geometry, coverage)
     flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
     agents = surveillance_flights(geometry, flight, lengths, sample_dt)
     return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start, area)

@@ -15,6 +15,7 @@ import numpy as np
 
 from .coverage import SweepFrame
 from .polynomial import PiecewisePolynomial
+from .respace import swath_at
 
 
 class Reference(Protocol):
@@ -45,10 +46,18 @@ class LeaderReference:
     polynomial: PiecewisePolynomial
     segment_lanes: np.ndarray
     lane_axis_yaw: float
+    segment_swaths: np.ndarray | None = None  # L at the end of each segment (core/respace.py); None: uniform
 
     @property
     def duration(self) -> float:
         return self.polynomial.duration
+
+    def swath_scale(self, t: float | np.ndarray, swath: float) -> float | np.ndarray:
+        """L(t) / L: how much narrower than the plan's swath the line flies at t (1 throughout
+        without fitted cells)."""
+        if self.segment_swaths is None:
+            return 1.0 if np.ndim(t) == 0 else np.ones(np.shape(t))
+        return swath_at(self.polynomial, self.segment_swaths, t) / swath
 
 
 def reference_frame(ref: Reference) -> SweepFrame:

@@ -103,6 +103,7 @@ def plan_digest(
         formation_frame,
         origin,
         *_holes_digest(geometry),
+        *(() if reference.segment_swaths is None else (np.asarray(reference.segment_swaths),)),
     )
 
 
@@ -111,7 +112,10 @@ def _holes_digest(geometry: MissionGeometry) -> tuple:
     if not geometry.holes:
         return ()
     flat, counts, kinds = holes_to_flat(geometry.holes)
-    return (np.asarray(flat), np.asarray(counts, dtype=float), ",".join(kinds), geometry.hole_margin)
+    out = (np.asarray(flat), np.asarray(counts, dtype=float), ",".join(kinds), geometry.hole_margin)
+    if geometry.lane_swaths:
+        out += (np.asarray(geometry.lane_swaths), np.asarray(geometry.respace, dtype=float))
+    return out
 
 
 @dataclass(frozen=True)
@@ -130,15 +134,21 @@ class Formation:
 def formation_offsets(
     plan: FlightPlan, tau: float, lengths: np.ndarray, assigned: np.ndarray, side: int
 ) -> formation.Offsets:
-    """Offsets of the layout ``lengths`` with the leader reference at mission time tau."""
+    """Offsets of the layout ``lengths`` with the leader reference at mission time tau.
+
+    Layouts are in the plan's swath L; where a fitted cell is flown by a narrower line
+    (core/respace.py) every length is scaled by L(tau) / L, which is 1 elsewhere."""
     geo = plan.geometry
     ref = plan.reference
+    scale = float(ref.swath_scale(tau, geo.swath))
+    lengths = np.asarray(lengths, dtype=float) * scale
+    swath = geo.swath * scale
     sigma = ref.polynomial.evaluate(tau)[:3]
     yaw = float(formation_yaw(ref, tau, plan.formation_frame))
-    leader = formation.desired_leader(sigma, lengths, geo.swath, side, yaw)
-    state = formation.FormationState(tau, leader, np.asarray(lengths, dtype=float))
-    layout = formation.Layout(np.asarray(lengths, dtype=float), np.asarray(assigned, dtype=bool), side)
-    return formation.offsets(state, layout, geo.camera, yaw, geo.swath)
+    leader = formation.desired_leader(sigma, lengths, swath, side, yaw)
+    state = formation.FormationState(tau, leader, lengths)
+    layout = formation.Layout(lengths, np.asarray(assigned, dtype=bool), side)
+    return formation.offsets(state, layout, geo.camera, yaw, swath)
 
 
 def surveillance_slots(plan: FlightPlan, tau: float, active: np.ndarray | None = None) -> np.ndarray:

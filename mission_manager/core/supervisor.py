@@ -697,6 +697,14 @@ class MissionSupervisor:
             profile = Profile(start, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel)
             back_rate, back_accel = back.max_rate, back.max_accel
         window_end = min(far_time + max(profile.end - start, 0.0) + 1.0, plan.duration)
+        scale = plan.reference.swath_scale(np.append(np.arange(tau, window_end, 0.5), window_end), geo.swath)
+        if np.abs(np.asarray(scale) - 1.0).max() > 1e-9:
+            raise InspectionRejected(
+                f"the inspection window (tau {tau:.1f}-{window_end:.1f} s) is flown by a line narrowed to "
+                f"{geo.swath * float(np.min(scale)):.1f} m for a fitted cell (L = {geo.swath:g} m): request it on a "
+                "lane flown at the full swath",
+                Rejection.NARROWED,
+            )
         breach = no_fly_breach(plan, current, layout.targets, layout.assigned, area.side, tau, window_end)
         if breach is not None:
             at, agent, dist = breach

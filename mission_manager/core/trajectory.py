@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -45,6 +45,7 @@ from .feasibility import dense_check, dense_samples, worst_per_segment
 from .knots import KnotConstraints, KnotProblem
 from .polynomial import PiecewisePolynomial
 from .qp import BandedQP
+from .respace import Respacing, insert_holds, segment_swaths, swath_at
 from .settings import TrajectorySettings
 from .timing import segment_durations, select_knots, speed_profile
 
@@ -79,6 +80,7 @@ class LeaderTrajectory:
     cut_rounds: int
     cuts: int
     timings: dict[str, float] = field(default_factory=dict)
+    segment_swaths: np.ndarray | None = None  # L at the end of each segment (core/respace.py); None: uniform
 
     @property
     def duration(self) -> float:
@@ -205,19 +207,28 @@ class Clearance:
     margin: float
     offsets_x: np.ndarray  # (N,) camera centres in F in surveillance [m]
     frame: str  # formation frame: lane_axis or heading
+    swath: float = 0.0  # the L offsets_x are for (scaled where the line re-spaces) [m]
 
 
 def clearance_breaches(
-    poly: PiecewisePolynomial, lane_axis_yaw: float, clearance: Clearance, settings: TrajectorySettings
+    poly: PiecewisePolynomial,
+    lane_axis_yaw: float,
+    clearance: Clearance,
+    settings: TrajectorySettings,
+    swaths: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Segments on which some camera centre comes within the margin of a no-fly hole (dense)."""
+    """Segments on which some camera centre comes within the margin of a no-fly hole (dense);
+    with ``swaths`` (per segment, core/respace.py) the line at each sample is scaled to L(t)."""
     seg, s = dense_samples(poly.durations, settings)
     pose = poly.evaluate_local(seg, s * poly.durations[seg], 0)
     yaw = pose[:, 3] if clearance.frame == "heading" else np.full(len(seg), lane_axis_yaw)
     right = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    scale = np.ones(len(seg))
+    if swaths is not None:
+        scale = swath_at(poly, swaths, poly.starts[seg] + s * poly.durations[seg]) / clearance.swath
     bad = np.zeros(len(seg), dtype=bool)
     for x in clearance.offsets_x:
-        pts = pose[:, :2] + x * right
+        pts = pose[:, :2] + (x * scale)[:, None] * right
         bad |= shapely.dwithin(clearance.zone, shapely.points(pts), clearance.margin * (1.0 - 1e-9))
     return np.unique(seg[bad])
 
@@ -227,20 +238,36 @@ def optimise_trajectory(
     settings: TrajectorySettings,
     swing: LineSwing | None = None,
     clearance: Clearance | None = None,
+    respacing: Respacing | None = None,
 ) -> LeaderTrajectory:
     """Constrained minimum-jerk leader trajectory through every waypoint of ``plan``; with a
     ``swing``, also within the agents' bounds for a line rotating with the heading; with a
     ``clearance``, no camera centre within the margin of a no-fly hole: a segment whose curve
     breaks it is flown from rest to rest, so exactly along the planned straight line (the
-    planner keeps those clear), and the trajectory is solved again."""
-    rest = np.zeros(0, dtype=int)  # waypoints where the leader stops
+    planner keeps those clear), and the trajectory is solved again. With a ``respacing``, the
+    leader holds at its waypoints while the line re-spaces (core/respace.py)."""
+    # Waypoints where the leader stops: the re-space points (core/respace.py), then the ends of
+    # the segments whose curve breaks the no-fly margin.
+    rest = np.zeros(0, dtype=int) if respacing is None else np.asarray(respacing.waypoints, dtype=int)
     for _ in range(MAX_CLEARANCE_ROUNDS + 1):
         trajectory, knots = _optimise(plan, settings, swing, rest)
+        hold = np.full(len(trajectory.polynomial.durations), -1)
+        if respacing is not None:
+            trajectory, hold = _with_holds(trajectory, knots, respacing)
         if clearance is None or clearance.zone is None or clearance.zone.is_empty:
             return trajectory
-        breach = clearance_breaches(trajectory.polynomial, plan.frame.yaw, clearance, settings)
+        breach = clearance_breaches(
+            trajectory.polynomial, plan.frame.yaw, clearance, settings, trajectory.segment_swaths
+        )
         if breach.size == 0:
             return trajectory
+        if (hold[breach] >= 0).any():
+            raise TrajectoryInfeasible(
+                f"no-fly clearance: the line re-spacing at waypoint "
+                f"{int(respacing.waypoints[hold[breach][hold[breach] >= 0][0]])} comes within {clearance.margin:g} m "
+                "of a no-fly hole (the planner places re-space points clear of them: a path from elsewhere?)"
+            )
+        breach = breach - np.cumsum(hold >= 0)[breach]  # segment indices of the solve without holds
         rest = np.union1d(rest, knots[np.concatenate([breach, breach + 1])])
     raise TrajectoryInfeasible(
         f"no-fly clearance: {breach.size} segment(s) still bring a camera within {clearance.margin:g} m of a no-fly "
@@ -345,6 +372,25 @@ def _optimise(
         timings=timings,
     )
     return trajectory, knots
+
+
+def _with_holds(
+    trajectory: LeaderTrajectory, knots: np.ndarray, respacing: Respacing
+) -> tuple[LeaderTrajectory, np.ndarray]:
+    """The trajectory with the re-spacing holds inserted at their waypoints (rest knots), its
+    segment lanes, passage times and segment swaths; and per segment the hold it is (-1)."""
+    at = np.searchsorted(knots, respacing.waypoints)
+    poly, hold = insert_holds(trajectory.polynomial, at, respacing.holds)
+    lanes = np.empty(len(hold), dtype=trajectory.segment_lanes.dtype)
+    original = hold < 0
+    lanes[original] = trajectory.segment_lanes
+    src = np.minimum(np.flatnonzero(~original) - np.arange(int((~original).sum())), len(trajectory.segment_lanes) - 1)
+    lanes[~original] = trajectory.segment_lanes[src]
+    times = trajectory.waypoint_times.copy()
+    for w, d in zip(respacing.waypoints, respacing.holds, strict=True):
+        times[w + 1 :] += d
+    swaths = segment_swaths(respacing.first, hold, respacing.swaths)
+    return replace(trajectory, polynomial=poly, segment_lanes=lanes, waypoint_times=times, segment_swaths=swaths), hold
 
 
 def _passage_times(plan: CoveragePlan, knots: np.ndarray, poly: PiecewisePolynomial) -> np.ndarray:

@@ -38,6 +38,7 @@ from ..core.coverage import CoveragePlan
 from ..core.geometry import MissionGeometry as Geometry
 from ..core.plan import solve_leader
 from ..core.refly import read_refly_record, refly_inputs, write_refly_record
+from ..core.respace import fitted_geometry
 from ..core.snapshot import Phase
 from ..core.sweep import area_report, plan_area
 from ..errors import MissionError
@@ -89,7 +90,7 @@ class CoveragePlanner(Node):
         """Plan with the candidate values; raises (refusing the change) if that fails."""
         config = mission_config(values)
         area = plan_area(config, lambda coverage: solve_leader(coverage, config))
-        self._pending = (area.coverage, config.geometry)
+        self._pending = (area.coverage, fitted_geometry(config.geometry, area.coverage))
         self._pending_refly = False
         self._values = dict(values)
         for line in area_report(area):

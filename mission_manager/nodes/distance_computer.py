@@ -124,23 +124,25 @@ class DistanceComputer(Node):
         tau, rate = snap.mission_time(now), snap.time_rate(now)
         tr = snap.transition
         lam, _ = tr.lam(tau)
+        geo = plan.geometry
+        scale = float(plan.reference.swath_scale(tau, geo.swath))  # a fitted cell's narrower line
+        swath = geo.swath * scale
         target = formation.Layout(
-            tr.lengths_from + lam * (tr.lengths_to - tr.lengths_from), tr.assigned_at(tau), tr.side
+            scale * (tr.lengths_from + lam * (tr.lengths_to - tr.lengths_from)), tr.assigned_at(tau), tr.side
         )
         ref = plan.reference.polynomial.evaluate(tau)[:3]
-        geo = plan.geometry
         yaw = float(formation_offsets(plan, tau, target.targets, target.assigned, target.side).formation_yaw)
         if self._paper is None or self._paper[0] != plan.plan_id:
-            state = formation.initial_state(tau, ref, target, geo.swath, yaw)
+            state = formation.initial_state(tau, ref, target, swath, yaw)
         else:
             _, prev, prev_tau = self._paper
             prev_ref = plan.reference.polynomial.evaluate(prev_tau)[:3]
             prev_yaw = float(
                 formation_offsets(plan, prev_tau, prev.lengths, target.assigned, target.side).formation_yaw
             )
-            state = formation.step(prev, tau, ref, prev_ref, prev_yaw, yaw, target, self._gains, geo.swath)
+            state = formation.step(prev, tau, ref, prev_ref, prev_yaw, yaw, target, self._gains, swath)
         self._paper = (plan.plan_id, state, tau)
-        off = formation.offsets(state, target, geo.camera, yaw, geo.swath)
+        off = formation.offsets(state, target, geo.camera, yaw, swath)
         velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
         return with_fleet(Formation(off, velocity, snap.mode, snap.phase, tau, rate), snap)
 

@@ -24,8 +24,7 @@ from rclpy.serialization import serialize_message
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
 from ..core.config import TRAJECTORY, trajectory_settings
-from ..core.plan import build_flight_plan, check_envelope, clearance, line_swing
-from ..core.trajectory import optimise_trajectory
+from ..core.plan import build_flight_plan, check_envelope, solve_received
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import (
@@ -77,7 +76,7 @@ def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[
     geometry = msg_to_geometry(geometry_msg)
     settings, frame = trajectory_settings(values, altitude)
     check_envelope(geometry, settings)
-    traj = optimise_trajectory(coverage, settings, line_swing(geometry, frame), clearance(geometry, frame))
+    traj = solve_received(coverage, geometry, settings, frame)
     plan, _ = build_flight_plan(traj, geometry, settings, frame)
     msg = plan_to_msg(
         plan, coverage.swath, traj.max_speed, traj.max_acceleration, traj.stretch_rounds, traj.length, digest

@@ -122,6 +122,8 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         hole_vertex_counts=counts,
         hole_kinds=[HOLE_KIND_CODES[k] for k in kinds],
         hole_margin=float(g.hole_margin),
+        lane_coverage_lengths=[float(v) for v in g.lane_swaths],
+        respace_waypoints=[int(i) for i in g.respace],
     )
 
 
@@ -154,6 +156,8 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         origin,
         holes,
         float(msg.hole_margin),
+        tuple(float(v) for v in msg.lane_coverage_lengths),
+        tuple(int(i) for i in msg.respace_waypoints),
     )
 
 
@@ -186,6 +190,9 @@ def plan_to_msg(
         coefficients_z=c[:, :, 2].ravel().tolist(),
         coefficients_yaw=c[:, :, 3].ravel().tolist(),
         segment_lanes=[int(v) for v in plan.reference.segment_lanes],
+        segment_coverage_lengths=[]
+        if plan.reference.segment_swaths is None
+        else [float(v) for v in plan.reference.segment_swaths],
         lane_axis_yaw=float(plan.reference.lane_axis_yaw),
         lane_spacing=float(lane_spacing),
         max_speed=float(max_speed),
@@ -225,7 +232,12 @@ def msg_to_plan(msg: PolynomialTrajectory) -> FlightPlan:
         )
     except ValueError as exc:
         raise MalformedMessage(f"malformed PolynomialTrajectory: {exc}") from exc
-    ref = LeaderReference(poly, np.asarray(msg.segment_lanes, dtype=int), float(msg.lane_axis_yaw))
+    swaths = None
+    if len(msg.segment_coverage_lengths):
+        swaths = np.asarray(msg.segment_coverage_lengths, dtype=float)
+        if len(swaths) != m or not (np.isfinite(swaths).all() and (swaths > 0).all()):
+            raise MalformedMessage(f"PolynomialTrajectory: {len(swaths)} segment coverage lengths for {m} segments")
+    ref = LeaderReference(poly, np.asarray(msg.segment_lanes, dtype=int), float(msg.lane_axis_yaw), swaths)
     return FlightPlan(
         msg.plan_id,
         ref,
