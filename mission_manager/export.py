@@ -75,7 +75,20 @@ def lane_end_times(plan: MissionPlan) -> np.ndarray:
     d = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
     turn = np.abs(d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]) > 1e-9
     idx |= {int(i) + 1 for i in np.flatnonzero(turn)}
-    return plan.trajectory.waypoint_times[np.asarray(sorted(idx), dtype=int)]
+    times = plan.trajectory.waypoint_times[np.asarray(sorted(idx), dtype=int)]
+    return np.unique(np.concatenate([times, hold_times(plan)]))
+
+
+def hold_times(plan: MissionPlan) -> np.ndarray:
+    """Start and end of every re-spacing hold (core/respace.py): the leader still, the line
+    narrowing or widening, so each UAV flies a straight leg there, its altitude changing."""
+    ref = plan.flight.reference
+    if ref.segment_swaths is None:
+        return np.zeros(0)
+    sw = ref.segment_swaths
+    j = np.flatnonzero(np.concatenate([[False], sw[1:] != sw[:-1]]))
+    poly = ref.polynomial
+    return np.concatenate([poly.starts[j], poly.starts[j] + poly.durations[j]])
 
 
 def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sample_dt: float) -> dict:
@@ -115,7 +128,8 @@ def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sampl
             )
         )
         for k in range(0, len(t), every):
-            rect = footprint_corners(pos[i, k, :2], yaw[k], a.coverage_length, a.footprint_width)
+            length = float(plan.config.camera.coverage_length(pos[i, k, 2]))  # from its altitude (fitted cells)
+            rect = footprint_corners(pos[i, k, :2], yaw[k], length, float(plan.config.camera.footprint_width(length)))
             feats.append(
                 _feature(
                     "footprint", {"type": "Polygon", "coordinates": [_ring(origin, rect)]}, id=a.id, time_s=float(t[k])
@@ -171,7 +185,7 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
     cfg = plan.config
     pos = agent_positions(plan, lane_end_times(plan))[agent - 1]
     lla = origin.to_geodetic(np.column_stack([pos[:, :2], np.zeros(len(pos))]))
-    alt = round(float(pos[0, 2]), 3)
+    alt = round(float(pos[0, 2]), 3)  # the altitude of a fitted cell's narrower line differs (each item's own)
     cruise = float(cfg.trajectory.cruise_speed)
     items = [
         _item(
@@ -183,11 +197,10 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
         ),
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
-    for lat, lon in _lat_lon(lla):
+    for (lat, lon), z in zip(_lat_lon(lla), pos[:, 2], strict=True):
+        h = round(float(z), 3)
         items.append(
-            _item(
-                len(items) + 1, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, alt], alt
-            )
+            _item(len(items) + 1, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, h], h)
         )
     items.append(_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
     grown = np.asarray(fence.exterior.coords)[:-1]

@@ -212,3 +212,37 @@ def test_exported_plans_of_an_area_with_a_no_fly_hole_keep_clear_and_fence_it(tm
     values_back["area.file"] = str(tmp_path / "uav_1.plan")
     back = mission_config(values_back)
     assert [h.kind for h in back.geometry.holes] == [NO_FLY]
+
+
+def test_exported_plans_of_a_corridor_fly_the_narrower_line_lower_and_keep_clear(tmp_path):
+    """Two no-fly holes with a corridor narrower than the line between them (a fitted cell,
+    core/respace.py): each UAV's QGroundControl legs keep the margin of both holes, the items in
+    the corridor are at the narrower line's lower altitude, and the re-spacing is a leg of its
+    own (the altitude changes there, not along a lane)."""
+    from shapely.geometry import LineString
+
+    values = load_parameters(ROOT / "test" / "config" / "corridor_short.yaml")
+    values["area.origin"] = [47.3977, 8.5456, 488.0]
+    plan = plan_mission(mission_config(values))
+    geo = plan.flight.geometry
+    assert geo.lane_swaths and min(geo.lane_swaths) < geo.swath
+    export(plan, values, tmp_path, sample_dt=1.0, firmware="px4")
+    holes = [h.shape for h in geo.holes]
+    o = geo.origin
+    low = float(geo.camera.altitude(min(geo.lane_swaths) / geo.fleet_size))
+    for a in plan.agents:
+        doc = json.loads((tmp_path / f"uav_{a.id}.plan").read_text())
+        items = [it for it in doc["mission"]["items"] if it["command"] == 16]
+        xy = o.to_enu(
+            np.array([it["params"][4] for it in items]), np.array([it["params"][5] for it in items]), o.altitude
+        )[:, :2]
+        alts = np.array([it["Altitude"] for it in items])
+        for h in holes:
+            assert LineString(xy).distance(h) >= geo.hole_margin - 0.01, a.id
+        assert alts.min() == pytest.approx(low, abs=1e-3) and alts.max() == pytest.approx(
+            geo.surveillance_altitude, abs=1e-3
+        )
+        # a leg along which the altitude changes is a re-spacing leg: no longer than the line's change
+        change = np.abs(np.diff(alts)) > 1e-3
+        step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        assert change.any() and step[change].max() <= 0.5 * geo.swath + 1e-6

@@ -49,6 +49,40 @@ def test_the_area_minus_the_hole_is_imaged_and_the_report_draws_it(nofly):
     assert "| poses inside a no-fly hole | 0 |" in report
 
 
+@pytest.fixture(scope="module")
+def corridor(tmp_path_factory):
+    out = tmp_path_factory.mktemp("corridor")
+    run_demo(TEST_DIR / "config" / "corridor_short.yaml", out, 300)
+    return out, json.loads((out / "run.json").read_text())
+
+
+def test_a_corridor_is_flown_by_the_narrower_line_clear_of_both_holes_over_dds(corridor):
+    """The corridor between two no-fly holes, narrower than the line (a fitted cell, SPEC
+    section 11): the nodes plan it for a narrower line and re-space at rest; the simulated
+    fleet flies it; the monitor, from the poses alone, finds no entry, nothing within the
+    margin beyond tracking, the area minus the holes imaged, and no setpoint jumped."""
+    out, run = corridor
+    assert [g["outcome"] for g in run["goals"]] == [1]
+    nf = run["monitor"]["no_fly"]
+    assert nf["no_fly_holes"] == 2 and nf["entries"] == 0 and nf["min_distance_m"] >= MARGIN - TRACKING
+    holes = [
+        Polygon([(500.0, 150.0), (900.0, 150.0), (900.0, 250.0), (500.0, 250.0)]),
+        Polygon([(500.0, 330.0), (900.0, 330.0), (900.0, 430.0), (500.0, 430.0)]),
+    ]
+    data = np.load(out / "monitor.npz")
+    lows = []
+    for i in range(1, run["fleet_size"] + 1):
+        tr = data[f"uav_{i}"]
+        for h in holes:
+            assert LineString(tr[:, 1:3]).distance(h) >= MARGIN - TRACKING - 0.5, i
+        between = (tr[:, 1] > 550.0) & (tr[:, 1] < 850.0) & (tr[:, 2] > 260.0) & (tr[:, 2] < 320.0)
+        lows.append(tr[between, 3])
+    low = np.concatenate(lows)
+    assert low.size and low.max() < 0.5 * run["altitude_m"], "the corridor is flown lower"
+    assert run["monitor"]["imaged_fraction"] >= 0.99 and run["cells"]["residual_m2"] < 1.0
+    assert run["continuity"]["violations"] == 0
+
+
 def test_a_goal_beyond_the_hole_joins_round_it_over_dds(start_mission):
     """The four nodes as processes, open loop: a goal starting the mission where the leader is
     beyond the hole. The supervisor's join (mission/state join_via) leads every UAV round the

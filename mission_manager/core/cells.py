@@ -352,7 +352,9 @@ class _Sweep:
             ) from None
 
 
-def _blocks(lanes: list[tuple[float, list[tuple[float, float]], float]]) -> list[list[tuple[float, float, float, float]]]:
+def _blocks(
+    lanes: list[tuple[float, list[tuple[float, float]], float]],
+) -> list[list[tuple[float, float, float, float]]]:
     """Blocks of (c, lo, hi, L) lanes of one cell (or of the strips): runs of consecutive lanes
     that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
     blocks: list[list[tuple[float, float, float, float]]] = []
@@ -476,7 +478,9 @@ def plan_cells(
         )
     _, layout, plan, n_fill, out, band = min(options, key=lambda o: o[0])
     info = CellPlan(
-        cells=tuple(to_map(cell.shape, frame) for cell in cells) if layout == "cells" else (to_map(sw.required, frame),),
+        cells=tuple(to_map(cell.shape, frame) for cell in cells)
+        if layout == "cells"
+        else (to_map(sw.required, frame),),
         fill_lanes=n_fill,
         unreachable=to_map(band, frame),
         residual=to_map(out, frame),

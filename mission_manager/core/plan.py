@@ -148,6 +148,23 @@ def agent_kinematics(
     return np.array(speeds), np.array(lengths)
 
 
+def reference_kinematics(
+    reference: LeaderReference, geometry: MissionGeometry, frame: str, settings: TrajectorySettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's largest speed and path length in surveillance along a reference (the
+    re-spacing of fitted cells included)."""
+    x = surveillance_centres(geometry.fleet_size, geometry.swath)
+    h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
+    return agent_kinematics(
+        reference.polynomial, x, frame, settings, reference.segment_swaths, geometry.swath, h, reference.lane_axis_yaw
+    )
+
+
+def flight_kinematics(plan: FlightPlan, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
+    """``reference_kinematics`` of a flight plan as received."""
+    return reference_kinematics(plan.reference, plan.geometry, plan.formation_frame, settings)
+
+
 def build_flight_plan(
     trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
 ) -> tuple[FlightPlan, np.ndarray]:
@@ -155,11 +172,7 @@ def build_flight_plan(
     reference = LeaderReference(
         trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw, trajectory.segment_swaths
     )
-    x = surveillance_centres(geometry.fleet_size, geometry.swath)
-    h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
-    speeds, lengths = agent_kinematics(
-        trajectory.polynomial, x, frame, settings, trajectory.segment_swaths, geometry.swath, h, trajectory.lane_axis_yaw
-    )
+    speeds, lengths = reference_kinematics(reference, geometry, frame, settings)
     plan_id = plan_digest(
         reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
     )

@@ -19,8 +19,7 @@ import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 from shapely.geometry import Polygon as ShapelyPolygon
 
-from ..core.formation import surveillance_centres
-from ..core.plan import agent_kinematics
+from ..core.plan import flight_kinematics
 from ..core.sweep import plan_area
 from ..monitor.grid import CameraModel, inside_polygon, rectangle
 from ..ros.conversions import msg_to_plan
@@ -81,8 +80,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
     path_length = float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
     data = np.load(out / "monitor.npz")
     tracks = [data[f"uav_{i}"] for i in range(1, cfg.fleet_size + 1)]
-    x = surveillance_centres(cfg.fleet_size, cfg.swath)
-    _, planned = agent_kinematics(plan.reference.polynomial, x, plan.formation_frame, cfg.trajectory)
+    _, planned = flight_kinematics(plan, cfg.trajectory)
     insp = dict(rec.inspection)
     if insp.get("accepted"):
         insp["coverage"] = _inspection_coverage(data, insp, cfg.camera.image_width_px)
@@ -156,6 +154,8 @@ def _holes_figures(cfg, published: np.ndarray) -> dict:
             "unreachable_m2": cells.unreachable.area,
             "residual_m2": cells.residual.area,
             "matches_published_waypoints": same,
+            "fitted_swaths_m": sorted({float(v) for v in area.coverage.lane_swaths if v != geo.swath}),
+            "respace_points": len(area.coverage.respace),
         },
     }
 
@@ -316,6 +316,14 @@ def _no_fly_rows(run: dict) -> list[str]:
         f"| planner: {cells.get('layout', '?')}, {len(cells.get('polygons', []))} cells, "
         f"{cells.get('fill_lanes', 0)} fill lanes | predicted unimaged {cells.get('unreachable_m2', 0.0):.1f} m² "
         f"within the margin band (out of reach), {cells.get('residual_m2', 0.0):.1f} m² elsewhere |",
+        *(
+            [
+                f"| cells flown by a narrower line (L = {', '.join(f'{v:.1f}' for v in cells['fitted_swaths_m'])} m), "
+                f"re-spacing at rest | {cells.get('respace_points', 0)} times |"
+            ]
+            if cells.get("fitted_swaths_m")
+            else []
+        ),
     ]
 
 

@@ -128,7 +128,7 @@ class CoveragePlanner(Node):
         except MissionError as exc:
             self.get_logger().error(f"re-fly record not used: {exc} [{exc.code}]; planning the area")
             return False
-        self._pending, self._pending_refly = (coverage, config.geometry), True
+        self._pending, self._pending_refly = (coverage, fitted_geometry(config.geometry, coverage)), True
         self._values = dict(values)
         self.get_logger().warning(why)
         return True
@@ -156,7 +156,7 @@ class CoveragePlanner(Node):
                 write_refly_record(self._refly_file, self._values, self._gaps)
             except OSError as exc:
                 self.get_logger().error(f"cannot record the re-fly in {self._refly_file}: {exc}")
-        geometry = config.geometry
+        geometry = fitted_geometry(config.geometry, coverage)
         self._pending, self._pending_refly = (coverage, geometry), True
         self._build_pending()
         response.success = True
