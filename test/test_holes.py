@@ -553,3 +553,32 @@ def test_the_fitted_swaths_travel_in_the_messages_and_name_the_plan():
     assert plan_digest(back.reference, back.geometry, *args, back.agent_max_speeds) == flight.plan_id
     other = replace(flight.reference, segment_swaths=flight.reference.segment_swaths * 0.99)
     assert plan_digest(other, flight.geometry, *args, flight.agent_max_speeds) != flight.plan_id
+
+
+def test_an_inspection_on_a_lane_flown_by_the_narrower_line_is_refused_with_its_code():
+    """In the corridor the line is narrowed for its cell: an inspection there is refused
+    (NARROWED, nothing changes); the same request on a lane of the full line is not."""
+    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    ref = plan.flight.reference
+    sw, poly = ref.segment_swaths, ref.polynomial
+    narrow = np.flatnonzero((sw == sw.min()) & (np.concatenate([[sw[0]], sw[:-1]]) == sw))
+    j = int(narrow[np.argmax(poly.durations[narrow])])
+    full = np.flatnonzero((sw == plan.flight.geometry.swath) & (np.concatenate([[sw[0]], sw[:-1]]) == sw))
+    k = int(full[np.argmax(poly.durations[full])])
+    outcomes = {}
+    for name, tau in (("narrow", float(poly.starts[j]) + 1.0), ("full", float(poly.starts[k]) + 1.0)):
+        sup = MissionSupervisor(SupervisorSettings(), 9.0)
+        sup.load(plan.flight, 10.0)
+        sup.execute(11.0, start_time=tau)
+        t = run(sup, 11.0, 11.0 + (sup.join.duration if sup.join is not None else 0.0) + 5.0)
+        f = sup.positions(t).mean(axis=0)
+        prog = sup.progress(t)
+        centre = ahead_of(f[0], f[1], prog.formation_yaw, prog.lane, 400.0, 0.0)
+        revision = sup.revision
+        try:
+            sup.request(InspectionRequest(centre, 10.0, count=1), t)
+            outcomes[name] = None
+        except InspectionRejected as exc:
+            outcomes[name] = exc.rule
+            assert sup.revision == revision and sup.inspection is None
+    assert outcomes["narrow"] == Rejection.NARROWED and outcomes["full"] != Rejection.NARROWED, outcomes
