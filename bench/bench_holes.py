@@ -5,7 +5,8 @@ holes and against longest_edge, on several polygons; ratios within one run.
 
 For each polygon (5 UAVs, L = 300 m, the dropout field's camera and limits): no holes, one
 tilted no-fly hole, and that hole with a no-care lake on the border (the polygon beyond 85 % of
-its width); each with coverage.sweep longest_edge and best. Planning time is the offline
+its width), and a corridor narrower than the line between two no-fly blocks (flown by a fitted
+line: its L in the last column); each with coverage.sweep longest_edge and best. Planning time is the offline
 pipeline's (coverage + trajectory, and for best its candidate search), median of 3; flight is
 the optimised trajectory's duration and length.
 """
@@ -46,8 +47,16 @@ def holes_for(poly: list[float]) -> dict[str, dict]:
     part = Polygon(xy).intersection(box(*at(0.85, -1.0), *at(2.0, 2.0)))
     lake = [np.asarray(part.exterior.coords)[:-1]]
     flat = lambda rings: [float(v) for r in rings for p in r for v in p]  # noqa: E731
+    # A corridor across the lanes narrower than the line (its cameras span 240 m at L = 300 m):
+    # two blocks 120 m apart, flown by a line fitted to the corridor's cell (core/respace.py).
+    gap, depth = 120.0, 0.2 * (hi - lo)[1]
+    x0, x1 = at(0.3, 0.0)[0], at(0.6, 0.0)[0]
+    mid = at(0.0, 0.5)[1]
+    south = [[x0, mid - gap / 2 - depth], [x1, mid - gap / 2 - depth], [x1, mid - gap / 2], [x0, mid - gap / 2]]
+    north = [[x0, mid + gap / 2], [x1, mid + gap / 2], [x1, mid + gap / 2 + depth], [x0, mid + gap / 2 + depth]]
     return {
         "no holes": {},
+        "corridor (2 no-fly)": {"area.holes": flat([south, north]), "area.hole_vertex_counts": [4, 4]},
         "1 no-fly": {"area.holes": flat([building]), "area.hole_vertex_counts": [4]},
         "no-fly + no-care": {
             "area.holes": flat([building, *lake]),
@@ -61,9 +70,10 @@ def main() -> None:
     base = load_parameters(ROOT / "config" / "dropout.yaml")
     base = {k: v for k, v in base.items() if not k.startswith("demo.")}
     print(
-        "| polygon | holes | sweep | plan time | flight | flown length | cells / fill lanes | vs no holes | best gains |"
+        "| polygon | holes | sweep | plan time | flight | flown length | cells / fill lanes | vs no holes | best gains "
+        "| unimaged outside the band | fitted L |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, poly in POLYGONS.items():
         free = None
         for holes, extra in holes_for(poly).items():
@@ -84,9 +94,12 @@ def main() -> None:
                         free = dur
                 vs_free = f"{dur / free:.2f}x" if free else "-"
                 gain = f"{(1.0 - dur / longest) * 100:.1f} %" if sweep == "best" else "-"
+                fitted = sorted({round(v, 1) for v in plan.coverage.lane_swaths if v != plan.config.geometry.swath})
+                left = f"{cells.residual.area:.0f} m²" if cells else "-"
                 print(
                     f"| {name} | {holes} | {sweep} | {statistics.median(times):.2f} s | {dur:.0f} s | "
-                    f"{length / 1000:.2f} km | {shape} | {vs_free} | {gain} |",
+                    f"{length / 1000:.2f} km | {shape} | {vs_free} | {gain} | {left} | "
+                    f"{', '.join(f'{v:g} m' for v in fitted) or '-'} |",
                     flush=True,
                 )
 

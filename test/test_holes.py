@@ -582,3 +582,38 @@ def test_an_inspection_on_a_lane_flown_by_the_narrower_line_is_refused_with_its_
             outcomes[name] = exc.rule
             assert sup.revision == revision and sup.inspection is None
     assert outcomes["narrow"] == Rejection.NARROWED and outcomes["full"] != Rejection.NARROWED, outcomes
+
+
+def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bounds():
+    """Paused half way through a hold, the clock ramps down as it would for the leader, with the
+    end camera's re-spacing motion counted: no camera's acceleration (second differences at
+    50 Hz) exceeds the agents' bound, and it resumes to the narrower line."""
+    from mission_manager.core.reference import formation_at
+
+    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    flight, geo = plan.flight, plan.flight.geometry
+    ref = flight.reference
+    hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
+    j = int(hold[0])
+    t0, d = float(ref.polynomial.starts[j]), float(ref.polynomial.durations[j])
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(flight, 10.0)
+    sup.execute(11.0, start_time=t0 - 2.0)
+    dt, t, track, paused = 0.02, 11.0, [], False
+    joining = sup.join.duration if sup.join is not None else 0.0
+    while t < 11.0 + joining + 2.0 + d + 40.0:
+        sup.update(t)
+        if not paused and sup.join is None and sup.tau(t) >= t0 + 0.5 * d:
+            sup.pause(t)
+            paused, resume_at = True, t + 10.0
+        if paused and resume_at is not None and t >= resume_at:
+            sup.resume(t)
+            resume_at = None
+        if sup.join is None and sup.tau(t) >= t0 - 1.0:
+            track.append(formation_at(flight, sup.snapshot(t), t).offsets.positions)
+        t += dt
+    pos = np.array(track)
+    acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=2) / dt**2
+    assert paused and resume_at is None
+    assert acc.max() <= geo.envelope.max_agent_acceleration * 1.05, acc.max()
+    assert np.linalg.norm(pos[-1] - pos[-2], axis=1).max() <= geo.envelope.max_agent_speed * dt * 1.001

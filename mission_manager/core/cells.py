@@ -442,7 +442,9 @@ def plan_cells(
     min_swath = min_line_swath(geometry)
     options = []
     for layout in ("cells", "strips"):
-        fits = (True, False) if layout == "cells" else (False,)
+        # Fitted cells only in full plans: a sketch ranks directions, without fill lanes its
+        # coverage says little, and a narrower line images the same lanes.
+        fits = (True, False) if layout == "cells" and not quick else (False,)
         for fit in fits:
             if layout == "cells":
                 lanes_of = [_cell_lanes(sweeps, cell, min_swath if fit else math.inf) for cell in cells]

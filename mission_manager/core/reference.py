@@ -25,6 +25,7 @@ from .clock import Derivatives
 from .geometry import MissionGeometry, digest
 from .holes import holes_to_flat, no_fly_union, no_fly_zone
 from .progress import LeaderReference, formation_yaw
+from .respace import swath_derivatives
 from .route import Router
 from .snapshot import Mode, Phase, Snapshot
 
@@ -50,11 +51,23 @@ class FlightPlan:
         return self.reference.duration
 
     def leader_derivatives(self) -> Derivatives:
-        """tau -> (sigma', sigma'') on x, y, z: what a ramp of the mission clock must respect."""
-        poly = self.reference.polynomial
+        """tau -> (sigma', sigma'') on x, y, z: what a ramp of the mission clock must respect;
+        where the line re-spaces (core/respace.py), of its end camera, which moves across track
+        and in altitude while the leader holds still."""
+        poly, ref, geo = self.reference.polynomial, self.reference, self.geometry
 
         def derivatives(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            return poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3]
+            v, a = poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3]
+            if ref.segment_swaths is not None:
+                n = geo.fleet_size
+                dl, ddl = swath_derivatives(poly, ref.segment_swaths, tau)
+                yaw = np.broadcast_to(np.asarray(formation_yaw(ref, tau, self.formation_frame), dtype=float), dl.shape)
+                half = 0.5 * (n - 1) / n
+                d = np.stack(
+                    [half * np.sin(yaw), -half * np.cos(yaw), np.full(dl.shape, geo.camera.altitude(1.0 / n))], -1
+                )
+                v, a = v + dl[:, None] * d, a + ddl[:, None] * d
+            return v, a
 
         return derivatives
 

@@ -105,14 +105,20 @@ def swath_at(poly: PiecewisePolynomial, swaths: np.ndarray, tau: float | np.ndar
     return float(out[0]) if np.ndim(tau) == 0 else out
 
 
-def swath_rate(poly: PiecewisePolynomial, swaths: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """dL/dtau at tau (zero but on holds)."""
+def swath_derivatives(poly: PiecewisePolynomial, swaths: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """dL/dtau and d2L/dtau2 at tau (zero but on holds)."""
     t = np.atleast_1d(np.asarray(tau, dtype=float))
     seg, local = poly.locate(t)
     end = swaths[seg]
     before = np.where(seg > 0, swaths[np.maximum(seg - 1, 0)], swaths[0])
-    _, rate, _ = minimum_jerk(local / poly.durations[seg])
-    return (end - before) * rate / poly.durations[seg]
+    T = poly.durations[seg]
+    _, rate, accel = minimum_jerk(local / T)
+    return (end - before) * rate / T, (end - before) * accel / (T * T)
+
+
+def swath_rate(poly: PiecewisePolynomial, swaths: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """dL/dtau at tau (zero but on holds)."""
+    return swath_derivatives(poly, swaths, tau)[0]
 
 
 @dataclass(frozen=True)

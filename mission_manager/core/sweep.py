@@ -22,7 +22,7 @@ import numpy as np
 
 from .cells import CellPlan, plan_cells
 from .config import MissionConfig
-from .coverage import CoveragePlan, SweepFrame, plan_coverage, plan_from_waypoints, sweep_frame
+from .coverage import CoveragePlan, SweepFrame, plan_coverage, sweep_frame
 from .geometry import MissionGeometry
 from .trajectory import LeaderTrajectory
 
@@ -130,7 +130,7 @@ def plan_area(config: MissionConfig, time_plan=None) -> AreaPlan:
         shortlist.append((longest.yaw, *oriented(geometry, spacing, longest, start)))
     timed = []
     for yaw, cov, cells in shortlist:
-        trajectory: LeaderTrajectory = time_plan(plan_from_waypoints(cov.waypoints, cov.headings))
+        trajectory: LeaderTrajectory = time_plan(cov)  # as the graph solves it (its own rebuild)
         timed.append((trajectory.polynomial.duration, yaw, cov, cells, trajectory))
     _, yaw, coverage, cells, trajectory = min(timed, key=lambda t: t[0])
     return AreaPlan(coverage, cells, yaw, tuple((t[1], t[0]) for t in timed), trajectory)
