@@ -159,6 +159,10 @@ def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission,
         # The stream was silent: the mission paused, and resumes by itself once it is back.
         m.spin_until(lambda: any(s.phase in (PAUSING, PAUSED) for s in m.states[-50:]), 20, "a fault pause")
         assert "setpoint stream silent" in " ".join(s.reason for s in m.states)
+    if victim == "mode_supervisor":
+        # The last state before the kill is still the newest one received: wait for the new
+        # supervisor's own (it restores once the latched plan reaches it).
+        m.spin_until(lambda: "restored" in m.graph.log(f"{victim}-2"), 40, "the restarted supervisor's restore")
     m.spin_until(
         lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > m.offsets[0].mission_time + 10.0,
         40,

@@ -18,21 +18,28 @@ Everything is computed in the sweep frame (along a, across c) with exact polygon
   width L spread evenly over the cell (they overlap when w is not a whole number of swaths; a
   cell narrower than L gets one lane placed where the line keeps clearest), each lane flown
   over the cell's along-track extent in its strip, minus where the line would enter K'.
-- **Two layouts**, both planned and the better kept (nothing left unimaged outside the margin
-  band, then the least of the band, then the shorter path plus a U-turn per lane): the cells
-  above, and the paper's **strips** over the whole area cut where the line would enter K'
-  (better when the holes are small against L).
+- **A line fitted to a cell** (core/respace.py): the cell's n lanes flown by a line narrowed
+  to tile it (``fitted_swath``), lower, where that images more of the cell and its band than the
+  whole line (a corridor between holes the whole line cannot enter); each lane then has its
+  own swath and a transit between two swaths a re-space point (``_respace_route``) where the
+  leader holds while the line re-spaces, clear of the holes for both lines and all between.
+- **Layouts**, all planned and the best kept (nothing left unimaged outside the margin band,
+  then the least of the band, then the whole line over fitted ones, then the shorter path plus
+  a U-turn per lane): the cells above, with and without fitted lines, and the paper's
+  **strips** over the whole area cut where the line would enter K' (better when the holes are
+  small against L).
 - **Fill lanes.** A line of equal footprints flying across a slanted no-fly edge stops when its
   first camera reaches the margin, which leaves wedges unimaged beside the others. What is left
   is measured exactly (footprint rectangles) and filled greedily: a short lane placed so that
   one camera reaches the wedge while the rest of the line is clear; first everything outside the
   margin band, then the band where a camera on its edge still reaches a useful part of it.
   What no camera can image from outside the margin (the band within ``hole_margin`` of a no-fly
-  hole, beyond the footprints' reach) is reported, and so is what the whole line cannot reach
-  (a pocket or corridor between holes closer than the line is wide: the re-fly's narrower line).
+  hole, beyond the footprints' reach) is reported, and so is what even a fitted line cannot
+  reach (a pocket, a corridor across the lanes: the re-fly's narrower line).
 - **Order and transits**: cells and fill lanes are ordered by ``order.order_blocks`` (lanes
   alternate direction over the whole plan), from ``start`` when given; a transit whose straight
-  line would bring the line into K' follows the shortest path round it (visibility graph).
+  line would bring the line into K' (of the line flying it) follows the shortest path round it
+  (``route.Router``, a visibility graph).
 """
 
 from __future__ import annotations
