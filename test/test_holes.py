@@ -617,3 +617,17 @@ def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bound
     assert paused and resume_at is None
     assert acc.max() <= geo.envelope.max_agent_acceleration * 1.05, acc.max()
     assert np.linalg.norm(pos[-1] - pos[-2], axis=1).max() <= geo.envelope.max_agent_speed * dt * 1.001
+
+
+def test_best_keeps_coverage_before_time():
+    """Among the timed directions, one that leaves part of the area outside the margin band
+    unimaged loses to a slower one that images it; among complete ones the fastest wins."""
+    from mission_manager.core.cells import CellPlan
+    from mission_manager.core.sweep import fastest_complete
+
+    def cells(residual: float) -> CellPlan:
+        return CellPlan((), 0, Polygon(), box(0.0, 0.0, residual, 1.0) if residual else Polygon())
+
+    assert fastest_complete([(900.0, cells(500.0)), (1000.0, cells(0.0)), (950.0, cells(0.0))]) == 2
+    assert fastest_complete([(900.0, None), (800.0, None)]) == 1
+    assert fastest_complete([(900.0, cells(0.5)), (1000.0, cells(0.0))]) == 0  # slivers below 1 m^2 count as none

@@ -7,7 +7,9 @@
   speed, each turn of theta costing (v / a)(1 - cos theta) more); the ``SHORTLIST`` best by the
   estimate, and the longest edge always with them, are planned in full and timed by the
   trajectory optimiser itself. So ``best`` never flies longer than ``longest_edge``: it is the
-  fastest of a set that holds it.
+  fastest of a set that holds it, unless ``longest_edge`` leaves part of the area outside the
+  margin band unimaged (a corridor its lanes cross) and another direction images it: coverage
+  comes first.
 - ``coverage.start`` [x, y]: of the corners the boustrophedon can start from (the lane order
   and the first lane's direction, or for an area with holes the cell order), the one nearest
   the point.
@@ -132,8 +134,16 @@ def plan_area(config: MissionConfig, time_plan=None) -> AreaPlan:
     for yaw, cov, cells in shortlist:
         trajectory: LeaderTrajectory = time_plan(cov)  # as the graph solves it (its own rebuild)
         timed.append((trajectory.polynomial.duration, yaw, cov, cells, trajectory))
-    _, yaw, coverage, cells, trajectory = min(timed, key=lambda t: t[0])
+    _, yaw, coverage, cells, trajectory = timed[fastest_complete([(t[0], t[3]) for t in timed])]
     return AreaPlan(coverage, cells, yaw, tuple((t[1], t[0]) for t in timed), trajectory)
+
+
+def fastest_complete(timed: list[tuple[float, CellPlan | None]]) -> int:
+    """Index of the plan ``best`` keeps among (flight time, cells): coverage first (one that
+    leaves part of the area outside the no-fly margin band unimaged, a corridor its lanes cross,
+    loses to one that images it), then the shortest flight."""
+    leaves = [cells is not None and cells.residual.area > 1.0 for _, cells in timed]
+    return min(range(len(timed)), key=lambda i: (leaves[i], timed[i][0]))
 
 
 def area_report(area: AreaPlan) -> list[str]:
