@@ -46,6 +46,8 @@ def plan_to_json(plan: MissionPlan) -> dict:
         "polygon": plan.config.polygon.tolist(),
         "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in plan.config.geometry.holes],
         "hole_margin_m": plan.config.geometry.hole_margin,
+        "lane_coverage_lengths_m": list(plan.flight.geometry.lane_swaths),  # fitted cells; [] = all at L
+        "respace_waypoints": list(plan.flight.geometry.respace),
         "sweep": plan.config.sweep,
         **({"cells": cells_json(plan.area.cells)} if plan.area is not None and plan.area.cells is not None else {}),
         "agents": [

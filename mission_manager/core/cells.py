@@ -135,7 +135,7 @@ class _Sweep:
         self.hard = filled(leader_obstacle(self.zone, self.offsets))
         self.obstacle = filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
         self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
-        self._router = Router(self.hard, CLEARANCE)
+        self.router = Router(self.hard, CLEARANCE)  # transits of this line
         a0, c0, a1, c1 = self.required.bounds
         span = max(a1 - a0, c1 - c0, swath)
         self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
@@ -351,7 +351,7 @@ class _Sweep:
     def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
         """Interior points of the shortest path p -> q that keeps the leader out of K'."""
         try:
-            return self._router.route(p, q)
+            return self.router.route(p, q)
         except NoRoute:
             raise InvalidPolygon(
                 "no transit keeps the line clear of the no-fly holes between two cells (a hole with its margin "
@@ -534,7 +534,7 @@ def _respace_route(a: _Sweep, b: _Sweep, p: np.ndarray, q: np.ndarray) -> tuple[
         x = pts[int(np.argmax(clear))]
         at_q = float(np.hypot(*(x - q))) <= 1e-6
         try:
-            detour = outer._router.route(p, x) if narrowing else outer._router.route(x, q)
+            detour = outer.router.route(p, x) if narrowing else outer.router.route(x, q)
         except NoRoute:
             continue
         if narrowing:  # p -> round line a's K' -> X -> the narrower line's path on to q

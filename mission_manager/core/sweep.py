@@ -159,4 +159,11 @@ def area_report(area: AreaPlan) -> list[str]:
             f"{cells.unreachable.area:.1f} m^2 within the margin band of the no-fly holes (out of the cameras' reach), "
             f"{cells.residual.area:.1f} m^2 elsewhere"
         )
+    fitted = sorted({v for v in area.coverage.lane_swaths if v != area.coverage.swath})
+    if fitted:
+        lanes = sum(v != area.coverage.swath for v in area.coverage.lane_swaths)
+        lines.append(
+            f"fitted cells: {lanes} lanes flown by a narrower line (L = {', '.join(f'{v:.1f}' for v in fitted)} m), "
+            f"re-spacing at rest {len(area.coverage.respace)} times"
+        )
     return lines
