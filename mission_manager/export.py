@@ -26,6 +26,7 @@ from .core.camera import footprint_corners
 from .core.config import node_parameter_names, with_defaults
 from .core.plan import MissionPlan, surveillance_tracks
 from .core.progress import leader_progress
+from .core.respace import hold_segments
 from .demo.geometry import ahead_of
 from .errors import InvalidParameter
 from .geo import GeoOrigin
@@ -85,8 +86,7 @@ def hold_times(plan: MissionPlan) -> np.ndarray:
     ref = plan.flight.reference
     if ref.segment_swaths is None:
         return np.zeros(0)
-    sw = ref.segment_swaths
-    j = np.flatnonzero(np.concatenate([[False], sw[1:] != sw[:-1]]))
+    j = hold_segments(ref.segment_swaths)
     poly = ref.polynomial
     return np.concatenate([poly.starts[j], poly.starts[j] + poly.durations[j]])
 
@@ -185,7 +185,7 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
     cfg = plan.config
     pos = agent_positions(plan, lane_end_times(plan))[agent - 1]
     lla = origin.to_geodetic(np.column_stack([pos[:, :2], np.zeros(len(pos))]))
-    alt = round(float(pos[0, 2]), 3)  # the altitude of a fitted cell's narrower line differs (each item's own)
+    alt = round(float(pos[0, 2]), 3)  # take-off to the first item's (each waypoint has its own: fitted cells)
     cruise = float(cfg.trajectory.cruise_speed)
     items = [
         _item(

@@ -4,6 +4,7 @@ run's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set in conftest
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import time
@@ -31,7 +32,19 @@ TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
 NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
 
-__all__ = ["NODES", "ROOT", "TEST_DIR", "Graph", "Mission", "call", "executable", "run_demo", "set_param", "spin_until"]
+__all__ = [
+    "NODES",
+    "ROOT",
+    "TEST_DIR",
+    "Graph",
+    "Mission",
+    "call",
+    "demo_fixture",
+    "executable",
+    "run_demo",
+    "set_param",
+    "spin_until",
+]
 
 
 class Graph(ProcessGroup):
@@ -87,6 +100,14 @@ def run_demo(config: Path, out: Path, timeout: float) -> subprocess.CompletedPro
     )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     return done
+
+
+def demo_fixture(tmp_path_factory, name: str, timeout: float) -> tuple[Path, dict]:
+    """A module fixture's run of ``test/config/<name>.yaml`` through mission-demo: its output
+    directory and run.json."""
+    out = tmp_path_factory.mktemp(name)
+    run_demo(TEST_DIR / "config" / f"{name}.yaml", out, timeout)
+    return out, json.loads((out / "run.json").read_text())
 
 
 def set_param(m: Mission, node_name: str, param: Parameter):

@@ -10,16 +10,14 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from dds import TEST_DIR, run_demo
+from dds import demo_fixture
 
 pytestmark = pytest.mark.dds
 
 
 @pytest.fixture(scope="module")
 def dropout(tmp_path_factory):
-    out = tmp_path_factory.mktemp("dropout")
-    run_demo(TEST_DIR / "config" / "dropout_short.yaml", out, 400)
-    return out, json.loads((out / "run.json").read_text())
+    return demo_fixture(tmp_path_factory, "dropout_short", 400)
 
 
 def test_the_line_re_forms_with_four_and_the_mission_completes(dropout):

@@ -3,13 +3,11 @@ nodes plan cells and transits round the hole, the simulated fleet flies the goal
 independent monitor, from the poses and its own parameters only, finds no camera within the
 margin and the area minus the hole imaged."""
 
-import json
-
 import numpy as np
 import pytest
 from shapely.geometry import LineString, Polygon
 
-from dds import TEST_DIR, run_demo
+from dds import TEST_DIR, demo_fixture
 
 pytestmark = pytest.mark.dds
 
@@ -20,9 +18,7 @@ TRACKING = 1.0  # [m] the simulator's 2nd-order tracking of the setpoints in tur
 
 @pytest.fixture(scope="module")
 def nofly(tmp_path_factory):
-    out = tmp_path_factory.mktemp("nofly")
-    run_demo(TEST_DIR / "config" / "nofly_short.yaml", out, 300)
-    return out, json.loads((out / "run.json").read_text())
+    return demo_fixture(tmp_path_factory, "nofly_short", 300)
 
 
 def test_no_pose_comes_within_the_margin_and_the_goal_completes(nofly):
@@ -51,9 +47,7 @@ def test_the_area_minus_the_hole_is_imaged_and_the_report_draws_it(nofly):
 
 @pytest.fixture(scope="module")
 def corridor(tmp_path_factory):
-    out = tmp_path_factory.mktemp("corridor")
-    run_demo(TEST_DIR / "config" / "corridor_short.yaml", out, 300)
-    return out, json.loads((out / "run.json").read_text())
+    return demo_fixture(tmp_path_factory, "corridor_short", 300)
 
 
 def test_a_corridor_is_flown_by_the_narrower_line_clear_of_both_holes_over_dds(corridor):

@@ -115,7 +115,11 @@ def leader_obstacle(zone_local, offsets: np.ndarray):
 class _Sweep:
     """The geometry of one plan in the sweep frame."""
 
-    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region=None, slack: float = 0.0) -> None:
+    def __init__(
+        self, geometry: MissionGeometry, frame: SweepFrame, region=None, slack: float = 0.0, base: _Sweep | None = None
+    ) -> None:
+        """``base``: the sweep of the same area and holes for another swath, whose required area
+        and no-fly zone this one shares (only the line differs)."""
         polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
         self.slack, self.margin = slack, margin
         footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
@@ -123,15 +127,18 @@ class _Sweep:
         self.swath = swath
         self.reach = 0.5 * footprint_width  # along-track half footprint
         self.offsets = surveillance_centres(geometry.fleet_size, swath)  # the set is symmetric: F or c alike
-        required = required_area(polygon, holes)
-        if region is not None:  # a re-fly: only its gaps
-            required = required.intersection(region)
-        self.required = local(required, frame)
-        self.zone = local(no_fly_zone(holes, margin), frame)
+        if base is not None:
+            self.required, self.zone = base.required, base.zone
+        else:
+            required = required_area(polygon, holes)
+            if region is not None:  # a re-fly: only its gaps
+                required = required.intersection(region)
+            self.required = local(required, frame)
+            self.zone = local(no_fly_zone(holes, margin), frame)
         # Lanes stop at K' with CLEARANCE (``obstacle``); transits may not cut K' with half of
         # it (the router), so a lane's end is always a valid start of a transit.
         # A pocket K' encloses (between holes closer than the line is wide) cannot be reached
-        # by the leader: it counts as K' (its area is left to a narrower line, the re-fly).
+        # by the leader: it counts as K' (its area is left to a narrower line: a fitted cell's, the re-fly's).
         self.hard = filled(leader_obstacle(self.zone, self.offsets))
         self.obstacle = filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
         self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
@@ -397,17 +404,19 @@ class _Sweeps:
 
     def __getitem__(self, swath: float) -> _Sweep:
         if swath not in self._by_swath:
-            self._by_swath[swath] = _Sweep(replace(self._geometry, swath=swath), self._frame, self._region, SLACK)
+            geometry = replace(self._geometry, swath=swath)
+            self._by_swath[swath] = _Sweep(geometry, self._frame, self._region, SLACK, base=self.nominal)
         return self._by_swath[swath]
 
 
-def _cell_lanes(sweeps: _Sweeps, cell: Cell, min_swath: float) -> list[tuple[float, list[tuple[float, float]], float]]:
-    """The lanes (c, pieces, L) of one cell: of the whole line, or of the line fitted to the
-    cell (``fitted_swath``) where that images more of it (a corridor the whole line cannot
-    enter, a cell narrower than the line); elsewhere the whole line's overlapping lanes image
-    it as well without the re-spacing holds."""
+def _cell_lanes(
+    sweeps: _Sweeps, cell: Cell, lanes: list[tuple[float, list[tuple[float, float]], float]], min_swath: float
+) -> list[tuple[float, list[tuple[float, float]], float]]:
+    """The lanes (c, pieces, L) of one cell: ``lanes``, the whole line's, or those of the line
+    fitted to the cell (``fitted_swath``) where that images more of it (a corridor the whole
+    line cannot enter, a cell narrower than the line); elsewhere the whole line's overlapping
+    lanes image it as well without the re-spacing holds."""
     sw = sweeps.nominal
-    lanes = [(c, p, sw.swath) for c, p in sw.cell_lanes(cell)]
     fitted = sw.fitted_swath(cell, min_swath)
     if fitted == sw.swath:
         return lanes
@@ -447,6 +456,7 @@ def plan_cells(
     min_area = max(1.0, 1e-9 * sw.required.area)
     cells = sw.cells()
     min_swath = min_line_swath(geometry)
+    whole = [[(c, p, swath) for c, p in sw.cell_lanes(cell)] for cell in cells]  # the whole line's, each cell
     options = []
     for layout in ("cells", "strips"):
         # Fitted cells only in full plans: a sketch ranks directions, without fill lanes its
@@ -454,7 +464,11 @@ def plan_cells(
         fits = (True, False) if layout == "cells" and not quick else (False,)
         for fit in fits:
             if layout == "cells":
-                lanes_of = [_cell_lanes(sweeps, cell, min_swath if fit else math.inf) for cell in cells]
+                lanes_of = (
+                    [_cell_lanes(sweeps, cell, w, min_swath) for cell, w in zip(cells, whole, strict=True)]
+                    if fit
+                    else whole
+                )
             else:
                 lanes_of = [[(c, p, swath) for c, p in sw.strip_lanes()]]
             lanes = [ln for group in lanes_of for ln in group]

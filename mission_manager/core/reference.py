@@ -144,6 +144,13 @@ class Formation:
     active: np.ndarray | None = None  # (N,) agents sharing the swath; None: all
 
 
+def line_scale(plan: FlightPlan, tau: float) -> tuple[float, float]:
+    """(L(tau) / L, L(tau)): how a layout in the plan's swath L is scaled at tau (1 but where a
+    fitted cell's narrower line flies, core/respace.py)."""
+    scale = float(plan.reference.swath_scale(tau, plan.geometry.swath))
+    return scale, plan.geometry.swath * scale
+
+
 def formation_offsets(
     plan: FlightPlan, tau: float, lengths: np.ndarray, assigned: np.ndarray, side: int
 ) -> formation.Offsets:
@@ -153,9 +160,8 @@ def formation_offsets(
     (core/respace.py) every length is scaled by L(tau) / L, which is 1 elsewhere."""
     geo = plan.geometry
     ref = plan.reference
-    scale = float(ref.swath_scale(tau, geo.swath))
+    scale, swath = line_scale(plan, tau)
     lengths = np.asarray(lengths, dtype=float) * scale
-    swath = geo.swath * scale
     sigma = ref.polynomial.evaluate(tau)[:3]
     yaw = float(formation_yaw(ref, tau, plan.formation_frame))
     leader = formation.desired_leader(sigma, lengths, swath, side, yaw)

@@ -84,36 +84,40 @@ def insert_holds(
 def segment_swaths(first_swath: float, hold: np.ndarray, hold_swaths: np.ndarray) -> np.ndarray:
     """The swath at the end of every segment: ``first_swath`` until the first hold, then the
     swath of the last hold passed (hold[j] = index into ``hold_swaths``, -1 = no hold)."""
-    out = np.empty(len(hold))
-    current = float(first_swath)
-    for j, h in enumerate(hold):
-        if h >= 0:
-            current = float(hold_swaths[h])
-        out[j] = current
-    return out
+    hold = np.asarray(hold, dtype=int)
+    values = np.concatenate([[float(first_swath)], np.asarray(hold_swaths, dtype=float)])
+    last = np.maximum.accumulate(np.where(hold >= 0, hold + 1, 0))  # 0: before any hold
+    return values[last]
+
+
+def hold_segments(swaths: np.ndarray) -> np.ndarray:
+    """Indices of the hold segments: those whose swath differs from the one before."""
+    return np.flatnonzero(np.concatenate([[False], swaths[1:] != swaths[:-1]]))
+
+
+def _blend(poly: PiecewisePolynomial, swaths: np.ndarray, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per tau: the swath before its segment, the change over it, the segment's duration and the
+    normalised time in it (the change is 0 but on holds)."""
+    seg, local = poly.locate(np.atleast_1d(np.asarray(tau, dtype=float)))
+    before = swaths[np.maximum(seg - 1, 0)]
+    change = np.where(seg > 0, swaths[seg] - before, 0.0)
+    T = poly.durations[seg]
+    return np.where(seg > 0, before, swaths[0]), change, T, local / T
 
 
 def swath_at(poly: PiecewisePolynomial, swaths: np.ndarray, tau: float | np.ndarray) -> float | np.ndarray:
     """L(tau): the swath of the segment at tau, blended (minimum jerk) over a segment whose
     swath differs from the one before it (a hold)."""
-    t = np.atleast_1d(np.asarray(tau, dtype=float))
-    seg, local = poly.locate(t)
-    end = swaths[seg]
-    before = np.where(seg > 0, swaths[np.maximum(seg - 1, 0)], swaths[0])
-    shape, _, _ = minimum_jerk(local / poly.durations[seg])
-    out = before + (end - before) * shape
+    before, change, _, u = _blend(poly, swaths, tau)
+    out = before + change * minimum_jerk(u)[0]
     return float(out[0]) if np.ndim(tau) == 0 else out
 
 
 def swath_derivatives(poly: PiecewisePolynomial, swaths: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """dL/dtau and d2L/dtau2 at tau (zero but on holds)."""
-    t = np.atleast_1d(np.asarray(tau, dtype=float))
-    seg, local = poly.locate(t)
-    end = swaths[seg]
-    before = np.where(seg > 0, swaths[np.maximum(seg - 1, 0)], swaths[0])
-    T = poly.durations[seg]
-    _, rate, accel = minimum_jerk(local / T)
-    return (end - before) * rate / T, (end - before) * accel / (T * T)
+    _, change, T, u = _blend(poly, swaths, tau)
+    _, rate, accel = minimum_jerk(u)
+    return change * rate / T, change * accel / (T * T)
 
 
 def swath_rate(poly: PiecewisePolynomial, swaths: np.ndarray, tau: np.ndarray) -> np.ndarray:

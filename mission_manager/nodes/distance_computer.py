@@ -23,7 +23,7 @@ from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTraject
 
 from ..core import formation
 from ..core.config import DISTANCE
-from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets, with_fleet
+from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
 from ..core.snapshot import Phase, Snapshot, TransitionMode
 from ..errors import MissionError
 from ..ros import params
@@ -125,8 +125,7 @@ class DistanceComputer(Node):
         tr = snap.transition
         lam, _ = tr.lam(tau)
         geo = plan.geometry
-        scale = float(plan.reference.swath_scale(tau, geo.swath))  # a fitted cell's narrower line
-        swath = geo.swath * scale
+        scale, swath = line_scale(plan, tau)  # a fitted cell's narrower line
         target = formation.Layout(
             scale * (tr.lengths_from + lam * (tr.lengths_to - tr.lengths_from)), tr.assigned_at(tau), tr.side
         )
