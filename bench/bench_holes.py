@@ -71,9 +71,9 @@ def main() -> None:
     base = {k: v for k, v in base.items() if not k.startswith("demo.")}
     print(
         "| polygon | holes | sweep | plan time | flight | flown length | cells / fill lanes | vs no holes | best gains "
-        "| unimaged outside the band | fitted L |"
+        "| unimaged outside the band | fitted L | lane directions / turns |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, poly in POLYGONS.items():
         free = None
         for holes, extra in holes_for(poly).items():
@@ -96,10 +96,12 @@ def main() -> None:
                 gain = f"{(1.0 - dur / longest) * 100:.1f} %" if sweep == "best" else "-"
                 fitted = sorted({round(v, 1) for v in plan.coverage.lane_swaths if v != plan.config.geometry.swath})
                 left = f"{cells.residual.area:.0f} m²" if cells else "-"
+                cov = plan.coverage
+                dirs = f"{', '.join(f'{v:g}°' for v in cov.lane_directions)} / {cov.turns}"
                 print(
                     f"| {name} | {holes} | {sweep} | {statistics.median(times):.2f} s | {dur:.0f} s | "
                     f"{length / 1000:.2f} km | {shape} | {vs_free} | {gain} | {left} | "
-                    f"{', '.join(f'{v:g} m' for v in fitted) or '-'} |",
+                    f"{', '.join(f'{v:g} m' for v in fitted) or '-'} | {dirs} |",
                     flush=True,
                 )
 

@@ -48,6 +48,9 @@ def plan_to_json(plan: MissionPlan) -> dict:
         "hole_margin_m": plan.config.geometry.hole_margin,
         "lane_coverage_lengths_m": list(plan.flight.geometry.lane_swaths),  # fitted cells; [] = all at L
         "respace_waypoints": list(plan.flight.geometry.respace),
+        "lane_axis_yaws_rad": list(
+            plan.flight.geometry.lane_axes
+        ),  # cells in their own directions; [] = all along lane 0's
         "sweep": plan.config.sweep,
         **({"cells": cells_json(plan.area.cells)} if plan.area is not None and plan.area.cells is not None else {}),
         "agents": [

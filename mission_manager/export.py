@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +25,9 @@ from shapely.geometry import LineString, Polygon
 
 from .core.camera import footprint_corners
 from .core.config import node_parameter_names, with_defaults
+from .core.join import minimum_jerk
 from .core.plan import MissionPlan, surveillance_tracks
-from .core.progress import leader_progress
+from .core.progress import lane_axis, leader_progress
 from .core.respace import hold_segments
 from .demo.geometry import ahead_of
 from .errors import InvalidParameter
@@ -80,15 +82,31 @@ def lane_end_times(plan: MissionPlan) -> np.ndarray:
     return np.unique(np.concatenate([times, hold_times(plan)]))
 
 
+TURN_STEP = 0.1  # [rad] a turning hold's arc is exported as chords of at most this much turn
+
+
 def hold_times(plan: MissionPlan) -> np.ndarray:
     """Start and end of every re-spacing hold (core/respace.py): the leader still, the line
-    narrowing or widening, so each UAV flies a straight leg there, its altitude changing."""
+    narrowing or widening, so each UAV flies a straight leg there, its altitude changing; where
+    the line also turns, times along the hold so that each chord of a UAV's arc turns by at most
+    ``TURN_STEP``."""
     ref = plan.flight.reference
-    if ref.segment_swaths is None:
+    if ref.segment_swaths is None and ref.segment_axes is None:
         return np.zeros(0)
-    j = hold_segments(ref.segment_swaths)
     poly = ref.polynomial
-    return np.concatenate([poly.starts[j], poly.starts[j] + poly.durations[j]])
+    swaths = ref.segment_swaths if ref.segment_swaths is not None else np.zeros(len(poly.durations))
+    j = hold_segments(swaths, ref.segment_axes)
+    out = [poly.starts[j], poly.starts[j] + poly.durations[j]]
+    if ref.segment_axes is not None:
+        for k in j:
+            turn = abs(float(ref.segment_axes[k] - ref.segment_axes[k - 1]))
+            if turn > TURN_STEP:
+                # Equal steps of the minimum-jerk turn s(u): u where s(u) = i / n.
+                n = math.ceil(turn / TURN_STEP)
+                u = np.linspace(0.0, 1.0, 2001)
+                levels = np.interp(np.arange(1, n) / n, minimum_jerk(u)[0], u)
+                out.append(poly.starts[k] + levels * poly.durations[k])
+    return np.concatenate(out)
 
 
 def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sample_dt: float) -> dict:
@@ -276,7 +294,7 @@ def configured_inspection(plan: MissionPlan, values: dict) -> dict | None:
     length = float(v["demo.inspection.length"])
     ahead, offset = float(v["demo.inspection.ahead"]), float(v["demo.inspection.offset"])
     cx, cy = ahead_of(leader[0], leader[1], prog.formation_yaw, prog.lane, ahead, offset)
-    square = footprint_corners(np.array([cx, cy]), ref.lane_axis_yaw, length, length)
+    square = footprint_corners(np.array([cx, cy]), lane_axis(ref, prog.lane), length, length)
     props = {"length_m": length, "count": int(v["demo.inspection.count"]), "mission_time_s": at, "center_map": [cx, cy]}
     return {"square": square, "props": props}
 

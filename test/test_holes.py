@@ -478,6 +478,21 @@ CORRIDOR = (
     [(500.0, 330.0), (900.0, 330.0), (900.0, 430.0), (500.0, 430.0)],
 )
 
+# Two no-fly blocks standing across the lanes, 80 m apart: the cells beside them are swept
+# along the blocks' long edges (90 deg from the area's), so the line turns at rest between cells.
+TURNING = (
+    [(560.0, 150.0), (660.0, 150.0), (660.0, 450.0), (560.0, 450.0)],
+    [(740.0, 150.0), (840.0, 150.0), (840.0, 450.0), (740.0, 450.0)],
+)
+# Blocks along the lanes turned 15 deg: the corridor between them crosses the lanes at an angle.
+TILTED = tuple(
+    [(x, y) for x, y in np.asarray(shp_rotate(Polygon(r), 15.0, origin=(700.0, 300.0)).exterior.coords)[:-1]]
+    for r in (
+        [(550.0, 160.0), (850.0, 160.0), (850.0, 260.0), (550.0, 260.0)],
+        [(550.0, 340.0), (850.0, 340.0), (850.0, 440.0), (550.0, 440.0)],
+    )
+)
+
 
 def test_a_corridor_narrower_than_the_line_is_flown_by_a_narrower_line_lower():
     """Two no-fly holes 80 m apart across the lanes: the line of L = 200 m (cameras over
@@ -501,6 +516,32 @@ def test_a_corridor_narrower_than_the_line_is_flown_by_a_narrower_line_lower():
     assert heights.max() == pytest.approx(nominal, rel=1e-9)
 
 
+def _flown_through_hold(plan, j: int, holes) -> tuple[np.ndarray, MissionSupervisor, float]:
+    """Fly hold segment ``j`` with the supervisor at 50 Hz from 5 s before it to 10 s after,
+    the leader asserted at rest over it and no camera within the margin of ``holes`` at any
+    step: the camera positions after the join, the supervisor and the last time."""
+    from mission_manager.core.reference import formation_at
+
+    flight = plan.flight
+    ref = flight.reference
+    t0 = float(ref.polynomial.starts[j])
+    t1 = t0 + float(ref.polynomial.durations[j])
+    assert np.ptp(ref.polynomial.evaluate(np.linspace(t0, t1, 50))[:, :3], axis=0).max() < 1e-9  # at rest
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(flight, 10.0)
+    sup.execute(11.0, start_time=max(0.0, t0 - 5.0))
+    t, track, zone = 11.0, [], unary_union([Polygon(r) for r in holes])
+    end = 11.0 + sup.join.duration + (t1 - t0) + 15.0
+    while t < end:
+        sup.update(t)
+        pos = formation_at(flight, sup.snapshot(t), t).offsets.positions
+        assert min(zone.distance(Point(p)) for p in pos[:, :2]) >= MARGIN - 1e-6, t
+        if sup.join is None:
+            track.append(pos)
+        t += 0.02
+    return np.array(track), sup, t
+
+
 def test_the_line_re_spaces_at_rest_continuously_and_clear_of_the_holes():
     """Flown by the supervisor (the formation law every node evaluates): while the line narrows
     the leader holds still; no camera jumps (steps within its speed bound), none comes within
@@ -513,45 +554,38 @@ def test_the_line_re_spaces_at_rest_continuously_and_clear_of_the_holes():
     hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
     assert hold.size >= 1
     j = int(hold[0])
-    t0 = float(ref.polynomial.starts[j])
-    t1 = t0 + float(ref.polynomial.durations[j])
-    assert np.ptp(ref.polynomial.evaluate(np.linspace(t0, t1, 50))[:, :3], axis=0).max() < 1e-9  # at rest
-    sup = MissionSupervisor(SupervisorSettings(), 9.0)
-    sup.load(flight, 10.0)
-    sup.execute(11.0, start_time=max(0.0, t0 - 5.0))
-    dt = 0.02
-    t, prev, zone = 11.0, None, unary_union([Polygon(r) for r in CORRIDOR])
-    end = 11.0 + sup.join.duration + (t1 - t0) + 15.0
-    while t < end:
-        sup.update(t)
-        pos = formation_at(flight, sup.snapshot(t), t).offsets.positions
-        assert min(zone.distance(Point(p)) for p in pos[:, :2]) >= MARGIN - 1e-6, t
-        if prev is not None:
-            step = np.linalg.norm(pos - prev, axis=1).max()
-            assert step <= geo.envelope.max_agent_speed * dt * 1.001 + 1e-9, (t, step)
-        prev, t = pos, t + dt
+    pos, sup, t = _flown_through_hold(plan, j, CORRIDOR)
+    step = np.linalg.norm(np.diff(pos, axis=0), axis=2).max()
+    assert step <= geo.envelope.max_agent_speed * 0.02 * 1.001 + 1e-9, step
     lengths = formation_at(flight, sup.snapshot(t), t).offsets.lengths
     assert lengths.sum() == pytest.approx(ref.segment_swaths[j], rel=1e-9)
 
 
-def test_the_fitted_swaths_travel_in_the_messages_and_name_the_plan():
-    """Geometry (lane_coverage_lengths, respace_waypoints) and trajectory
-    (segment_coverage_lengths) round trips give the same slots at any time and the same plan
-    id; the swaths are part of the id."""
+@pytest.mark.parametrize(
+    ("holes", "field"), [(CORRIDOR, "segment_swaths"), (TURNING, "segment_axes")], ids=["swaths", "axes"]
+)
+def test_the_line_schedule_travels_in_the_messages_and_names_the_plan(holes, field):
+    """Geometry (lane_coverage_lengths, lane_axis_yaws, respace_waypoints) and trajectory
+    (segment_coverage_lengths, segment_axis_yaws) round trips give the same slots at any time
+    and the same plan id; the swaths and the axes are part of the id."""
     from dataclasses import replace
 
     from mission_manager.core.reference import plan_digest, surveillance_slots
     from mission_manager.ros import conversions as cv
 
-    flight = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]}))).flight
+    flight = plan_mission(mission_config(values(holes, **{"coverage.start": [0.0, 0.0]}))).flight
     back = cv.msg_to_plan(cv.plan_to_msg(flight, 200.0, 1.0, 1.0, 0, 1.0))
-    assert back.geometry.lane_swaths == flight.geometry.lane_swaths and back.geometry.respace == flight.geometry.respace
-    assert np.array_equal(back.reference.segment_swaths, flight.reference.segment_swaths)
+    g, h = back.geometry, flight.geometry
+    assert (g.lane_swaths, g.lane_axes, g.respace) == (h.lane_swaths, h.lane_axes, h.respace)
+    assert getattr(flight.reference, field) is not None
+    for name in ("segment_swaths", "segment_axes"):
+        mine, theirs = getattr(flight.reference, name), getattr(back.reference, name)
+        assert (mine is None and theirs is None) or np.array_equal(mine, theirs), name
     for tau in np.linspace(0.0, flight.duration, 97):
         assert np.abs(surveillance_slots(back, tau) - surveillance_slots(flight, tau)).max() < 1e-9
     args = (flight.formation_frame, flight.speed_limit, flight.acceleration_limit, flight.cruise_speed)
     assert plan_digest(back.reference, back.geometry, *args, back.agent_max_speeds) == flight.plan_id
-    other = replace(flight.reference, segment_swaths=flight.reference.segment_swaths * 0.99)
+    other = replace(flight.reference, **{field: getattr(flight.reference, field) * 0.99 + 1e-3})
     assert plan_digest(other, flight.geometry, *args, flight.agent_max_speeds) != flight.plan_id
 
 
@@ -565,41 +599,51 @@ def test_an_inspection_on_a_lane_flown_by_the_narrower_line_is_refused_with_its_
     j = int(narrow[np.argmax(poly.durations[narrow])])
     full = np.flatnonzero((sw == plan.flight.geometry.swath) & (np.concatenate([[sw[0]], sw[:-1]]) == sw))
     k = int(full[np.argmax(poly.durations[full])])
-    outcomes = {}
-    for name, tau in (("narrow", float(poly.starts[j]) + 1.0), ("full", float(poly.starts[k]) + 1.0)):
-        sup = MissionSupervisor(SupervisorSettings(), 9.0)
-        sup.load(plan.flight, 10.0)
-        sup.execute(11.0, start_time=tau)
-        t = run(sup, 11.0, 11.0 + (sup.join.duration if sup.join is not None else 0.0) + 5.0)
+
+    def ahead(sup: MissionSupervisor, t: float) -> np.ndarray:
         f = sup.positions(t).mean(axis=0)
         prog = sup.progress(t)
-        centre = ahead_of(f[0], f[1], prog.formation_yaw, prog.lane, 400.0, 0.0)
-        revision = sup.revision
-        try:
-            sup.request(InspectionRequest(centre, 10.0, count=1), t)
-            outcomes[name] = None
-        except InspectionRejected as exc:
-            outcomes[name] = exc.rule
-            assert sup.revision == revision and sup.inspection is None
+        return ahead_of(f[0], f[1], prog.formation_yaw, prog.lane, 400.0, 0.0)
+
+    outcomes = {
+        name: _inspection_outcome(plan, tau, 5.0, ahead)
+        for name, tau in (("narrow", float(poly.starts[j]) + 1.0), ("full", float(poly.starts[k]) + 1.0))
+    }
     assert outcomes["narrow"] == Rejection.NARROWED and outcomes["full"] != Rejection.NARROWED, outcomes
 
 
-def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bounds():
-    """Paused half way through a hold, the clock ramps down as it would for the leader, with the
-    end camera's re-spacing motion counted: no camera's acceleration (second differences at
-    50 Hz) exceeds the agents' bound, and it resumes to the narrower line."""
+def _inspection_outcome(plan, tau: float, settle: float, centre, lane: int | None = None) -> Rejection | None:
+    """The rule an inspection of 10 m (count 1) at ``centre(sup, t)`` breaks when requested
+    ``settle`` s after the mission (joined) reaches ``tau`` (None: accepted); a refusal changes
+    nothing. With ``lane``, the leader is asserted to be on it."""
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(plan.flight, 10.0)
+    sup.execute(11.0, start_time=tau)
+    t = run(sup, 11.0, 11.0 + (sup.join.duration if sup.join is not None else 0.0) + settle)
+    if lane is not None:
+        assert sup.progress(t).lane == lane
+    revision = sup.revision
+    try:
+        sup.request(InspectionRequest(centre(sup, t), 10.0, count=1), t)
+    except InspectionRejected as exc:
+        assert sup.revision == revision and sup.inspection is None
+        return exc.rule
+    return None
+
+
+def _paused_mid_hold(plan, j: int) -> tuple[np.ndarray, MissionSupervisor, float]:
+    """Fly hold segment ``j`` with the supervisor at 50 Hz, pausing half way through it and
+    resuming 10 s later: the camera positions from 1 s before the hold, the supervisor and the
+    last time."""
     from mission_manager.core.reference import formation_at
 
-    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
-    flight, geo = plan.flight, plan.flight.geometry
+    flight = plan.flight
     ref = flight.reference
-    hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
-    j = int(hold[0])
     t0, d = float(ref.polynomial.starts[j]), float(ref.polynomial.durations[j])
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
     sup.load(flight, 10.0)
     sup.execute(11.0, start_time=t0 - 2.0)
-    dt, t, track, paused = 0.02, 11.0, [], False
+    dt, t, track, paused, resume_at = 0.02, 11.0, [], False, None
     joining = sup.join.duration if sup.join is not None else 0.0
     while t < 11.0 + joining + 2.0 + d + 40.0:
         sup.update(t)
@@ -612,9 +656,20 @@ def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bound
         if sup.join is None and sup.tau(t) >= t0 - 1.0:
             track.append(formation_at(flight, sup.snapshot(t), t).offsets.positions)
         t += dt
-    pos = np.array(track)
-    acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=2) / dt**2
     assert paused and resume_at is None
+    return np.array(track), sup, t
+
+
+def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bounds():
+    """Paused half way through a hold, the clock ramps down as it would for the leader, with the
+    end camera's re-spacing motion counted: no camera's acceleration (second differences at
+    50 Hz) exceeds the agents' bound, and it resumes to the narrower line."""
+    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    geo, ref = plan.flight.geometry, plan.flight.reference
+    hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
+    pos, _, _ = _paused_mid_hold(plan, int(hold[0]))
+    dt = 0.02
+    acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=2) / dt**2
     assert acc.max() <= geo.envelope.max_agent_acceleration * 1.05, acc.max()
     assert np.linalg.norm(pos[-1] - pos[-2], axis=1).max() <= geo.envelope.max_agent_speed * dt * 1.001
 
@@ -631,3 +686,120 @@ def test_best_keeps_coverage_before_time():
     assert fastest_complete([(900.0, cells(500.0)), (1000.0, cells(0.0)), (950.0, cells(0.0))]) == 2
     assert fastest_complete([(900.0, None), (800.0, None)]) == 1
     assert fastest_complete([(900.0, cells(0.5)), (1000.0, cells(0.0))]) == 0  # slivers below 1 m^2 count as none
+
+
+# --- each cell swept in its own direction (core/cells.py, core/respace.py) -------------------------
+
+
+def _turn_holds(ref) -> np.ndarray:
+    axes = ref.segment_axes
+    return np.flatnonzero(np.diff(axes) != 0) + 1
+
+
+def test_a_corridor_the_lanes_cross_at_an_angle_is_swept_along_it_by_a_fitted_line():
+    """The corridor between two blocks turned 15 deg from the area's lanes, narrower than the
+    line: the decomposition cut along the blocks' edges makes it one cell, swept along them by
+    a narrower line; every camera keeps the margin and the area minus the holes outside the
+    margin band is imaged in one flight (footprints from the samples' altitude and yaw)."""
+    plan = plan_mission(mission_config(values(TILTED, **{"coverage.start": [0.0, 0.0]})))
+    geo = plan.flight.geometry
+    axes = np.degrees(np.asarray(geo.lane_axes))
+    assert axes.size and np.any(np.abs(axes - 15.0) < 1e-6), axes  # lanes along the blocks
+    assert plan.coverage.frame.yaw == pytest.approx(0.0, abs=1e-12)  # the area's own direction
+    assert geo.lane_swaths and min(geo.lane_swaths) < 0.5 * geo.swath
+    area = Polygon(np.reshape(SMALL["area.polygon"], (-1, 2)))
+    assert_covered(plan, area, [Polygon(r) for r in TILTED], [])
+
+
+def test_cells_swept_in_their_own_directions_turn_the_line_at_rest_clear_and_continuous():
+    """Blocks standing across the lanes: the cells beside them are swept along the blocks (90
+    deg from the area's lanes). Flown by the supervisor through the first turning hold at 50 Hz:
+    the leader holds still, the line turns about it by the minimum-jerk law, no camera comes
+    within the margin, none steps or accelerates beyond the agents' bounds, and after the hold
+    the formation yaw is the next lane's axis; the whole flight images the area."""
+    from mission_manager.core.progress import lane_axis
+    from mission_manager.core.reference import formation_at
+
+    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    flight, geo = plan.flight, plan.flight.geometry
+    ref = flight.reference
+    assert len(set(np.round(geo.lane_axes, 9))) == 2
+    holds = _turn_holds(ref)
+    assert holds.size >= 2
+    turn = np.degrees(ref.segment_axes[holds] - ref.segment_axes[holds - 1])
+    assert np.allclose(np.abs(turn), 90.0), turn
+    area = Polygon(np.reshape(SMALL["area.polygon"], (-1, 2)))
+    assert_covered(plan, area, [Polygon(r) for r in TURNING], [])
+    j = int(holds[0])
+    pos, sup, t = _flown_through_hold(plan, j, TURNING)
+    dt = 0.02
+    step = np.linalg.norm(np.diff(pos, axis=0), axis=2) / dt
+    acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=2) / dt**2
+    assert step.max() <= geo.envelope.max_agent_speed * 1.001, step.max()
+    assert acc.max() <= geo.envelope.max_agent_acceleration * 1.05, acc.max()
+    off = formation_at(flight, sup.snapshot(t), t).offsets
+    lane = int(ref.segment_lanes[j])
+    assert off.formation_yaw == pytest.approx(lane_axis(ref, lane), abs=1e-12)
+    across = (off.positions[-1, :2] - off.positions[0, :2]) / np.linalg.norm(
+        off.positions[-1, :2] - off.positions[0, :2]
+    )
+    yaw = lane_axis(ref, lane)
+    assert across == pytest.approx([math.sin(yaw), -math.cos(yaw)], abs=1e-9)  # the line across the new axis
+
+
+def test_a_pause_in_the_middle_of_a_turn_brakes_it_within_the_agents_bounds():
+    """Paused half way through a turning hold, the clock ramps down with the end camera's turn
+    counted (its tangential and centripetal terms): no camera's acceleration (second
+    differences at 50 Hz) exceeds the agents' bound, and after the resume the turn completes."""
+    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    geo, ref = plan.flight.geometry, plan.flight.reference
+    j = int(_turn_holds(ref)[0])
+    pos, sup, t = _paused_mid_hold(plan, j)
+    acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=2) / 0.02**2
+    assert sup.tau(t) > ref.polynomial.starts[j] + ref.polynomial.durations[j]
+    assert acc.max() <= geo.envelope.max_agent_acceleration * 1.05, acc.max()
+
+
+def test_an_inspection_whose_window_reaches_a_turn_is_refused_with_its_code():
+    """An inspection of the same square near the end of the lane after a turning hold:
+    requested on the transit before the hold, its window runs through the line's turn and it is
+    refused (NARROWED, nothing changes); requested once the line has turned, it is not refused
+    for that."""
+    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    ref = plan.flight.reference
+    poly = ref.polynomial
+    lanes = np.asarray(ref.segment_lanes)
+
+    def lane_end(j: int) -> float:
+        on = np.flatnonzero(lanes == lanes[j])
+        return float(poly.starts[on[-1]] + poly.durations[on[-1]])
+
+    j = max(_turn_holds(ref), key=lambda j: lane_end(j) - poly.starts[j])  # the longest lane after a turn
+    lane = int(lanes[j])
+    hold_t0, hold_t1 = float(poly.starts[j]), float(poly.starts[j] + poly.durations[j])
+    lane_end = lane_end(j)
+    centre = poly.evaluate(lane_end - 10.0)[:2]  # on the lane's centre line, ahead of both
+    outcomes = {
+        name: _inspection_outcome(plan, tau, 0.5, lambda sup, t: centre, lane)
+        for name, tau in (("before the turn", hold_t0 - 6.0), ("after it", hold_t1 + 0.5))
+    }
+    assert outcomes["before the turn"] == Rejection.NARROWED, outcomes
+    assert outcomes["after it"] != Rejection.NARROWED, outcomes
+
+
+def test_a_turning_hold_is_exported_as_chords_of_a_small_turn():
+    """The QGroundControl export's legs are straight: a turning hold is cut where the axis has
+    turned by at most TURN_STEP since the last cut, so every UAV's arc is flown as short chords."""
+    from mission_manager.core.progress import formation_yaw
+    from mission_manager.export import TURN_STEP, hold_times
+
+    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    ref = plan.flight.reference
+    times = np.sort(hold_times(plan))
+    for j in _turn_holds(ref):
+        t0, t1 = float(ref.polynomial.starts[j]), float(ref.polynomial.starts[j] + ref.polynomial.durations[j])
+        inside = times[(times >= t0 - 1e-9) & (times <= t1 + 1e-9)]
+        yaw = np.asarray(formation_yaw(ref, inside, "lane_axis"))
+        assert inside[0] == pytest.approx(t0) and inside[-1] == pytest.approx(t1)
+        assert np.abs(np.diff(yaw)).max() <= TURN_STEP * (1 + 1e-6)
+        assert abs(yaw[-1] - yaw[0]) == pytest.approx(math.pi / 2)

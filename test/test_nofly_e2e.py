@@ -13,7 +13,32 @@ pytestmark = pytest.mark.dds
 
 HOLE = Polygon([(600.0, 220.0), (820.0, 260.0), (760.0, 420.0), (620.0, 380.0)])
 MARGIN = 10.0
-TRACKING = 1.0  # [m] the simulator's 2nd-order tracking of the setpoints in turns
+# [m] the simulated vehicles' 2nd-order tracking without acceleration feed-forward: up to 2 m
+# where the line decelerates into a stop at the margin (a lane's end next to a hole, at 50x).
+# The setpoints themselves keep the margin exactly (asserted on every one of them).
+TRACKING = 2.5
+
+
+def assert_setpoints_clear(run: dict) -> None:
+    """Every camera setpoint the demo saw kept the margin (the plan's guarantee)."""
+    sp = run["setpoints_no_fly"]
+    assert sp["setpoints"] > 1000 and sp["within_margin"] == 0 and sp["min_distance_m"] >= MARGIN * (1 - 1e-9), sp
+
+
+def assert_flown_clear(out, run: dict, holes: list[Polygon]) -> dict:
+    """The goal completed; the monitor counted no entry and nothing closer than tracking allows;
+    every setpoint kept the margin; every UAV's recorded track (1 Hz samples joined) kept it
+    within tracking; no setpoint jumped. Returns the monitor's tracks."""
+    assert [g["outcome"] for g in run["goals"]] == [1]
+    nf = run["monitor"]["no_fly"]
+    assert nf["no_fly_holes"] == len(holes) and nf["entries"] == 0 and nf["min_distance_m"] >= MARGIN - TRACKING
+    assert_setpoints_clear(run)
+    data = np.load(out / "monitor.npz")
+    for i in range(1, run["fleet_size"] + 1):
+        for h in holes:
+            assert LineString(data[f"uav_{i}"][:, 1:3]).distance(h) >= MARGIN - TRACKING - 0.5, i  # 10 m/s
+    assert run["continuity"]["violations"] == 0
+    return data
 
 
 @pytest.fixture(scope="module")
@@ -23,17 +48,9 @@ def nofly(tmp_path_factory):
 
 def test_no_pose_comes_within_the_margin_and_the_goal_completes(nofly):
     out, run = nofly
-    assert [g["outcome"] for g in run["goals"]] == [1]
-    nf = run["monitor"]["no_fly"]
-    # The setpoints keep the margin; a simulated vehicle tracks them within about a metre.
-    assert nf["no_fly_holes"] == 1 and nf["entries"] == 0 and nf["min_distance_m"] >= MARGIN - TRACKING
-    # The same from the recorded tracks, independently of the monitor's own count: every
-    # camera's sampled path, consecutive samples joined, stays out of the hole and its margin.
-    data = np.load(out / "monitor.npz")
-    for i in range(1, run["fleet_size"] + 1):
-        tr = data[f"uav_{i}"]
-        assert LineString(tr[:, 1:3]).distance(HOLE) >= MARGIN - TRACKING - 0.5, i  # 1 Hz samples, 10 m/s
-    assert run["continuity"]["violations"] == 0
+    # The setpoints keep the margin exactly; a simulated vehicle tracks them within TRACKING; the
+    # monitor's count and, independently, every camera's recorded track say so.
+    assert_flown_clear(out, run, [HOLE])
 
 
 def test_the_area_minus_the_hole_is_imaged_and_the_report_draws_it(nofly):
@@ -56,25 +73,44 @@ def test_a_corridor_is_flown_by_the_narrower_line_clear_of_both_holes_over_dds(c
     fleet flies it; the monitor, from the poses alone, finds no entry, nothing within the
     margin beyond tracking, the area minus the holes imaged, and no setpoint jumped."""
     out, run = corridor
-    assert [g["outcome"] for g in run["goals"]] == [1]
-    nf = run["monitor"]["no_fly"]
-    assert nf["no_fly_holes"] == 2 and nf["entries"] == 0 and nf["min_distance_m"] >= MARGIN - TRACKING
     holes = [
         Polygon([(500.0, 150.0), (900.0, 150.0), (900.0, 250.0), (500.0, 250.0)]),
         Polygon([(500.0, 330.0), (900.0, 330.0), (900.0, 430.0), (500.0, 430.0)]),
     ]
-    data = np.load(out / "monitor.npz")
+    data = assert_flown_clear(out, run, holes)
     lows = []
     for i in range(1, run["fleet_size"] + 1):
         tr = data[f"uav_{i}"]
-        for h in holes:
-            assert LineString(tr[:, 1:3]).distance(h) >= MARGIN - TRACKING - 0.5, i
         between = (tr[:, 1] > 550.0) & (tr[:, 1] < 850.0) & (tr[:, 2] > 260.0) & (tr[:, 2] < 320.0)
         lows.append(tr[between, 3])
     low = np.concatenate(lows)
     assert low.size and low.max() < 0.5 * run["altitude_m"], "the corridor is flown lower"
     assert run["monitor"]["imaged_fraction"] >= 0.99 and run["cells"]["residual_m2"] < 1.0
-    assert run["continuity"]["violations"] == 0
+
+
+@pytest.fixture(scope="module")
+def turning(tmp_path_factory):
+    return demo_fixture(tmp_path_factory, "turning_short", 300)
+
+
+def test_cells_swept_in_their_own_directions_are_flown_turning_at_rest_over_dds(turning):
+    """Two no-fly blocks standing across the lanes (SPEC section 11, each cell in its own
+    direction): the nodes plan the cells beside them along the blocks, 90 deg from the area's
+    lanes, and the line turns at rest between them; the simulated fleet flies it; the monitor,
+    from the poses alone, finds no entry, the area minus the holes imaged, and no setpoint
+    jumped. The UAVs' recorded headings show both directions (the footprints turn with them)."""
+    out, run = turning
+    cells = run["cells"]
+    assert cells["turns"] >= 2 and sorted(abs(v) for v in cells["lane_directions_deg"]) == [0.0, 90.0]
+    holes = [
+        Polygon([(560.0, 150.0), (660.0, 150.0), (660.0, 450.0), (560.0, 450.0)]),
+        Polygon([(740.0, 150.0), (840.0, 150.0), (840.0, 450.0), (740.0, 450.0)]),
+    ]
+    data = assert_flown_clear(out, run, holes)
+    yaw = np.degrees(data["uav_1"][:, 4]) % 180.0
+    assert np.any(np.abs(yaw - 90.0) < 1.0) and np.any(np.minimum(yaw, 180.0 - yaw) < 1.0)
+    assert run["monitor"]["imaged_fraction"] >= 0.99 and cells["residual_m2"] < 1.0
+    assert "the line turning at rest" in (out / "report.md").read_text()
 
 
 def test_a_goal_beyond_the_hole_joins_round_it_over_dds(start_mission):

@@ -88,18 +88,42 @@ def _strips(n, seed):
     return out
 
 
+def _brute(blocks) -> float:
+    """The shortest transit over every order and orientation of ``blocks``."""
+    n = len(blocks)
+    return min(
+        transit(list(zip(perm, revs, strict=True)), blocks)
+        for perm in itertools.permutations(range(n))
+        for revs in itertools.product((False, True), repeat=n)
+    )
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_order_is_the_exact_optimum_for_few_gaps_and_beats_file_order(seed):
     frame = sweep_frame(AREA)
     lanes = [gap_lanes(r, frame, 40.0) for r in _strips(5, seed)]
     found = transit(order_gaps(lanes), lanes)
-    brute = min(
-        transit(list(zip(perm, revs, strict=True)), lanes)
-        for perm in itertools.permutations(range(5))
-        for revs in itertools.product((False, True), repeat=5)
-    )
-    assert found == pytest.approx(brute, rel=1e-12)
+    assert found == pytest.approx(_brute(lanes), rel=1e-12)
     assert found <= transit([(i, False) for i in range(5)], lanes) + 1e-9
+
+
+def test_blocks_in_frames_of_their_own_are_ordered_by_their_ends_in_the_common_frame():
+    """A block swept in a frame turned 90 deg (a cell along its own longest edge) is ordered by
+    its lane ends mapped into the common frame: the exact order is the brute-force optimum over
+    the mapped ends, and the ends are the block's own points turned (exact geometry)."""
+    from mission_manager.core.order import LaneBlock, block_ends, order_blocks
+
+    turn = np.array([[0.0, -1.0, 500.0], [1.0, 0.0, 0.0]])  # (a, c) -> (500 - c, a)
+    blocks = [
+        LaneBlock(np.array([0.0, 40.0]), np.array([[0.0, 300.0], [0.0, 300.0]])),
+        LaneBlock(np.array([0.0, 40.0]), np.array([[100.0, 200.0], [100.0, 200.0]]), turn),
+        LaneBlock(np.array([200.0]), np.array([[0.0, 300.0]])),
+    ]
+    first, last = block_ends(blocks[1], False, 0)
+    assert first == pytest.approx([500.0, 100.0]) and last == pytest.approx(
+        [460.0, 100.0]
+    )  # (100, 0), (100, 40) turned
+    assert transit(order_blocks(blocks), blocks) == pytest.approx(_brute(blocks), rel=1e-12)
 
 
 def test_many_gaps_greedy_is_shorter_than_file_order():

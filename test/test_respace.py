@@ -7,7 +7,14 @@ import pytest
 
 from mission_manager.core.join import PEAK_ACCEL, PEAK_SPEED
 from mission_manager.core.polynomial import PiecewisePolynomial
-from mission_manager.core.respace import hold_duration, insert_holds, respacing, segment_swaths, swath_at, swath_rate
+from mission_manager.core.respace import (
+    blend_at,
+    blend_derivatives,
+    hold_duration,
+    insert_holds,
+    respacing,
+    segment_values,
+)
 from mission_manager.errors import InvalidPolygon
 
 from factories import mission
@@ -40,14 +47,14 @@ def test_a_hold_keeps_the_leader_still_and_the_reference_as_smooth():
 
 def test_the_swath_goes_from_one_to_the_other_on_the_hold_only_with_the_minimum_jerk_shape():
     poly, which = insert_holds(_line(), np.array([1]), np.array([8.0]))
-    sw = segment_swaths(200.0, which, np.array([120.0]))
+    sw = segment_values(200.0, which, np.array([120.0]))
     assert list(sw) == [200.0, 120.0, 120.0]
-    assert swath_at(poly, sw, 10.0) == 200.0 and swath_at(poly, sw, 35.0) == 120.0
-    assert swath_at(poly, sw, 24.0) == pytest.approx(160.0)  # half way, s(1/2) = 1/2
+    assert blend_at(poly, sw, 10.0) == 200.0 and blend_at(poly, sw, 35.0) == 120.0
+    assert blend_at(poly, sw, 24.0) == pytest.approx(160.0)  # half way, s(1/2) = 1/2
     t = np.linspace(0.0, poly.duration, 20001)
-    w = swath_at(poly, sw, t)
+    w = blend_at(poly, sw, t)
     assert np.abs(np.diff(w)).max() <= 80.0 * PEAK_SPEED / 8.0 * (t[1] - t[0]) * 1.001
-    rate = swath_rate(poly, sw, t)
+    rate = blend_derivatives(poly, sw, t)[0]
     assert np.abs(rate).max() == pytest.approx(80.0 * PEAK_SPEED / 8.0, rel=1e-3)
     assert np.allclose(np.gradient(w, t)[100:-100], rate[100:-100], atol=1e-2)
 
@@ -85,3 +92,74 @@ def test_lane_swaths_that_do_not_fit_the_path_are_refused_with_their_code():
     assert info.value.code == "INVALID_POLYGON" and "re-space" in str(info.value)
     ok = respacing(replace(geo, lane_swaths=(200.0, 100.0, 100.0), respace=(4,)), lane_of)
     assert list(ok.waypoints) == [4] and list(ok.swaths) == [100.0] and ok.holds[0] > 0.0
+
+
+def _end_camera(rho0: float, rho1: float, psi0: float, psi1: float, duration: float, k: int = 20001):
+    """The end camera's path about the still leader over a hold: rho and psi by the minimum-jerk
+    law, sampled densely (independent of the closed-form bound under test)."""
+    u = np.linspace(0.0, 1.0, k)
+    s = 10 * u**3 - 15 * u**4 + 6 * u**5
+    rho, psi = rho0 + (rho1 - rho0) * s, psi0 + (psi1 - psi0) * s
+    return np.stack([rho * np.sin(psi), -rho * np.cos(psi)], axis=1), duration / (k - 1)
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "turn"),
+    [(200.0, 200.0, np.pi / 2), (200.0, 200.0, np.pi / 12), (200.0, 120.0, 0.4), (80.0, 200.0, -1.2)],
+)
+def test_a_turning_hold_keeps_the_end_camera_within_the_agents_bounds(a, b, turn):
+    """The end camera turning (and re-spacing) about the still leader: its speed and
+    acceleration by finite differences of the sampled path stay within the agents' bounds, and
+    the binding bound is used (speed within 1 %, acceleration within a factor 3: the bound sums
+    the terms' peaks, which come at different times; or a vertical bound, or the shortest hold)."""
+    geo = mission().flight.geometry
+    cam, env, n = geo.camera, geo.envelope, geo.fleet_size
+    T = hold_duration(a, b, n, cam, env, turn)
+    k = 0.5 * (n - 1) / n
+    xy, dt = _end_camera(k * a, k * b, 0.3, 0.3 + turn, T)
+    v = np.linalg.norm(np.diff(xy, axis=0), axis=1) / dt
+    acc = np.linalg.norm(xy[2:] - 2 * xy[1:-1] + xy[:-2], axis=1) / dt**2
+    assert v.max() <= env.max_agent_speed * (1 + 1e-6) and acc.max() <= env.max_agent_acceleration * (1 + 1e-6)
+    assert (
+        hold_duration(a, b, n, cam, env, turn) >= hold_duration(a, b, n, cam, env) - 1e-12
+    )  # turning never shortens it
+    dz = abs(float(cam.altitude(b / n)) - float(cam.altitude(a / n)))
+    rate = env.max_climb_rate if b > a else env.max_descent_rate
+    vertical = max(PEAK_SPEED * dz / T / rate, PEAK_ACCEL * dz / T**2 / (0.5 * env.max_agent_acceleration))
+    used = (v.max() / env.max_agent_speed * 1.01, acc.max() / env.max_agent_acceleration * 3.0, vertical)
+    assert max(used) >= 1.0 - 1e-6 or T == pytest.approx(1.0), used
+
+
+def test_lane_axes_that_do_not_fit_the_path_are_refused_with_their_code():
+    """Lane axes for another lane count, or a lane reached at another axis (no re-space point
+    where the line turns), are refused; with the point the turn's hold is timed."""
+    geo = mission().flight.geometry
+    lane_of = np.repeat(np.arange(3), 4)
+    with pytest.raises(InvalidPolygon) as info:  # two axes for three lanes
+        respacing(replace(geo, lane_axes=(0.0, 1.0)), lane_of)
+    assert info.value.code == "INVALID_POLYGON" and "axes" in str(info.value)
+    with pytest.raises(InvalidPolygon) as info:  # lane 1 turned, no re-space point before it
+        respacing(replace(geo, lane_axes=(0.0, 1.0, 1.0)), lane_of)
+    assert info.value.code == "INVALID_POLYGON" and "axis" in str(info.value)
+    ok = respacing(replace(geo, lane_axes=(0.0, 1.0, 1.0), respace=(4,)), lane_of)
+    assert list(ok.waypoints) == [4] and list(ok.axes) == [1.0] and ok.first_axis == 0.0
+    assert ok.holds[0] == pytest.approx(
+        hold_duration(geo.swath, geo.swath, geo.fleet_size, geo.camera, geo.envelope, 1.0)
+    )
+
+
+def test_received_headings_are_replaced_by_the_lane_axes_or_refused():
+    """Each lane's heading becomes its axis (odd lanes against it) exactly; a lane whose
+    received heading is not its axis' is refused (waypoints and geometry of different plans)."""
+    from mission_manager.core.coverage import plan_from_waypoints
+    from mission_manager.core.respace import with_lane_axes
+
+    geo = mission().flight.geometry
+    xy = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 50.0], [0.0, 50.0], [0.0, 100.0], [0.0, 200.0]])
+    up = np.pi / 2 + 1e-12  # a heading rounded in transit
+    received = plan_from_waypoints(xy, np.array([0.0, 0.0, np.pi, np.pi, up, up]))
+    fixed = with_lane_axes(received, replace(geo, lane_axes=(0.0, 0.0, np.pi / 2), respace=(4,)))
+    assert list(fixed.headings) == [0.0, 0.0, np.pi, np.pi, np.pi / 2, np.pi / 2]
+    with pytest.raises(InvalidPolygon) as info:
+        with_lane_axes(received, replace(geo, lane_axes=(0.0, 0.0, -np.pi / 2), respace=(4,)))
+    assert info.value.code == "INVALID_POLYGON" and "different plans" in str(info.value)

@@ -53,3 +53,10 @@ float64 hole_margin               # [m]
 # segment_coverage_lengths has the timing).
 float64[] lane_coverage_lengths
 uint32[] respace_waypoints
+
+# Each cell swept in its own direction (SPEC section 11): the map-frame axis each lane is swept
+# along [rad, ENU, unwrapped] (lane k at index k; even lanes are flown along it, odd lanes
+# against it; empty = every lane along PolynomialTrajectory.lane_axis_yaw). Where two lanes'
+# axes differ, a respace_waypoints entry on the transit between them is where the leader holds
+# while the line turns about it (PolynomialTrajectory segment_axis_yaws has the timing).
+float64[] lane_axis_yaws

@@ -46,9 +46,19 @@ uint32[] segment_lanes
 # Length m.
 float64[] segment_coverage_lengths
 
+# The line's axis at the end of each segment [rad, map frame, unwrapped] when cells are swept in
+# their own directions (SPEC section 11); empty = lane_axis_yaw throughout. On a segment whose
+# value differs from the one before it (a hold: the leader at rest, the same segment as the
+# re-spacing's) the axis turns from the one to the other as psi_a + (psi_b - psi_a) s(u), the
+# same s(u) as segment_coverage_lengths; elsewhere it is constant. It is +y of the formation
+# frame in formation.frame = lane_axis, and lane k is swept along the axis of its last segment.
+# Length m.
+float64[] segment_axis_yaws
+
 # Map-frame angle of the lane axis: the direction lane 0 is flown in (the sweep direction).
-# Lanes alternate: even lanes are flown along it, odd lanes against it. +y of the formation
-# frame in the default formation.frame = lane_axis.
+# Lanes alternate: even lanes are flown along it, odd lanes against it (along their own axis,
+# segment_axis_yaws, when cells turn the line). +y of the formation frame in the default
+# formation.frame = lane_axis.
 float64 lane_axis_yaw
 # Spacing of the lane centre lines, i.e. the formation coverage length L the waypoints were
 # planned for [m] (0 for a single lane).

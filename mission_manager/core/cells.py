@@ -1,7 +1,11 @@
-"""Coverage of an area with holes (SPEC section 11): cells, lanes that keep the line clear,
-fill lanes, and transits round the no-fly zones.
+"""Coverage of an area with holes (SPEC section 11): cells, each in its own direction, lanes
+that keep the line clear, fill lanes, and transits round the no-fly zones.
 
-Everything is computed in the sweep frame (along a, across c) with exact polygons (shapely).
+Everything is computed in sweep frames (along a, across c) with exact polygons (shapely): the
+plan's, and one per other direction a cell is swept in; waypoints are assembled in the plan's.
+This module chooses the layout and assembles the waypoints; ``core/sweep_geometry.py`` holds one
+line's geometry in one frame (K', cells, lanes, fills, transits), ``core/directions.py`` the
+frames, the cells' own directions and the turning points.
 
 - **Where the leader may be.** In the ``lane_axis`` formation frame the line is a fixed row of
   camera centres at cross-track offsets c_i from the leader; no centre may come within the
@@ -23,11 +27,21 @@ Everything is computed in the sweep frame (along a, across c) with exact polygon
   whole line (a corridor between holes the whole line cannot enter); each lane then has its
   own swath and a transit between two swaths a re-space point (``_respace_route``) where the
   leader holds while the line re-spaces, clear of the holes for both lines and all between.
+- **Each cell in its own direction.** Beside the decomposition in the plan's frame, full plans
+  cut one in the frame of each no-fly hole's longest edge (``hole_axes``), so that a corridor
+  between two holes is one cell whatever angle the plan's lanes cross it at. Each cell is swept
+  along its decomposition's axis, its own longest edge (``cell_axis``) or the plan's, each with
+  its own sweep (K' of the line turned to that axis) and fitted line, whichever images the most
+  of it and its band, then flies least (``_own_direction_lanes``). Lanes keep alternating over
+  the whole plan, each along its own axis (``_Frames`` holds the frames; a block's ends are
+  mapped into the plan frame for the order). Between lanes of different axes a **turning point**
+  (``_turn_route``) on the transit lets the line turn about the still leader: no camera can
+  reach a margin there whatever the axis (the leader is farther than the line's half width).
 - **Layouts**, all planned and the best kept (nothing left unimaged outside the margin band,
   then the least of the band, then the whole line over fitted ones, then the shorter path plus
-  a U-turn per lane): the cells above, with and without fitted lines, and the paper's
-  **strips** over the whole area cut where the line would enter K' (better when the holes are
-  small against L).
+  a U-turn per lane and L |turn| per turn): the cells above, with and without fitted lines and
+  own directions, the cells of each hole-edge decomposition, and the paper's **strips** over
+  the whole area cut where the line would enter K' (better when the holes are small against L).
 - **Fill lanes.** A line of equal footprints flying across a slanted no-fly edge stops when its
   first camera reaches the margin, which leaves wedges unimaged beside the others. What is left
   is measured exactly (footprint rectangles) and filled greedily: a short lane placed so that
@@ -44,29 +58,22 @@ Everything is computed in the sweep frame (along a, across c) with exact polygon
 
 from __future__ import annotations
 
-import itertools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.affinity import affine_transform, translate
-from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.affinity import translate
+from shapely.geometry import MultiPolygon, Polygon
 from shapely.ops import unary_union
-from shapely.prepared import prep
 
 from ..errors import InvalidPolygon
-from .coverage import CoveragePlan, Lane, SweepFrame, lane_headings
-from .formation import surveillance_centres
+from .coverage import CoveragePlan, Lane, SweepFrame
+from .directions import Frames, hole_axes, in_frame, own_direction_lanes, turn_route
 from .geometry import MissionGeometry
-from .holes import no_fly_zone, required_area
 from .order import LaneBlock, order_blocks
-from .route import NoRoute, Router, filled, parts
-
-CLEARANCE = 1.0  # [m] kept between the leader's lanes and K' beyond the margin itself
-OVERLAP = 0.02  # neighbouring lanes of a fitted cell overlap by this share of L_c (the turns round the corners)
-SLACK = 0.05  # [m] a fitted line's camera next to a hole flies this far inside its cell's edge (room to fly)
-MAX_FILL_LANES = 400
+from .route import NoRoute, densify, filled, parts
+from .sweep_geometry import CLEARANCE, Cell, Sweep, fitted_cell_lanes, min_line_swath, to_map
 
 
 @dataclass(frozen=True)
@@ -81,358 +88,22 @@ class CellPlan:
     layout: str = "cells"  # "cells" (the decomposition) or "strips" (the area's strips, cut at the holes)
 
 
-@dataclass(frozen=True)
-class Cell:
-    """A cell of the decomposition (sweep frame): its shape, cross-track bounds, and whether
-    the low / high side is a cut at a no-fly hole."""
-
-    shape: Polygon
-    lo: float
-    hi: float
-    near: bool
-    far: bool
-
-
-def local(geom, frame: SweepFrame):
-    """A map-frame geometry in the sweep frame (a, c)."""
-    al, ac, o = frame.along, frame.across, frame.origin
-    return affine_transform(geom, [al[0], al[1], ac[0], ac[1], -float(o @ al), -float(o @ ac)])
-
-
-def to_map(geom, frame: SweepFrame):
-    """A sweep-frame geometry (a, c) in the map frame."""
-    al, ac, o = frame.along, frame.across, frame.origin
-    return affine_transform(geom, [al[0], ac[0], al[1], ac[1], float(o[0]), float(o[1])])
-
-
-def leader_obstacle(zone_local, offsets: np.ndarray):
-    """K' = union_i (K - c_i): where the leader would put a camera centre in K."""
-    if zone_local.is_empty:
-        return zone_local
-    return unary_union([translate(zone_local, 0.0, -float(c)) for c in offsets])
-
-
-class _Sweep:
-    """The geometry of one plan in the sweep frame."""
-
-    def __init__(
-        self, geometry: MissionGeometry, frame: SweepFrame, region=None, slack: float = 0.0, base: _Sweep | None = None
-    ) -> None:
-        """``base``: the sweep of the same area and holes for another swath, whose required area
-        and no-fly zone this one shares (only the line differs)."""
-        polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
-        self.slack, self.margin = slack, margin
-        footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
-        self.frame = frame
-        self.swath = swath
-        self.reach = 0.5 * footprint_width  # along-track half footprint
-        self.offsets = surveillance_centres(geometry.fleet_size, swath)  # the set is symmetric: F or c alike
-        if base is not None:
-            self.required, self.zone = base.required, base.zone
-        else:
-            required = required_area(polygon, holes)
-            if region is not None:  # a re-fly: only its gaps
-                required = required.intersection(region)
-            self.required = local(required, frame)
-            self.zone = local(no_fly_zone(holes, margin), frame)
-        # Lanes stop at K' with CLEARANCE (``obstacle``); transits may not cut K' with half of
-        # it (the router), so a lane's end is always a valid start of a transit.
-        # A pocket K' encloses (between holes closer than the line is wide) cannot be reached
-        # by the leader: it counts as K' (its area is left to a narrower line: a fitted cell's, the re-fly's).
-        self.hard = filled(leader_obstacle(self.zone, self.offsets))
-        self.obstacle = filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
-        self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
-        self.router = Router(self.hard, CLEARANCE)  # transits of this line
-        a0, c0, a1, c1 = self.required.bounds
-        span = max(a1 - a0, c1 - c0, swath)
-        self.a_lo, self.a_hi = a0 - 2.0 * span, a1 + 2.0 * span
-        self.tol = 1e-9 * max(1.0, span)
-
-    # --- lanes
-    def blocked(self, c: float) -> list[tuple[float, float]]:
-        """Along-track intervals where a leader at cross-track c puts a camera in K'."""
-        if self._obstacle is None:
-            return []
-        line = LineString([(self.a_lo, c), (self.a_hi, c)])
-        if not self._obstacle.intersects(line):
-            return []
-        hit = self.obstacle.intersection(line)
-        spans = []
-        for g in getattr(hit, "geoms", [hit]):
-            if g.is_empty:
-                continue
-            xs = np.asarray(g.coords)[:, 0] if hasattr(g, "coords") else np.array([g.bounds[0], g.bounds[2]])
-            spans.append((float(xs.min()), float(xs.max())))
-        return sorted(spans)
-
-    def pieces(self, target, c: float) -> list[tuple[float, float]]:
-        """The lane at cross-track c over the along-track extent of ``target``, minus where
-        the line is blocked."""
-        if target.is_empty:
-            return []
-        a0, _, a1, _ = target.bounds
-        out = [(a0, a1)]
-        for s, e in self.blocked(c):
-            nxt = []
-            for lo, hi in out:
-                if e <= lo or s >= hi:
-                    nxt.append((lo, hi))
-                    continue
-                if s > lo:
-                    nxt.append((lo, s))
-                if e < hi:
-                    nxt.append((e, hi))
-            out = nxt
-        return [self._lengthen(lo, hi, c) for lo, hi in out if hi - lo > 1e-3]
-
-    def _lengthen(self, lo: float, hi: float, c: float) -> tuple[float, float]:
-        """A lane piece grown to at least the footprint's along-track width where the line
-        stays clear: a lane of a few decimetres would cost the trajectory a stop for nothing."""
-        need = 2.0 * self.reach - (hi - lo)
-        if need <= 0.0:
-            return lo, hi
-        free_lo, free_hi = self.a_lo, self.a_hi
-        for s, e in self.blocked(c):
-            if e <= lo:
-                free_lo = max(free_lo, e)
-            elif s >= hi:
-                free_hi = min(free_hi, s)
-        new_lo = max(free_lo, lo - 0.5 * need)
-        new_hi = min(free_hi, new_lo + 2.0 * self.reach)
-        return max(free_lo, min(new_lo, new_hi - 2.0 * self.reach)), new_hi
-
-    def imaged(self, c: float, pieces: list[tuple[float, float]]):
-        half = 0.5 * self.swath
-        return unary_union([box(s - self.reach, c - half, e + self.reach, c + half) for s, e in pieces])
-
-    # --- cells
-    def cells(self) -> list[Cell]:
-        """The cells of the boustrophedon decomposition of what may hold the leader's lanes:
-        the required area out of K (the margin band is imaged from outside it), with their
-        cross-track bounds and which of them are cuts at a no-fly hole (see ``extent``)."""
-        kept = self.zone.buffer(CLEARANCE, quad_segs=2) if not self.zone.is_empty else self.zone
-        region = self.required.difference(kept) if not kept.is_empty else self.required
-        _, c_min, _, c_max = region.bounds
-        cuts = {c_min, c_max}
-        at_hole: set[float] = set()
-        for part in parts(kept):
-            _, lo, _, hi = part.bounds
-            inside = {v for v in (lo, hi) if c_min < v < c_max}
-            cuts |= inside
-            at_hole |= inside
-        cuts = sorted(cuts)
-        slabs: list[list[Polygon]] = []
-        for u, v in itertools.pairwise(cuts):
-            if v - u <= self.tol:
-                continue
-            part = region.intersection(box(self.a_lo, u, self.a_hi, v))
-            slabs.append([p for p in parts(part) if p.area > self.tol])
-        cells: list[list[Polygon]] = []
-        open_chains: dict[int, int] = {}  # piece index in the last slab -> cell index
-        for j, slab in enumerate(slabs):
-            up: dict[int, int] = {}
-            prev = slabs[j - 1] if j else []
-            touch = [[q_i for q_i, q in enumerate(slab) if p.intersection(q).length > 1e-6] for p in prev]
-            below = {q_i: [p_i for p_i in range(len(prev)) if q_i in touch[p_i]] for q_i in range(len(slab))}
-            for q_i, piece in enumerate(slab):
-                parents = below[q_i]
-                if len(parents) == 1 and len(touch[parents[0]]) == 1 and parents[0] in open_chains:
-                    k = open_chains[parents[0]]
-                    cells[k].append(piece)
-                else:
-                    cells.append([piece])
-                    k = len(cells) - 1
-                up[q_i] = k
-            open_chains = up
-        out = []
-        for pieces in cells:
-            cell = unary_union(pieces)
-            _, lo, _, hi = cell.bounds
-            near = any(abs(v - lo) <= 1e-6 for v in at_hole)
-            far = any(abs(v - hi) <= 1e-6 for v in at_hole)
-            out.append(Cell(cell, lo, hi, near, far))
-        return out
-
-    def extent(self, cell: Cell) -> tuple[float, float]:
-        """The cross-track extent the lanes of ``cell`` tile with this line: a side at a hole
-        extended by half a camera's swath l / 2 (the camera next to it flies on the margin and
-        its clearance; a fitted line ``SLACK`` inside, so that it fits between two holes)."""
-        half = 0.5 * self.swath / len(self.offsets) - self.slack
-        return cell.lo - (half if cell.near else 0.0), cell.hi + (half if cell.far else 0.0)
-
-    def fitted_swath(self, cell: Cell, min_swath: float) -> float:
-        """The swath that tiles ``cell`` with whole lanes: L_c = w / n for the n = ceil(w / L)
-        lanes of the full line (``OVERLAP`` between neighbours), its sides at holes extended by
-        L_c / (2N); not below
-        ``min_swath`` (the lowest altitude), and L itself when within 5 % of it."""
-        n_fleet = len(self.offsets)
-        lo, hi = self.extent(cell)
-        n = max(1, math.ceil((hi - lo) / self.swath - 1e-9))
-        sides = int(cell.near) + int(cell.far)
-        fitted = (cell.hi - cell.lo - SLACK * sides) / (n - sides / (2.0 * n_fleet) - OVERLAP * (n - 1))
-        if fitted >= 0.95 * self.swath or fitted < min_swath:
-            return self.swath
-        return float(fitted)
-
-    def cell_lanes(self, cell: Cell) -> list[tuple[float, list[tuple[float, float]]]]:
-        """The lanes of one cell: (cross-track centre, along-track pieces)."""
-        L = self.swath
-        lo, hi = self.extent(cell)
-        cell = cell.shape
-        w = hi - lo
-        n = max(1, math.ceil(w / L - 1e-9))
-        if n > 1:
-            centres = np.linspace(lo + 0.5 * L, hi - 0.5 * L, n)
-            return [(float(c), self._lane(cell, float(c), lo, hi)) for c in centres]
-        best = None
-        for c in (0.5 * (lo + hi), lo + 0.5 * L, hi - 0.5 * L):
-            pieces = self._lane(cell, c, lo, hi)
-            gain = cell.intersection(self.imaged(c, pieces)).area if pieces else 0.0
-            if best is None or gain > best[0] + 1e-6:
-                best = (gain, c, pieces)
-        return [(best[1], best[2])]
-
-    def _lane(self, cell, c: float, lo: float, hi: float) -> list[tuple[float, float]]:
-        half = 0.5 * self.swath
-        target = cell.intersection(box(self.a_lo, max(lo, c - half), self.a_hi, min(hi, c + half)))
-        return self.pieces(target, c)
-
-    def strip_lanes(self) -> list[tuple[float, list[tuple[float, float]]]]:
-        """The paper's strips over the whole area (L apart from its first edge), each lane cut
-        where the line would enter K': the alternative to cells when holes are small."""
-        _, c_min, _, c_max = self.required.bounds
-        n = max(1, math.ceil((c_max - c_min) / self.swath - 1e-9))
-        half = 0.5 * self.swath
-        lanes = []
-        for k in range(n):
-            c = c_min + (k + 0.5) * self.swath
-            target = self.required.intersection(box(self.a_lo, c - half, self.a_hi, c + half))
-            lanes.append((c, self.pieces(target, c)))
-        return lanes
-
-    # --- fill
-    def residual(self, imaged):
-        """(outside the margin band, inside it) of the required area not in ``imaged``."""
-        left = self.required.difference(imaged)
-        if self.zone.is_empty:
-            return left, Polygon()
-        return left.difference(self.zone), left.intersection(self.zone)
-
-    def fill(self, imaged, min_area: float) -> list[tuple[float, list[tuple[float, float]]]]:
-        """Fill lanes for what is left (greedy, see the module doc): first everything outside the
-        margin band, then the band where a camera on its edge can still reach a camera
-        footprint's worth of it (``band_gain``); slivers below that are not worth a lane."""
-        lanes: list[tuple[float, list[tuple[float, float]]]] = []
-        stuck: set[tuple[float, float, float, float]] = set()
-        cam = self.swath / len(self.offsets)
-        band_gain = max(min_area, 0.5 * cam * self.reach)
-        while len(lanes) < MAX_FILL_LANES:
-            out, band = self.residual(imaged)
-            todo = [(p, min_area) for p in parts(out) if p.area > min_area]
-            todo += [(p, band_gain) for p in parts(band) if p.area > band_gain]
-            todo = [(p, need) for p, need in todo if tuple(round(b, 6) for b in p.bounds) not in stuck]
-            if not todo:
-                break
-            g, need = max(todo, key=lambda pn: (pn[1] == min_area, pn[0].area))
-            _, g0, _, g1 = g.bounds
-            best = None
-            marks = np.concatenate([np.linspace(g0, g1, 7), [g0 + 0.5 * cam, g1 - 0.5 * cam]])
-            for ci in self.offsets:
-                for gc in marks:
-                    c = float(gc - ci)
-                    half = 0.5 * self.swath
-                    pieces = self.pieces(g.intersection(box(self.a_lo, c - half, self.a_hi, c + half)), c)
-                    if not pieces:
-                        continue
-                    gain = g.intersection(self.imaged(c, pieces)).area
-                    if best is None or gain > best[0]:
-                        best = (gain, c, pieces)
-            if best is None or best[0] <= need:
-                stuck.add(tuple(round(b, 6) for b in g.bounds))
-                continue
-            lanes.append((best[1], best[2]))
-            imaged = unary_union([imaged, self.imaged(best[1], best[2])])
-        return lanes
-
-    # --- transits
-    def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
-        """Interior points of the shortest path p -> q that keeps the leader out of K'."""
-        try:
-            return self.router.route(p, q)
-        except NoRoute:
-            raise InvalidPolygon(
-                "no transit keeps the line clear of the no-fly holes between two cells (a hole with its margin "
-                "closes the way): lower area.hole_margin or move the hole"
-            ) from None
-
-
-def _blocks(
-    lanes: list[tuple[float, list[tuple[float, float]], float]],
-) -> list[list[tuple[float, float, float, float]]]:
-    """Blocks of (c, lo, hi, L) lanes of one cell (or of the strips): runs of consecutive lanes
-    that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
-    blocks: list[list[tuple[float, float, float, float]]] = []
-    run: list[tuple[float, float, float, float]] = []
-    for c, pieces, swath in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
+def _blocks(lanes: list[tuple]) -> list[list[tuple[float, float, float, float, int]]]:
+    """Blocks of (c, lo, hi, L, k) lanes of one cell (or of the strips): runs of consecutive
+    lanes that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
+    blocks: list[list[tuple[float, float, float, float, int]]] = []
+    run: list[tuple[float, float, float, float, int]] = []
+    for c, pieces, swath, k in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
         if len(pieces) == 1:
-            run.append((c, pieces[0][0], pieces[0][1], swath))
+            run.append((c, pieces[0][0], pieces[0][1], swath, k))
             continue
         if run:
             blocks.append(run)
             run = []
-        blocks.extend([[(c, lo, hi, swath)] for lo, hi in pieces])
+        blocks.extend([[(c, lo, hi, swath, k)] for lo, hi in pieces])
     if run:
         blocks.append(run)
     return blocks
-
-
-def min_line_swath(geometry: MissionGeometry) -> float:
-    """The narrowest line the envelope allows: every camera at the lowest altitude."""
-    env = geometry.envelope
-    if env.min_altitude <= 0.0:
-        return 1e-3 * geometry.swath
-    return float(geometry.fleet_size * geometry.camera.coverage_length(env.min_altitude))
-
-
-class _Sweeps:
-    """The sweep-frame geometry of one plan for each swath its lanes fly at."""
-
-    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region) -> None:
-        self._geometry, self._frame, self._region = geometry, frame, region
-        self.nominal = _Sweep(geometry, frame, region)
-        self._by_swath = {self.nominal.swath: self.nominal}
-
-    def __getitem__(self, swath: float) -> _Sweep:
-        if swath not in self._by_swath:
-            geometry = replace(self._geometry, swath=swath)
-            self._by_swath[swath] = _Sweep(geometry, self._frame, self._region, SLACK, base=self.nominal)
-        return self._by_swath[swath]
-
-
-def _cell_lanes(
-    sweeps: _Sweeps, cell: Cell, lanes: list[tuple[float, list[tuple[float, float]], float]], min_swath: float
-) -> list[tuple[float, list[tuple[float, float]], float]]:
-    """The lanes (c, pieces, L) of one cell: ``lanes``, the whole line's, or those of the line
-    fitted to the cell (``fitted_swath``) where that images more of it (a corridor the whole
-    line cannot enter, a cell narrower than the line); elsewhere the whole line's overlapping
-    lanes image it as well without the re-spacing holds."""
-    sw = sweeps.nominal
-    fitted = sw.fitted_swath(cell, min_swath)
-    if fitted == sw.swath:
-        return lanes
-    narrow = sweeps[fitted]
-    alt = [(c, p, fitted) for c, p in narrow.cell_lanes(cell)]
-
-    # What they image of the cell and of the margin band beside it.
-    near = sw.required.intersection(cell.shape.buffer(sw.margin + 2.0 * CLEARANCE, quad_segs=2))
-
-    def gain(sweep: _Sweep, lns) -> float:
-        shapes = [sweep.imaged(c, p) for c, p, _ in lns if p]
-        return near.intersection(unary_union(shapes)).area if shapes else 0.0
-
-    if gain(narrow, alt) > gain(sw, lanes) + max(1.0, 0.01 * cell.shape.area):  # worth the re-spacing
-        return alt
-    return lanes
 
 
 def plan_cells(
@@ -446,7 +117,8 @@ def plan_cells(
     """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
     with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps).
     ``quick``: no fill lanes and straight transits, a sketch to rank sweep directions by."""
-    sweeps = _Sweeps(geometry, frame, region)
+    frames = Frames(geometry, frame, region)
+    sweeps = frames.sweeps[0]
     sw = sweeps.nominal
     polygon, swath = geometry.polygon, geometry.swath
     start_local = None
@@ -454,56 +126,85 @@ def plan_cells(
         a, c = frame.to_local(np.asarray(start, dtype=float)[None, :])
         start_local = np.array([a[0], c[0]])
     min_area = max(1.0, 1e-9 * sw.required.area)
-    cells = sw.cells()
     min_swath = min_line_swath(geometry)
-    whole = [[(c, p, swath) for c, p in sw.cell_lanes(cell)] for cell in cells]  # the whole line's, each cell
+    # Layouts: the plan frame's cells (the whole line; fitted lines; each cell along its own
+    # direction), the strips, and, in full plans, the cells of decompositions cut along the
+    # no-fly holes' edges, each cell along its own direction. Fitted cells and own directions
+    # only in full plans: a sketch ranks directions, without fill lanes its coverage says
+    # little, and a narrower line images the same lanes.
+    decompositions = [0]
+    if not quick:
+        decompositions += [k for k in dict.fromkeys(frames.add(yaw) for yaw in hole_axes(geometry)) if k != 0]
+    variants = [(0, "cells", False, False), (0, "strips", False, False)]
+    if not quick:
+        variants += [(0, "cells", True, False), (0, "cells", True, True)]
+        variants += [(k, "cells", True, True) for k in decompositions[1:]]
+    cells_of: dict[int, list[Cell]] = {}
+    whole_of: dict[int, list[list[tuple]]] = {}
     options = []
-    for layout in ("cells", "strips"):
-        # Fitted cells only in full plans: a sketch ranks directions, without fill lanes its
-        # coverage says little, and a narrower line images the same lanes.
-        fits = (True, False) if layout == "cells" and not quick else (False,)
-        for fit in fits:
-            if layout == "cells":
-                lanes_of = (
-                    [_cell_lanes(sweeps, cell, w, min_swath) for cell, w in zip(cells, whole, strict=True)]
-                    if fit
-                    else whole
-                )
-            else:
-                lanes_of = [[(c, p, swath) for c, p in sw.strip_lanes()]]
-            lanes = [ln for group in lanes_of for ln in group]
-            imaged = unary_union([sweeps[L].imaged(c, p) for c, p, L in lanes if p] or [Polygon()])
-            fills = [] if quick else sw.fill(imaged, min_area)
-            imaged = unary_union([imaged] + [sw.imaged(c, p) for c, p in fills])
-            blocks = [b for group in lanes_of for b in _blocks(group)] + [
-                [(c, lo, hi, swath)] for c, pieces in fills for lo, hi in pieces
-            ]
-            if not blocks:
-                continue
-            fitted = any(L != swath for _, _, L in lanes)
-            if fit and not fitted:
-                continue  # no cell worth a narrower line: the same as the whole line's
-            try:
-                plan = _assemble(sweeps, blocks, start_local, polygon, spacing, route=not quick)
-            except InvalidPolygon:
-                if fitted:
-                    continue  # no clear re-space point: the whole line throughout
-                raise
-            out, band = sw.residual(imaged)
-            cost = plan.path_length + swath * len(plan.lanes)
-            # Coverage first (nothing left outside the band, then the least of the band), then the
-            # whole line (a narrower one only where it images more: no holds), then cost.
-            key = (out.area > min_area, round(band.area / (swath * sw.reach)), fitted, cost)
-            options.append((key, layout, plan, len(fills), out, band))
+    for kd, layout, fit, turn in variants:
+        if layout == "cells":
+            if kd not in cells_of:
+                swd = frames.sweeps[kd].nominal
+                cells_of[kd] = swd.cells()
+                whole_of[kd] = [[(c, p, swath, kd) for c, p in swd.cell_lanes(cell)] for cell in cells_of[kd]]
+            cells, lanes_of = cells_of[kd], whole_of[kd]
+            if fit:
+                lanes_of = [
+                    [
+                        (c, p, L, kd)
+                        for c, p, L in fitted_cell_lanes(frames.sweeps[kd], cell, [ln[:3] for ln in w], min_swath)
+                    ]
+                    for cell, w in zip(cells, lanes_of, strict=True)
+                ]
+            if turn:
+                lanes_of = [
+                    own_direction_lanes(frames, cell, kd, w, min_swath) for cell, w in zip(cells, lanes_of, strict=True)
+                ]
+        else:
+            lanes_of = [[(c, p, swath, 0) for c, p in sw.strip_lanes()]]
+        lanes = [ln for group in lanes_of for ln in group]
+        fitted = any(L != swath for _, _, L, _ in lanes)
+        turned = any(k != 0 for *_, k in lanes)
+        if kd == 0 and ((fit and not turn and not fitted) or (turn and not turned)):
+            continue  # the same as a variant before it
+        imaged = unary_union(
+            [frames.shape_common(k, frames[k, L].imaged(c, p)) for c, p, L, k in lanes if p] or [Polygon()]
+        )
+        # Fill lanes along the decomposition's direction (a turn less per fill lane).
+        swd = frames.sweeps[kd].nominal
+        fills = [] if quick else swd.fill(in_frame(frames, kd, imaged), min_area)
+        imaged = unary_union([imaged] + [frames.shape_common(kd, swd.imaged(c, p)) for c, p in fills])
+        blocks = [b for group in lanes_of for b in _blocks(group)] + [
+            [(c, lo, hi, swath, kd)] for c, pieces in fills for lo, hi in pieces
+        ]
+        if not blocks:
+            continue
+        try:
+            plan = _assemble(frames, blocks, start_local, polygon, spacing, route=not quick)
+        except InvalidPolygon:
+            if fitted or turned:
+                continue  # no clear re-space or turning point: the whole line along the plan's direction
+            raise
+        out, band = sw.residual(imaged)
+        axes = np.asarray(plan.lane_axes) if plan.lane_axes else np.zeros(1)
+        cost = plan.path_length + swath * len(plan.lanes) + swath * float(np.abs(np.diff(axes)).sum())
+        # Coverage first (nothing left outside the band, then the least of the band), then the
+        # whole line (a narrower one only where it images more: no holds), then cost.
+        key = (out.area > min_area, round(band.area / (swath * sw.reach)), fitted, cost)
+        shapes = (
+            tuple(to_map(cell.shape, frames.sweeps[kd].nominal.frame) for cell in cells)
+            if layout == "cells"
+            else (to_map(sw.required, frame),)
+        )
+        options.append((key, layout, plan, len(fills), out, band, shapes))
     if not options:
         raise InvalidPolygon(
             "the area with its holes produced no lane: every lane would bring a UAV into a no-fly hole"
         )
-    _, layout, plan, n_fill, out, band = min(options, key=lambda o: o[0])
+    _, layout, plan, n_fill, out, band, shapes = min(options, key=lambda o: o[0])
     info = CellPlan(
-        cells=tuple(to_map(cell.shape, frame) for cell in cells)
-        if layout == "cells"
-        else (to_map(sw.required, frame),),
+        cells=shapes,
         fill_lanes=n_fill,
         unreachable=to_map(band, frame),
         residual=to_map(out, frame),
@@ -512,7 +213,7 @@ def plan_cells(
     return plan, info
 
 
-def _respace_route(a: _Sweep, b: _Sweep, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+def _respace_route(a: Sweep, b: Sweep, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     """A transit from ``p`` (line a) to ``q`` (line b) with the re-space point X on it, where
     the leader clears the holes for line a, line b and every line between (each camera's span
     between its two offsets swept over the grown holes; convex hulls, so never less). Narrowing,
@@ -562,64 +263,77 @@ def _respace_route(a: _Sweep, b: _Sweep, p: np.ndarray, q: np.ndarray) -> tuple[
 
 
 def _assemble(
-    sweeps: _Sweeps, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True
+    frames: Frames, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True
 ) -> CoveragePlan:
-    """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating, with
-    the transits routed round K' (of the line of the lanes they join) and a re-space point on
-    each transit between lanes of different swaths."""
-    sw = sweeps.nominal
+    """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating (each
+    along its own frame's axis), with the transits routed round K' (of the line of the lanes
+    they join), a re-space point on each transit between lanes of different swaths and a
+    turning point on each between lanes of different directions."""
+    sw = frames.sweeps[0].nominal
     frame = sw.frame
-    lane_blocks = [LaneBlock(np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk])) for blk in blocks]
+    lane_blocks = [
+        LaneBlock(
+            np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk]), frames.to_common(int(blk[0][4]))
+        )
+        for blk in blocks
+    ]
     order = order_blocks(lane_blocks, start_local, exact=route)
-    pts_a: list[np.ndarray] = []
-    pts_c: list[np.ndarray] = []
+    pts: list[np.ndarray] = []  # per lane, its waypoints (plan frame)
     lane_ids: list[np.ndarray] = []
     lanes: list[Lane] = []
     swaths: list[float] = []
+    keys: list[int] = []
     respace: list[int] = []
     first = 0
-    last: np.ndarray | None = None
+    last: np.ndarray | None = None  # plan frame
     for b, rev in order:
         blk = blocks[b][::-1] if rev else blocks[b]
-        for c, lo, hi, swath in blk:
+        for c, lo, hi, swath, k in blk:
             index = len(lanes)
             direction = 1 if index % 2 == 0 else -1
             n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
             a = np.linspace(lo, hi, n + 1)
             if direction < 0:
                 a = a[::-1]
-            cc = np.full(a.size, c)
-            if last is not None and np.hypot(a[0] - last[0], c - last[1]) <= 1e-6:
-                if a.size == 1:
+            lane = frames.common(k, np.column_stack([a, np.full(a.size, c)]))
+            if last is not None and np.hypot(*(lane[0] - last)) <= 1e-6:
+                if len(lane) == 1:
                     continue  # a point lane where the last one ended: nothing to fly
-                a, cc = a[1:], cc[1:]  # the lane starts where the last one ended
+                lane = lane[1:]  # the lane starts where the last one ended
             x = None
             if last is not None and route:
-                entry = np.array([a[0], c])
-                if swath == swaths[-1]:
-                    via = sweeps[swath].route(last, entry)
+                entry = lane[0]
+                if k != keys[-1]:
+                    via, x = turn_route(frames, (keys[-1], swaths[-1]), (k, swath), last, entry)
+                elif swath == swaths[-1]:
+                    ends = frames.own(k, np.array([last, entry]))
+                    via = list(frames.common(k, np.array(frames[k, swath].route(ends[0], ends[1])).reshape(-1, 2)))
                 else:
-                    via, x = _respace_route(sweeps[swaths[-1]], sweeps[swath], last, entry)
+                    ends = frames.own(k, np.array([last, entry]))
+                    via_k, x_k = _respace_route(frames[k, swaths[-1]], frames[k, swath], ends[0], ends[1])
+                    via = list(frames.common(k, np.array(via_k).reshape(-1, 2)))
+                    x = frames.common(k, x_k[None, :])[0]
                 if via:
-                    via_pts = _densify([last, *via, entry], spacing)[1:-1]
-                    keep = np.hypot(*(via_pts - entry).T) > 1e-6
-                    via_pts = via_pts[keep]
-                    a = np.concatenate([via_pts[:, 0], a])
-                    cc = np.concatenate([via_pts[:, 1], cc])
+                    via_pts = densify([last, *via, entry], spacing)[1:-1]
+                    via_pts = via_pts[np.hypot(*(via_pts - entry).T) > 1e-6]
+                    lane = np.concatenate([via_pts, lane])
             if x is not None:
-                at = np.flatnonzero((np.abs(a - x[0]) < 1e-9) & (np.abs(cc - x[1]) < 1e-9))
+                at = np.flatnonzero(np.hypot(*(lane - x).T) < 1e-6)
                 respace.append(first + int(at[0]))
-            pts_a.append(a)
-            pts_c.append(cc)
-            lane_ids.append(np.full(a.size, index))
-            lanes.append(Lane(index, float(c), direction, ((float(lo), float(hi)),), first, a.size))
+            pts.append(lane)
+            lane_ids.append(np.full(len(lane), index))
+            lanes.append(Lane(index, float(c), direction, ((float(lo), float(hi)),), first, len(lane)))
             swaths.append(float(swath))
-            first += a.size
-            last = np.array([a[-1], c])
-    a, c, lane_of = np.concatenate(pts_a), np.concatenate(pts_c), np.concatenate(lane_ids)
-    xy = frame.to_map(a, c)
-    headings = lane_headings(frame, lanes, lane_of)
+            keys.append(int(k))
+            first += len(lane)
+            last = lane[-1]
+    xy_local, lane_of = np.concatenate(pts), np.concatenate(lane_ids)
+    xy = frame.to_map(xy_local[:, 0], xy_local[:, 1])
+    axes = np.array([frame.yaw + frames.turns[k] for k in keys])
+    heading = np.where(np.array([ln.direction for ln in lanes]) > 0, axes, axes + math.pi)[lane_of]
+    headings = np.arctan2(np.sin(heading), np.cos(heading))
     fitted = route and any(abs(v - sw.swath) > 1e-9 for v in swaths)
+    turned = route and any(k != 0 for k in keys)
     return CoveragePlan(
         np.asarray(polygon, float),
         frame,
@@ -630,15 +344,6 @@ def _assemble(
         headings,
         lane_of,
         tuple(swaths) if fitted else (),
-        tuple(respace) if fitted else (),
+        tuple(respace) if fitted or turned else (),
+        tuple(float(v) for v in axes) if turned else (),
     )
-
-
-def _densify(points: list[np.ndarray], spacing: float) -> np.ndarray:
-    """A polyline with points at most ``spacing`` apart (its vertices kept)."""
-    out = [np.asarray(points[0], float)]
-    for p, q in itertools.pairwise(points):
-        n = max(1, math.ceil(float(np.hypot(*(q - p))) / spacing - 1e-9))
-        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
-        out.extend(p + t * (q - p))
-    return np.array(out)

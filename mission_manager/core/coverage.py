@@ -11,6 +11,7 @@ them in order and the leader flies over outside ground in between.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -71,7 +72,19 @@ class CoveragePlan:
     headings: np.ndarray  # (M,) direction of travel of each waypoint's lane [rad]
     lane_of: np.ndarray  # (M,) lane index of each waypoint
     lane_swaths: tuple[float, ...] = ()  # per lane where cells fit their own swath (core/respace.py)
-    respace: tuple[int, ...] = ()  # waypoints where the line re-spaces between them
+    respace: tuple[int, ...] = ()  # waypoints where the line re-spaces (or turns) between lanes
+    lane_axes: tuple[float, ...] = ()  # per lane where cells turn the line (core/respace.py) [rad]; () = frame.yaw
+
+    @property
+    def lane_directions(self) -> list[float]:
+        """The distinct axes the lanes are swept along [deg, map frame], lane 0's first."""
+        axes = self.lane_axes or (self.frame.yaw,)
+        return list(dict.fromkeys(round(math.degrees(v), 1) + 0.0 for v in axes))  # + 0.0: no -0
+
+    @property
+    def turns(self) -> int:
+        """How many times the line turns at rest between cells of different directions."""
+        return int(sum(a != b for a, b in itertools.pairwise(self.lane_axes)))
 
     @property
     def path_length(self) -> float:
@@ -230,8 +243,11 @@ def plan_from_waypoints(xy: np.ndarray, headings: np.ndarray, tol: float = 1e-6)
     canonical = np.empty(len(xy))
     for i, (first, count) in enumerate(zip(firsts, counts, strict=True)):
         seg = slice(first, first + count)
-        direction = 1 if math.cos(float(headings[first]) - float(headings[0])) > 0 else -1
+        turn = float(np.angle(np.exp(1j * (float(headings[first]) - float(headings[0])))))
+        direction = 1 if math.cos(turn) > 0 else -1
         canonical[seg] = yaw if direction > 0 else math.atan2(-float(along_axis[1]), -float(along_axis[0]))
+        if min(abs(turn), math.pi - abs(turn)) > 1e-6:  # a lane of a cell swept in its own direction
+            canonical[seg] = headings[seg]  # (its lane axis in the geometry canonicalises it: core/respace.py)
         lo, hi = float(a[seg].min()), float(a[seg].max())
         # The lane's centre line is where it ends: a transit round a hole (SPEC section 11) runs
         # ahead of the lane under the lane's heading, so its first points may lie off the line.

@@ -28,7 +28,10 @@ class MissionGeometry:
     holes: tuple[Hole, ...] = ()  # no-fly and no-care holes inside the polygon (SPEC section 11)
     hole_margin: float = 0.0  # no camera centre within this of a no-fly hole [m]
     lane_swaths: tuple[float, ...] = ()  # per lane, when cells fit their own (core/respace.py); () = all L
-    respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces between lane swaths
+    lane_axes: tuple[
+        float, ...
+    ] = ()  # per lane, the line's axis when cells turn it (core/respace.py) [rad]; () = lane 0's
+    respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces (or turns) between lanes
 
     @property
     def min_swath(self) -> float:

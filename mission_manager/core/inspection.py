@@ -74,7 +74,7 @@ def inspection_area(
             f"center ({center[0]:.1f}, {center[1]:.1f}) lies outside the surveillance area", Rejection.OUTSIDE_AREA
         )
     lane_centre = frame.to_map(np.array([progress.along]), np.array([progress.lane_offset]))[0]
-    d = float((center - lane_centre) @ across_axis(progress.formation_yaw))
+    d = float((center - lane_centre) @ across_axis(progress.on_lane_yaw))
     if abs(d) - length / 2.0 >= swath / 2.0:
         raise InspectionRejected(
             f"the area (cross-track offset {d:+.1f} m from lane {progress.lane}'s centre line) does not meet "

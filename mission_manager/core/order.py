@@ -28,21 +28,31 @@ class LaneBlock:
 
     offsets: np.ndarray  # (n,) cross-track centre of each lane
     extents: np.ndarray  # (n, 2) along-track [lo, hi]
+    # A block swept in a frame of its own (a cell along its own longest edge): the affine map
+    # (2, 3) of its (along, across) into the common frame's; None: the common frame itself.
+    to_common: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.offsets)
 
+    def common(self, point: np.ndarray) -> np.ndarray:
+        """A point of the block's frame in the common frame."""
+        if self.to_common is None:
+            return point
+        return self.to_common[:, :2] @ point + self.to_common[:, 2]
+
 
 def block_ends(block: LaneBlock, reverse: bool, parity: int) -> tuple[np.ndarray, np.ndarray]:
     """(along, across) of the first and last point of ``block`` flown in ``reverse`` cross-track
-    order with its first lane of direction parity ``parity`` (0: along +, 1: along -)."""
+    order with its first lane of direction parity ``parity`` (0: along +, 1: along -), in the
+    common frame."""
     idx = np.arange(len(block))[::-1] if reverse else np.arange(len(block))
     first, last = idx[0], idx[-1]
     d_first = 1 if parity == 0 else -1
     d_last = d_first if (len(idx) - 1) % 2 == 0 else -d_first
     start = np.array([block.extents[first][0 if d_first > 0 else 1], block.offsets[first]])
     end = np.array([block.extents[last][1 if d_last > 0 else 0], block.offsets[last]])
-    return start, end
+    return block.common(start), block.common(end)
 
 
 def transit(order: Order, blocks: list[LaneBlock], start: np.ndarray | None = None) -> float:

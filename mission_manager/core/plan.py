@@ -18,7 +18,7 @@ from .holes import no_fly_union
 from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
 from .reference import FlightPlan, plan_digest
-from .respace import fitted_geometry, respacing, swath_at, swath_rate
+from .respace import blend_at, blend_derivatives, fitted_geometry, respacing, with_lane_axes
 from .settings import TrajectorySettings
 from .sweep import AreaPlan, plan_area
 from .trajectory import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
@@ -79,7 +79,9 @@ def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTraject
 def solve_received(
     received: CoveragePlan, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
 ) -> LeaderTrajectory:
-    """The trajectory optimiser's solve of received waypoints with their geometry."""
+    """The trajectory optimiser's solve of received waypoints with their geometry (each lane
+    headed along its own axis where cells turn the line)."""
+    received = with_lane_axes(received, geometry)
     return optimise_trajectory(
         received,
         settings,
@@ -114,34 +116,36 @@ def agent_kinematics(
     swath: float = 1.0,
     altitudes: np.ndarray | None = None,
     axis_yaw: float = 0.0,
+    axes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Largest speed and path length of every agent at across-track offsets ``offsets_x`` (in
-    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i, 0, 0]; with
-    ``swaths`` (per segment, core/respace.py) the offsets and ``altitudes`` scale with L(t) / L
-    and the re-spacing's motion counts too."""
+    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i s, 0, 0]
+    with s = L(t) / L; with ``swaths`` (per segment, core/respace.py) the offsets and
+    ``altitudes`` scale with it, with ``axes`` the axis psi_f turns on the holds, and the
+    re-spacing's and the turn's motion count too."""
     seg, s = dense_samples(poly.durations, settings)
     tau = s * poly.durations[seg]
     v = poly.evaluate_local(seg, tau, 1)
     dt = np.diff(poly.starts[seg] + tau)
     same = seg[1:] == seg[:-1]
     t = poly.starts[seg] + tau
-    scale = np.ones(len(t)) if swaths is None else swath_at(poly, swaths, t) / swath
-    rate = np.zeros(len(t)) if swaths is None else swath_rate(poly, swaths, t) / swath
+    scale = np.ones(len(t)) if swaths is None else blend_at(poly, swaths, t) / swath
+    rate = np.zeros(len(t)) if swaths is None else blend_derivatives(poly, swaths, t)[0] / swath
     psi = poly.evaluate_local(seg, tau, 0)[:, 3]
+    if frame == "heading":
+        yaw, turn = psi, v[:, 3]
+    elif axes is not None:
+        yaw, turn = np.asarray(blend_at(poly, axes, t), dtype=float), blend_derivatives(poly, axes, t)[0]
+    else:
+        yaw, turn = np.full(len(t), axis_yaw), np.zeros(len(t))
+    right = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros(len(t))], axis=1)  # R(psi_f) +x
+    ahead = np.stack([np.cos(yaw), np.sin(yaw), np.zeros(len(t))], axis=1)  # d right / d psi_f
     speeds, lengths = [], []
     for i, x in enumerate(offsets_x):
-        if frame == "heading":
-            w = v[:, 3]
-            xs = x * scale
-            vel = v[:, :3] + np.stack([xs * w * np.cos(psi), xs * w * np.sin(psi), np.zeros_like(w)], axis=1)
-        else:
-            vel = v[:, :3].copy()
-        if swaths is not None:  # the line re-spacing: across track along R(psi_f) +x, and in altitude
-            yaw = psi if frame == "heading" else axis_yaw
-            vel[:, 0] += x * rate * np.sin(yaw)
-            vel[:, 1] += -x * rate * np.cos(yaw)
-            if altitudes is not None:
-                vel[:, 2] += altitudes[i] * rate
+        # p_i - sigma = x s right(psi_f): its rate is x s' right + x s psi_f' ahead.
+        vel = v[:, :3] + (x * scale * turn)[:, None] * ahead + (x * rate)[:, None] * right
+        if altitudes is not None:
+            vel[:, 2] += altitudes[i] * rate
         speed = np.linalg.norm(vel, axis=1)
         speeds.append(float(speed.max()))
         lengths.append(float((0.5 * (speed[1:] + speed[:-1]) * dt)[same].sum()))
@@ -156,7 +160,15 @@ def reference_kinematics(
     x = surveillance_centres(geometry.fleet_size, geometry.swath)
     h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
     return agent_kinematics(
-        reference.polynomial, x, frame, settings, reference.segment_swaths, geometry.swath, h, reference.lane_axis_yaw
+        reference.polynomial,
+        x,
+        frame,
+        settings,
+        reference.segment_swaths,
+        geometry.swath,
+        h,
+        reference.lane_axis_yaw,
+        reference.segment_axes,
     )
 
 
@@ -170,7 +182,11 @@ def build_flight_plan(
 ) -> tuple[FlightPlan, np.ndarray]:
     """The plan as published, and every agent's surveillance path length."""
     reference = LeaderReference(
-        trajectory.polynomial, trajectory.segment_lanes, trajectory.lane_axis_yaw, trajectory.segment_swaths
+        trajectory.polynomial,
+        trajectory.segment_lanes,
+        trajectory.lane_axis_yaw,
+        trajectory.segment_swaths,
+        trajectory.segment_axes,
     )
     speeds, lengths = reference_kinematics(reference, geometry, frame, settings)
     plan_id = plan_digest(

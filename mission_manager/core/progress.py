@@ -15,7 +15,7 @@ import numpy as np
 
 from .coverage import SweepFrame
 from .polynomial import PiecewisePolynomial
-from .respace import swath_at
+from .respace import blend_at
 
 
 class Reference(Protocol):
@@ -37,6 +37,14 @@ class LeaderProgress:
     lane: int
     formation_yaw: float  # psi_f now (lane axis, or the heading in 'heading' mode)
     finished: bool = False
+    lane_yaw: float | None = (
+        None  # psi_f while the lane itself is flown (after a turn on its transit); None: formation_yaw
+    )
+
+    @property
+    def on_lane_yaw(self) -> float:
+        """psi_f on the lane: the frame an inspection's side and offset are measured in."""
+        return self.formation_yaw if self.lane_yaw is None else self.lane_yaw
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,7 @@ class LeaderReference:
     segment_lanes: np.ndarray
     lane_axis_yaw: float
     segment_swaths: np.ndarray | None = None  # L at the end of each segment (core/respace.py); None: uniform
+    segment_axes: np.ndarray | None = None  # the line's axis at the end of each segment [rad]; None: lane_axis_yaw
 
     @property
     def duration(self) -> float:
@@ -57,22 +66,37 @@ class LeaderReference:
         without fitted cells)."""
         if self.segment_swaths is None:
             return 1.0 if np.ndim(t) == 0 else np.ones(np.shape(t))
-        return swath_at(self.polynomial, self.segment_swaths, t) / swath
+        return blend_at(self.polynomial, self.segment_swaths, t) / swath
 
 
-def reference_frame(ref: Reference) -> SweepFrame:
-    """A sweep frame of the reference: origin at its start, along the lane axis, across to the
-    right of it (F's +x)."""
-    yaw = ref.lane_axis_yaw
+def lane_axis(ref: Reference, lane: int) -> float:
+    """The axis ``lane`` is swept along (even lanes along it, odd against it): the reference's
+    lane axis, or with per-segment axes (cells swept in their own directions) the axis of the
+    lane's last segment (a lane is flown at one axis; its holds are on the transit before it)."""
+    axes = getattr(ref, "segment_axes", None)
+    if axes is None:
+        return float(ref.lane_axis_yaw)
+    on = np.flatnonzero(np.asarray(ref.segment_lanes) == lane)
+    return float(axes[on[-1]]) if on.size else float(ref.lane_axis_yaw)
+
+
+def reference_frame(ref: Reference, lane: int = 0) -> SweepFrame:
+    """A sweep frame of the reference: origin at its start, along the axis of ``lane``, across
+    to the right of it (F's +x)."""
+    yaw = lane_axis(ref, lane)
     origin = ref.polynomial.evaluate(0.0)[:2]
     return SweepFrame(origin, np.array([math.cos(yaw), math.sin(yaw)]), np.array([math.sin(yaw), -math.cos(yaw)]))
 
 
 def formation_yaw(ref: Reference, t: float | np.ndarray, frame: str) -> float | np.ndarray:
-    """psi_f: the lane axis (fixed), or the leader heading psi^d(t) in the paper's 'heading' mode."""
+    """psi_f: the lane axis (constant, or turning on the holds between cells swept in their own
+    directions), or the leader heading psi^d(t) in the paper's 'heading' mode."""
     if frame == "heading":
         yaw = ref.polynomial.evaluate(t)[..., 3]
         return float(yaw) if np.ndim(yaw) == 0 else yaw
+    axes = getattr(ref, "segment_axes", None)
+    if axes is not None:
+        return blend_at(ref.polynomial, axes, t)
     return ref.lane_axis_yaw if np.ndim(t) == 0 else np.full(np.shape(t), ref.lane_axis_yaw)
 
 
@@ -80,12 +104,13 @@ def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | No
     """Lane, along-track position and formation yaw of the leader reference at time t.
 
     The lane centre is where the current segment ends (on the lane it is on or leads to); the
-    lane direction alternates from +1 on lane 0.
+    lane direction alternates from +1 on lane 0, along each lane's own axis (``sweep``, the
+    frame of lane 0, serves only a reference whose lanes share one).
     """
-    sweep = sweep or reference_frame(ref)
     poly = ref.polynomial
     seg, _ = poly.locate(np.array([t]))
     j = int(seg[0])
+    sweep = lane_frame(ref, int(ref.segment_lanes[j]), sweep)
     end = poly.starts[j] + poly.durations[j]
     here = poly.evaluate(t)[:2]
     lane_end = poly.evaluate(end)[:2]
@@ -100,7 +125,18 @@ def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | No
         lane=lane,
         formation_yaw=float(formation_yaw(ref, t, frame)),
         finished=t >= poly.duration,
+        lane_yaw=float(
+            math.atan2(sweep.along[1], sweep.along[0]) + (math.pi if frame == "heading" and lane % 2 else 0.0)
+        ),
     )
+
+
+def lane_frame(ref: Reference, lane: int, sweep: SweepFrame | None = None) -> SweepFrame:
+    """The sweep frame ``lane`` is measured in: ``sweep`` (a cached frame of lane 0) when every
+    lane shares lane 0's axis, else the lane's own."""
+    if sweep is not None and getattr(ref, "segment_axes", None) is None:
+        return sweep
+    return reference_frame(ref, lane)
 
 
 def lane_span(ref: Reference, lane: int) -> tuple[float, float]:
@@ -123,6 +159,7 @@ def along_crossing(
     _, end = lane_span(ref, lane)
     if not math.isfinite(end) or tau_from >= end:
         return math.inf
+    sweep = lane_frame(ref, lane, sweep)
     direction = 1 if lane % 2 == 0 else -1
     t = np.append(np.arange(tau_from, end, step), end)
     a, _ = sweep.to_local(ref.polynomial.evaluate(t)[:, :2])

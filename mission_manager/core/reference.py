@@ -25,7 +25,7 @@ from .clock import Derivatives
 from .geometry import MissionGeometry, digest
 from .holes import holes_to_flat, no_fly_union, no_fly_zone
 from .progress import LeaderReference, formation_yaw
-from .respace import swath_derivatives
+from .respace import blend_at, blend_derivatives
 from .route import Router
 from .snapshot import Mode, Phase, Snapshot
 
@@ -52,21 +52,33 @@ class FlightPlan:
 
     def leader_derivatives(self) -> Derivatives:
         """tau -> (sigma', sigma'') on x, y, z: what a ramp of the mission clock must respect;
-        where the line re-spaces (core/respace.py), of its end camera, which moves across track
-        and in altitude while the leader holds still."""
+        where the line re-spaces or turns (core/respace.py), of its end camera, which moves
+        across track, round the leader and in altitude while the leader holds still."""
         poly, ref, geo = self.reference.polynomial, self.reference, self.geometry
+        if ref.segment_swaths is None and ref.segment_axes is None:
+            return lambda tau: (poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3])
+        n = geo.fleet_size
+        end = 0.5 * (n - 1) / n  # the end camera's offset per metre of L
+        swaths = ref.segment_swaths if ref.segment_swaths is not None else np.full(len(poly.durations), geo.swath)
 
         def derivatives(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             v, a = poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3]
-            if ref.segment_swaths is not None:
-                n = geo.fleet_size
-                dl, ddl = swath_derivatives(poly, ref.segment_swaths, tau)
-                yaw = np.broadcast_to(np.asarray(formation_yaw(ref, tau, self.formation_frame), dtype=float), dl.shape)
-                half = 0.5 * (n - 1) / n
-                d = np.stack(
-                    [half * np.sin(yaw), -half * np.cos(yaw), np.full(dl.shape, geo.camera.altitude(1.0 / n))], -1
-                )
-                v, a = v + dl[:, None] * d, a + ddl[:, None] * d
+            length = np.asarray(blend_at(poly, swaths, tau), dtype=float)
+            dl, ddl = blend_derivatives(poly, swaths, tau)
+            yaw = np.broadcast_to(np.asarray(formation_yaw(ref, tau, self.formation_frame), dtype=float), dl.shape)
+            if ref.segment_axes is not None and self.formation_frame != "heading":
+                w, dw = blend_derivatives(poly, ref.segment_axes, tau)
+            else:
+                w = dw = np.zeros_like(dl)
+            # The end camera at rho e(psi) from the leader, e = (sin, -cos), e' = t = (cos, sin):
+            # rho' e + rho psi' t, and rho'' e + (2 rho' psi' + rho psi'') t - rho psi'^2 e.
+            rho, drho, ddrho = end * length, end * dl, end * ddl
+            e = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros_like(yaw)], -1)
+            t = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], -1)
+            up = np.zeros_like(e)
+            up[:, 2] = geo.camera.altitude(1.0 / n)
+            v = v + (drho[:, None] * e + (rho * w)[:, None] * t) + dl[:, None] * up
+            a = a + (ddrho - rho * w * w)[:, None] * e + (2.0 * drho * w + rho * dw)[:, None] * t + ddl[:, None] * up
             return v, a
 
         return derivatives
@@ -117,6 +129,7 @@ def plan_digest(
         origin,
         *_holes_digest(geometry),
         *(() if reference.segment_swaths is None else (np.asarray(reference.segment_swaths),)),
+        *(() if reference.segment_axes is None else ("axes", np.asarray(reference.segment_axes))),
     )
 
 
@@ -128,6 +141,8 @@ def _holes_digest(geometry: MissionGeometry) -> tuple:
     out = (np.asarray(flat), np.asarray(counts, dtype=float), ",".join(kinds), geometry.hole_margin)
     if geometry.lane_swaths:
         out += (np.asarray(geometry.lane_swaths), np.asarray(geometry.respace, dtype=float))
+    if geometry.lane_axes:
+        out += ("lane axes", np.asarray(geometry.lane_axes), np.asarray(geometry.respace, dtype=float))
     return out
 
 

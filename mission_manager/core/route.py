@@ -11,6 +11,7 @@ the obstacle, and a point ``clearance`` away from it is always a valid end.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 
 import numpy as np
@@ -101,3 +102,13 @@ class Router:
             path.append(pts[i])
             i = int(prev[i])
         return path[::-1]
+
+
+def densify(points: list[np.ndarray], spacing: float) -> np.ndarray:
+    """A polyline with points at most ``spacing`` apart (its vertices kept)."""
+    out = [np.asarray(points[0], float)]
+    for p, q in itertools.pairwise(points):
+        n = max(1, math.ceil(float(np.hypot(*(q - p))) / spacing - 1e-9))
+        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        out.extend(p + t * (q - p))
+    return np.array(out)

@@ -32,7 +32,15 @@ from .formation import Layout, across_axis, expand_layout, inspection_layout, su
 from .health import FleetHealth, Health
 from .inspection import InspectionArea, InspectionRequest, inspection_area
 from .join import Join, plan_join
-from .progress import LeaderProgress, along_crossing, formation_yaw, lane_span, leader_progress, reference_frame
+from .progress import (
+    LeaderProgress,
+    along_crossing,
+    formation_yaw,
+    lane_frame,
+    lane_span,
+    leader_progress,
+    reference_frame,
+)
 from .reference import FlightPlan, formation_at, join_breaches, join_router, no_fly_breach, surveillance_slots
 from .route import NoRoute, Router
 from .snapshot import LOCKED, FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
@@ -662,7 +670,9 @@ class MissionSupervisor:
             raise InspectionRejected(
                 "the leader is at the end of the plan: nothing left to inspect", Rejection.NO_MISSION
             )
-        area = inspection_area(request, geo.polygon, self._sweep, prog, geo.swath)
+        area = inspection_area(
+            request, geo.polygon, lane_frame(plan.reference, prog.lane, self._sweep), prog, geo.swath
+        )
         layout = expand_layout(
             inspection_layout(
                 area.offset,
@@ -697,12 +707,21 @@ class MissionSupervisor:
             profile = Profile(start, 0.0, 0.0, 1.0, fwd.max_rate, fwd.max_accel)
             back_rate, back_accel = back.max_rate, back.max_accel
         window_end = min(far_time + max(profile.end - start, 0.0) + 1.0, plan.duration)
-        scale = plan.reference.swath_scale(np.append(np.arange(tau, window_end, 0.5), window_end), geo.swath)
+        window = np.append(np.arange(tau, window_end, 0.5), window_end)
+        scale = plan.reference.swath_scale(window, geo.swath)
         if np.abs(np.asarray(scale) - 1.0).max() > 1e-9:
             raise InspectionRejected(
                 f"the inspection window (tau {tau:.1f}-{window_end:.1f} s) is flown by a line narrowed to "
                 f"{geo.swath * float(np.min(scale)):.1f} m for a fitted cell (L = {geo.swath:g} m): request it on a "
                 "lane flown at the full swath",
+                Rejection.NARROWED,
+            )
+        yaw = np.asarray(formation_yaw(plan.reference, window, "lane_axis"))
+        if np.ptp(yaw) > 1e-9:
+            raise InspectionRejected(
+                f"the inspection window (tau {tau:.1f}-{window_end:.1f} s) reaches a hold where the line turns by "
+                f"{math.degrees(float(np.ptp(yaw))):.1f} deg to the next cell's direction: request it earlier on the "
+                "lane, or on the next cell's",
                 Rejection.NARROWED,
             )
         breach = no_fly_breach(plan, current, layout.targets, layout.assigned, area.side, tau, window_end)

@@ -166,4 +166,10 @@ def area_report(area: AreaPlan) -> list[str]:
             f"fitted cells: {lanes} lanes flown by a narrower line (L = {', '.join(f'{v:.1f}' for v in fitted)} m), "
             f"re-spacing at rest {len(area.coverage.respace)} times"
         )
+    if area.coverage.turns:
+        dirs = area.coverage.lane_directions
+        lines.append(
+            f"cells in their own directions: lanes along {', '.join(f'{v:g}' for v in dirs)} deg, the line turning at "
+            f"rest {area.coverage.turns} times"
+        )
     return lines

@@ -45,7 +45,7 @@ from .feasibility import dense_check, dense_samples, worst_per_segment
 from .knots import KnotConstraints, KnotProblem
 from .polynomial import PiecewisePolynomial
 from .qp import BandedQP
-from .respace import Respacing, insert_holds, segment_swaths, swath_at
+from .respace import Respacing, blend_at, insert_holds, segment_values
 from .settings import TrajectorySettings
 from .timing import segment_durations, select_knots, speed_profile
 
@@ -81,6 +81,7 @@ class LeaderTrajectory:
     cuts: int
     timings: dict[str, float] = field(default_factory=dict)
     segment_swaths: np.ndarray | None = None  # L at the end of each segment (core/respace.py); None: uniform
+    segment_axes: np.ndarray | None = None  # the line's axis at the end of each segment [rad]; None: lane_axis_yaw
 
     @property
     def duration(self) -> float:
@@ -216,16 +217,24 @@ def clearance_breaches(
     clearance: Clearance,
     settings: TrajectorySettings,
     swaths: np.ndarray | None = None,
+    axes: np.ndarray | None = None,
 ) -> np.ndarray:
     """Segments on which some camera centre comes within the margin of a no-fly hole (dense);
-    with ``swaths`` (per segment, core/respace.py) the line at each sample is scaled to L(t)."""
+    with ``swaths`` / ``axes`` (per segment, core/respace.py) the line at each sample is scaled
+    to L(t) and turned to psi_f(t)."""
     seg, s = dense_samples(poly.durations, settings)
+    t = poly.starts[seg] + s * poly.durations[seg]
     pose = poly.evaluate_local(seg, s * poly.durations[seg], 0)
-    yaw = pose[:, 3] if clearance.frame == "heading" else np.full(len(seg), lane_axis_yaw)
+    if clearance.frame == "heading":
+        yaw = pose[:, 3]
+    elif axes is not None:
+        yaw = np.asarray(blend_at(poly, axes, t), dtype=float)
+    else:
+        yaw = np.full(len(seg), lane_axis_yaw)
     right = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
     scale = np.ones(len(seg))
     if swaths is not None:
-        scale = swath_at(poly, swaths, poly.starts[seg] + s * poly.durations[seg]) / clearance.swath
+        scale = blend_at(poly, swaths, t) / clearance.swath
     bad = np.zeros(len(seg), dtype=bool)
     for x in clearance.offsets_x:
         pts = pose[:, :2] + (x * scale)[:, None] * right
@@ -257,7 +266,12 @@ def optimise_trajectory(
         if clearance is None or clearance.zone is None or clearance.zone.is_empty:
             return trajectory
         breach = clearance_breaches(
-            trajectory.polynomial, plan.frame.yaw, clearance, settings, trajectory.segment_swaths
+            trajectory.polynomial,
+            plan.frame.yaw,
+            clearance,
+            settings,
+            trajectory.segment_swaths,
+            trajectory.segment_axes,
         )
         if breach.size == 0:
             return trajectory
@@ -378,7 +392,7 @@ def _with_holds(
     trajectory: LeaderTrajectory, knots: np.ndarray, respacing: Respacing
 ) -> tuple[LeaderTrajectory, np.ndarray]:
     """The trajectory with the re-spacing holds inserted at their waypoints (rest knots), its
-    segment lanes, passage times and segment swaths; and per segment the hold it is (-1)."""
+    segment lanes, passage times, segment swaths and axes; and per segment the hold it is (-1)."""
     at = np.searchsorted(knots, respacing.waypoints)
     poly, hold = insert_holds(trajectory.polynomial, at, respacing.holds)
     lanes = np.empty(len(hold), dtype=trajectory.segment_lanes.dtype)
@@ -389,8 +403,14 @@ def _with_holds(
     times = trajectory.waypoint_times.copy()
     for w, d in zip(respacing.waypoints, respacing.holds, strict=True):
         times[w + 1 :] += d
-    swaths = segment_swaths(respacing.first, hold, respacing.swaths)
-    return replace(trajectory, polynomial=poly, segment_lanes=lanes, waypoint_times=times, segment_swaths=swaths), hold
+    swaths = segment_values(respacing.first, hold, respacing.swaths)
+    axes = None if respacing.axes is None else segment_values(respacing.first_axis, hold, respacing.axes)
+    out = replace(
+        trajectory, polynomial=poly, segment_lanes=lanes, waypoint_times=times, segment_swaths=swaths, segment_axes=axes
+    )
+    if axes is not None:
+        out = replace(out, lane_axis_yaw=float(respacing.first_axis))
+    return out, hold
 
 
 def _passage_times(plan: CoveragePlan, knots: np.ndarray, poly: PiecewisePolynomial) -> np.ndarray:

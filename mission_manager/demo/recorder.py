@@ -1,7 +1,9 @@
-"""A recorder of the setpoint continuity invariant (SPEC section 8): for every UAV, any two
+"""Recorders of the setpoint invariants. Continuity (SPEC section 8): for every UAV, any two
 consecutive uav_<i>/setpoint messages (stamps t1 < t2) satisfy
 ||p2 - p1|| <= v_i (t2 - t1) + 0.5 m, v_i the largest speed agent i's reference reaches in the
-plan (PolynomialTrajectory.agent_max_speeds). Used by the demo and the DDS tests."""
+plan (PolynomialTrajectory.agent_max_speeds). No-fly (SPEC section 11): no camera-centre
+setpoint within hole_margin of a no-fly hole (the plan's guarantee; the vehicles' poses, which
+the coverage monitor watches, add their tracking error). Used by the demo and the DDS tests."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 SLACK = 0.5  # [m]
 
@@ -82,4 +85,34 @@ class ContinuityRecorder:
                 }
                 for i in sorted(self.largest)
             },
+        }
+
+
+@dataclass
+class NoFlyRecorder:
+    """Feed it every setpoint of the line; it keeps the closest any came to a no-fly hole."""
+
+    zone: object | None = None  # shapely union of the no-fly holes (None: none)
+    margin: float = 0.0
+    closest: float = math.inf
+    within: int = 0  # setpoints closer than the margin
+    count: int = 0
+
+    def set_holes(self, zone, margin: float) -> None:
+        self.zone, self.margin = zone, float(margin)
+
+    def add(self, positions: np.ndarray) -> None:
+        if self.zone is None:
+            return
+        d = shapely.distance(self.zone, shapely.points(np.asarray(positions, dtype=float)[:, :2]))
+        self.count += len(d)
+        self.closest = min(self.closest, float(d.min()))
+        self.within += int((d < self.margin * (1.0 - 1e-9)).sum())
+
+    def summary(self) -> dict:
+        return {
+            "setpoints": self.count,
+            "margin_m": self.margin,
+            "min_distance_m": self.closest if math.isfinite(self.closest) else None,
+            "within_margin": self.within,
         }

@@ -119,6 +119,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "pause": rec.pause,
         "goal": rec.goal,
         "continuity": rec.continuity.summary(),
+        "setpoints_no_fly": rec.no_fly.summary(),
         "speed_log": rec.speed_log,
         "altitude_log": rec.altitude_log,
         "leader": plan.reference.polynomial.evaluate(np.linspace(0.0, plan.duration, 4000))[:, :2].tolist(),
@@ -156,6 +157,8 @@ def _holes_figures(cfg, published: np.ndarray) -> dict:
             "matches_published_waypoints": same,
             "fitted_swaths_m": sorted({float(v) for v in area.coverage.lane_swaths if v != geo.swath}),
             "respace_points": len(area.coverage.respace),
+            "lane_directions_deg": area.coverage.lane_directions,
+            "turns": area.coverage.turns,
         },
     }
 
@@ -313,6 +316,14 @@ def _no_fly_rows(run: dict) -> list[str]:
         f"| poses within area.hole_margin = {nf['margin_m']:g} m of one (the plan's setpoints keep it; tracking "
         f"error) | {nf.get('within_margin', 0)} |",
         f"| closest camera to a no-fly hole | {closest:.2f} m |" if closest is not None else "| closest camera | - |",
+        *(
+            [
+                f"| camera setpoints within the margin (of {sp['setpoints']}; the plan's guarantee) | "
+                f"{sp['within_margin']} (closest {sp['min_distance_m']:.2f} m) |"
+            ]
+            if (sp := run.get("setpoints_no_fly") or {}).get("min_distance_m") is not None
+            else []
+        ),
         f"| planner: {cells.get('layout', '?')}, {len(cells.get('polygons', []))} cells, "
         f"{cells.get('fill_lanes', 0)} fill lanes | predicted unimaged {cells.get('unreachable_m2', 0.0):.1f} m² "
         f"within the margin band (out of reach), {cells.get('residual_m2', 0.0):.1f} m² elsewhere |",
@@ -322,6 +333,15 @@ def _no_fly_rows(run: dict) -> list[str]:
                 f"re-spacing at rest | {cells.get('respace_points', 0)} times |"
             ]
             if cells.get("fitted_swaths_m")
+            else []
+        ),
+        *(
+            [
+                f"| cells swept in their own directions (lanes along "
+                f"{', '.join(f'{v:g}' for v in cells['lane_directions_deg'])} deg), the line turning at rest | "
+                f"{cells['turns']} times |"
+            ]
+            if cells.get("turns")
             else []
         ),
     ]

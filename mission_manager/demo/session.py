@@ -24,10 +24,12 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
+from ..core.holes import no_fly_union
+from ..ros.conversions import msg_to_geometry
 from ..ros.qos import LATCHED, POSES
 from ..ros.stamps import from_time
 from .geometry import ahead_of
-from .recorder import ContinuityRecorder
+from .recorder import ContinuityRecorder, NoFlyRecorder
 
 PHASES = {0: "idle", 1: "ready", 2: "executing", 3: "pausing", 4: "paused", 5: "complete", 6: "aborted"}
 MODES = {0: "idle", 1: "surveillance", 2: "inspection", 3: "complete"}
@@ -48,6 +50,7 @@ class Record:
     pause: dict = field(default_factory=dict)
     goal: dict = field(default_factory=dict)
     continuity: ContinuityRecorder = field(default_factory=ContinuityRecorder)
+    no_fly: NoFlyRecorder = field(default_factory=NoFlyRecorder)
     start_wall: float = field(default_factory=time.monotonic)
     events: list[tuple[float, float, str, list[bool]]] = field(default_factory=list)  # t, tau, reason, active
     coverage_log: list[tuple[float, float, float, int]] = field(default_factory=list)  # t, imaged, gap m^2, gaps
@@ -93,6 +96,8 @@ class DemoSession:
         else:
             self.rec.trajectory = msg
         self.rec.continuity.set_speeds(list(msg.agent_max_speeds))
+        geometry = msg_to_geometry(msg.geometry)
+        self.rec.no_fly.set_holes(no_fly_union(geometry.holes), geometry.hole_margin)
 
     def _on_waypoints(self, msg: PathMsg) -> None:
         if self.rec.refly.get("requested"):
@@ -118,6 +123,7 @@ class DemoSession:
         t = from_time(msg.header.stamp)
         for i, p in enumerate(msg.positions, start=1):
             r.continuity.add(i, t, np.array([p.x, p.y, p.z]))
+        r.no_fly.add(np.array([[p.x, p.y] for p in msg.positions]))
         if not r.speed_log or t - r.speed_log[-1][0] >= 1.0:
             r.speed_log.append((t, msg.mission_time, float(np.hypot(v.x, v.y)), int(msg.phase)))
         if r.refly.get("requested"):
@@ -217,7 +223,7 @@ class DemoSession:
             "center": [cx, cy],
             "length": req.length,
             "count": req.count,
-            "lane_axis_yaw": float(self.rec.trajectory.lane_axis_yaw) if self.rec.trajectory else 0.0,
+            "lane_axis_yaw": float(off.formation_yaw),  # the square's axis: its lane's (a square: +-pi alike)
         }
         self._call(self.inspect, req, "inspection")
 

@@ -123,6 +123,7 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         hole_kinds=[HOLE_KIND_CODES[k] for k in kinds],
         hole_margin=float(g.hole_margin),
         lane_coverage_lengths=[float(v) for v in g.lane_swaths],
+        lane_axis_yaws=[float(v) for v in g.lane_axes],
         respace_waypoints=[int(i) for i in g.respace],
     )
 
@@ -156,8 +157,9 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         origin,
         holes,
         float(msg.hole_margin),
-        tuple(float(v) for v in msg.lane_coverage_lengths),
-        tuple(int(i) for i in msg.respace_waypoints),
+        lane_swaths=tuple(float(v) for v in msg.lane_coverage_lengths),
+        lane_axes=tuple(float(v) for v in msg.lane_axis_yaws),
+        respace=tuple(int(i) for i in msg.respace_waypoints),
     )
 
 
@@ -193,6 +195,9 @@ def plan_to_msg(
         segment_coverage_lengths=[]
         if plan.reference.segment_swaths is None
         else [float(v) for v in plan.reference.segment_swaths],
+        segment_axis_yaws=[]
+        if plan.reference.segment_axes is None
+        else [float(v) for v in plan.reference.segment_axes],
         lane_axis_yaw=float(plan.reference.lane_axis_yaw),
         lane_spacing=float(lane_spacing),
         max_speed=float(max_speed),
@@ -237,7 +242,12 @@ def msg_to_plan(msg: PolynomialTrajectory) -> FlightPlan:
         swaths = np.asarray(msg.segment_coverage_lengths, dtype=float)
         if len(swaths) != m or not (np.isfinite(swaths).all() and (swaths > 0).all()):
             raise MalformedMessage(f"PolynomialTrajectory: {len(swaths)} segment coverage lengths for {m} segments")
-    ref = LeaderReference(poly, np.asarray(msg.segment_lanes, dtype=int), float(msg.lane_axis_yaw), swaths)
+    turns = None
+    if len(msg.segment_axis_yaws):
+        turns = np.asarray(msg.segment_axis_yaws, dtype=float)
+        if len(turns) != m or not np.isfinite(turns).all():
+            raise MalformedMessage(f"PolynomialTrajectory: {len(turns)} segment axis yaws for {m} segments")
+    ref = LeaderReference(poly, np.asarray(msg.segment_lanes, dtype=int), float(msg.lane_axis_yaw), swaths, turns)
     return FlightPlan(
         msg.plan_id,
         ref,

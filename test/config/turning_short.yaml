@@ -1,0 +1,40 @@
+# CI's turning-cell scenario (SPEC section 11): the short mission (1.5 km x 0.6 km, L = 200 m,
+# 5 UAVs) with two no-fly blocks standing across the lanes, 80 m apart. The cells beside them
+# are swept along the blocks' long edges, 90 deg from the area's lanes, so the line turns at
+# rest between cells (a hold: the leader still, the line turning about it). Flown over DDS;
+# the independent monitor must count no pose within the margin and find the area minus the
+# holes imaged.
+/**:
+  ros__parameters:
+    area:
+      polygon: [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0]
+      holes: [560.0, 150.0, 660.0, 150.0, 660.0, 450.0, 560.0, 450.0, 740.0, 150.0, 840.0, 150.0, 840.0, 450.0, 740.0, 450.0]
+      hole_vertex_counts: [4, 4]
+      hole_margin: 10.0
+    coverage:
+      start: [0.0, 0.0]
+    fleet:
+      size: 5
+      pose_timeout: 5.0
+    quality:
+      coverage_length: 200.0
+      gsd: 0.0
+    limits:
+      cruise_speed: 10.0
+      max_speed: 12.0
+      max_acceleration: 2.5
+    formation:
+      rate: 20.0
+    supervisor:
+      rate: 20.0
+    monitor:
+      summary_period: 20.0
+      gaps_period: 10.0
+    demo:
+      speed_up: 50.0
+      timeout: 300.0
+      min_imaged: 0.99
+      pause:
+        time: 0.0
+      inspection:
+        time: 0.0
