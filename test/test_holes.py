@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from shapely.affinity import rotate as shp_rotate
 from shapely.geometry import LineString, Point, Polygon, box
@@ -161,8 +161,21 @@ def area_with_holes(draw):
     return outer, holes
 
 
+def _found_examples(test):
+    """The generated cases hypothesis once found failing (``test/config/holes_examples.json``,
+    WKT at full precision, each with what it broke), run before the random ones on every run."""
+    from pathlib import Path
+
+    from shapely import from_wkt
+
+    for case in json.loads((Path(__file__).parent / "config" / "holes_examples.json").read_text()):
+        test = example((from_wkt(case["outer"]), [from_wkt(h) for h in case["holes"]]))(test)
+    return test
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(area_with_holes())
+@_found_examples
 def test_generated_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
     """The plan keeps every camera out of the margins and images everything farther than the
     margin, but for what its own prediction says it cannot reach with the whole line (a

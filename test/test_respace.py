@@ -146,6 +146,8 @@ def test_lane_axes_that_do_not_fit_the_path_are_refused_with_their_code():
     assert ok.holds[0] == pytest.approx(
         hold_duration(geo.swath, geo.swath, geo.fleet_size, geo.camera, geo.envelope, 1.0)
     )
+    same = respacing(replace(geo, lane_axes=(1.0, 1.0, 1.0)), lane_of)  # every lane turned alike: no hold
+    assert same.waypoints.size == 0 and same.holds.size == 0 and same.first_axis == 1.0
 
 
 def test_received_headings_are_replaced_by_the_lane_axes_or_refused():

@@ -69,7 +69,7 @@ from shapely.ops import unary_union
 
 from ..errors import InvalidPolygon
 from .coverage import CoveragePlan, Lane, SweepFrame
-from .directions import Frames, hole_axes, in_frame, own_direction_lanes, turn_route
+from .directions import Frames, hole_axes, own_direction_lanes, turn_route
 from .geometry import MissionGeometry
 from .order import LaneBlock, order_blocks
 from .route import NoRoute, densify, filled, parts
@@ -138,7 +138,7 @@ def plan_cells(
     variants = [(0, "cells", False, False), (0, "strips", False, False)]
     if not quick:
         variants += [(0, "cells", True, False), (0, "cells", True, True)]
-        variants += [(k, "cells", True, True) for k in decompositions[1:]]
+        variants += [(k, "cells", True, turn) for k in decompositions[1:] for turn in (False, True)]
     cells_of: dict[int, list[Cell]] = {}
     whole_of: dict[int, list[list[tuple]]] = {}
     options = []
@@ -173,7 +173,7 @@ def plan_cells(
         )
         # Fill lanes along the decomposition's direction (a turn less per fill lane).
         swd = frames.sweeps[kd].nominal
-        fills = [] if quick else swd.fill(in_frame(frames, kd, imaged), min_area)
+        fills = [] if quick else swd.fill(frames.shape_own(kd, imaged), min_area)
         imaged = unary_union([imaged] + [frames.shape_common(kd, swd.imaged(c, p)) for c, p in fills])
         blocks = [b for group in lanes_of for b in _blocks(group)] + [
             [(c, lo, hi, swath, kd)] for c, pieces in fills for lo, hi in pieces
@@ -183,7 +183,7 @@ def plan_cells(
         try:
             plan = _assemble(frames, blocks, start_local, polygon, spacing, route=not quick)
         except InvalidPolygon:
-            if fitted or turned:
+            if fitted or any(ln[4] != 0 for blk in blocks for ln in blk):
                 continue  # no clear re-space or turning point: the whole line along the plan's direction
             raise
         out, band = sw.residual(imaged)

@@ -88,16 +88,17 @@ class Frames:
         """A geometry of frame k in the plan frame."""
         return geom if k == 0 else local(to_map(geom, self.sweeps[k].nominal.frame), self.sweeps[0].nominal.frame)
 
-
-def in_frame(frames: Frames, k: int, geom):
-    """A geometry of the plan frame in frame k."""
-    return geom if k == 0 else local(to_map(geom, frames.sweeps[0].nominal.frame), frames.sweeps[k].nominal.frame)
+    def shape_own(self, k: int, geom):
+        """A geometry of the plan frame in frame k."""
+        return geom if k == 0 else local(to_map(geom, self.sweeps[0].nominal.frame), self.sweeps[k].nominal.frame)
 
 
 def turned_cell(cell: Cell, frames: Frames, k_from: int, k: int) -> Cell:
     """A cell of frame ``k_from`` in frame ``k``, with which of its new sides lie at a no-fly hole."""
     sw = frames.sweeps[k].nominal
     shape = local(to_map(cell.shape, frames.sweeps[k_from].nominal.frame), sw.frame)
+    if not shape.is_valid:  # rounding in the two affine maps can leave a sliver ring invalid
+        shape = shape.buffer(0)
     _, lo, _, hi = shape.bounds
     kept = sw.zone.buffer(CLEARANCE, quad_segs=2) if not sw.zone.is_empty else sw.zone
 

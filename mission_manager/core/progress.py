@@ -24,6 +24,7 @@ class Reference(Protocol):
     polynomial: PiecewisePolynomial
     segment_lanes: np.ndarray
     lane_axis_yaw: float
+    segment_axes: np.ndarray | None  # the line's axis at the end of each segment; None: lane_axis_yaw
 
 
 @dataclass(frozen=True)
@@ -37,9 +38,8 @@ class LeaderProgress:
     lane: int
     formation_yaw: float  # psi_f now (lane axis, or the heading in 'heading' mode)
     finished: bool = False
-    lane_yaw: float | None = (
-        None  # psi_f while the lane itself is flown (after a turn on its transit); None: formation_yaw
-    )
+    # psi_f while the lane itself is flown (after a turn on its transit); None: formation_yaw
+    lane_yaw: float | None = None
 
     @property
     def on_lane_yaw(self) -> float:
@@ -73,7 +73,7 @@ def lane_axis(ref: Reference, lane: int) -> float:
     """The axis ``lane`` is swept along (even lanes along it, odd against it): the reference's
     lane axis, or with per-segment axes (cells swept in their own directions) the axis of the
     lane's last segment (a lane is flown at one axis; its holds are on the transit before it)."""
-    axes = getattr(ref, "segment_axes", None)
+    axes = ref.segment_axes
     if axes is None:
         return float(ref.lane_axis_yaw)
     on = np.flatnonzero(np.asarray(ref.segment_lanes) == lane)
@@ -94,9 +94,8 @@ def formation_yaw(ref: Reference, t: float | np.ndarray, frame: str) -> float | 
     if frame == "heading":
         yaw = ref.polynomial.evaluate(t)[..., 3]
         return float(yaw) if np.ndim(yaw) == 0 else yaw
-    axes = getattr(ref, "segment_axes", None)
-    if axes is not None:
-        return blend_at(ref.polynomial, axes, t)
+    if ref.segment_axes is not None:
+        return blend_at(ref.polynomial, ref.segment_axes, t)
     return ref.lane_axis_yaw if np.ndim(t) == 0 else np.full(np.shape(t), ref.lane_axis_yaw)
 
 
@@ -134,7 +133,7 @@ def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | No
 def lane_frame(ref: Reference, lane: int, sweep: SweepFrame | None = None) -> SweepFrame:
     """The sweep frame ``lane`` is measured in: ``sweep`` (a cached frame of lane 0) when every
     lane shares lane 0's axis, else the lane's own."""
-    if sweep is not None and getattr(ref, "segment_axes", None) is None:
+    if sweep is not None and ref.segment_axes is None:
         return sweep
     return reference_frame(ref, lane)
 

@@ -191,7 +191,7 @@ def respacing(geometry: MissionGeometry, lane_of: np.ndarray) -> Respacing | Non
                 f"{per_lane[k]:.3f} {unit}: a re-space waypoint is missing"
             )
     after = lane_swaths[lane_of[points]]
-    before = np.concatenate([[lane_swaths[0]], after[:-1]])
+    before = np.concatenate([[lane_swaths[0]], after])[: len(after)]  # the swath before each point
     turns = np.zeros(len(points))
     axes = None
     if lane_axes is not None:
