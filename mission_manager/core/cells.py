@@ -68,7 +68,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.ops import unary_union
 
 from ..errors import InvalidPolygon
-from .coverage import CoveragePlan, Lane, SweepFrame
+from .coverage import CoveragePlan, Lane, SweepFrame, axis_headings
 from .directions import Frames, hole_axes, own_direction_lanes, turn_route
 from .geometry import MissionGeometry
 from .order import LaneBlock, order_blocks
@@ -330,8 +330,7 @@ def _assemble(
     xy_local, lane_of = np.concatenate(pts), np.concatenate(lane_ids)
     xy = frame.to_map(xy_local[:, 0], xy_local[:, 1])
     axes = np.array([frame.yaw + frames.turns[k] for k in keys])
-    heading = np.where(np.array([ln.direction for ln in lanes]) > 0, axes, axes + math.pi)[lane_of]
-    headings = np.arctan2(np.sin(heading), np.cos(heading))
+    headings = axis_headings(axes, np.array([ln.direction for ln in lanes]), lane_of)
     fitted = route and any(abs(v - sw.swath) > 1e-9 for v in swaths)
     turned = route and any(k != 0 for k in keys)
     return CoveragePlan(

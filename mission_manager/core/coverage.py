@@ -206,8 +206,13 @@ def plan_coverage(polygon: np.ndarray, swath: float, spacing: float, frame: Swee
 
 def lane_headings(frame: SweepFrame, lanes: tuple[Lane, ...] | list[Lane], lane_of: np.ndarray) -> np.ndarray:
     """Every waypoint's heading: its lane's direction of travel along the lane axis [rad]."""
-    dirs = np.array([lane.direction for lane in lanes])[lane_of]
-    headings = np.where(dirs > 0, frame.yaw, frame.yaw + math.pi)
+    return axis_headings(np.full(len(lanes), frame.yaw), np.array([lane.direction for lane in lanes]), lane_of)
+
+
+def axis_headings(axes: np.ndarray, directions: np.ndarray, lane_of: np.ndarray) -> np.ndarray:
+    """Every waypoint's heading [rad, in (-pi, pi]]: its lane's axis (``axes`` per lane), or its
+    reverse where the lane is flown against it (``directions`` per lane, +1 / -1)."""
+    headings = (np.asarray(axes, dtype=float) + np.where(np.asarray(directions) > 0, 0.0, math.pi))[lane_of]
     return np.arctan2(np.sin(headings), np.cos(headings))
 
 

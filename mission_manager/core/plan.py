@@ -18,7 +18,7 @@ from .holes import no_fly_union
 from .polynomial import PiecewisePolynomial
 from .progress import LeaderReference, formation_yaw
 from .reference import FlightPlan, plan_digest
-from .respace import blend_at, blend_derivatives, fitted_geometry, respacing, with_lane_axes
+from .respace import blend_at, blend_derivatives, fitted_geometry, line_yaw, respacing, with_lane_axes
 from .settings import TrajectorySettings
 from .sweep import AreaPlan, plan_area
 from .trajectory import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
@@ -131,13 +131,7 @@ def agent_kinematics(
     t = poly.starts[seg] + tau
     scale = np.ones(len(t)) if swaths is None else blend_at(poly, swaths, t) / swath
     rate = np.zeros(len(t)) if swaths is None else blend_derivatives(poly, swaths, t)[0] / swath
-    psi = poly.evaluate_local(seg, tau, 0)[:, 3]
-    if frame == "heading":
-        yaw, turn = psi, v[:, 3]
-    elif axes is not None:
-        yaw, turn = np.asarray(blend_at(poly, axes, t), dtype=float), blend_derivatives(poly, axes, t)[0]
-    else:
-        yaw, turn = np.full(len(t), axis_yaw), np.zeros(len(t))
+    yaw, turn = line_yaw(poly, frame, axes, axis_yaw, t)
     right = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros(len(t))], axis=1)  # R(psi_f) +x
     ahead = np.stack([np.cos(yaw), np.sin(yaw), np.zeros(len(t))], axis=1)  # d right / d psi_f
     speeds, lengths = [], []

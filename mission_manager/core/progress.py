@@ -15,7 +15,7 @@ import numpy as np
 
 from .coverage import SweepFrame
 from .polynomial import PiecewisePolynomial
-from .respace import blend_at
+from .respace import blend_at, line_yaw
 
 
 class Reference(Protocol):
@@ -91,12 +91,8 @@ def reference_frame(ref: Reference, lane: int = 0) -> SweepFrame:
 def formation_yaw(ref: Reference, t: float | np.ndarray, frame: str) -> float | np.ndarray:
     """psi_f: the lane axis (constant, or turning on the holds between cells swept in their own
     directions), or the leader heading psi^d(t) in the paper's 'heading' mode."""
-    if frame == "heading":
-        yaw = ref.polynomial.evaluate(t)[..., 3]
-        return float(yaw) if np.ndim(yaw) == 0 else yaw
-    if ref.segment_axes is not None:
-        return blend_at(ref.polynomial, ref.segment_axes, t)
-    return ref.lane_axis_yaw if np.ndim(t) == 0 else np.full(np.shape(t), ref.lane_axis_yaw)
+    yaw, _ = line_yaw(ref.polynomial, frame, ref.segment_axes, ref.lane_axis_yaw, t)
+    return float(yaw[0]) if np.ndim(t) == 0 else yaw.reshape(np.shape(t))
 
 
 def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | None = None) -> LeaderProgress:

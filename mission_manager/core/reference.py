@@ -60,16 +60,15 @@ class FlightPlan:
         n = geo.fleet_size
         end = 0.5 * (n - 1) / n  # the end camera's offset per metre of L
         swaths = ref.segment_swaths if ref.segment_swaths is not None else np.full(len(poly.durations), geo.swath)
+        axes = ref.segment_axes if self.formation_frame != "heading" else None
 
         def derivatives(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             v, a = poly.evaluate(tau, 1)[:, :3], poly.evaluate(tau, 2)[:, :3]
             length = np.asarray(blend_at(poly, swaths, tau), dtype=float)
             dl, ddl = blend_derivatives(poly, swaths, tau)
             yaw = np.broadcast_to(np.asarray(formation_yaw(ref, tau, self.formation_frame), dtype=float), dl.shape)
-            if ref.segment_axes is not None and self.formation_frame != "heading":
-                w, dw = blend_derivatives(poly, ref.segment_axes, tau)
-            else:
-                w = dw = np.zeros_like(dl)
+            # The turn on the holds (the heading frame's swing is the leader's own, not counted here).
+            w, dw = blend_derivatives(poly, axes, tau) if axes is not None else (np.zeros_like(dl), np.zeros_like(dl))
             # The end camera at rho e(psi) from the leader, e = (sin, -cos), e' = t = (cos, sin):
             # rho' e + rho psi' t, and rho'' e + (2 rho' psi' + rho psi'') t - rho psi'^2 e.
             rho, drho, ddrho = end * length, end * dl, end * ddl

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InvalidPolygon
 from .camera import Camera
-from .coverage import CoveragePlan
+from .coverage import CoveragePlan, axis_headings
 from .envelope import Envelope
 from .geometry import MissionGeometry
 from .join import PEAK_ACCEL, PEAK_SPEED, minimum_jerk
@@ -130,6 +130,19 @@ def blend_at(poly: PiecewisePolynomial, values: np.ndarray, tau: float | np.ndar
     return float(out[0]) if np.ndim(tau) == 0 else out
 
 
+def line_yaw(
+    poly: PiecewisePolynomial, frame: str, axes: np.ndarray | None, lane_axis_yaw: float, tau: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """psi_f(tau) and its rate: the leader's heading in the paper's ``heading`` frame, else the
+    lane axis, turning on the holds where ``axes`` (per segment) turn it."""
+    tau = np.atleast_1d(np.asarray(tau, dtype=float))
+    if frame == "heading":
+        return poly.evaluate(tau)[:, 3], poly.evaluate(tau, 1)[:, 3]
+    if axes is not None:
+        return np.asarray(blend_at(poly, axes, tau), dtype=float), blend_derivatives(poly, axes, tau)[0]
+    return np.full(len(tau), float(lane_axis_yaw)), np.zeros(len(tau))
+
+
 def blend_derivatives(poly: PiecewisePolynomial, values: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and second derivative of ``blend_at`` in tau (zero but on holds)."""
     _, change, T, u = _blend(poly, values, tau)
@@ -215,9 +228,7 @@ def with_lane_axes(received: CoveragePlan, geometry: MissionGeometry) -> Coverag
         return received
     lanes = int(received.lane_of.max()) + 1
     axes = _per_lane(geometry.lane_axes, lanes, "axes")
-    parity = np.arange(lanes) % 2
-    heading = (axes + math.pi * parity)[received.lane_of]
-    heading = np.arctan2(np.sin(heading), np.cos(heading))
+    heading = axis_headings(axes, np.where(np.arange(lanes) % 2 == 0, 1, -1), received.lane_of)
     off = np.abs(np.angle(np.exp(1j * (heading - received.headings))))
     if off.max() > 1e-6:
         w = int(np.argmax(off))

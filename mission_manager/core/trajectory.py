@@ -45,7 +45,7 @@ from .feasibility import dense_check, dense_samples, worst_per_segment
 from .knots import KnotConstraints, KnotProblem
 from .polynomial import PiecewisePolynomial
 from .qp import BandedQP
-from .respace import Respacing, blend_at, insert_holds, segment_values
+from .respace import Respacing, blend_at, insert_holds, line_yaw, segment_values
 from .settings import TrajectorySettings
 from .timing import segment_durations, select_knots, speed_profile
 
@@ -225,12 +225,7 @@ def clearance_breaches(
     seg, s = dense_samples(poly.durations, settings)
     t = poly.starts[seg] + s * poly.durations[seg]
     pose = poly.evaluate_local(seg, s * poly.durations[seg], 0)
-    if clearance.frame == "heading":
-        yaw = pose[:, 3]
-    elif axes is not None:
-        yaw = np.asarray(blend_at(poly, axes, t), dtype=float)
-    else:
-        yaw = np.full(len(seg), lane_axis_yaw)
+    yaw, _ = line_yaw(poly, clearance.frame, axes, lane_axis_yaw, t)
     right = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
     scale = np.ones(len(seg))
     if swaths is not None:
