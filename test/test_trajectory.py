@@ -209,3 +209,82 @@ def test_one_pass_derivatives_equal_separate_evaluation():
     together = poly.evaluate_derivatives(seg, tau, (0, 1, 2, 3))
     for q, value in enumerate(together):
         assert value == pytest.approx(poly.evaluate_local(seg, tau, q), rel=1e-12, abs=1e-9)
+
+
+# --- stretching that converges (issue 19, defect 1) -------------------------------------------
+
+
+def _smoothstep_peaks(r: int) -> tuple[float, float]:
+    """Independent reference: the rest-to-rest polynomials written out (not from the Hermite
+    basis), their speed and acceleration peaks on a fine grid."""
+    s = np.linspace(0.0, 1.0, 200_001)
+    if r == 2:  # 10 s^3 - 15 s^4 + 6 s^5
+        v, a = 30 * s**2 * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s)
+    else:  # r = 3: 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7
+        v, a = 140 * s**3 * (1 - s) ** 3, 420 * s**2 * (1 - s) ** 2 * (1 - 2 * s)
+    return float(v.max()), float(np.abs(a).max())
+
+
+@pytest.mark.parametrize("r", [2, 3])
+def test_rest_to_rest_peaks_equal_the_written_out_smoothstep(r):
+    from mission_manager.core.hermite import rest_to_rest_peaks
+
+    c_v, c_a = rest_to_rest_peaks(r)
+    ref_v, ref_a = _smoothstep_peaks(r)
+    assert c_v == pytest.approx(ref_v, rel=1e-9)
+    assert c_a == pytest.approx(ref_a, rel=1e-8)
+    if r == 2:  # the closed forms: 15/8 and 10/sqrt(3)
+        assert (c_v, c_a) == pytest.approx((15 / 8, 10 / math.sqrt(3)), rel=1e-12)
+
+
+@pytest.mark.parametrize("degree", [5, 7, 9, 11])
+@pytest.mark.parametrize("length", [20.0, 400.0, 3000.0])
+def test_a_leg_from_rest_to_rest_meets_the_limits_without_stretching(degree, length):
+    """A rest-to-rest segment has no free derivative: its closed-form duration meets both
+    limits at once, for every degree (before, degrees 9 and 11 peaked at 1.17 and 1.41 a_max and
+    long legs above v_max, each costing stretching rounds)."""
+    from mission_manager.core.coverage import plan_from_waypoints
+
+    plan = plan_from_waypoints(np.array([[0.0, 0.0], [length, 0.0]]), np.zeros(2))
+    settings = TrajectorySettings(degree=degree)
+    traj = optimise_trajectory(plan, settings)
+    assert traj.stretch_rounds == 0 and traj.cuts == 0
+    s = traj.sample(dense_times(traj.polynomial, 4000))
+    assert np.linalg.norm(s["velocity"][:, :2], axis=1).max() <= settings.cruise_speed * (1 + 1e-9)
+    assert np.linalg.norm(s["acceleration"][:, :2], axis=1).max() <= settings.max_acceleration * (1 - 0.01)
+
+
+def test_the_conflict_of_infeasible_cuts_is_their_farkas_core():
+    """Three cuts on one unknown: z <= -1 and -z <= -1 cannot hold together; z <= 100 can hold
+    with either, so it is no part of the conflict."""
+    from mission_manager.core.qp import BandedQP
+
+    g = sp.csr_matrix(np.array([[1.0], [-1.0], [1.0]]))
+    h = np.array([-1.0, -1.0, 100.0])
+    assert BandedQP.conflict(g, h).tolist() == [0, 1]
+
+
+def test_each_stretching_round_lengthens_every_offending_segment_by_the_factor():
+    """The allocation is slowed where the optimiser found it too fast: every waypoint segment of
+    an offending (unmerged) knot segment takes at least stretch_factor times as long in the next
+    round, and the speed profile stays reachable at a_max / 2 (so the round converges where the
+    old direct stretching, next to a merged run pinned at cruise, forced a dip and diverged)."""
+    from mission_manager.core.trajectory import _allocate
+
+    plan = small_plan(rotated(l_shape(), 0.4), 180.0, 70.0)
+    settings = TrajectorySettings()
+    rest = np.zeros(0, dtype=int)
+    caps = np.full(len(plan.waypoints), np.inf)
+    longer = np.ones(len(plan.waypoints) - 1)
+    first = _allocate(plan, settings, rest, caps, longer)
+    before = timing.segment_durations(*timing.speed_profile(plan.waypoints, settings, rest, caps), settings) * longer
+    offending = np.flatnonzero(~first.merged)[::3]
+    first.slow_down(offending, settings.stretch_factor, caps, longer)
+    speeds, arc = timing.speed_profile(plan.waypoints, settings, rest, caps)
+    after = timing.segment_durations(speeds, arc, settings) * longer
+    for j in offending:
+        a, b = first.knots[j], first.knots[j + 1]
+        assert np.all(after[a:b] >= settings.stretch_factor * before[a:b] * (1 - 1e-12))
+    assert np.all(after >= before * (1 - 1e-12))  # nothing anywhere got faster
+    gain = settings.max_acceleration * arc
+    assert np.all(np.abs(np.diff(speeds**2)) <= gain * (1 + 1e-9))

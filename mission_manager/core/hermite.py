@@ -89,6 +89,20 @@ def cost_matrix(r: int, q: int = 3) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=8)
+def rest_to_rest_peaks(r: int) -> tuple[float, float]:
+    """(c_v, c_a): the peak speed and acceleration of the segment from rest to rest over unit
+    distance in unit time (x(0) = 0, x(1) = 1, derivatives 1..r zero at both ends: the smoothstep
+    of degree 2r + 1). A rest-to-rest segment of length d and duration T peaks at c_v d / T and
+    c_a d / T^2 (r = 3: 35/16 and 7.513); it has no free derivative, so these are exact and its
+    duration can be chosen in closed form (``timing.segment_durations``)."""
+    p = np.polynomial.Polynomial(basis(r)[:, r + 1])
+    velocity, acceleration = p.deriv(1), p.deriv(2)
+    # The acceleration's extrema are where the jerk vanishes (or at the ends, where it is 0).
+    roots = [float(x.real) for x in p.deriv(3).roots() if abs(x.imag) < 1e-9 and 0.0 <= x.real <= 1.0]
+    return float(velocity(0.5)), float(max(abs(acceleration(x)) for x in [0.0, 1.0, *roots]))
+
+
 def state_orders(r: int) -> np.ndarray:
     """Derivative order of each end state: [0, 1, ..., r, 0, 1, ..., r]."""
     return np.tile(np.arange(r + 1), 2)

@@ -18,6 +18,9 @@ from .knots import KnotProblem
 # DUAL_LIMIT entries (160 MB); past that the sparse primal QP goes to Clarabel as it is.
 DUAL_CUTS = 400
 DUAL_LIMIT = 20_000_000
+# A cut belongs to an infeasibility's core when its weight in the Farkas certificate is at least
+# this fraction of the largest (the certificates seen hold the core at 1e-2 .. 1, the rest far below).
+CONFLICT_WEIGHT = 1e-2
 
 
 class BandedQP:
@@ -57,7 +60,8 @@ class BandedQP:
         return self.solve_p(-self.problem.q)
 
     def solve_with_cuts(self, g: sp.csr_matrix, h: np.ndarray, z0: np.ndarray) -> np.ndarray | None:
-        """min 1/2 z'Pz + q'z subject to G z <= h (None if infeasible), by qpsolvers + Clarabel.
+        """min 1/2 z'Pz + q'z subject to G z <= h (None if infeasible, ``conflict`` then says
+        which cuts), by qpsolvers + Clarabel.
 
         With few cuts k the QP is solved exactly through its dual in the k multipliers:
         z = z0 - P^-1 G' lambda, where lambda >= 0 minimises 1/2 lambda' (G P^-1 G') lambda -
@@ -77,10 +81,34 @@ class BandedQP:
                 dual = qpsolvers.solve_problem(
                     qpsolvers.Problem(sp.csc_matrix(m), -(g @ z0 - h), lb=np.zeros(k)), solver="clarabel", verbose=False
                 )
-                if not dual.found or dual.x is None:
-                    return None
-                return z0 - y @ np.maximum(dual.x, 0.0)
+                if dual.found and dual.x is not None:
+                    return z0 - y @ np.maximum(dual.x, 0.0)
             primal = qpsolvers.solve_problem(
                 qpsolvers.Problem(p.P, p.q, g.tocsc(), h), solver="clarabel", verbose=False
             )
         return primal.x if primal.found and primal.x is not None else None
+
+    @staticmethod
+    def conflict(g: sp.csr_matrix, h: np.ndarray) -> np.ndarray:
+        """The cuts that cannot hold together: the support of the Farkas certificate that
+        proves it most strongly, min h'y over y >= 0 with G'y = 0 and sum(y) = 1 (an LP; h'y < 0
+        is the proof), each cut at >= CONFLICT_WEIGHT of the largest weight. These are the
+        segments that need more time, which the last dense check's violations need not be.
+        Without a certificate (the solver gave up), every cut is a suspect."""
+        k = g.shape[0]
+        gt = sp.csc_matrix(g.T)
+        nz = np.flatnonzero(np.diff(gt.tocsr().indptr))  # unknowns that some cut involves
+        eq = sp.vstack([gt.tocsr()[nz], sp.csr_matrix(np.ones((1, k)))]).tocsc()
+        rhs = np.zeros(eq.shape[0])
+        rhs[-1] = 1.0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            res = qpsolvers.solve_problem(
+                qpsolvers.Problem(sp.csc_matrix((k, k)), np.asarray(h, float), A=eq, b=rhs, lb=np.zeros(k)),
+                solver="clarabel",
+                verbose=False,
+            )
+        y = None if res.x is None else np.asarray(res.x, dtype=float)
+        if not res.found or y is None or not np.isfinite(y).all() or float(h @ y) >= 0.0:
+            return np.arange(k)
+        return np.flatnonzero(y >= CONFLICT_WEIGHT * y.max())

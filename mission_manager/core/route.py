@@ -10,14 +10,15 @@ the obstacle, and a point ``clearance`` away from it is always a valid end.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 
 import numpy as np
-from shapely.geometry import LineString, Polygon
+import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from shapely.geometry import Polygon
 from shapely.ops import unary_union
-from shapely.prepared import prep
 
 
 def parts(geom) -> list[Polygon]:
@@ -49,13 +50,23 @@ class Router:
         self._edges_geom = (
             filled(self.geometry.buffer(0.5 * clearance, quad_segs=2)) if self.geometry is not None else None
         )
-        self._edges = prep(self._edges_geom) if self._edges_geom is not None else None
+        if self._edges_geom is not None:
+            shapely.prepare(self._edges_geom)
         self._clearance = clearance
         self._nodes: np.ndarray | None = None
+        self._visible: np.ndarray | None = None  # (k, k) node-to-node edges that keep clear
 
     def clear(self, p: np.ndarray, q: np.ndarray) -> bool:
         """Whether the straight line p -> q keeps clear."""
-        return self._edges is None or not self._edges.intersects(LineString([p, q]))
+        return bool(self.clear_from(np.asarray(p, float), np.asarray(q, float)[None, :])[0])
+
+    def clear_from(self, p: np.ndarray, qs: np.ndarray) -> np.ndarray:
+        """Whether each straight line p -> qs[k] keeps clear (one vectorised shapely call)."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, 2)
+        if self._edges_geom is None or len(qs) == 0:
+            return np.ones(len(qs), dtype=bool)
+        lines = shapely.linestrings(np.stack([np.broadcast_to(np.asarray(p, float), qs.shape), qs], axis=1))
+        return ~shapely.intersects(self._edges_geom, lines)
 
     def nodes(self) -> np.ndarray:
         """The graph's nodes (k, 2): the corners of the obstacle grown by 3/4 of the clearance."""
@@ -68,32 +79,33 @@ class Router:
                 self._nodes = np.vstack(rings) if rings else np.zeros((0, 2))
         return self._nodes
 
+    def _node_graph(self) -> np.ndarray:
+        """Which node-to-node edges keep clear, computed once per router (every route shares it)."""
+        if self._visible is None:
+            nodes = self.nodes()
+            k = len(nodes)
+            visible = np.zeros((k, k), dtype=bool)
+            for i in range(k - 1):
+                visible[i, i + 1 :] = self.clear_from(nodes[i], nodes[i + 1 :])
+            self._visible = visible | visible.T
+        return self._visible
+
     def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
         """Interior points of the shortest clear path p -> q ([] when the straight line is
         clear); raises NoRoute when there is none."""
+        p, q = np.asarray(p, float), np.asarray(q, float)
         if self.clear(p, q):
             return []
-        pts = np.vstack([np.asarray(p, float), np.asarray(q, float), self.nodes()])
+        nodes = self.nodes()
+        pts = np.vstack([p, q, nodes])
         k = len(pts)
-        dist = np.full(k, math.inf)
-        prev = np.full(k, -1)
-        dist[0] = 0.0
-        heap = [(0.0, 0)]
-        seen = np.zeros(k, dtype=bool)
-        while heap:
-            d, i = heapq.heappop(heap)
-            if seen[i]:
-                continue
-            seen[i] = True
-            if i == 1:
-                break
-            step = np.hypot(*(pts - pts[i]).T)
-            for j in np.flatnonzero(~seen & (d + step < dist)):
-                if not self.clear(pts[i], pts[j]):
-                    continue
-                dist[j] = d + step[j]
-                prev[j] = i
-                heapq.heappush(heap, (float(dist[j]), int(j)))
+        visible = np.zeros((k, k), dtype=bool)
+        visible[2:, 2:] = self._node_graph()
+        visible[0, 2:] = self.clear_from(p, nodes)
+        visible[1, 2:] = self.clear_from(q, nodes)
+        visible[2:, 0], visible[2:, 1] = visible[0, 2:], visible[1, 2:]
+        weight = np.where(visible, np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)), 0.0)
+        dist, prev = dijkstra(csr_matrix(weight), indices=0, return_predecessors=True)
         if not math.isfinite(dist[1]):
             raise NoRoute("no clear path: the obstacle closes the way or an end lies inside it")
         path = []

@@ -25,6 +25,10 @@ class TrajectorySettings:
     max_cut_rounds: int = 30
     max_stretch_rounds: int = 8
     stretch_factor: float = 1.3
+    # The dense check accepts a sample within this fraction above a limit: far above rounding
+    # (~1e-15 relative, whatever the CPU), far below anything physical; the cuts sit at
+    # (1 - cut_margin) of the limit, so a plan is never accepted or refused on the last bit.
+    check_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
         if int(self.degree) != self.degree or self.degree < 5 or self.degree % 2 == 0:
@@ -40,6 +44,8 @@ class TrajectorySettings:
             )
         if self.stretch_factor <= 1.0:
             raise InvalidLimits(f"stretch_factor = {self.stretch_factor}: must be > 1")
+        if not (0.0 <= self.check_tolerance < 1e-2):
+            raise InvalidLimits(f"check_tolerance = {self.check_tolerance}: must be in [0, 0.01)")
         if not (0.0 <= self.cut_margin < 0.5):
             raise InvalidLimits(f"cut_margin = {self.cut_margin}: must be in [0, 0.5)")
         if self.samples_per_segment < 2:

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..errors import TrajectoryInfeasible
+from . import hermite
 from .coverage import CoveragePlan
 from .settings import TrajectorySettings
 
@@ -41,13 +42,18 @@ def _arcs(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def speed_profile(
-    xy: np.ndarray, settings: TrajectorySettings, rest: np.ndarray | None = None
+    xy: np.ndarray,
+    settings: TrajectorySettings,
+    rest: np.ndarray | None = None,
+    caps: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Passing speed at every waypoint and the arc length of every segment.
 
     Speeds are cruise where possible, zero at the ends and at the waypoints ``rest``, and on a
     turning segment at most what
-    the lateral acceleration a_max / 2 allows on its radius. They are then made reachable from
+    the lateral acceleration a_max / 2 allows on its radius, and at most ``caps`` (per waypoint
+    [m/s]: where the optimiser's stretching rounds found the allocation too fast).
+    They are then made reachable from
     their neighbours at a_max / 2 in both directions (v_b^2 <= v_a^2 + a_max s), a min-plus
     recurrence that ``minimum.accumulate`` solves without a Python loop.
     """
@@ -57,6 +63,8 @@ def speed_profile(
     arc[bent] = radius[bent] * phi[bent]
     seg_cap = np.minimum(settings.cruise_speed, np.sqrt(0.5 * settings.max_acceleration * radius))
     cap = np.concatenate([[0.0], np.minimum(seg_cap[:-1], seg_cap[1:]), [0.0]]) ** 2
+    if caps is not None:
+        cap = np.minimum(cap, np.square(caps))
     if rest is not None and len(rest):
         cap[np.asarray(rest, dtype=int)] = 0.0
     gain = settings.max_acceleration * arc
@@ -67,13 +75,31 @@ def speed_profile(
     return np.sqrt(np.maximum(w, 0.0)), arc
 
 
+def rest_to_rest_duration(arc: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
+    """Duration of segments flown from rest to rest: the longest of the allocation's model
+    (accelerate over half the length at a_max / 2, brake over the other half), the time whose
+    exact acceleration peak c_a d / T^2 (``hermite.rest_to_rest_peaks``, any degree) sits at the
+    cuts' bound a_max (1 - cut_margin), and the time whose speed peak c_v d / T is the cruise
+    speed. Such a segment has no free derivative: with this duration it meets both limits by
+    construction, so no stretching round is ever spent on it."""
+    c_v, c_a = hermite.rest_to_rest_peaks(settings.order)
+    a_bound = settings.max_acceleration * (1.0 - settings.cut_margin)
+    return np.maximum.reduce(
+        [
+            2.0 * np.sqrt(2.0 * arc / settings.max_acceleration),
+            np.sqrt(c_a * arc / a_bound),
+            c_v * arc / settings.cruise_speed,
+        ]
+    )
+
+
 def segment_durations(speeds: np.ndarray, arc: np.ndarray, settings: TrajectorySettings) -> np.ndarray:
     """Segment durations from the speed profile: arc length over the mean of the end speeds
-    (constant acceleration); a lone segment from rest to rest accelerates over half its length."""
+    (constant acceleration); a lone segment from rest to rest in closed form
+    (``rest_to_rest_duration``)."""
     va, vb = speeds[:-1], speeds[1:]
     both_rest = (va + vb) <= 1e-9
-    t_rest = 2.0 * np.sqrt(2.0 * arc / settings.max_acceleration)
-    return np.where(both_rest, t_rest, 2.0 * arc / np.maximum(va + vb, 1e-12))
+    return np.where(both_rest, rest_to_rest_duration(arc, settings), 2.0 * arc / np.maximum(va + vb, 1e-12))
 
 
 def allocate_times(xy: np.ndarray, settings: TrajectorySettings) -> np.ndarray:

@@ -106,6 +106,7 @@ def _solve_with_cuts(
     z0 = z = qp.solve_unconstrained()
     g_blocks: list[sp.csr_matrix] = []
     h_blocks: list[np.ndarray] = []
+    cut_segments: list[np.ndarray] = []
     offending = np.zeros(0, dtype=int)
     n_cuts = 0
     # A speed cut below the cruise speed would make straight runs infeasible: keep the margin
@@ -136,10 +137,14 @@ def _solve_with_cuts(
         g, h = problem.cut_matrix(c_seg, c_s, c_q, normal, bound)
         g_blocks.append(g)
         h_blocks.append(h)
+        cut_segments.append(c_seg)
         n_cuts += len(h)
-        z = qp.solve_with_cuts(sp.vstack(g_blocks).tocsr(), np.concatenate(h_blocks), z0)
+        g_all, h_all = sp.vstack(g_blocks).tocsr(), np.concatenate(h_blocks)
+        z = qp.solve_with_cuts(g_all, h_all, z0)
         if z is None:
-            return None, offending, rounds + 1, n_cuts
+            # The cuts cannot hold together: the segments that need time are those of the
+            # infeasibility's core, not necessarily where the last check found violations.
+            return None, np.unique(np.concatenate(cut_segments)[qp.conflict(g_all, h_all)]), rounds + 1, n_cuts
     return None, offending, settings.max_cut_rounds, n_cuts
 
 
@@ -285,6 +290,68 @@ def optimise_trajectory(
     )
 
 
+@dataclass(frozen=True)
+class _Allocation:
+    """One round's time allocation: the knots, the speed profile it came from and the knot
+    problem (positions pinned, rest at the ends and at ``rest``, merged runs at constant speed)."""
+
+    knots: np.ndarray  # waypoint index of every knot
+    merged: np.ndarray  # (knots - 1,) which knot segments are merged straight runs
+    speeds: np.ndarray  # passing speed at every waypoint [m/s]
+    problem: KnotProblem
+
+    def slow_down(self, offending: np.ndarray, factor: float, caps: np.ndarray, longer: np.ndarray) -> None:
+        """Lengthen every offending knot segment by at least ``factor`` for the next round,
+        through the allocation so its neighbours stay consistent: the passing speed at its
+        waypoints (and one beyond each end) is capped at 1/factor of this round's, so the
+        speed profile brakes into it and accelerates out of it at a_max / 2 and a merged run
+        at cruise re-forms only where the speed is back; a waypoint segment already at rest at
+        both ends has no speed to lower and its duration grows by ``factor`` instead. Each round
+        so lengthens the offending segments geometrically; a region slowed to rest is flown
+        from rest to rest, where the closed-form durations meet the limits
+        (``timing.rest_to_rest_duration``)."""
+        last = len(self.speeds) - 1
+        for j in np.unique(offending):
+            a, b = int(self.knots[j]), int(self.knots[j + 1])
+            # A merged run flies at cruise: what breaks is at its ends, not in its middle.
+            span = np.array([a, b]) if self.merged[j] else np.arange(a, b + 1)
+            span = np.unique(np.clip(np.concatenate([span, [a - 1, b + 1]]), 0, last))
+            caps[span] = np.minimum(caps[span], self.speeds[span] / factor)
+            seg = np.arange(max(a - 1, 0), min(b + 1, last))
+            at_rest = (self.speeds[seg] <= 0.0) & (self.speeds[seg + 1] <= 0.0)
+            longer[seg[at_rest]] *= factor
+
+
+def _allocate(
+    plan: CoveragePlan, settings: TrajectorySettings, rest: np.ndarray, caps: np.ndarray, longer: np.ndarray
+) -> _Allocation:
+    """The knot problem of one round: speed profile (within ``caps``), knots, durations (rest-to-
+    rest ones times ``longer``), and the pinned derivatives."""
+    r = settings.order
+    speeds, arc = speed_profile(plan.waypoints, settings, rest, caps)
+    knots, merged = select_knots(plan, settings, speeds, rest)
+    at = np.searchsorted(knots, rest)
+    base = segment_durations(speeds, arc, settings) * longer
+    cum = np.concatenate([[0.0], np.cumsum(base)])
+    durations = np.diff(cum[knots])
+    along, across = plan.frame.to_local(plan.waypoints[knots])
+    pinned = np.zeros((len(knots), 2, r), dtype=bool)
+    pinned[0] = pinned[-1] = True  # start and end at rest
+    # Merged straight runs are flown at constant speed: at both ends the cross-track
+    # derivatives are zero and the along-track velocity is the run's mean, so the run's single
+    # segment is an exact straight line at cruise speed through every dropped waypoint.
+    runs = np.flatnonzero(merged)
+    pinned[runs] = pinned[runs + 1] = True
+    pinned[at] = True
+    values = np.zeros((len(knots), 2, r))
+    run_speed = np.diff(along)[runs] / durations[runs]
+    values[runs, 0, 0] = run_speed
+    values[runs + 1, 0, 0] = run_speed
+    values[at] = 0.0
+    problem = KnotProblem(KnotConstraints(np.stack([along, across], axis=1), pinned, values), durations)
+    return _Allocation(knots, merged, speeds, problem)
+
+
 def _optimise(
     plan: CoveragePlan, settings: TrajectorySettings, swing: LineSwing | None, rest: np.ndarray
 ) -> tuple[LeaderTrajectory, np.ndarray]:
@@ -297,35 +364,19 @@ def _optimise(
         )
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    r = settings.order
-    speeds, arc = speed_profile(plan.waypoints, settings, rest)
-    knots, merged = select_knots(plan, settings, speeds, rest)
-    rest = np.searchsorted(knots, rest)
-    base = segment_durations(speeds, arc, settings)
-    cum = np.concatenate([[0.0], np.cumsum(base)])
-    durations = np.diff(cum[knots])
-    along, across = plan.frame.to_local(plan.waypoints[knots])
-    pinned = np.zeros((len(knots), 2, r), dtype=bool)
-    pinned[0] = pinned[-1] = True  # start and end at rest
-    # Merged straight runs are flown at constant speed: at both ends the cross-track
-    # derivatives are zero and the along-track velocity is the run's mean, so the run's single
-    # segment is an exact straight line at cruise speed through every dropped waypoint.
-    runs = np.flatnonzero(merged)
-    pinned[runs] = pinned[runs + 1] = True
-    pinned[rest] = True
-    timings["allocation"] = time.perf_counter() - t0
-
-    tol = 1e-6
+    # Stretching state: a speed cap per waypoint (the allocation slows where the optimiser found
+    # it too fast) and a factor per waypoint segment on a rest-to-rest duration (no speed to lower).
+    caps = np.full(len(plan.waypoints), np.inf)
+    longer = np.ones(len(plan.waypoints) - 1)
+    tol = settings.check_tolerance
     assembly = solve = 0.0
     cut_rounds = n_cuts = 0
     for stretch in range(settings.max_stretch_rounds + 1):
         ta = time.perf_counter()
-        values = np.zeros((len(knots), 2, r))
-        run_speed = np.diff(along)[runs] / durations[runs]
-        values[runs, 0, 0] = run_speed
-        values[runs + 1, 0, 0] = run_speed
-        values[rest] = 0.0
-        problem = KnotProblem(KnotConstraints(np.stack([along, across], axis=1), pinned, values), durations)
+        allocation = _allocate(plan, settings, rest, caps, longer)
+        problem, knots = allocation.problem, allocation.knots
+        if stretch == 0:
+            timings["allocation"] = time.perf_counter() - t0
         tb = time.perf_counter()
         z, offending, rounds, cuts = _solve_with_cuts(problem, settings, tol, timings)
         tc = time.perf_counter()
@@ -347,11 +398,7 @@ def _optimise(
                 f"(first at segment {int(offending[0]) if offending.size else -1}); raise the limits, "
                 "lower the cruise speed or allow more rounds"
             )
-        grow = np.zeros(len(durations), dtype=bool)
-        grow[offending] = True
-        grow[np.clip(offending - 1, 0, None)] = True
-        grow[np.clip(offending + 1, None, len(durations) - 1)] = True
-        durations = np.where(grow, durations * settings.stretch_factor, durations)
+        allocation.slow_down(offending, settings.stretch_factor, caps, longer)
     timings["assembly"] = assembly
     timings["solve"] = solve  # includes the loop's dense checks, timings["loop_checks"]
 
