@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.plan import plan_mission
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.plan import plan_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.coverage import sweep_frame
-from mission_manager.core.order import transit
-from mission_manager.core.plan import plan_mission
-from mission_manager.core.refly import gap_lanes, order_gaps, plan_refly
+from mission_manager.core.coverage.lanes import sweep_frame
+from mission_manager.core.coverage.order import transit
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.plan import plan_mission
+from mission_manager.core.planning.refly import gap_lanes, order_gaps, plan_refly
 from mission_manager.monitor.grid import CameraModel, CoverageGrid
 from mission_manager.monitor.ledger import CoverageLedger
 

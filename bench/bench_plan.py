@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 from reference import unconstrained_reference
 
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.coverage import plan_coverage
-from mission_manager.core.trajectory import optimise_trajectory
+from mission_manager.core.coverage.lanes import plan_coverage
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.trajectory.optimiser import optimise_trajectory
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "mission.yaml"
 

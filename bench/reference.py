@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from mission_manager.core.coverage import CoveragePlan
-from mission_manager.core.knots import KnotConstraints, KnotProblem
-from mission_manager.core.polynomial import PiecewisePolynomial
-from mission_manager.core.qp import BandedQP
-from mission_manager.core.settings import TrajectorySettings
-from mission_manager.core.timing import allocate_times
+from mission_manager.core.coverage.lanes import CoveragePlan
+from mission_manager.core.trajectory.knots import KnotConstraints, KnotProblem
+from mission_manager.core.trajectory.polynomial import PiecewisePolynomial
+from mission_manager.core.trajectory.qp import BandedQP
+from mission_manager.core.trajectory.settings import TrajectorySettings
+from mission_manager.core.trajectory.timing import allocate_times
 
 
 def unconstrained_reference(plan: CoveragePlan, settings: TrajectorySettings) -> tuple[PiecewisePolynomial, float]:

@@ -16,10 +16,10 @@ import math
 import sys
 from pathlib import Path
 
-from .core.cells import CellPlan
-from .core.config import area_notes, load_parameters, mission_config
-from .core.plan import MissionPlan, plan_mission
-from .core.refly import plan_refly, read_gaps
+from .core.coverage.cells import CellPlan
+from .core.planning.config import area_notes, load_parameters, mission_config
+from .core.planning.plan import MissionPlan, plan_mission
+from .core.planning.refly import plan_refly, read_gaps
 from .errors import MissionError
 from .export import export
 
@@ -102,7 +102,7 @@ def summary(plan: MissionPlan) -> str:
         f"plan id            {plan.flight.plan_id}",
     ]
     if plan.area is not None:
-        from .core.sweep import area_report
+        from .core.planning.area import area_report
 
         lines += [f"area               {line}" for line in area_report(plan.area)]
     return "\n".join(lines)

@@ -17,8 +17,8 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")  # MAVLink 2 framing; read by pymavlink when it loads a dialect
 from pymavlink import mavutil
 
-from .core.ned import PositionTarget
-from .core.vehicle import Command
+from .core.vehicle.ned import PositionTarget
+from .core.vehicle.offboard import Command
 from .errors import InvalidParameter
 
 DIALECT = "common"

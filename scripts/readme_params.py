@@ -4,7 +4,7 @@ checks they agree): python scripts/readme_params.py"""
 import re
 from pathlib import Path
 
-from mission_manager.core.config import markdown_table
+from mission_manager.core.planning.config import markdown_table
 
 readme = Path(__file__).resolve().parent.parent / "README.md"
 text = readme.read_text()

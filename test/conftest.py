@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mission_manager.core.camera import Camera
-from mission_manager.core.coverage import plan_coverage
-from mission_manager.core.trajectory import TrajectorySettings
+from mission_manager.core.coverage.lanes import plan_coverage
+from mission_manager.core.mission.camera import Camera
+from mission_manager.core.trajectory.optimiser import TrajectorySettings
 
 PAPER_CAMERA = Camera(math.radians(42.0), 0.42, 1920, 1080)
 

@@ -7,10 +7,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from mission_manager.core.camera import Camera
-from mission_manager.core.config import mission_config
-from mission_manager.core.plan import MissionPlan, plan_mission
-from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.mission.camera import Camera
+from mission_manager.core.planning.config import mission_config
+from mission_manager.core.planning.plan import MissionPlan, plan_mission
 
 SMALL = {
     "area.polygon": [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0],

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from mission_manager.core.camera import Camera, formation_coverage_length
+from mission_manager.core.mission.camera import Camera, formation_coverage_length
 from mission_manager.errors import InvalidCamera, InvalidQuality
 
 

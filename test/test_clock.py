@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.clock import MissionClock, plan_ramp, ramp_acceleration
-from mission_manager.core.progress import LeaderReference
-from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
+from mission_manager.core.execution.clock import MissionClock, plan_ramp, ramp_acceleration
+from mission_manager.core.formation.progress import LeaderReference
+from mission_manager.core.trajectory.optimiser import TrajectorySettings, optimise_trajectory
 
 from conftest import rectangle, small_plan
 

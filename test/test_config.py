@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from mission_manager.core.config import load_parameters, markdown_table, mission_config, mission_geometry
+from mission_manager.core.planning.config import load_parameters, markdown_table, mission_config, mission_geometry
 from mission_manager.errors import (
     AboveMaxAltitude,
     AboveMaxGsd,
@@ -91,7 +91,7 @@ def test_each_rule_has_its_error_type(values, error):
 
 
 def test_camera_errors_have_their_type():
-    from mission_manager.core.camera import Camera
+    from mission_manager.core.mission.camera import Camera
 
     with pytest.raises(InvalidCamera):
         Camera(horizontal_fov=math.nan)

@@ -6,10 +6,10 @@ import pytest
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
 from formation_msgs.srv import RequestInspection
-from mission_manager.core.inspection import InspectionRequest
-from mission_manager.core.reference import formation_at
-from mission_manager.core.snapshot import Phase
-from mission_manager.core.supervisor import Refusal
+from mission_manager.core.execution.reference import formation_at
+from mission_manager.core.execution.snapshot import Phase
+from mission_manager.core.execution.supervisor import Refusal
+from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.demo.geometry import ahead_of
 from mission_manager.errors import Rejection
 from mission_manager.ros import conversions as cv
@@ -122,8 +122,8 @@ def test_codes_agree_with_the_interfaces():
 def test_the_fleet_survives_the_round_trips_of_the_message_and_the_state_file(tmp_path):
     """A lost UAV (inactive, holding) with its health: mission/state and mission.state_file
     give the same formation (the lost one where it holds) and the same active set."""
-    from mission_manager.core import persistence
-    from mission_manager.core.health import FleetHealth
+    from mission_manager.core.execution import persistence
+    from mission_manager.core.execution.health import FleetHealth
 
     plan = mission()
     sup = supervisor(plan)

@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
-from mission_manager.core.coverage import plan_coverage, sweep_frame
+from mission_manager.core.coverage.lanes import plan_coverage, sweep_frame
 
 from conftest import l_shape, rectangle, rotated, thin, u_shape
 
@@ -139,7 +139,7 @@ def test_bad_swath_or_spacing_rejected():
 
 
 def test_lanes_rebuilt_from_received_waypoints_match_the_plan():
-    from mission_manager.core.coverage import plan_from_waypoints
+    from mission_manager.core.coverage.lanes import plan_from_waypoints
 
     plan = plan_coverage(rotated(u_shape(), 1.1, (30, 40)), 150.0, 55.0)
     rebuilt = plan_from_waypoints(plan.waypoints, plan.headings)

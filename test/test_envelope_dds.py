@@ -72,7 +72,7 @@ def fly_inspection(m, distance, offset, length, count):
 
 
 def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mission):
-    from mission_manager.core.config import load_parameters, mission_config
+    from mission_manager.core.planning.config import load_parameters, mission_config
 
     config = ROOT / "config" / "mission.yaml"
     env = mission_config(load_parameters(config)).geometry.envelope
@@ -90,7 +90,7 @@ def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mis
 
 def test_random_valid_requests_keep_the_envelope(probe, start_mission, tmp_path):
     """One graph, one long lane (5 km), hypothesis-drawn requests one after the other."""
-    from mission_manager.core.config import load_parameters, mission_config
+    from mission_manager.core.planning.config import load_parameters, mission_config
 
     config = tmp_path / "long.yaml"
     config.write_text(

@@ -12,8 +12,8 @@ import pytest
 from shapely.geometry import Point, Polygon
 
 from mission_manager.cli import main
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.plan import plan_mission
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.plan import plan_mission
 from mission_manager.export import export
 from mission_manager.geo import area_in_map, read_area
 from mission_manager.monitor.grid import rectangle as monitor_rectangle
@@ -176,7 +176,7 @@ def test_cli_export_and_its_refusals(tmp_path, capsys):
 
 
 def test_yaw_convention_of_footprints_matches_the_monitor():
-    from mission_manager.core.camera import footprint_corners
+    from mission_manager.core.mission.camera import footprint_corners
 
     for yaw in np.linspace(-math.pi, math.pi, 9):
         a = footprint_corners(np.array([3.0, 4.0]), yaw, 80.0, 30.0)
@@ -188,7 +188,7 @@ def test_exported_plans_of_an_area_with_a_no_fly_hole_keep_clear_and_fence_it(tm
     """Each UAV's QGroundControl waypoints, joined by the straight legs the autopilot flies,
     keep the margin of the no-fly hole; the hole is an exclusion geofence, which reads back as
     a no-fly hole."""
-    from mission_manager.core.holes import NO_FLY, grown
+    from mission_manager.core.mission.holes import NO_FLY, grown
 
     values = load_parameters(ROOT / "test" / "config" / "nofly_short.yaml")
     values["area.origin"] = [47.3977, 8.5456, 488.0]

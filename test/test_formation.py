@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mission_manager.core.formation import (
+from mission_manager.core.formation.law import (
     FormationState,
     Gains,
     Layout,

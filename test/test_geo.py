@@ -10,8 +10,8 @@ import pymap3d
 import pytest
 from shapely.geometry import Polygon
 
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.plan import plan_mission
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.plan import plan_mission
 from mission_manager.errors import AreaFileError, AreaProblem
 from mission_manager.geo import GeoOrigin, area_in_map, read_area
 
@@ -271,7 +271,7 @@ def test_a_field_in_wgs84_plans_as_the_same_field_in_map_metres(tmp_path):
 
 
 def test_the_independent_monitor_reads_the_same_area(tmp_path):
-    from mission_manager.core.config import area_from
+    from mission_manager.core.planning.config import area_from
     from mission_manager.nodes.coverage_monitor import monitored_area
 
     path = write_geojson(tmp_path / "a.geojson", polygon_doc([HOLE]))

@@ -18,14 +18,14 @@ from shapely.affinity import rotate as shp_rotate
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import unary_union
 
-from mission_manager.core.config import mission_config
-from mission_manager.core.coverage import plan_coverage, sweep_frame
-from mission_manager.core.holes import HoleProblem, InvalidHoles, grown
-from mission_manager.core.inspection import InspectionRequest
-from mission_manager.core.plan import plan_mission
-from mission_manager.core.refly import plan_refly
-from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
-from mission_manager.core.sweep import frame_at, variants
+from mission_manager.core.coverage.lanes import plan_coverage, sweep_frame
+from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.formation.inspection import InspectionRequest
+from mission_manager.core.mission.holes import HoleProblem, InvalidHoles, grown
+from mission_manager.core.planning.area import frame_at, variants
+from mission_manager.core.planning.config import mission_config
+from mission_manager.core.planning.plan import plan_mission
+from mission_manager.core.planning.refly import plan_refly
 from mission_manager.demo.geometry import ahead_of
 from mission_manager.errors import InspectionRejected, InvalidPolygon, Rejection
 from mission_manager.monitor.grid import convex_hull, rectangle
@@ -382,7 +382,7 @@ def test_the_geometry_message_carries_the_holes_both_ways():
 
 
 def test_a_geojson_hole_takes_its_kind_from_the_feature(tmp_path):
-    from mission_manager.core.config import area_from
+    from mission_manager.core.planning.config import area_from
 
     o = (47.0, 8.0)
     ring = [[8.0, 47.0], [8.02, 47.0], [8.02, 47.01], [8.0, 47.01], [8.0, 47.0]]
@@ -418,7 +418,7 @@ def test_a_join_across_a_no_fly_hole_flies_round_it_from_rest_to_rest():
     every UAV flies round it (corners of the shortest clear path, at rest at each); sampled
     densely, consecutive samples joined, no path comes within the margin, and the motion
     keeps the cruise speed and the agents' acceleration bound with no jump."""
-    from mission_manager.core.reference import join_breaches
+    from mission_manager.core.execution.reference import join_breaches
 
     hole, plan, sup, beyond = _join_case()
     geo = plan.flight.geometry
@@ -444,7 +444,7 @@ def test_a_join_across_a_no_fly_hole_flies_round_it_from_rest_to_rest():
 def test_a_join_from_within_the_margin_is_refused_with_its_code_and_nothing_moves():
     """A UAV holding within the margin of the hole has no clear level path: NO_FLY, the fleet
     stays where it holds; held just outside the margin's clearance it joins round the hole."""
-    from mission_manager.core.supervisor import Refusal
+    from mission_manager.core.execution.supervisor import Refusal
     from mission_manager.errors import CommandRefused
 
     hole, _, sup, beyond = _join_case()
@@ -466,8 +466,8 @@ def test_a_join_from_within_the_margin_is_refused_with_its_code_and_nothing_move
 def test_a_routed_join_survives_mission_state_and_the_state_file(tmp_path):
     """The corners travel in MissionState.join_via and in the state file: every consumer
     puts every UAV where the supervisor does at any time of the join."""
-    from mission_manager.core import persistence
-    from mission_manager.core.reference import formation_at
+    from mission_manager.core.execution import persistence
+    from mission_manager.core.execution.reference import formation_at
     from mission_manager.ros import conversions as cv
 
     _, plan, sup, beyond = _join_case()
@@ -533,7 +533,7 @@ def _flown_through_hold(plan, j: int, holes) -> tuple[np.ndarray, MissionSupervi
     """Fly hold segment ``j`` with the supervisor at 50 Hz from 5 s before it to 10 s after,
     the leader asserted at rest over it and no camera within the margin of ``holes`` at any
     step: the camera positions after the join, the supervisor and the last time."""
-    from mission_manager.core.reference import formation_at
+    from mission_manager.core.execution.reference import formation_at
 
     flight = plan.flight
     ref = flight.reference
@@ -559,7 +559,7 @@ def test_the_line_re_spaces_at_rest_continuously_and_clear_of_the_holes():
     """Flown by the supervisor (the formation law every node evaluates): while the line narrows
     the leader holds still; no camera jumps (steps within its speed bound), none comes within
     the margin, and after the hold the line is the narrower one."""
-    from mission_manager.core.reference import formation_at
+    from mission_manager.core.execution.reference import formation_at
 
     plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
     flight, geo = plan.flight, plan.flight.geometry
@@ -583,7 +583,7 @@ def test_the_line_schedule_travels_in_the_messages_and_names_the_plan(holes, fie
     and the same plan id; the swaths and the axes are part of the id."""
     from dataclasses import replace
 
-    from mission_manager.core.reference import plan_digest, surveillance_slots
+    from mission_manager.core.execution.reference import plan_digest, surveillance_slots
     from mission_manager.ros import conversions as cv
 
     flight = plan_mission(mission_config(values(holes, **{"coverage.start": [0.0, 0.0]}))).flight
@@ -648,7 +648,7 @@ def _paused_mid_hold(plan, j: int) -> tuple[np.ndarray, MissionSupervisor, float
     """Fly hold segment ``j`` with the supervisor at 50 Hz, pausing half way through it and
     resuming 10 s later: the camera positions from 1 s before the hold, the supervisor and the
     last time."""
-    from mission_manager.core.reference import formation_at
+    from mission_manager.core.execution.reference import formation_at
 
     flight = plan.flight
     ref = flight.reference
@@ -690,8 +690,8 @@ def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bound
 def test_best_keeps_coverage_before_time():
     """Among the timed directions, one that leaves part of the area outside the margin band
     unimaged loses to a slower one that images it; among complete ones the fastest wins."""
-    from mission_manager.core.cells import CellPlan
-    from mission_manager.core.sweep import fastest_complete
+    from mission_manager.core.coverage.cells import CellPlan
+    from mission_manager.core.planning.area import fastest_complete
 
     def cells(residual: float) -> CellPlan:
         return CellPlan((), 0, Polygon(), box(0.0, 0.0, residual, 1.0) if residual else Polygon())
@@ -730,8 +730,8 @@ def test_cells_swept_in_their_own_directions_turn_the_line_at_rest_clear_and_con
     the leader holds still, the line turns about it by the minimum-jerk law, no camera comes
     within the margin, none steps or accelerates beyond the agents' bounds, and after the hold
     the formation yaw is the next lane's axis; the whole flight images the area."""
-    from mission_manager.core.progress import lane_axis
-    from mission_manager.core.reference import formation_at
+    from mission_manager.core.execution.reference import formation_at
+    from mission_manager.core.formation.progress import lane_axis
 
     plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
     flight, geo = plan.flight, plan.flight.geometry
@@ -803,7 +803,7 @@ def test_an_inspection_whose_window_reaches_a_turn_is_refused_with_its_code():
 def test_a_turning_hold_is_exported_as_chords_of_a_small_turn():
     """The QGroundControl export's legs are straight: a turning hold is cut where the axis has
     turned by at most TURN_STEP since the last cut, so every UAV's arc is flown as short chords."""
-    from mission_manager.core.progress import formation_yaw
+    from mission_manager.core.formation.progress import formation_yaw
     from mission_manager.export import TURN_STEP, hold_times
 
     plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))

@@ -8,13 +8,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.coverage import SweepFrame
-from mission_manager.core.envelope import Envelope
-from mission_manager.core.formation import footprint_intervals, inspection_layout
-from mission_manager.core.inspection import InspectionRequest, inspection_area
-from mission_manager.core.progress import LeaderProgress
-from mission_manager.core.snapshot import Mode
-from mission_manager.core.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.coverage.lanes import SweepFrame
+from mission_manager.core.execution.snapshot import Mode
+from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+from mission_manager.core.formation.inspection import InspectionRequest, inspection_area
+from mission_manager.core.formation.law import footprint_intervals, inspection_layout
+from mission_manager.core.formation.progress import LeaderProgress
+from mission_manager.core.mission.envelope import Envelope
 from mission_manager.demo.geometry import ahead_of
 from mission_manager.errors import InspectionRejected, Rejection
 

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.envelope import Envelope
-from mission_manager.core.join import MIN_MOVE, plan_join
+from mission_manager.core.formation.join import MIN_MOVE, plan_join
+from mission_manager.core.mission.envelope import Envelope
 
 ENV = Envelope()
 SPACING = 5.0

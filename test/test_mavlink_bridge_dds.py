@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 
 from formation_msgs.msg import FormationOffsets
-from mission_manager.core import vehicle as vh
+from mission_manager.core.vehicle import offboard as vh
 from mission_manager.ros.qos import POSES, STREAM
 from mission_manager.ros.stamps import header, quaternion_yaw, yaw_quaternion
 

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mission_manager.core import ned
-from mission_manager.core import vehicle as vh
+from mission_manager.core.vehicle import ned
+from mission_manager.core.vehicle import offboard as vh
 from mission_manager.errors import InvalidParameter
 
 finite = st.floats(-1e4, 1e4, allow_nan=False)

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from mission_manager.core import persistence
-from mission_manager.core.inspection import InspectionRequest
-from mission_manager.core.reference import formation_at
+from mission_manager.core.execution import persistence
+from mission_manager.core.execution.reference import formation_at
+from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.demo.geometry import ahead_of
 
 from factories import mission, run, supervisor

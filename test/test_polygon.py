@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mission_manager.core.polygon import contains, polygon_from_flat, signed_area, validate_polygon
+from mission_manager.core.mission.polygon import contains, polygon_from_flat, signed_area, validate_polygon
 from mission_manager.errors import InvalidPolygon
 
 from conftest import l_shape, rectangle

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mission_manager.core.progress import LeaderReference, formation_yaw, leader_progress, reference_frame
-from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
+from mission_manager.core.formation.progress import LeaderReference, formation_yaw, leader_progress, reference_frame
+from mission_manager.core.trajectory.optimiser import TrajectorySettings, optimise_trajectory
 
 from conftest import rectangle, rotated, small_plan
 

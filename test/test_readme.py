@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from mission_manager.core.config import load_parameters, mission_config
-from mission_manager.core.formation import inspection_layout
+from mission_manager.core.formation.law import inspection_layout
+from mission_manager.core.planning.config import load_parameters, mission_config
 
 ROOT = Path(__file__).resolve().parents[1]
 FILES = {

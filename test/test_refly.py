@@ -16,9 +16,9 @@ from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
-from mission_manager.core.coverage import sweep_frame
-from mission_manager.core.order import transit
-from mission_manager.core.refly import (
+from mission_manager.core.coverage.lanes import sweep_frame
+from mission_manager.core.coverage.order import transit
+from mission_manager.core.planning.refly import (
     GapsFileError,
     gap_lanes,
     gaps_from_document,
@@ -111,7 +111,7 @@ def test_blocks_in_frames_of_their_own_are_ordered_by_their_ends_in_the_common_f
     """A block swept in a frame turned 90 deg (a cell along its own longest edge) is ordered by
     its lane ends mapped into the common frame: the exact order is the brute-force optimum over
     the mapped ends, and the ends are the block's own points turned (exact geometry)."""
-    from mission_manager.core.order import LaneBlock, block_ends, order_blocks
+    from mission_manager.core.coverage.order import LaneBlock, block_ends, order_blocks
 
     turn = np.array([[0.0, -1.0, 500.0], [1.0, 0.0, 0.0]])  # (a, c) -> (500 - c, a)
     blocks = [
@@ -178,7 +178,7 @@ def test_cli_refly_writes_a_section_7_plan_and_refuses_a_bad_file(tmp_path):
 
 
 def test_the_refly_record_restores_only_for_the_same_parameters(tmp_path):
-    from mission_manager.core.refly import read_refly_record, write_refly_record
+    from mission_manager.core.planning.refly import read_refly_record, write_refly_record
 
     rings = [np.array([[100.0, 100.0], [900.0, 100.0], [900.0, 140.0], [100.0, 140.0]])]
     path = tmp_path / "refly.json"

@@ -5,9 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mission_manager.core.join import PEAK_ACCEL, PEAK_SPEED
-from mission_manager.core.polynomial import PiecewisePolynomial
-from mission_manager.core.respace import (
+from mission_manager.core.trajectory.polynomial import PiecewisePolynomial
+from mission_manager.core.trajectory.profile import PEAK_ACCEL, PEAK_SPEED
+from mission_manager.core.trajectory.respace import (
     blend_at,
     blend_derivatives,
     hold_duration,
@@ -153,8 +153,8 @@ def test_lane_axes_that_do_not_fit_the_path_are_refused_with_their_code():
 def test_received_headings_are_replaced_by_the_lane_axes_or_refused():
     """Each lane's heading becomes its axis (odd lanes against it) exactly; a lane whose
     received heading is not its axis' is refused (waypoints and geometry of different plans)."""
-    from mission_manager.core.coverage import plan_from_waypoints
-    from mission_manager.core.respace import with_lane_axes
+    from mission_manager.core.coverage.lanes import plan_from_waypoints
+    from mission_manager.core.trajectory.respace import with_lane_axes
 
     geo = mission().flight.geometry
     xy = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 50.0], [0.0, 50.0], [0.0, 100.0], [0.0, 200.0]])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, box
 
-from mission_manager.core.route import NoRoute, Router
+from mission_manager.core.coverage.route import NoRoute, Router
 
 
 def test_the_path_round_a_square_is_the_closed_form_shortest_one():

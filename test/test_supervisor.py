@@ -8,10 +8,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.inspection import InspectionRequest
-from mission_manager.core.reference import formation_at
-from mission_manager.core.snapshot import Mode, Phase
-from mission_manager.core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from mission_manager.core.execution.reference import formation_at
+from mission_manager.core.execution.snapshot import Mode, Phase
+from mission_manager.core.execution.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.errors import CommandRefused
 
 from factories import mission, run, supervisor

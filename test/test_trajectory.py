@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from mission_manager.core import timing
-from mission_manager.core.knots import KnotConstraints, KnotProblem
-from mission_manager.core.polynomial import PiecewisePolynomial
-from mission_manager.core.trajectory import TrajectorySettings, optimise_trajectory
+from mission_manager.core.trajectory import timing
+from mission_manager.core.trajectory.knots import KnotConstraints, KnotProblem
+from mission_manager.core.trajectory.optimiser import TrajectorySettings, optimise_trajectory
+from mission_manager.core.trajectory.polynomial import PiecewisePolynomial
 from mission_manager.errors import InvalidLimits, TrajectoryInfeasible
 
 from conftest import l_shape, rectangle, rotated, slack, small_plan, u_shape
@@ -227,7 +227,7 @@ def _smoothstep_peaks(r: int) -> tuple[float, float]:
 
 @pytest.mark.parametrize("r", [2, 3])
 def test_rest_to_rest_peaks_equal_the_written_out_smoothstep(r):
-    from mission_manager.core.hermite import rest_to_rest_peaks
+    from mission_manager.core.trajectory.hermite import rest_to_rest_peaks
 
     c_v, c_a = rest_to_rest_peaks(r)
     ref_v, ref_a = _smoothstep_peaks(r)
@@ -243,7 +243,7 @@ def test_a_leg_from_rest_to_rest_meets_the_limits_without_stretching(degree, len
     """A rest-to-rest segment has no free derivative: its closed-form duration meets both
     limits at once, for every degree (before, degrees 9 and 11 peaked at 1.17 and 1.41 a_max and
     long legs above v_max, each costing stretching rounds)."""
-    from mission_manager.core.coverage import plan_from_waypoints
+    from mission_manager.core.coverage.lanes import plan_from_waypoints
 
     plan = plan_from_waypoints(np.array([[0.0, 0.0], [length, 0.0]]), np.zeros(2))
     settings = TrajectorySettings(degree=degree)
@@ -257,7 +257,7 @@ def test_a_leg_from_rest_to_rest_meets_the_limits_without_stretching(degree, len
 def test_the_conflict_of_infeasible_cuts_is_their_farkas_core():
     """Three cuts on one unknown: z <= -1 and -z <= -1 cannot hold together; z <= 100 can hold
     with either, so it is no part of the conflict."""
-    from mission_manager.core.qp import BandedQP
+    from mission_manager.core.trajectory.qp import BandedQP
 
     g = sp.csr_matrix(np.array([[1.0], [-1.0], [1.0]]))
     h = np.array([-1.0, -1.0, 100.0])
@@ -269,7 +269,7 @@ def test_each_stretching_round_lengthens_every_offending_segment_by_the_factor()
     an offending (unmerged) knot segment takes at least stretch_factor times as long in the next
     round, and the speed profile stays reachable at a_max / 2 (so the round converges where the
     old direct stretching, next to a merged run pinned at cruise, forced a dip and diverged)."""
-    from mission_manager.core.trajectory import _allocate
+    from mission_manager.core.trajectory.optimiser import _allocate
 
     plan = small_plan(rotated(l_shape(), 0.4), 180.0, 70.0)
     settings = TrajectorySettings()

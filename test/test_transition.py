@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core import formation
-from mission_manager.core.inspection import InspectionRequest
-from mission_manager.core.reference import formation_at
-from mission_manager.core.transition import Profile
+from mission_manager.core.execution.reference import formation_at
+from mission_manager.core.formation import law as formation
+from mission_manager.core.formation.inspection import InspectionRequest
+from mission_manager.core.formation.transition import Profile
 from mission_manager.demo.geometry import ahead_of
 
 from factories import mission, paper_mission, run, supervisor

@@ -19,8 +19,8 @@ import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 from shapely.geometry import Polygon as ShapelyPolygon
 
-from ..core.plan import flight_kinematics
-from ..core.sweep import plan_area
+from ..core.planning.area import plan_area
+from ..core.planning.plan import flight_kinematics
 from ..monitor.grid import CameraModel, inside_polygon, rectangle
 from ..ros.conversions import msg_to_plan
 

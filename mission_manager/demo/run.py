@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.config import DEMO, load_parameters, mission_config, specs_for
+from ..core.planning.config import DEMO, load_parameters, mission_config, specs_for
 from ..errors import MissionError
 from .processes import ProcessGroup, environment
 

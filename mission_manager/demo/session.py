@@ -24,7 +24,7 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core.holes import no_fly_union
+from ..core.mission.holes import no_fly_union
 from ..ros.conversions import msg_to_geometry
 from ..ros.qos import LATCHED, POSES
 from ..ros.stamps import from_time

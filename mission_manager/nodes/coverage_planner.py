@@ -33,14 +33,14 @@ from std_srvs.srv import Trigger
 
 from formation_msgs.msg import CoverageGaps, MissionGeometry, PolynomialTrajectory
 
-from ..core.config import COVERAGE, area_notes, mission_config
-from ..core.coverage import CoveragePlan
-from ..core.geometry import MissionGeometry as Geometry
-from ..core.plan import solve_leader
-from ..core.refly import read_refly_record, refly_inputs, write_refly_record
-from ..core.respace import fitted_geometry
-from ..core.snapshot import Phase
-from ..core.sweep import area_report, plan_area
+from ..core.coverage.lanes import CoveragePlan
+from ..core.execution.snapshot import Phase
+from ..core.mission.geometry import MissionGeometry as Geometry
+from ..core.planning.area import area_report, plan_area
+from ..core.planning.config import COVERAGE, area_notes, mission_config
+from ..core.planning.plan import solve_leader
+from ..core.planning.refly import read_refly_record, refly_inputs, write_refly_record
+from ..core.trajectory.respace import fitted_geometry
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg

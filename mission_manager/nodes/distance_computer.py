@@ -21,10 +21,10 @@ from visualization_msgs.msg import MarkerArray
 
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 
-from ..core import formation
-from ..core.config import DISTANCE
-from ..core.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
-from ..core.snapshot import Phase, Snapshot, TransitionMode
+from ..core.execution.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
+from ..core.execution.snapshot import Phase, Snapshot, TransitionMode
+from ..core.formation import law as formation
+from ..core.planning.config import DISTANCE
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import formation_to_msg, msg_to_plan, msg_to_snapshot, setpoints

@@ -25,8 +25,8 @@ from rclpy.node import Node
 
 from formation_msgs.msg import FormationOffsets
 
-from ..core.ned import pose_in_map, position_target, yaw_ned_to_enu
-from ..core.vehicle import Link, VehicleState, vehicle_table
+from ..core.vehicle.ned import pose_in_map, position_target, yaw_ned_to_enu
+from ..core.vehicle.offboard import Link, VehicleState, vehicle_table
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params

@@ -39,12 +39,12 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core import persistence
-from ..core.config import SUPERVISOR
-from ..core.health import HealthMonitor, HealthSettings
-from ..core.reference import FlightPlan
-from ..core.snapshot import Phase, Snapshot
-from ..core.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from ..core.execution import persistence
+from ..core.execution.health import HealthMonitor, HealthSettings
+from ..core.execution.reference import FlightPlan
+from ..core.execution.snapshot import Phase, Snapshot
+from ..core.execution.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from ..core.planning.config import SUPERVISOR
 from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg

@@ -23,8 +23,8 @@ from rclpy.serialization import serialize_message
 
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
-from ..core.config import TRAJECTORY, trajectory_settings
-from ..core.plan import build_flight_plan, check_envelope, solve_received
+from ..core.planning.config import TRAJECTORY, trajectory_settings
+from ..core.planning.plan import build_flight_plan, check_envelope, solve_received
 from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import (

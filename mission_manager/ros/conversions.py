@@ -12,22 +12,22 @@ from nav_msgs.msg import Path
 from formation_msgs.msg import FormationOffsets, MissionGeometry, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core import geometry as geo
-from ..core.camera import Camera
-from ..core.clock import MissionClock
-from ..core.coverage import CoveragePlan, plan_from_waypoints
-from ..core.envelope import Envelope
-from ..core.formation import Offsets
-from ..core.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
-from ..core.inspection import InspectionRequest
-from ..core.join import Join
-from ..core.polygon import polygon_from_flat
-from ..core.polynomial import PiecewisePolynomial
-from ..core.progress import LeaderReference
-from ..core.reference import FlightPlan, Formation
-from ..core.snapshot import FleetStatus, Mode, Phase, Snapshot, TransitionMode
-from ..core.supervisor import Acceptance
-from ..core.transition import LayoutTransition, Profile
+from ..core.coverage.lanes import CoveragePlan, plan_from_waypoints
+from ..core.execution.clock import MissionClock
+from ..core.execution.reference import FlightPlan, Formation
+from ..core.execution.snapshot import FleetStatus, Mode, Phase, Snapshot, TransitionMode
+from ..core.execution.supervisor import Acceptance
+from ..core.formation.inspection import InspectionRequest
+from ..core.formation.join import Join
+from ..core.formation.law import Offsets
+from ..core.formation.progress import LeaderReference
+from ..core.formation.transition import LayoutTransition, Profile
+from ..core.mission import geometry as geo
+from ..core.mission.camera import Camera
+from ..core.mission.envelope import Envelope
+from ..core.mission.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
+from ..core.mission.polygon import polygon_from_flat
+from ..core.trajectory.polynomial import PiecewisePolynomial
 from ..errors import InvalidPolygon, MissionError
 from ..geo import GeoOrigin
 from . import path_cdr

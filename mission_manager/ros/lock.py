@@ -6,7 +6,7 @@ from rclpy.node import Node
 
 from formation_msgs.msg import MissionState
 
-from ..core.snapshot import LOCKED, Phase
+from ..core.execution.snapshot import LOCKED, Phase
 from .qos import LATCHED
 
 

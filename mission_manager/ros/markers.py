@@ -9,7 +9,7 @@ from geometry_msgs.msg import Point, Vector3
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..core.formation import Offsets
+from ..core.formation.law import Offsets
 from .conversions import header, yaw_quaternion
 
 ASSIGNED_COLOUR = ColorRGBA(r=1.0, g=0.55, b=0.0, a=0.45)

@@ -1,0 +1,161 @@
+"""Holes in the surveillance area (SPEC section 11): no-fly zones and no-care zones.
+
+A ``no_fly`` hole (a building, a crowd, an airfield corner) must never have a camera centre
+within ``hole_margin`` of it; a ``no_care`` hole (a lake) need not be imaged and may be
+overflown. Holes come flat from parameters (``area.holes``, ``area.hole_vertex_counts``,
+``area.hole_kinds``) or as the interior rings of an area file, and are checked here: each a
+simple polygon, inside the area, none overlapping another. Geometry is exact (shapely).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.ops import unary_union
+
+from ...errors import MissionError
+from .polygon import validate_polygon
+
+NO_FLY = "no_fly"
+NO_CARE = "no_care"
+HOLE_KINDS = (NO_FLY, NO_CARE)
+# A round buffer is drawn as a polygon with this many segments per quarter circle; its
+# vertices lie on the circle, so it is grown by 1/cos(pi/(4q)) to contain the true buffer.
+QUAD_SEGS = 4
+
+
+class HoleProblem(enum.Enum):
+    """Which rule a hole breaks (InvalidHoles.problem)."""
+
+    COUNTS = "counts"  # area.hole_vertex_counts does not split area.holes
+    KINDS = "kinds"  # area.hole_kinds of the wrong length or an unknown kind
+    NOT_SIMPLE = "not_simple"  # a hole with too few vertices, self-intersecting or without area
+    OUTSIDE = "outside"  # a hole not inside the area
+    OVERLAP = "overlap"  # two holes overlap or touch
+
+
+class InvalidHoles(MissionError):
+    """Holes that cannot be used; ``problem`` says which rule (and the message which hole)."""
+
+    code = "INVALID_HOLES"
+
+    def __init__(self, message: str, problem: HoleProblem) -> None:
+        super().__init__(message)
+        self.problem = problem
+
+
+@dataclass(frozen=True)
+class Hole:
+    """One hole: its ring (k, 2) in `map` metres and its kind."""
+
+    ring: np.ndarray
+    kind: str = NO_FLY
+
+    @property
+    def no_fly(self) -> bool:
+        return self.kind == NO_FLY
+
+    @property
+    def shape(self) -> Polygon:
+        return Polygon(self.ring)
+
+
+def holes_from_flat(flat: Sequence[float], counts: Sequence[int], kinds: Sequence[str]) -> tuple[Hole, ...]:
+    """Holes from the parameter form (SPEC section 11); kinds default to no_fly."""
+    values = [float(v) for v in flat]
+    counts = [int(c) for c in counts]
+    if not values and not counts:
+        if kinds:
+            raise InvalidHoles(f"area.hole_kinds has {len(kinds)} entries but there are no holes", HoleProblem.KINDS)
+        return ()
+    if len(values) % 2:
+        raise InvalidHoles(
+            f"area.holes has {len(values)} numbers: it must be flat pairs [x1, y1, ...]", HoleProblem.COUNTS
+        )
+    if any(c < 3 for c in counts) or sum(counts) != len(values) // 2:
+        raise InvalidHoles(
+            f"area.hole_vertex_counts = {counts} must be at least 3 per hole and add up to the "
+            f"{len(values) // 2} vertices of area.holes",
+            HoleProblem.COUNTS,
+        )
+    kinds = list(kinds) or [NO_FLY] * len(counts)
+    if len(kinds) != len(counts):
+        raise InvalidHoles(
+            f"area.hole_kinds has {len(kinds)} entries for {len(counts)} holes: one per hole, or none (all no_fly)",
+            HoleProblem.KINDS,
+        )
+    pts = np.asarray(values).reshape(-1, 2)
+    ends = np.cumsum(counts)
+    return tuple(Hole(pts[e - c : e].copy(), kind) for c, e, kind in zip(counts, ends, kinds, strict=True))
+
+
+def validate_holes(polygon: np.ndarray, holes: Sequence[Hole]) -> tuple[Hole, ...]:
+    """Each hole simple, of a known kind, inside the area and apart from the others; the
+    holes with their rings cleaned (see ``validate_polygon``), or InvalidHoles saying which."""
+    area = Polygon(polygon)
+    out: list[Hole] = []
+    for k, hole in enumerate(holes, start=1):
+        if hole.kind not in HOLE_KINDS:
+            raise InvalidHoles(
+                f"hole {k}: kind {hole.kind!r} must be one of {', '.join(HOLE_KINDS)}", HoleProblem.KINDS
+            )
+        try:
+            ring = validate_polygon(hole.ring)
+        except MissionError as exc:
+            raise InvalidHoles(f"hole {k}: {exc}".replace("polygon", "ring"), HoleProblem.NOT_SIMPLE) from exc
+        shape = Polygon(ring)
+        if not area.contains(shape):
+            outside = shape.difference(area).area
+            raise InvalidHoles(
+                f"hole {k} is not inside the area ({outside:.1f} m^2 of it outside; it may touch the edge, not cross it)",
+                HoleProblem.OUTSIDE,
+            )
+        for j, other in enumerate(out, start=1):
+            if shape.intersects(other.shape):
+                raise InvalidHoles(f"holes {j} and {k} overlap or touch: merge them into one", HoleProblem.OVERLAP)
+        out.append(Hole(ring, hole.kind))
+    return tuple(out)
+
+
+def grown(shape, distance: float):
+    """``shape`` grown by ``distance`` so that the polygon contains the true (round) buffer."""
+    if distance <= 0.0:
+        return shape
+    return shape.buffer(distance / math.cos(math.pi / (4 * QUAD_SEGS)), quad_segs=QUAD_SEGS)
+
+
+def no_fly_zone(holes: Sequence[Hole], margin: float):
+    """Where no camera centre may be: every no-fly hole grown by the margin (shapely geometry,
+    empty without no-fly holes)."""
+    parts = [grown(h.shape, margin) for h in holes if h.no_fly]
+    return unary_union(parts) if parts else Polygon()
+
+
+def required_area(polygon: np.ndarray, holes: Sequence[Hole]):
+    """What must be imaged: the area minus every hole."""
+    area = Polygon(polygon)
+    if not holes:
+        return area
+    return area.difference(unary_union([h.shape for h in holes]))
+
+
+def no_fly_union(holes: Sequence[Hole]):
+    """The no-fly holes themselves as one prepared shapely geometry, or None without any."""
+    shapes = [h.shape for h in holes if h.no_fly]
+    if not shapes:
+        return None
+    zone = unary_union(shapes)
+    shapely.prepare(zone)
+    return zone
+
+
+def holes_to_flat(holes: Sequence[Hole]) -> tuple[list[float], list[int], list[str]]:
+    """The parameter / message form of ``holes``."""
+    flat = [float(v) for h in holes for v in np.asarray(h.ring, dtype=float).ravel()]
+    return flat, [len(h.ring) for h in holes], [h.kind for h in holes]

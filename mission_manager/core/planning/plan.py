@@ -1,0 +1,265 @@
+"""The whole offline pipeline: parameters -> coverage -> trajectory -> formation (paper Fig. 2),
+and the flight plan every node receives (the trajectory with its geometry and its id)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import InvalidLimits
+from ..coverage.lanes import CoveragePlan, plan_from_waypoints
+from ..execution.reference import FlightPlan, plan_digest
+from ..formation.law import rotate, surveillance_layout
+from ..formation.progress import LeaderReference, formation_yaw
+from ..mission.geometry import MissionGeometry, line_centres
+from ..mission.holes import no_fly_union
+from ..trajectory.feasibility import dense_samples
+from ..trajectory.optimiser import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
+from ..trajectory.polynomial import PiecewisePolynomial
+from ..trajectory.respace import blend_at, blend_derivatives, fitted_geometry, line_yaw, respacing, with_lane_axes
+from ..trajectory.settings import TrajectorySettings
+from .area import AreaPlan, plan_area
+from .config import MissionConfig
+
+
+@dataclass(frozen=True)
+class AgentFlight:
+    """The ideal surveillance flight of one camera centre, sampled."""
+
+    id: int
+    coverage_length: float
+    footprint_width: float
+    altitude: float
+    gsd: float
+    max_speed: float  # v_i: the largest speed of its reference (dense) [m/s]
+    length: float  # length of its path (dense) [m]
+    samples: np.ndarray  # (k, 5): t, x, y, z, yaw
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    config: MissionConfig
+    coverage: CoveragePlan
+    trajectory: LeaderTrajectory
+    flight: FlightPlan
+    agents: tuple[AgentFlight, ...]
+    solve_time: float  # wall time of coverage + trajectory + formation [s]
+    area: AreaPlan | None = None  # how the area's coverage was chosen (None for a coverage given)
+
+
+def line_swing(geometry: MissionGeometry, frame: str) -> LineSwing | None:
+    """The check of the line rotating with the heading (only in the paper's ``heading`` frame):
+    its ends sit L/2 either side of the leader in surveillance."""
+    if frame != "heading":
+        return None
+    env = geometry.envelope
+    return LineSwing(0.5 * geometry.swath, env.max_agent_speed, env.max_agent_acceleration)
+
+
+def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
+    """The no-fly check of the trajectory (SPEC section 11), from the plan's own geometry."""
+    zone = no_fly_union(geometry.holes)
+    if zone is None:
+        return None
+    x = line_centres(geometry.fleet_size, geometry.swath)
+    return Clearance(zone, geometry.hole_margin, x, frame, geometry.swath)
+
+
+def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTrajectory:
+    """The optimiser's trajectory of a coverage plan, as the graph would solve it: over the
+    waypoints as received (mission/waypoints) with the geometry published beside them, within
+    the line's swing, the no-fly check and the re-spacing of fitted cells."""
+    geometry, frame = fitted_geometry(config.geometry, coverage), config.formation_frame
+    received = plan_from_waypoints(coverage.waypoints, coverage.headings)
+    return solve_received(received, geometry, config.trajectory, frame)
+
+
+def solve_received(
+    received: CoveragePlan, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
+) -> LeaderTrajectory:
+    """The trajectory optimiser's solve of received waypoints with their geometry (each lane
+    headed along its own axis where cells turn the line)."""
+    received = with_lane_axes(received, geometry)
+    return optimise_trajectory(
+        received,
+        settings,
+        line_swing(geometry, frame),
+        clearance(geometry, frame),
+        respacing(geometry, received.lane_of),
+    )
+
+
+def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> None:
+    """The agents fly the leader's motion plus the formation's: their bounds must exceed the
+    leader's, or no formation change (nor a heading swing) fits."""
+    env = geometry.envelope
+    if env.max_agent_speed <= settings.max_speed:
+        raise InvalidLimits(
+            f"limits.max_agent_speed = {env.max_agent_speed:g} m/s must exceed the leader's limits.max_speed = "
+            f"{settings.max_speed:g} m/s: the agents fly the leader's motion plus the formation's"
+        )
+    if env.max_agent_acceleration <= settings.max_acceleration:
+        raise InvalidLimits(
+            f"limits.max_agent_acceleration = {env.max_agent_acceleration:g} m/s^2 must exceed the leader's "
+            f"limits.max_acceleration = {settings.max_acceleration:g} m/s^2"
+        )
+
+
+def agent_kinematics(
+    poly: PiecewisePolynomial,
+    offsets_x: np.ndarray,
+    frame: str,
+    settings: TrajectorySettings,
+    swaths: np.ndarray | None = None,
+    swath: float = 1.0,
+    altitudes: np.ndarray | None = None,
+    axis_yaw: float = 0.0,
+    axes: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Largest speed and path length of every agent at across-track offsets ``offsets_x`` (in
+    F) from the leader, on the dense check's samples: p_i = sigma + R(psi_f) [x_i s, 0, 0]
+    with s = L(t) / L; with ``swaths`` (per segment, core/respace.py) the offsets and
+    ``altitudes`` scale with it, with ``axes`` the axis psi_f turns on the holds, and the
+    re-spacing's and the turn's motion count too."""
+    seg, s = dense_samples(poly.durations, settings)
+    tau = s * poly.durations[seg]
+    v = poly.evaluate_local(seg, tau, 1)
+    dt = np.diff(poly.starts[seg] + tau)
+    same = seg[1:] == seg[:-1]
+    t = poly.starts[seg] + tau
+    scale = np.ones(len(t)) if swaths is None else blend_at(poly, swaths, t) / swath
+    rate = np.zeros(len(t)) if swaths is None else blend_derivatives(poly, swaths, t)[0] / swath
+    yaw, turn = line_yaw(poly, frame, axes, axis_yaw, t)
+    right = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros(len(t))], axis=1)  # R(psi_f) +x
+    ahead = np.stack([np.cos(yaw), np.sin(yaw), np.zeros(len(t))], axis=1)  # d right / d psi_f
+    speeds, lengths = [], []
+    for i, x in enumerate(offsets_x):
+        # p_i - sigma = x s right(psi_f): its rate is x s' right + x s psi_f' ahead.
+        vel = v[:, :3] + (x * scale * turn)[:, None] * ahead + (x * rate)[:, None] * right
+        if altitudes is not None:
+            vel[:, 2] += altitudes[i] * rate
+        speed = np.linalg.norm(vel, axis=1)
+        speeds.append(float(speed.max()))
+        lengths.append(float((0.5 * (speed[1:] + speed[:-1]) * dt)[same].sum()))
+    return np.array(speeds), np.array(lengths)
+
+
+def reference_kinematics(
+    reference: LeaderReference, geometry: MissionGeometry, frame: str, settings: TrajectorySettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's largest speed and path length in surveillance along a reference (the
+    re-spacing of fitted cells included)."""
+    x = line_centres(geometry.fleet_size, geometry.swath)
+    h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
+    return agent_kinematics(
+        reference.polynomial,
+        x,
+        frame,
+        settings,
+        reference.segment_swaths,
+        geometry.swath,
+        h,
+        reference.lane_axis_yaw,
+        reference.segment_axes,
+    )
+
+
+def flight_kinematics(plan: FlightPlan, settings: TrajectorySettings) -> tuple[np.ndarray, np.ndarray]:
+    """``reference_kinematics`` of a flight plan as received."""
+    return reference_kinematics(plan.reference, plan.geometry, plan.formation_frame, settings)
+
+
+def build_flight_plan(
+    trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
+) -> tuple[FlightPlan, np.ndarray]:
+    """The plan as published, and every agent's surveillance path length."""
+    reference = LeaderReference(
+        trajectory.polynomial,
+        trajectory.segment_lanes,
+        trajectory.lane_axis_yaw,
+        trajectory.segment_swaths,
+        trajectory.segment_axes,
+    )
+    speeds, lengths = reference_kinematics(reference, geometry, frame, settings)
+    plan_id = plan_digest(
+        reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
+    )
+    plan = FlightPlan(
+        plan_id,
+        reference,
+        geometry,
+        frame,
+        settings.max_speed,
+        settings.max_acceleration,
+        settings.cruise_speed,
+        speeds,
+    )
+    return plan, lengths
+
+
+def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
+    times ``t``: positions (N, k, 3) in map and the formation yaw (k,)."""
+    ref = plan.reference
+    sigma = ref.polynomial.evaluate(t)
+    yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
+    x = line_centres(geometry.fleet_size, geometry.swath)
+    h = np.asarray(geometry.camera.altitude(layout.targets), dtype=float)
+    scale = np.asarray(ref.swath_scale(t, geometry.swath), dtype=float)  # 1 but in fitted cells
+    out = np.empty((geometry.fleet_size, len(t), 3))
+    for i in range(geometry.fleet_size):
+        offset = np.zeros((len(t), 3))
+        offset[:, 0] = x[i] * scale
+        out[i, :, :2] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
+        out[i, :, 2] = h[i] * scale
+    return out, yaw
+
+
+def surveillance_flights(
+    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, dt: float
+) -> tuple[AgentFlight, ...]:
+    """Every agent's camera-centre track in surveillance, sampled every ``dt``."""
+    duration = plan.reference.duration
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    t[-1] = min(t[-1], duration)
+    tracks, yaw = surveillance_tracks(geometry, plan, t)
+    lengths = surveillance_layout(geometry.fleet_size, geometry.swath).targets
+    flights = []
+    for i in range(geometry.fleet_size):
+        samples = np.column_stack([t, tracks[i], yaw])
+        flights.append(
+            AgentFlight(
+                i + 1,
+                float(lengths[i]),
+                float(geometry.camera.footprint_width(lengths[i])),
+                float(tracks[i, 0, 2]),
+                float(geometry.camera.gsd(lengths[i])),
+                float(plan.agent_max_speeds[i]),
+                float(lengths_flown[i]),
+                samples,
+            )
+        )
+    return tuple(flights)
+
+
+def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: CoveragePlan | None = None) -> MissionPlan:
+    """Coverage path (the area's boustrophedon, or ``coverage`` given, e.g. a re-fly's),
+    leader trajectory, flight plan and the formation's surveillance flight."""
+    start = time.perf_counter()
+    geometry = config.geometry
+    check_envelope(geometry, config.trajectory)
+    area = None
+    if coverage is None:
+        area = plan_area(config, lambda cov: solve_leader(cov, config))
+        coverage = area.coverage
+    # The optimiser flies the waypoints as the graph receives them (mission/waypoints): the same
+    # rebuilt plan gives the same trajectory, to the bit, and so the same plan id (best has
+    # solved it already, the same way).
+    trajectory = area.trajectory if area is not None and area.trajectory is not None else solve_leader(coverage, config)
+    geometry = fitted_geometry(geometry, coverage)
+    flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
+    agents = surveillance_flights(geometry, flight, lengths, sample_dt)
+    return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start, area)
