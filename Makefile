@@ -3,13 +3,17 @@
 SHELL := /bin/bash
 SCENARIO ?= mission
 
-.PHONY: setup test demo plan bench clean
+.PHONY: setup test check demo plan bench clean
 
 setup:
 	./scripts/setup.sh
 
 test:
 	./scripts/test.sh
+
+# Lint and the core tests only (no DDS), on both cores: after every change.
+check:
+	./scripts/check.sh
 
 # The main job: fly a scenario of config/ in simulation over DDS; report in out/<scenario>/.
 demo: setup

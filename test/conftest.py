@@ -3,14 +3,24 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from mission_manager.core.coverage.lanes import plan_coverage
 from mission_manager.core.mission.camera import Camera
 from mission_manager.core.trajectory.optimiser import TrajectorySettings
+
+# Hypothesis profiles. The default draws the same cases on every run and every machine
+# (derandomised: a fresh CI never meets a case the last one did not); `random` draws new ones
+# for an occasional deep run (HYPOTHESIS_PROFILE=random make check). A case a random run finds
+# failing is kept as an explicit @example (or in test/config/holes_examples.json) before the fix.
+settings.register_profile("derandomized", derandomize=True, database=None, print_blob=True)
+settings.register_profile("random", derandomize=False, database=None, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "derandomized"))
 
 PAPER_CAMERA = Camera(math.radians(42.0), 0.42, 1920, 1080)
 
@@ -54,11 +64,15 @@ def camera() -> Camera:
 
 
 def pytest_configure(config) -> None:
-    """Keep DDS on this machine and on a domain of this run's own, before rclpy starts."""
-    import os
-
+    """Keep DDS on this machine and on a domain of this run's own, before rclpy starts: with
+    pytest-xdist every worker gets a domain of its own (the run's, shifted), so two workers'
+    graphs never see each other."""
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if worker.startswith("gw"):
+        base = int(os.environ["ROS_DOMAIN_ID"])
+        os.environ["ROS_DOMAIN_ID"] = str(10 + (base - 10 + 45 * int(worker[2:])) % 90)
     os.environ.setdefault("ROS_HOME", str(Path(__file__).resolve().parents[1] / "log" / "ros"))
 
 

@@ -9,13 +9,15 @@ holes.
 import itertools
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, example, given, settings
+import shapely
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.affinity import rotate as shp_rotate
-from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
 from mission_manager.core.coverage.lanes import plan_coverage, sweep_frame
@@ -28,7 +30,6 @@ from mission_manager.core.planning.plan import plan_mission
 from mission_manager.core.planning.refly import plan_refly
 from mission_manager.demo.geometry import ahead_of
 from mission_manager.errors import InspectionRejected, InvalidPolygon, Rejection
-from mission_manager.monitor.grid import convex_hull, rectangle
 
 from factories import SMALL, run
 
@@ -49,20 +50,46 @@ def values(holes=(), kinds=None, **extra):
     return out
 
 
+def swept(samples: np.ndarray, camera) -> Polygon:
+    """The ground one camera's footprints sweep between consecutive samples [t, x, y, z, yaw]:
+    the union of the convex hulls of consecutive footprints (each from the sample's own
+    altitude: a fitted cell's narrower line flies lower). A run of samples on one straight
+    line at one footprint and heading sweeps exactly the hull of its first and last footprint,
+    so such runs are merged before the hulls are built (vectorised, one union)."""
+    _, x, y, z, yaw = samples.T
+    length = np.asarray(camera.coverage_length(z), dtype=float)
+    width = np.asarray(camera.footprint_width(length), dtype=float)
+    along = np.stack([np.cos(yaw), np.sin(yaw)], axis=1)
+    across = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    centre = np.stack([x, y], axis=1)
+    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])  # (across, along) per corner
+    corners = (
+        centre[:, None, :]
+        + (signs[None, :, 0, None] * 0.5 * length[:, None, None]) * across[:, None, :]
+        + (signs[None, :, 1, None] * 0.5 * width[:, None, None]) * along[:, None, :]
+    )
+    step = np.diff(centre, axis=0)
+    norm = np.linalg.norm(step, axis=1)
+    unit = step / np.where(norm > 0.0, norm, 1.0)[:, None]
+    moving = norm > 1e-9
+    straight = (
+        moving[:-1]
+        & moving[1:]
+        & (np.abs(unit[:-1, 0] * unit[1:, 1] - unit[:-1, 1] * unit[1:, 0]) < 1e-9)
+        & (np.einsum("ij,ij->i", unit[:-1], unit[1:]) > 0.0)
+    )
+    same = (np.abs(np.diff(z)) <= 1e-9) & (np.abs(np.diff(yaw)) <= 1e-12)
+    through = straight & same[:-1] & same[1:]  # sample k + 1 lies inside one straight run
+    keep = np.concatenate([[0], np.flatnonzero(~through) + 1, [len(samples) - 1]])
+    pairs = np.concatenate([corners[keep[:-1]], corners[keep[1:]]], axis=1)
+    return shapely.union_all(shapely.convex_hull(shapely.multipoints(pairs)))
+
+
 def tracks(plan):
-    """Per camera: its sampled centre path (LineString) and its swept footprints (Polygon), each
-    footprint from the sample's own altitude (a fitted cell's narrower line flies lower)."""
+    """Per camera: its sampled centre path (LineString); and what all of them image."""
     cam = plan.config.camera
-    paths, sweeps = [], []
-    for a in plan.agents:
-        s = a.samples
-        paths.append(LineString(s[:, 1:3]))
-        rects = []
-        for _, x, y, z, yaw in s:
-            length = float(cam.coverage_length(z))
-            rects.append(rectangle(x, y, yaw, length, float(cam.footprint_width(length))))
-        sweeps += [Polygon(convex_hull(np.vstack([p, q]))) for p, q in itertools.pairwise(rects)]
-    return paths, unary_union(sweeps)
+    paths = [LineString(a.samples[:, 1:3]) for a in plan.agents]
+    return paths, unary_union([swept(a.samples, cam) for a in plan.agents])
 
 
 def check_plan(plan, area: Polygon, no_fly: list[Polygon], no_care: list[Polygon], also=None):
@@ -161,27 +188,31 @@ def area_with_holes(draw):
     return outer, holes
 
 
-def _found_examples(test):
-    """The generated cases hypothesis once found failing (``test/config/holes_examples.json``,
-    WKT at full precision, each with what it broke), run before the random ones on every run."""
-    from pathlib import Path
+# The generated cases hypothesis once found failing (WKT at full precision, each with what it
+# broke), and their neighbours 1e-6 m away: each a test of its own, run on every run.
+FOUND = json.loads((Path(__file__).parent / "config" / "holes_examples.json").read_text())
 
+
+@pytest.mark.parametrize("case", FOUND, ids=[f"found{i}" for i in range(len(FOUND))])
+def test_found_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
+    """The cases of ``test/config/holes_examples.json`` (see ``check_area``)."""
     from shapely import from_wkt
 
-    for case in json.loads((Path(__file__).parent / "config" / "holes_examples.json").read_text()):
-        test = example((from_wkt(case["outer"]), [from_wkt(h) for h in case["holes"]]))(test)
-    return test
+    check_area(from_wkt(case["outer"]), [from_wkt(h) for h in case["holes"]])
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(area_with_holes())
-@_found_examples
 def test_generated_areas_with_no_fly_holes_are_covered_and_kept_clear(case):
+    """Random areas with holes (derandomised): see ``check_area``."""
+    check_area(*case)
+
+
+def check_area(outer: Polygon, holes: list[Polygon]) -> None:
     """The plan keeps every camera out of the margins and images everything farther than the
     margin, but for what its own prediction says it cannot reach with the whole line (a
     corridor between two holes narrower than the line); the re-fly of that prediction, with a
     narrower line flying lower, images it, keeping clear too."""
-    outer, holes = case
     rings = [np.array(p.exterior.coords)[:-1] for p in holes]
     v = values(rings)
     v["area.polygon"] = np.array(outer.exterior.coords)[:-1].ravel().tolist()
@@ -548,7 +579,7 @@ def _flown_through_hold(plan, j: int, holes) -> tuple[np.ndarray, MissionSupervi
     while t < end:
         sup.update(t)
         pos = formation_at(flight, sup.snapshot(t), t).offsets.positions
-        assert min(zone.distance(Point(p)) for p in pos[:, :2]) >= MARGIN - 1e-6, t
+        assert shapely.distance(zone, shapely.points(pos[:, :2])).min() >= MARGIN - 1e-6, t
         if sup.join is None:
             track.append(pos)
         t += 0.02

@@ -13,10 +13,10 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 from shapely.affinity import affine_transform, translate
-from shapely.geometry import LineString, Polygon, box
+from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
-from shapely.prepared import prep
 
 from ...errors import InvalidPolygon
 from ..mission.geometry import MissionGeometry, line_centres
@@ -91,7 +91,10 @@ class Sweep:
         # by the leader: it counts as K' (its area is left to a narrower line: a fitted cell's, the re-fly's).
         self.hard = filled(leader_obstacle(self.zone, self.offsets))
         self.obstacle = filled(self.hard.buffer(CLEARANCE, quad_segs=2)) if not self.hard.is_empty else self.hard
-        self._obstacle = prep(self.obstacle) if not self.obstacle.is_empty else None
+        self._obstacle = self.obstacle if not self.obstacle.is_empty else None
+        if self._obstacle is not None:
+            shapely.prepare(self.obstacle)
+        self._blocked: dict[float, list[tuple[float, float]]] = {}
         self.router = Router(self.hard, CLEARANCE)  # transits of this line
         a0, c0, a1, c1 = self.required.bounds
         span = max(a1 - a0, c1 - c0, swath)
@@ -101,19 +104,37 @@ class Sweep:
     # --- lanes
     def blocked(self, c: float) -> list[tuple[float, float]]:
         """Along-track intervals where a leader at cross-track c puts a camera in K'."""
+        return self.blocked_many([c])[0]
+
+    def blocked_many(self, cs) -> list[list[tuple[float, float]]]:
+        """``blocked`` for every cross-track c of ``cs`` (one vectorised intersection; each c
+        computed once per line: the fill asks for the same ones again and again)."""
         if self._obstacle is None:
-            return []
-        line = LineString([(self.a_lo, c), (self.a_hi, c)])
-        if not self._obstacle.intersects(line):
-            return []
-        hit = self.obstacle.intersection(line)
-        spans = []
-        for g in getattr(hit, "geoms", [hit]):
-            if g.is_empty:
-                continue
-            xs = np.asarray(g.coords)[:, 0] if hasattr(g, "coords") else np.array([g.bounds[0], g.bounds[2]])
-            spans.append((float(xs.min()), float(xs.max())))
-        return sorted(spans)
+            return [[] for _ in cs]
+        todo = sorted({float(c) for c in cs if float(c) not in self._blocked})
+        if todo:
+            c_arr = np.asarray(todo)
+            lines = shapely.linestrings(
+                np.stack(
+                    [np.full(len(c_arr), self.a_lo), c_arr, np.full(len(c_arr), self.a_hi), c_arr], axis=1
+                ).reshape(-1, 2, 2)
+            )
+            hits = shapely.intersects(self.obstacle, lines)
+            cut = shapely.intersection(self.obstacle, lines[hits]) if hits.any() else []
+            cuts = iter(cut)
+            for c, hit in zip(todo, hits, strict=True):
+                spans = []
+                if hit:
+                    geom = next(cuts)
+                    for g in getattr(geom, "geoms", [geom]):
+                        if g.is_empty:
+                            continue
+                        xs = (
+                            np.asarray(g.coords)[:, 0] if hasattr(g, "coords") else np.array([g.bounds[0], g.bounds[2]])
+                        )
+                        spans.append((float(xs.min()), float(xs.max())))
+                self._blocked[c] = sorted(spans)
+        return [self._blocked[float(c)] for c in cs]
 
     def pieces(self, target, c: float) -> list[tuple[float, float]]:
         """The lane at cross-track c over the along-track extent of ``target``, minus where
@@ -284,25 +305,33 @@ class Sweep:
             if not todo:
                 break
             g, need = max(todo, key=lambda pn: (pn[1] == min_area, pn[0].area))
-            _, g0, _, g1 = g.bounds
-            best = None
-            marks = np.concatenate([np.linspace(g0, g1, 7), [g0 + 0.5 * cam, g1 - 0.5 * cam]])
-            for ci in self.offsets:
-                for gc in marks:
-                    c = float(gc - ci)
-                    half = 0.5 * self.swath
-                    pieces = self.pieces(g.intersection(box(self.a_lo, c - half, self.a_hi, c + half)), c)
-                    if not pieces:
-                        continue
-                    gain = g.intersection(self.imaged(c, pieces)).area
-                    if best is None or gain > best[0]:
-                        best = (gain, c, pieces)
+            best = self._best_fill_lane(g, cam)
             if best is None or best[0] <= need:
                 stuck.add(tuple(round(b, 6) for b in g.bounds))
                 continue
             lanes.append((best[1], best[2]))
             imaged = unary_union([imaged, self.imaged(best[1], best[2])])
         return lanes
+
+    def _best_fill_lane(self, g, cam: float) -> tuple[float, float, list[tuple[float, float]]] | None:
+        """(gain, c, pieces) of the fill lane that images most of ``g``: each camera of the line
+        over 9 cross-track marks of g (its edges, a camera's width in from them, between);
+        the first of the best wins. Candidates are evaluated in vectorised shapely calls."""
+        _, g0, _, g1 = g.bounds
+        marks = np.concatenate([np.linspace(g0, g1, 7), [g0 + 0.5 * cam, g1 - 0.5 * cam]])
+        cs = [float(gc - ci) for ci in self.offsets for gc in marks]
+        half = 0.5 * self.swath
+        c_arr = np.asarray(cs)
+        targets = shapely.intersection(g, shapely.box(self.a_lo, c_arr - half, self.a_hi, c_arr + half))
+        self.blocked_many(cs)
+        lanes = [(c, self.pieces(t, c)) for c, t in zip(cs, targets, strict=True)]
+        shapes = [self.imaged(c, pieces) for c, pieces in lanes if pieces]
+        if not shapes:
+            return None
+        gains = shapely.area(shapely.intersection(g, np.asarray(shapes, dtype=object)))
+        with_pieces = [lane for lane in lanes if lane[1]]
+        k = int(np.argmax(gains))  # the first of the largest, as the scan in order kept it
+        return float(gains[k]), with_pieces[k][0], with_pieces[k][1]
 
     # --- transits
     def route(self, p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:

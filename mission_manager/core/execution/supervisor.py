@@ -35,6 +35,7 @@ from ..formation.progress import (
     LeaderProgress,
     along_crossing,
     formation_yaw,
+    lane_at,
     lane_frame,
     lane_span,
     leader_progress,
@@ -139,7 +140,7 @@ class MissionSupervisor:
         return leader_progress(self.plan.reference, self.tau(now), self.plan.formation_frame, self._sweep)
 
     def snapshot(self, now: float) -> Snapshot:
-        prog = self.progress(now)
+        lane = lane_at(self.plan.reference, self.tau(now)) if self.plan is not None else 0
         return Snapshot(
             stamp=now,
             phase=self.phase,
@@ -147,7 +148,7 @@ class MissionSupervisor:
             reason=self.reason,
             plan_id=self.plan.plan_id if self.plan else "",
             duration=self.plan.duration if self.plan else 0.0,
-            lane=prog.lane if prog else 0,
+            lane=lane,
             clock=self.clock,
             hold=self.hold,
             join=self.join,

@@ -95,6 +95,13 @@ def formation_yaw(ref: Reference, t: float | np.ndarray, frame: str) -> float | 
     return float(yaw[0]) if np.ndim(t) == 0 else yaw.reshape(np.shape(t))
 
 
+def lane_at(ref: Reference, t: float) -> int:
+    """The lane the leader reference is on (or leads to) at time t: ``leader_progress(...).lane``
+    without the rest (the supervisor's snapshot needs only this, on every message)."""
+    seg, _ = ref.polynomial.locate(np.array([t]))
+    return int(ref.segment_lanes[int(seg[0])])
+
+
 def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | None = None) -> LeaderProgress:
     """Lane, along-track position and formation yaw of the leader reference at time t.
 

@@ -7,9 +7,27 @@ consumer evaluates the reference the same way.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
+from functools import cache, cached_property
 
 import numpy as np
+
+
+@cache
+def _falling_floats(degree: int, derivative: int) -> list[float]:
+    return _falling(degree, derivative).tolist()
+
+
+@cache
+def _falling(degree: int, derivative: int) -> np.ndarray:
+    """k (k - 1) ... (k - q + 1) for k = q .. degree: what d^q/dtau^q brings down from tau^k."""
+    powers = np.arange(derivative, degree + 1)
+    falling = np.ones(powers.size)
+    for d in range(derivative):
+        falling *= powers - d
+    falling.setflags(write=False)
+    return falling
 
 
 @dataclass(frozen=True)
@@ -33,12 +51,14 @@ class PiecewisePolynomial:
     def degree(self) -> int:
         return self.coefficients.shape[1] - 1
 
-    @property
+    @cached_property
     def starts(self) -> np.ndarray:
-        """Start time t_j of every segment [s]."""
-        return np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        """Start time t_j of every segment [s] (computed once: the setpoint law reads it per tick)."""
+        out = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        out.setflags(write=False)
+        return out
 
-    @property
+    @cached_property
     def duration(self) -> float:
         return float(self.durations.sum())
 
@@ -46,12 +66,21 @@ class PiecewisePolynomial:
         """Segment index and local time tau for every time t (clamped to the trajectory)."""
         t = np.asarray(t, dtype=float)
         starts = self.starts
-        seg = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
-        tau = np.clip(t - starts[seg], 0.0, self.durations[seg])
+        seg = np.minimum(np.maximum(np.searchsorted(starts, t, side="right") - 1, 0), len(starts) - 1)
+        tau = np.minimum(np.maximum(t - starts[seg], 0.0), self.durations[seg])
         return seg, tau
 
     def evaluate(self, t: np.ndarray | float, derivative: int = 0) -> np.ndarray:
         """Value (or derivative) at times t, shape t.shape + (n_axes,)."""
+        if np.ndim(t) == 0:  # one instant (the setpoint law's every tick): plain floats, same bits
+            tf = float(t)
+            starts = self._starts_list
+            seg = min(max(bisect.bisect_right(starts, tf) - 1, 0), len(starts) - 1)
+            tau = min(max(tf - starts[seg], 0.0), self._durations_list[seg])
+            out = self._evaluate_one(seg, tau, derivative)
+            if derivative > 0 and (tf < 0.0 or tf > self.duration):
+                out[:] = 0.0
+            return out[0]
         t = np.asarray(t, dtype=float)
         seg, tau = self.locate(t.ravel())
         out = self.evaluate_local(seg, tau, derivative)
@@ -125,13 +154,40 @@ class PiecewisePolynomial:
         deg = self.degree
         if derivative > deg:
             return np.zeros((len(seg), self.coefficients.shape[2]))
-        c = self.coefficients
-        powers = np.arange(derivative, deg + 1)
-        falling = np.ones(powers.size)
-        for d in range(derivative):
-            falling *= powers - d
-        out = c[seg, deg, :] * falling[-1]
+        falling = _falling(deg, derivative)
+        if len(seg) == 1:
+            return self._evaluate_one(int(seg[0]), float(np.asarray(tau).ravel()[0]), derivative)
+        c = self.coefficients[seg]  # gathered once: (k, degree + 1, axes)
+        out = c[:, deg, :] * falling[-1]
         tau = tau[:, None]
         for k in range(deg - 1, derivative - 1, -1):
-            out = out * tau + c[seg, k, :] * falling[k - derivative]
+            out = out * tau + c[:, k, :] * falling[k - derivative]
         return out
+
+    def _evaluate_one(self, seg: int, tau: float, derivative: int) -> np.ndarray:
+        """``evaluate_local`` of one sample (1, n_axes) in plain floats (the setpoint law
+        evaluates one instant per tick, where numpy's per-call cost is most of the work): the
+        same Horner steps in the same order, so the same bits."""
+        deg = self.degree
+        if derivative > deg:
+            return np.zeros((1, self.coefficients.shape[2]))
+        rows = self._rows[seg]
+        f = _falling_floats(deg, derivative)
+        out = [v * f[-1] for v in rows[deg]]
+        for k in range(deg - 1, derivative - 1, -1):
+            fk = f[k - derivative]
+            out = [o * tau + v * fk for o, v in zip(out, rows[k], strict=True)]
+        return np.array([out])
+
+    @cached_property
+    def _rows(self) -> list:
+        """The coefficients as nested lists of floats (segment, power, axis)."""
+        return self.coefficients.tolist()
+
+    @cached_property
+    def _starts_list(self) -> list[float]:
+        return self.starts.tolist()
+
+    @cached_property
+    def _durations_list(self) -> list[float]:
+        return np.asarray(self.durations, dtype=float).tolist()
