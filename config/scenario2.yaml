@@ -12,7 +12,7 @@
       image_height_px: 1080
     fleet:
       size: 7
-      pose_timeout: 30.0       # [s] simulated: at 250x real time a DDS retransmission (0.1 s) is 25 s
+      pose_timeout: 5.0        # [s] simulated: the lock-step simulator reports once a simulated second (sim.period)
     quality:
       coverage_length: 500.0   # L [m]; 0 to use quality.gsd
       gsd: 0.0                 # [m/px]; 0 to use quality.coverage_length

@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MissionGeometry.msg"
   "msg/MissionState.msg"
   "msg/PolynomialTrajectory.msg"
+  "msg/PoseAck.msg"
   "srv/RequestInspection.srv"
   "action/ExecuteMission.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs

@@ -469,6 +469,31 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         nodes=(SIMULATOR,),
     ),
     _p(
+        "sim.lockstep",
+        [],
+        "node names of the pose consumers simulated time waits for (each with sim.ack): a step advances "
+        "only once every one has processed every pose of the last (SPEC section 9's timeouts are in simulated time)",
+        nodes=(SIMULATOR,),
+        item="str",
+    ),
+    _p(
+        "sim.ack_timeout",
+        10.0,
+        "wall seconds a lock-step consumer may stay silent before simulated time runs on without it (logged; "
+        "a killed process), far above any stall of a busy machine",
+        "s",
+        0.1,
+        3600.0,
+        nodes=(SIMULATOR,),
+    ),
+    _p(
+        "sim.ack",
+        False,
+        "in simulation only: acknowledge every processed uav_<i>/pose on sim/ack (formation_msgs/PoseAck), so the "
+        "simulator's lock-step (sim.lockstep) never runs ahead of this node",
+        nodes=(SUPERVISOR, MONITOR),
+    ),
+    _p(
         "sim.input",
         "setpoints",
         "what the simulated fleet flies: every uav_<i>/setpoint (as real vehicles), "

@@ -2,7 +2,11 @@
 ExecuteMission goal, paused and resumed, with an inspection; proven by the independent monitor."""
 
 import json
+import os
+import signal
 import subprocess
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -86,23 +90,72 @@ def test_report_and_plots_written(demo):
         assert (out / png).stat().st_size > 10_000
 
 
-def test_demo_exit_status_is_not_zero_when_coverage_falls_short(tmp_path):
-    """The exit status tells: a bar the run cannot meet (100.1 % imaged) gives status 1."""
-    config = tmp_path / "strict.yaml"
+def _short_config(tmp_path, name: str, extra_demo: str) -> "Path":
+    """demo_short.yaml with lines added to its demo section (no pause, no inspection)."""
+    config = tmp_path / f"{name}.yaml"
     config.write_text(
         (TEST_DIR / "config" / "demo_short.yaml")
         .read_text()
-        .replace("      timeout: 240.0", "      timeout: 240.0\n      min_imaged: 1.0")
+        .replace("      timeout: 240.0", "      timeout: 240.0\n" + extra_demo)
         .replace("      time: 40.0", "      time: 0.0")
         .replace("        time: 20.0", "        time: 0.0")
     )
+    return config
+
+
+def test_demo_exits_at_once_and_not_zero_when_the_whole_fleet_is_lost(tmp_path):
+    """Every UAV dropped (a forced failure, so the exit path is always taken): the run ends at
+    once with the reason and status 1, long before demo.timeout."""
+    faults = '      faults: ["drop 1 20", "drop 2 20", "drop 3 20", "drop 4 20", "drop 5 20"]'
+    config = _short_config(tmp_path, "lost", faults)
+    t0 = time.monotonic()
     done = subprocess.run(
         [str(executable("mission-demo")), str(config), "--out", str(tmp_path / "out")],
         capture_output=True,
         text=True,
         timeout=300,
     )
-    imaged = json.loads((tmp_path / "out" / "run.json").read_text())["monitor"]["imaged_fraction"]
-    assert (done.returncode == 1) == (imaged < 1.0), done.stdout[-2000:]
-    if imaged < 1.0:
-        assert "FAILED: imaged" in done.stdout
+    assert done.returncode == 1, done.stdout[-2000:]
+    assert "FAILED: the whole fleet is lost (UAV 1: last pose" in done.stdout, done.stdout[-2000:]
+    assert time.monotonic() - t0 < 120.0  # not the 240 s timeout
+
+
+def _pid(pattern: str) -> int:
+    out = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+    assert out, f"no process matches {pattern!r}"
+    return int(out[0])
+
+
+def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path):
+    """SIGSTOP of the supervisor, then of the monitor, for 3 s of wall time each while the mission
+    flies at 50x (150 s of simulated time each, 30 times the pose timeout): simulated time waits
+    for them (lock-step), so no UAV is lost, no pose sample is missed, and the run passes."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [str(executable("mission-demo")), str(TEST_DIR / "config" / "demo_short.yaml"), "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines: list[str] = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            if "ExecuteMission goal sent" in line:
+                break
+        time.sleep(2.0)
+        for pattern in (f"mode_supervisor.*{out}", f"coverage_monitor.*{out}"):
+            pid = _pid(pattern)
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(3.0)
+            os.kill(pid, signal.SIGCONT)
+        lines += proc.stdout.readlines()
+        assert proc.wait(timeout=300) == 0, "".join(lines)[-3000:]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    run = json.loads((out / "run.json").read_text())
+    assert run["monitor"]["missed_samples"] == 0
+    assert run["monitor"]["imaged_fraction"] >= 0.999
+    assert all(all(active) for _, _, _, active in run["events"]), [e for e in run["events"] if not all(e[3])]
+    assert not any("lost" in reason for _, _, reason, _ in run["events"])

@@ -19,6 +19,7 @@ Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import sys
@@ -27,9 +28,13 @@ from pathlib import Path
 
 from ..core.planning.config import DEMO, load_parameters, mission_config, specs_for
 from ..errors import MissionError
+from . import verdict
 from .processes import ProcessGroup, environment
 
 NODES = ("coverage_monitor", "coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
+# The pose consumers simulated time waits for (lock-step): the supervisor's health check and the
+# monitor's ledger both judge poses in simulated time, so neither may fall behind it.
+LOCKSTEP = ("mode_supervisor", "coverage_monitor")
 
 
 def demo_settings(values: dict) -> dict:
@@ -39,20 +44,30 @@ def demo_settings(values: dict) -> dict:
 
 def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: int, period: float) -> None:
     """The simulator first (it owns /clock), then the monitor and the four nodes. Only the nodes
-    that keep time follow /clock (the supervisor owns tau, the distance computer streams on it);
-    plans are timeless and the monitor reads the poses' stamps. The setpoint rate matches the
-    simulated step (one setpoint per tick), the simulated fleet flies formation/offsets (every
-    agent's setpoint in one message a tick) and no RViz markers are drawn. Simulated time runs
-    fast only once both pose readers (the monitor and the supervisor) are matched."""
+        that keep time follow /clock (the supervisor owns tau, the distance computer streams on it);
+        plans are timeless and the monitor reads the poses' stamps. Simulated time advances in
+    lock-step with the setpoints and with the supervisor's and the monitor's processing of the
+    poses (``LOCKSTEP``). The setpoint rate matches the
+        simulated step (one setpoint per tick), the simulated fleet flies formation/offsets (every
+        agent's setpoint in one message a tick) and no RViz markers are drawn. Simulated time runs
+        fast only once both pose readers (the monitor and the supervisor) are matched."""
     group.start(
         "fleet_simulator",
         config,
-        [f"sim.speed_up:={speed_up}", f"fleet.size:={fleet}", "sim.pose_subscribers:=2", "sim.input:=offsets"],
+        [
+            f"sim.speed_up:={speed_up}",
+            f"fleet.size:={fleet}",
+            "sim.pose_subscribers:=2",
+            "sim.input:=offsets",
+            *([f"sim.lockstep:=[{', '.join(LOCKSTEP)}]"] if LOCKSTEP else []),
+        ],
     )
     for name in NODES:
         extra = []
         if name in ("distance_computer", "mode_supervisor"):
             extra.append("use_sim_time:=true")
+        if name in LOCKSTEP:
+            extra.append("sim.ack:=true")
         if name == "distance_computer":
             extra += [f"formation.rate:={1.0 / period}", "formation.footprints:=false"]
         if name == "coverage_monitor":
@@ -72,6 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = (args.out or Path("out") / args.config.stem).resolve()
     out.mkdir(parents=True, exist_ok=True)
+    lock = (out / ".mission-demo.lock").open("w")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # held until this process exits
+    except BlockingIOError:
+        print(f"mission-demo: another mission-demo is running in {out}: give this one another --out", file=sys.stderr)
+        return 2
     try:
         values = load_parameters(args.config)
         cfg = mission_config(values)
@@ -96,23 +117,26 @@ def main(argv: list[str] | None = None) -> int:
     node = rclpy.create_node("mission_demo")
     session = DemoSession(node, settings, cfg.fleet_size)
     session.out = out
-    failures: list[str] = []
     start(args.config.resolve(), out, group, speed, cfg.fleet_size, float(values.get("sim.period", 1.0)))
     wall0 = time.monotonic()
     last_line = 0.0
+    stopped = verdict.RunFacts()  # why the run stopped early, if it did
     try:
         while not session.finished():
             rclpy.spin_once(node, timeout_sec=0.02)
             session.step()
             wall = time.monotonic() - wall0
+            state = session.rec.state
+            lost = None if state is None else verdict.fleet_lost(state.closed_loop, state.health, state.health_reasons)
             if wall > float(settings["demo.timeout"]):
-                failures.append(f"timed out after {wall:.0f} s of wall time")
+                stopped = verdict.RunFacts(timed_out_after=wall)
+            elif group.dead():
+                stopped = verdict.RunFacts(dead=tuple(group.dead()))
+            elif lost:
+                stopped = verdict.RunFacts(lost=lost)
+            if verdict.failures(stopped):
                 break
-            dead = group.dead()
-            if dead:
-                failures.append(f"process(es) {dead} exited early, see {out / 'logs'}")
-                break
-            if session.rec.state is not None and wall - last_line >= 2.0:
+            if state is not None and wall - last_line >= 2.0:
                 last_line = wall
                 print(session.progress_line(), flush=True)
     finally:
@@ -121,11 +145,16 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     rec = session.rec
-    for result in [*session.results, session.result]:
-        if result is not None and result.outcome != 1:
-            failures.append(f"the ExecuteMission goal ended with outcome {result.outcome}: {result.message}")
-    if settings["demo.refly"] and rec.refly.get("accepted") is False and "no gap" not in rec.refly.get("message", ""):
-        failures.append(f"mission/plan_refly refused: {rec.refly.get('message')}")
+    failures = verdict.failures(stopped)
+    if stopped.dead:
+        failures[-1] += f", see {out / 'logs'}"
+    results = [r for r in [*session.results, session.result] if r is not None]
+    facts = verdict.RunFacts(
+        outcomes=tuple((int(r.outcome), r.message) for r in results),
+        refly=dict(rec.refly),
+        refly_asked=bool(settings["demo.refly"]),
+    )
+    failures += verdict.failures(facts)
     if not failures:
         run = report.collect(rec, cfg, settings, args.config, wall, speed, out)
         (out / "run.json").write_text(json.dumps(run, indent=2, default=float))
@@ -135,19 +164,17 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"demo: imaged {imaged * 100:.3f} % of the polygon, gap {run['monitor']['gap_area_m2']:.1f} m^2", flush=True
         )
-        if imaged < float(settings["demo.min_imaged"]):
-            failures.append(f"imaged {imaged * 100:.3f} % < demo.min_imaged = {settings['demo.min_imaged'] * 100:g} %")
         no_fly = run["monitor"].get("no_fly") or {}
-        if no_fly.get("entries"):
-            failures.append(
-                f"{no_fly['entries']} pose(s) inside a no-fly hole, first [uav, t, x, y] = {no_fly['first_entry']}"
-            )
-        if rec.continuity.violations:
-            agent, step = rec.continuity.violations[0]
-            failures.append(
-                f"{len(rec.continuity.violations)} setpoint step(s) beyond the continuity bound, first: UAV {agent} "
-                f"{step.length:.2f} m > {step.bound:.2f} m at t = {step.stamp:.2f} s"
-            )
+        facts = verdict.RunFacts(
+            imaged=imaged,
+            min_imaged=float(settings["demo.min_imaged"]),
+            no_fly_entries=int(no_fly.get("entries") or 0),
+            first_no_fly_entry=no_fly.get("first_entry"),
+            continuity_violations=tuple(
+                (agent, step.length, step.bound, step.stamp) for agent, step in rec.continuity.violations
+            ),
+        )
+        failures += verdict.failures(facts)
     for line in failures:
         print(f"demo: FAILED: {line}", flush=True)
     return 1 if failures else 0

@@ -69,6 +69,29 @@ def inside_convex(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return ok
 
 
+def convex_rows(poly: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For every row y of ``ys``, the x interval [lo, hi] the counter-clockwise convex polygon
+    ``poly`` covers (lo > hi where the row misses it): a scanline, so that stamping a footprint
+    costs one comparison per cell instead of one cross product per cell and edge."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    dy = b[:, 1] - a[:, 1]
+    lo = np.full(len(ys), np.inf)
+    hi = np.full(len(ys), -np.inf)
+    y = ys[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = a[None, :, 0] + (y - a[None, :, 1]) * ((b[:, 0] - a[:, 0]) / dy)[None, :]
+    spans = (np.minimum(a[:, 1], b[:, 1])[None, :] <= y + 1e-9) & (y - 1e-9 <= np.maximum(a[:, 1], b[:, 1])[None, :])
+    crossing = spans & (dy != 0.0)[None, :]
+    lo = np.where(crossing, x, np.inf).min(axis=1)
+    hi = np.where(crossing, x, -np.inf).max(axis=1)
+    flat = spans & (dy == 0.0)[None, :]  # a horizontal edge on the row: its whole extent
+    if flat.any():
+        ex_lo, ex_hi = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+        lo = np.minimum(lo, np.where(flat, ex_lo[None, :], np.inf).min(axis=1))
+        hi = np.maximum(hi, np.where(flat, ex_hi[None, :], -np.inf).max(axis=1))
+    return lo, hi
+
+
 def inside_polygon(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Even-odd test for any simple polygon."""
     inside = np.zeros(x.shape, dtype=bool)
@@ -143,8 +166,9 @@ class CoverageGrid:
         rows, cols = self._window(poly)
         if rows.start >= rows.stop or cols.start >= cols.stop:
             return None
-        gx, gy = np.meshgrid(self.xs[cols], self.ys[rows])
-        hit = inside_convex(poly, gx, gy)
+        lo, hi = convex_rows(poly, self.ys[rows])
+        xs = self.xs[cols]
+        hit = (xs[None, :] >= lo[:, None] - 1e-9) & (xs[None, :] <= hi[:, None] + 1e-9)
         view = self.best_gsd[rows, cols]
         np.minimum(view, np.where(hit, gsd, np.inf), out=view)
         return (rows, cols), hit

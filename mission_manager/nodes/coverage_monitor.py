@@ -36,7 +36,8 @@ from ..monitor.zones import MonitoredHoles, NoFlyWatch
 from ..parameters import MONITOR
 from ..ros import params
 from ..ros.files import mission_home
-from ..ros.qos import LATCHED, POSES
+from ..ros.lockstep import PoseAcknowledger
+from ..ros.qos import LATCHED, POSES, family_subscription
 from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
 
@@ -126,8 +127,15 @@ class CoverageMonitor(Node):
         self._missed = 0  # poses of an instant that never arrived while the others did
         self._all_since: float | None = None  # stamp from which every camera reports
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
+        self._ack = PoseAcknowledger(self, self._n, bool(p["sim.ack"]))
         for i in range(self._n):
-            self.create_subscription(PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), POSES)
+            self.create_subscription(
+                PoseStamped,
+                f"uav_{i + 1}/pose",
+                lambda m, i=i: self._on_pose(i, m),
+                POSES,
+                event_callbacks=family_subscription(i),
+            )
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         # Summaries follow the poses' own stamps (simulated or real time alike): this node needs
         # no clock of the mission's.
@@ -167,6 +175,7 @@ class CoverageMonitor(Node):
             if self._all_since is not None and stale > self._all_since:
                 self._missed += self._n - len(self._instant[stale])
             del self._instant[stale]
+        self._ack.seen(i, t)
         if self._complete_at is not None:
             self._maybe_write()
         if self._next_summary is None:

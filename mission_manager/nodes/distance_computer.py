@@ -29,7 +29,7 @@ from ..errors import MissionError
 from ..ros import params
 from ..ros.conversions import formation_to_msg, msg_to_plan, msg_to_snapshot, setpoints
 from ..ros.markers import footprints
-from ..ros.qos import LATCHED, STREAM
+from ..ros.qos import LATCHED, STREAM, family_publisher
 from ._main import run
 
 NAME = DISTANCE
@@ -77,7 +77,9 @@ class DistanceComputer(Node):
         while len(self._plans) > KEEP_PLANS:
             self._plans.pop(next(iter(self._plans)))
         for i in range(len(self._setpoint_pubs) + 1, plan.geometry.fleet_size + 1):
-            self._setpoint_pubs.append(self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM))
+            self._setpoint_pubs.append(
+                self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM, event_callbacks=family_publisher(i - 1))
+            )
 
     def _on_state(self, msg: MissionState) -> None:
         try:

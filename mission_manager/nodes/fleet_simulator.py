@@ -5,9 +5,11 @@ every UAV has received its first setpoint (it spawns there), every pose topic ha
 `sim.pose_subscribers` subscribers and mission/state has said EXECUTING once, time runs at
 real speed; then it
 advances by `sim.period` per wall tick of `sim.period / sim.speed_up`, in physics steps of
-`sim.step`, in lock-step: it waits for the setpoints of the last tick before advancing, so a
-slow machine slows the simulation instead of degrading it. `demo.faults` injects faults at
-simulated times (``sim.faults``): drop, freeze, slow.
+`sim.step`, in lock-step: it waits for the setpoints of the last tick, and for every pose
+consumer named in `sim.lockstep` to have processed the last tick's poses (sim/ack,
+``sim.lockstep``), before advancing, so a slow machine slows the simulation instead of ageing
+or dropping poses. `demo.faults` injects faults at simulated times (``sim.faults``): drop,
+freeze, slow.
 """
 
 from __future__ import annotations
@@ -22,15 +24,16 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from formation_msgs.msg import FormationOffsets, MissionState
+from formation_msgs.msg import FormationOffsets, MissionState, PoseAck
 
 from ..errors import InvalidParameter
 from ..parameters import SIMULATOR
 from ..ros import params
-from ..ros.qos import LATCHED, POSES, STREAM
+from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, family_subscription
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.faults import FaultSpecError, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
+from ..sim.lockstep import LockstepGate
 from ._main import run
 
 NAME = SIMULATOR
@@ -59,8 +62,19 @@ class FleetSimulator(Node):
         self._setpoint_stamp = np.full(self._n, -np.inf)
         self._last_progress = time.monotonic()
         self._stalled = False
+        self._gate = LockstepGate(tuple(str(n) for n in p["sim.lockstep"]), float(p["sim.ack_timeout"]))
+        self._published: list[int] = []  # UAVs whose pose went out at the last step (stamped self._time)
+        self._locked = False  # lock-step running (the simulation left real time)
+        self._is_ready = False
+        if self._gate.consumers:
+            from ..ros.lockstep import ACK_QOS
+
+            self.create_subscription(PoseAck, "sim/ack", self._on_ack, ACK_QOS, event_callbacks=QUIET_SUBSCRIPTION)
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self._pose_pubs = [self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES) for i in range(1, self._n + 1)]
+        self._pose_pubs = [
+            self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES, event_callbacks=family_publisher(i - 1))
+            for i in range(1, self._n + 1)
+        ]
         # With formation/offsets as input, lock-step also waits until the offsets reflect the
         # latest mission/state revision (a command): at a high speed-up, simulated time must not
         # outrun the state's way to the distance computer.
@@ -75,7 +89,11 @@ class FleetSimulator(Node):
         else:
             for i in range(self._n):
                 self.create_subscription(
-                    PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
+                    PoseStamped,
+                    f"uav_{i + 1}/setpoint",
+                    lambda m, i=i: self._on_setpoint(i, m),
+                    STREAM,
+                    event_callbacks=family_subscription(i),
                 )
         self._wall_period = self._period / float(p["sim.speed_up"])
         self._due = time.monotonic()  # wall time the next lock-step tick may run
@@ -104,24 +122,54 @@ class FleetSimulator(Node):
             self._set(i, np.array([p.x, p.y, p.z]), msg.formation_yaw, stamp)
         self._step_if_due()
 
+    def _on_ack(self, msg: PoseAck) -> None:
+        if self._gate.ack(msg.node, list(msg.pose_stamps), time.monotonic()):
+            self.get_logger().info(f"{msg.node} acknowledges poses again: lock-step with it again")
+        self._step_if_due()
+
     def _set(self, i: int, position: np.ndarray, yaw: float, stamp: float) -> None:
         self._fleet.set_setpoint(i, position, yaw, stamp)
         self._setpoint_stamp[i] = max(self._setpoint_stamp[i], stamp)
 
     def _step_if_due(self) -> None:
-        if self._ready() and self._caught_up() and time.monotonic() >= self._due:
+        if self._ready() and self._lock() and self._caught_up() and time.monotonic() >= self._due:
             self._advance(self._period)
 
+    def _lock(self) -> bool:
+        """Lock-step begins with the first fast step: the consumers' silence counts from then."""
+        if not self._locked:
+            self._locked = True
+            self._gate.start(time.monotonic())
+        return True
+
     def _ready(self) -> bool:
-        return (
+        """Fast (lock-step) time may begin: a mission has executed, every UAV has spawned and
+        every pose topic has its subscribers. Once true it stays true (checked every tick, the
+        graph queries were a good part of the simulator's work)."""
+        self._is_ready = self._is_ready or (
             self._mission_started
             and bool(self._fleet.spawned.all())
             and all(pub.get_subscription_count() >= self._pose_subscribers for pub in self._pose_pubs)
         )
+        return self._is_ready
 
     def _caught_up(self) -> bool:
         fresh = self._revision_used >= self._revision_seen
-        return fresh and bool(np.all(self._setpoint_stamp >= self._time - 1e-6))
+        return fresh and bool(np.all(self._setpoint_stamp >= self._time - 1e-6)) and not self._consumers_late()
+
+    def _consumers_late(self) -> list[str]:
+        """The lock-step consumers that have not processed the last step's poses yet (one
+        silent for sim.ack_timeout of wall time is given up, and said so once)."""
+        if not self._gate.consumers:
+            return []
+        before = set(self._gate.given_up)
+        late = self._gate.waiting_for(self._published, self._time, time.monotonic())
+        for name in sorted(self._gate.given_up - before):
+            self.get_logger().error(
+                f"{name} has acknowledged no pose for {self._gate.timeout:g} s of wall time (sim.ack_timeout): "
+                "simulated time runs on without it"
+            )
+        return late
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -130,6 +178,7 @@ class FleetSimulator(Node):
             # still starting: real time, so the mission does not run away before all are there.
             self._advance(min(now - self._last_wall, 0.1))
             return
+        self._lock()
         if now < self._due:
             return
         if self._caught_up():
@@ -137,7 +186,7 @@ class FleetSimulator(Node):
                 self.get_logger().info("setpoints are back: lock-step again")
                 self._stalled = False
             self._advance(self._period)
-        elif now - self._last_progress >= self._stall:
+        elif now - self._last_progress >= self._stall and not self._consumers_late():
             if not self._stalled:
                 late = np.flatnonzero(self._setpoint_stamp < self._time - 1e-6) + 1
                 self.get_logger().warning(
@@ -164,9 +213,11 @@ class FleetSimulator(Node):
         self._last_progress = now
         self._due = max(self._due + self._wall_period, now - self._wall_period)
         self._clock_pub.publish(Clock(clock=to_time(self._time)))
+        self._published = []
         for i, pub in enumerate(self._pose_pubs):
             if not fleet.spawned[i] or faults.silent[i]:
                 continue
+            self._published.append(i)
             msg = PoseStamped(header=header(self._time))
             x, y, z = fleet.position[i]
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), float(z)

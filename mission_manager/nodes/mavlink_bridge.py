@@ -30,7 +30,7 @@ from ..core.vehicle.offboard import Link, VehicleState, vehicle_table
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params
-from ..ros.qos import POSES, STREAM
+from ..ros.qos import POSES, STREAM, family_publisher, family_subscription
 from ..ros.stamps import from_time, header, quaternion_yaw, yaw_quaternion
 from ._main import run
 
@@ -73,12 +73,17 @@ class MavlinkBridge(Node):
         self._leader_received = -math.inf
         self._boot = time.monotonic()
         self._pose_pubs = [
-            self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES) for i in range(1, len(self._vehicles) + 1)
+            self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES, event_callbacks=family_publisher(i - 1))
+            for i in range(1, len(self._vehicles) + 1)
         ]
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         for i in range(len(self._vehicles)):
             self.create_subscription(
-                PoseStamped, f"uav_{i + 1}/setpoint", lambda m, i=i: self._on_setpoint(i, m), STREAM
+                PoseStamped,
+                f"uav_{i + 1}/setpoint",
+                lambda m, i=i: self._on_setpoint(i, m),
+                STREAM,
+                event_callbacks=family_subscription(i),
             )
         self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         steady = Clock(clock_type=ClockType.STEADY_TIME)

@@ -49,8 +49,9 @@ from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
 from ..ros.files import mission_file
+from ..ros.lockstep import PoseAcknowledger
 from ..ros.path_cdr import header_stamp
-from ..ros.qos import LATCHED, LATEST_POSE, STREAM
+from ..ros.qos import LATCHED, LATEST_POSE, QUIET_SUBSCRIPTION, STREAM, family_subscription
 from ..ros.stamps import from_time
 from ._main import run
 
@@ -83,6 +84,7 @@ class ModeSupervisor(Node):
         )
         self._health: HealthMonitor | None = None
         self._pose_subs: list = []
+        self._ack = PoseAcknowledger(self, 0, bool(v["sim.ack"]))
         self._recent_offsets: deque[tuple[float, bytes]] = deque(maxlen=RECENT_OFFSETS)
         self._fleet_tick = -1e9  # node time of the last health check
         self._autostart = bool(v["mission.autostart"])
@@ -111,7 +113,14 @@ class ModeSupervisor(Node):
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         # The stream watchdog needs the arrival of every offsets message but the content of only a
         # few: take them serialised, read the plan id a few times a second.
-        self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM, raw=True)
+        self.create_subscription(
+            FormationOffsets,
+            "formation/offsets",
+            self._on_offsets,
+            STREAM,
+            raw=True,
+            event_callbacks=QUIET_SUBSCRIPTION,
+        )
         self.create_service(RequestInspection, "mission/request_inspection", self._on_request)
         self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel_inspection)
         self.create_service(Trigger, "mission/pause", self._on_pause)
@@ -195,14 +204,20 @@ class ModeSupervisor(Node):
         for i in range(len(self._pose_subs), size):
             self._pose_subs.append(
                 self.create_subscription(
-                    PoseStamped, f"uav_{i + 1}/pose", lambda m, i=i: self._on_pose(i, m), LATEST_POSE
+                    PoseStamped,
+                    f"uav_{i + 1}/pose",
+                    lambda m, i=i: self._on_pose(i, m),
+                    LATEST_POSE,
+                    event_callbacks=family_subscription(i),
                 )
             )
 
     def _on_pose(self, agent: int, msg: PoseStamped) -> None:
         if self._health is not None:
             p = msg.pose.position
-            self._health.pose(agent, self._now(), np.array([p.x, p.y, p.z]), from_time(msg.header.stamp))
+            stamp = from_time(msg.header.stamp)
+            self._health.pose(agent, self._now(), np.array([p.x, p.y, p.z]), stamp)
+            self._ack.seen(agent, stamp)
 
     def _watch_fleet(self, now: float) -> None:
         health, sup = self._health, self._sup

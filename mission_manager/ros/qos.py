@@ -1,5 +1,6 @@
 """QoS profiles of the public interface (SPEC section 7)."""
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: Plans that late joiners must receive: waypoints, leader trajectory and path, mission state.
@@ -34,3 +35,22 @@ LATEST_POSE = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+
+#: rclpy gives every publisher and subscription two QoS-event handlers (incompatible QoS, type)
+#: that its executor polls on every wake-up. A per-UAV family of topics keeps them on UAV 1's
+#: (a mismatched bridge or controller is reported there; the family shares one configuration)
+#: and drops them on the others, as on the high-rate internal topics: at N = 7 they were most of
+#: the pose consumers' executor time.
+QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
+QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+
+
+def family_subscription(index: int) -> SubscriptionEventCallbacks | None:
+    """Event callbacks of the subscription to UAV ``index`` (0-based) of a per-UAV family."""
+    return None if index == 0 else QUIET_SUBSCRIPTION
+
+
+def family_publisher(index: int) -> PublisherEventCallbacks | None:
+    """Event callbacks of the publisher of UAV ``index`` (0-based) of a per-UAV family."""
+    return None if index == 0 else QUIET_PUBLISHER
