@@ -119,6 +119,21 @@ class Rejection(IntEnum):
     NARROWED = 22
 
 
+class Refusal(IntEnum):
+    """Why an execution command (goal, pause, resume, abort) is refused: one value per rule,
+    equal to formation_msgs/action/ExecuteMission CODE_* (a test checks they agree)."""
+
+    NONE = 0
+    NO_PLAN = 1
+    UNKNOWN_PLAN = 2
+    BUSY = 3
+    BAD_START_TIME = 4
+    ENDED = 5
+    NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
+    NO_FLEET = 7  # the active UAVs cannot cover the swath within the envelope, or none is active
+    NO_FLY = 8  # no join path keeps a UAV out of the margin of the no-fly holes (SPEC section 11)
+
+
 class InspectionRejected(MissionError):
     """An inspection request that cannot be met; the message is the reason returned to the
     caller, ``rule`` the machine-readable code."""

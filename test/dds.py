@@ -142,6 +142,7 @@ class Mission:
         self.cancel_client = node.create_client(Trigger, "mission/cancel_inspection")
         self.pause_client = node.create_client(Trigger, "mission/pause")
         self.resume_client = node.create_client(Trigger, "mission/resume")
+        self.abort_client = node.create_client(Trigger, "mission/abort")
 
     def _on_state(self, msg: MissionState) -> None:
         self.state = msg

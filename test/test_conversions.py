@@ -8,10 +8,9 @@ from formation_msgs.msg import MissionState
 from formation_msgs.srv import RequestInspection
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.execution.snapshot import Phase
-from mission_manager.core.execution.supervisor import Refusal
 from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.demo.geometry import ahead_of
-from mission_manager.errors import Rejection
+from mission_manager.errors import Refusal, Rejection
 from mission_manager.ros import conversions as cv
 
 from factories import mission, run, supervisor

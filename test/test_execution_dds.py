@@ -173,6 +173,21 @@ def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission,
     if victim == "mode_supervisor":
         assert m.state.inspection_id == inspection and m.state.mode == MissionState.MODE_INSPECTION
         assert "restored" in m.graph.log(f"{victim}-2")
+        # The goal died with the old supervisor: a new one takes the mission over where it is,
+        # and mission/abort (no goal needed) ends it.
+        tau = m.offsets[-1].mission_time
+        _, result = m.execute()
+        m.spin_for(1.0)
+        assert m.state.phase == EXECUTING and "goal attached" in m.state.reason
+        assert m.offsets[-1].mission_time >= tau
+        answer = m.trigger(m.abort_client)
+        assert answer.success, answer.message
+        outcome = m.result(result)
+        assert outcome.outcome == ExecuteMission.Result.OUTCOME_ABORTED and "mission/abort" in outcome.message
+        m.wait_phase(ABORTED)
+        assert not m.trigger(m.abort_client).success  # nothing left to abort
+        assert not m.recorder.violations, m.recorder.violations[:3]
+        return
     taus = m.mission_times()
     assert np.all(np.diff(taus) >= -1e-9), "tau went backwards"
     if victim == "distance_computer":

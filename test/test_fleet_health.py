@@ -10,10 +10,9 @@ import pytest
 from mission_manager.core.execution.health import Health, HealthMonitor, HealthSettings
 from mission_manager.core.execution.reference import formation_at, formation_offsets
 from mission_manager.core.execution.snapshot import Phase
-from mission_manager.core.execution.supervisor import Refusal
 from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.core.formation.law import footprint_intervals, surveillance_layout
-from mission_manager.errors import CommandRefused, InspectionRejected, Rejection
+from mission_manager.errors import CommandRefused, InspectionRejected, Refusal, Rejection
 
 from factories import mission, supervisor
 

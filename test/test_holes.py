@@ -475,21 +475,25 @@ def test_a_join_across_a_no_fly_hole_flies_round_it_from_rest_to_rest():
 def test_a_join_from_within_the_margin_is_refused_with_its_code_and_nothing_moves():
     """A UAV holding within the margin of the hole has no clear level path: NO_FLY, the fleet
     stays where it holds; held just outside the margin's clearance it joins round the hole."""
-    from mission_manager.core.execution.supervisor import Refusal
-    from mission_manager.errors import CommandRefused
+    from mission_manager.core.execution.health import FleetHealth
+    from mission_manager.errors import CommandRefused, Refusal
 
-    hole, _, sup, beyond = _join_case()
-    held = sup.positions(10.5).copy()
-    inside = held.copy()
-    inside[2, :2] = (600.0 - 5.0, 220.0)  # 5 m from the hole's corner, margin 10 m
-    sup.hold = inside
+    def held_at(corner: tuple[float, float]):
+        """The fleet reporting at its held slots but UAV 3 at ``corner``: READY holds it there."""
+        hole, _, sup, beyond = _join_case()
+        poses = sup.positions(10.5).copy()
+        poses[2, :2] = corner
+        n = len(poses)
+        sup.observe(10.6, FleetHealth(np.zeros(n, np.uint8), ("",) * n, True), poses)
+        assert np.allclose(sup.hold, poses)
+        return hole, sup, beyond, poses
+
+    hole, sup, beyond, inside = held_at((600.0 - 5.0, 220.0))  # 5 m from the hole's corner, margin 10 m
     with pytest.raises(CommandRefused) as info:
         sup.execute(11.0, start_time=beyond)
     assert info.value.reason_code == Refusal.NO_FLY and "UAV 3" in str(info.value)
     assert np.allclose(sup.positions(11.5), inside) and sup.join is None
-    outside = held.copy()
-    outside[2, :2] = (600.0 - 12.0, 220.0)
-    sup.hold = outside
+    hole, sup, beyond, _ = held_at((600.0 - 12.0, 220.0))
     sup.execute(12.0, start_time=beyond)
     assert sup.join is not None and LineString(sup.join.level_paths()[2]).distance(hole) >= 10.0
 

@@ -8,11 +8,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mission_manager.core.execution.machine import TABLE, Event, Go, Refuse
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.execution.snapshot import Mode, Phase
-from mission_manager.core.execution.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.formation.inspection import InspectionRequest
-from mission_manager.errors import CommandRefused
+from mission_manager.errors import CommandRefused, InspectionRejected, Refusal
 
 from factories import mission, run, supervisor
 
@@ -46,7 +47,7 @@ def test_every_command_that_does_not_apply_is_refused_with_its_code():
     refused(Refusal.NOT_APPLICABLE, sup.resume, 1.0)
     refused(Refusal.NOT_APPLICABLE, sup.abort, 1.0)
     sup.execute(2.0)
-    refused(Refusal.BUSY, sup.execute, 3.0)
+    refused(Refusal.BUSY, sup.execute, 3.0, "", 0.0, True)  # a goal while another is attached
     refused(Refusal.NOT_APPLICABLE, sup.resume, 3.0)  # resume while executing
     sup.pause(20.0)
     assert "already pausing" in refused(Refusal.NOT_APPLICABLE, sup.pause, 20.5)
@@ -71,11 +72,65 @@ def test_a_refused_command_changes_nothing():
     sup.execute(11.0)
     run(sup, 11.0, 30.0)
     before = sup.snapshot(30.0)
-    for command in (sup.resume, lambda now: sup.execute(now)):
+    for command in (
+        sup.resume,
+        lambda now: sup.execute(now, goal_attached=True),
+        lambda now: sup.execute(now, "f" * 64),
+    ):
         with pytest.raises(CommandRefused):
             command(30.0)
     after = sup.snapshot(30.0)
     assert (after.phase, after.clock, after.revision) == (before.phase, before.clock, before.revision)
+
+
+def test_a_goal_takes_over_an_executing_mission_that_lost_its_goal_and_abort_ends_it():
+    """After a supervisor restart the mission executes with no goal attached: a new goal takes it
+    over where it is (nothing restarts, tau goes on), one for another mission time is refused;
+    mission/abort (no goal needed) ends it."""
+    sup = supervisor()
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    tau = sup.tau(40.0)
+    refused(Refusal.BAD_START_TIME, sup.execute, 40.0, "", 100.0)
+    line = sup.execute(40.0)  # the node attaches the new goal: no goal was attached
+    assert "goal attached" in line and sup.phase is Phase.EXECUTING and sup.tau(40.0) == tau
+    assert sup.rate(40.0) == 1.0  # no ramp, no join: the mission just goes on
+    sup.abort(41.0, "aborted by mission/abort")
+    run(sup, 41.0, 60.0)
+    assert sup.phase is Phase.ABORTED and sup.reason == "aborted by mission/abort"
+
+
+def test_every_pair_of_the_phase_table_refuses_with_its_code_or_ends_in_a_phase_it_lists():
+    """Walk the table: every (phase, event) is either a refusal (a code the action's answers
+    know) or an action, and every phase is reachable from IDLE by accepted events."""
+    assert {(p, e) for p in Phase for e in Event} == set(TABLE)
+    for (phase, event), entry in TABLE.items():
+        if isinstance(entry, Refuse):
+            assert entry.code in {int(c) for c in Refusal} | {1}, (phase, event)
+        else:
+            assert isinstance(entry, Go) and entry.targets, (phase, event)
+    reached, frontier = {Phase.IDLE}, [Phase.IDLE]
+    while frontier:
+        phase = frontier.pop()
+        for (p, _), entry in TABLE.items():
+            if p is phase and isinstance(entry, Go):
+                new = set(entry.targets) - reached
+                reached |= new
+                frontier += list(new)
+    assert reached == set(Phase)
+
+
+def test_a_refusal_from_the_table_changes_nothing_and_names_the_phase():
+    sup = supervisor()
+    before = sup.state
+    with pytest.raises(CommandRefused) as info:
+        sup.resume(11.0)
+    assert info.value.reason_code == Refusal.NOT_APPLICABLE and "phase ready" in str(info.value)
+    assert sup.state is before
+    idle = MissionSupervisor(SupervisorSettings(), 0.0)
+    with pytest.raises(InspectionRejected) as rejected:
+        idle.request(InspectionRequest(np.zeros(2), 10.0, count=1), 1.0)
+    assert rejected.value.rule.name == "NO_MISSION" and idle.last_rejection_code == int(rejected.value.rule)
 
 
 def test_pause_and_abort_stop_within_the_acceleration_limit():

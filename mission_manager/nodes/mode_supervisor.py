@@ -2,7 +2,8 @@
 
 - Action mission/execute (formation_msgs/action/ExecuteMission): start the plan (join the
   start slots, then run tau), feedback at supervisor.rate, cancel = abort (decelerate, hold).
-- Services mission/pause, mission/resume (std_srvs/Trigger), mission/request_inspection
+- Services mission/pause, mission/resume, mission/abort (std_srvs/Trigger; abort ends any
+  executing or paused mission, with a goal attached or none), mission/request_inspection
   (formation_msgs/srv/RequestInspection, a code per rejection rule), mission/cancel_inspection.
 - mission/state (transient local, at supervisor.rate and on every change): everything a
   consumer needs to compute the formation at any time (see MissionState.msg).
@@ -43,9 +44,10 @@ from ..core.execution import persistence
 from ..core.execution.health import HealthMonitor, HealthSettings
 from ..core.execution.reference import FlightPlan
 from ..core.execution.snapshot import Phase, Snapshot
-from ..core.execution.supervisor import MissionSupervisor, Refusal, SupervisorSettings
+from ..core.execution.restore import fleet_check_due, restore_decision, watch_stream
+from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from ..core.planning.config import SUPERVISOR
-from ..errors import CommandRefused, InspectionRejected, MissionError, Rejection
+from ..errors import CommandRefused, InspectionRejected, MissionError, Refusal, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
 from ..ros.files import mission_file
@@ -56,7 +58,6 @@ from ..ros.stamps import from_time
 from ._main import run
 
 NAME = SUPERVISOR
-RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
 FILE_PERIOD = 1.0  # [s] between state-file writes when nothing changes
 STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
 SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
@@ -125,6 +126,7 @@ class ModeSupervisor(Node):
         self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel_inspection)
         self.create_service(Trigger, "mission/pause", self._on_pause)
         self.create_service(Trigger, "mission/resume", self._on_resume)
+        self.create_service(Trigger, "mission/abort", self._on_abort)
         self._action = ActionServer(
             self,
             ExecuteMission,
@@ -224,10 +226,8 @@ class ModeSupervisor(Node):
         if health is None or sup.plan is None or len(sup.active) != health.size:
             return
         since, self._fleet_tick = now - self._fleet_tick, now
-        if since > max(0.5 * health.settings.pose_timeout, 3.0 * self._tick_period):
-            # This node stalled (or its clock jumped, as a fast simulation's does): the poses
-            # that arrived meanwhile are still queued behind this timer. Judge next tick.
-            return
+        if not fleet_check_due(since, health.settings.pose_timeout, self._tick_period):
+            return  # this node stalled: the poses that arrived meanwhile are queued behind the timer
         if health.updated:  # new poses: their distance to the setpoints of their time
             health.measure(now, self._setpoints_at)
         for line in sup.observe(now, health.classify(now), health.position.copy()):
@@ -282,8 +282,16 @@ class ModeSupervisor(Node):
         record = self._record
         if record is None or self._restoring_since is None:
             return
-        live = self._stream_live_plan == record.plan_id and time.monotonic() - self._stream_wall < self._stream_timeout
-        if not live and time.monotonic() - self._restoring_since < self._restore_wait:
+        wall = time.monotonic()
+        live = restore_decision(
+            record.plan_id,
+            self._stream_live_plan,
+            wall - self._stream_wall,
+            wall - self._restoring_since,
+            self._stream_timeout,
+            self._restore_wait,
+        )
+        if live is None:
             return
         line = self._sup.restore(record, self._pending_plan, self._now(), live)
         self._record = None
@@ -360,6 +368,9 @@ class ModeSupervisor(Node):
     def _on_resume(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         return self._trigger(response, self._sup.resume)
 
+    def _on_abort(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        return self._trigger(response, lambda now: self._sup.abort(now, "aborted by mission/abort"))
+
     def _on_cancel_inspection(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         return self._trigger(response, self._sup.cancel)
 
@@ -383,26 +394,22 @@ class ModeSupervisor(Node):
     # --- time ---------------------------------------------------------------------------------
 
     def _watch_stream(self) -> None:
-        """Pause when the setpoint stream is silent; resume when it is back after such a pause."""
+        """Pause when the setpoint stream is silent; resume when it is back after such a pause
+        (the rule: ``core.execution.restore.watch_stream``)."""
         if self._record is not None:
             return
         sup = self._sup
-        silent = time.monotonic() - self._stream_wall
-        if sup.phase is Phase.EXECUTING and silent > self._stream_timeout:
-            line = sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True)
-            self.get_logger().error(line)
-            self._stream_back_since = None
+        wall = time.monotonic()
+        silent = wall - self._stream_wall
+        action, self._stream_back_since = watch_stream(
+            sup.phase, sup.fault, silent, self._stream_back_since, wall, self._stream_timeout, self._resume_after_fault
+        )
+        if action == "pause":
+            self.get_logger().error(sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True))
             self._publish()
-            return
-        if sup.fault and sup.phase in (Phase.PAUSED, Phase.PAUSING) and self._resume_after_fault:
-            if silent > self._stream_timeout:
-                self._stream_back_since = None
-            elif self._stream_back_since is None:
-                self._stream_back_since = time.monotonic()
-            elif time.monotonic() - self._stream_back_since >= RESUME_DELAY:
-                self._stream_back_since = None
-                self.get_logger().warning(f"setpoint stream back: {sup.resume(self._now())}")
-                self._publish()
+        elif action == "resume":
+            self.get_logger().warning(f"setpoint stream back: {sup.resume(self._now())}")
+            self._publish()
 
     def _tick(self) -> None:
         if self._unloaded is not None and self._now() > 0.0:

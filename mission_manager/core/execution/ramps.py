@@ -1,0 +1,50 @@
+"""The mission clock's ramps (SPEC section 8): from rest to cruise, to a stop, back to cruise —
+each the shortest whose dense check keeps the leader (or, while joining, every agent) within its
+acceleration limit (``clock.plan_ramp``)."""
+
+from __future__ import annotations
+
+from .clock import MissionClock, plan_ramp
+from .snapshot import Phase
+from .state import Draft
+
+
+def ramp(d: Draft, now: float, target: float) -> MissionClock:
+    """The clock from its state now ramping to the rate ``target`` within the acceleration limit."""
+    steady = d.clock.rate_slope(now) == 0.0
+    plan = d.plan
+    if d.join is not None:
+        derivatives = d.join.derivatives
+        limit, a_max = d.join.duration, plan.geometry.envelope.max_agent_acceleration
+    else:
+        derivatives = plan.leader_derivatives()
+        limit, a_max = plan.duration, plan.acceleration_limit
+    delay, duration, _ = plan_ramp(
+        derivatives, float(d.clock.tau(now)), float(d.clock.rate(now)), target, a_max, limit, steady
+    )
+    return d.clock.ramped(now, target, duration, delay)
+
+
+def ramp_from_rest(d: Draft, now: float, tau: float) -> MissionClock:
+    """The clock starting from rest at ``tau`` and ramping to cruise."""
+    plan = d.plan
+    _, duration, _ = plan_ramp(
+        plan.leader_derivatives(), tau, 0.0, 1.0, plan.acceleration_limit, plan.duration, steady=False
+    )
+    return MissionClock(now, tau, 0.0, 1.0, duration, plan.duration)
+
+
+def begin_stop(d: Draft, now: float, reason: str, target: Phase, fault: str = "") -> str:
+    """Decelerate to a stop that ends in ``target`` (PAUSED or ABORTED) with ``reason``; already
+    at rest, the stop is immediate. Returns the reason now said."""
+    d.stop_target, d.stop_reason = target, reason
+    if target is Phase.PAUSED:
+        d.fault = fault
+    if target is Phase.ABORTED and not (d.clock.rate(now) > 0.0 or d.clock.rate_to > 0.0):
+        d.phase = Phase.ABORTED
+        d.reason = reason
+        return reason
+    d.clock = ramp(d, now, 0.0)
+    d.phase = Phase.PAUSING
+    d.reason = f"{reason}: decelerating for {d.clock.ramp_end - now:.1f} s" if target is Phase.PAUSED else reason
+    return d.reason

@@ -1,0 +1,123 @@
+"""The supervisor's state as one immutable value (SPEC sections 5, 8, 9).
+
+``SupervisorState`` holds everything the mission supervisor knows: the plan (with the frames
+derived from it once), the phase, the mission clock, the join, the layout transition, the
+inspection and the fleet (who shares the swath, where the others hold, their health). Every
+transition of the phase machine (``machine``) takes one and returns a new one; nothing changes
+one in place. An action works on a ``Draft`` — a mutable copy of the fields — which the machine
+freezes into the next state, checks against the phase table and numbers (``revision``).
+
+Arrays inside are never mutated: an action that changes one assigns a new array.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from ..coverage.lanes import SweepFrame
+from ..coverage.route import Router
+from ..formation.join import Join
+from ..formation.progress import reference_frame
+from ..formation.transition import LayoutTransition
+from .clock import MissionClock
+from .health import FleetHealth
+from .reference import FlightPlan, join_router
+from .snapshot import Inspection, Phase
+
+
+@dataclass(frozen=True)
+class SupervisorSettings:
+    """The supervisor's own parameters (everything else comes with the plan)."""
+
+    gap_rule: bool = True
+    transition: str = "smooth"  # or "paper"
+    lead_distance: float = 50.0  # the schema default (inspection.lead_distance)
+    join_layer_spacing: float = 5.0
+    slot_tolerance: float = 5.0  # fleet.slot_tolerance: a joined UAV is in its slot within this [m]
+    join_timeout: float = 30.0  # fleet.join_timeout: wait this long for the slots, then go without the late ones [s]
+
+    @property
+    def paper(self) -> bool:
+        """The paper's first-order layout changes (formation.transition: paper): no rate bound."""
+        return self.transition == "paper"
+
+    def limits(self, rate: float, accel: float) -> tuple[float, float]:
+        """The bounds of a layout change's lambda profile: ``rate`` and ``accel`` when smooth, none
+        in the paper's transitions (the one place the two kinds differ)."""
+        return (math.inf, math.inf) if self.paper else (rate, accel)
+
+
+@dataclass(frozen=True)
+class PlanFrames:
+    """What the supervisor derives from a plan once: the sweep frame of its lane 0 (lanes, along-
+    track positions) and the router of the joins' level paths round the no-fly holes."""
+
+    sweep: SweepFrame
+    join_router: Router | None
+
+    @classmethod
+    def of(cls, plan: FlightPlan) -> PlanFrames:
+        return cls(reference_frame(plan.reference), join_router(plan.geometry))
+
+
+@dataclass(frozen=True)
+class SupervisorState:
+    """Everything the supervisor knows; all times are node-clock seconds."""
+
+    plan: FlightPlan | None = None
+    frames: PlanFrames | None = None
+    phase: Phase = Phase.IDLE
+    reason: str = "no plan received yet"
+    clock: MissionClock = field(default_factory=lambda: MissionClock.hold(0.0, 0.0))
+    hold: np.ndarray | None = None  # (N, 3) where the agents hold when not at their slots
+    join: Join | None = None
+    join_mission_time: float = 0.0  # tau the join leads to
+    transition: LayoutTransition | None = None
+    inspection: Inspection | None = None
+    inspections: int = 0  # inspections accepted so far (their ids)
+    last_rejection: str = ""
+    last_rejection_code: int = 0
+    stop_target: Phase = Phase.PAUSED  # what PAUSING ends in: PAUSED, or ABORTED
+    stop_reason: str = ""  # the reason PAUSING ends with
+    fault: str = ""  # reason of a pause the supervisor made for a fault (cleared on resume)
+    revision: int = 0  # bumped by every transition that changes what the snapshot describes
+    # The fleet (SPEC section 9): who shares the swath, where the others hold, their health.
+    active: np.ndarray = field(default_factory=lambda: np.ones(0, dtype=bool))
+    lost_hold: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    health: FleetHealth | None = None
+    poses: np.ndarray | None = None  # (N, 3) last reported camera centres (NaN where none)
+    respread_pending: bool = False  # re-spread the line over the active UAVs when the layout rests
+    waiting_since: float | None = None  # the join has ended, waiting for the UAVs in their slots
+    # READY: the agents whose hold was checked against a pose
+    posed_hold: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    loss_note: str = ""  # the last loss, said again in the reason of the re-spread it causes
+
+    def tau(self, now: float) -> float:
+        """Mission time at node time ``now`` (the join's target while joining)."""
+        return self.join_mission_time if self.join is not None else float(self.clock.tau(now))
+
+    def rate(self, now: float) -> float:
+        return 0.0 if self.join is not None else float(self.clock.rate(now))
+
+
+FIELDS = tuple(f.name for f in fields(SupervisorState))
+
+
+class Draft:
+    """A mutable copy of a ``SupervisorState`` for one action (the same fields by name);
+    ``freeze`` gives the next state. ``changed``: the action changed what the snapshot
+    describes (the machine then bumps the revision)."""
+
+    def __init__(self, state: SupervisorState) -> None:
+        for name in FIELDS:
+            setattr(self, name, getattr(state, name))
+        self.changed = False
+
+    def freeze(self) -> SupervisorState:
+        return SupervisorState(**{name: getattr(self, name) for name in FIELDS})
+
+    tau = SupervisorState.tau
+    rate = SupervisorState.rate
