@@ -119,16 +119,10 @@ def test_plan_refly_is_refused_without_gaps_and_while_flying_and_plans_over_the_
     record = m.state_file.parent / "refly.json"
     assert record.exists()
     handle, _ = m.execute()
+    # Decided where the phase is owned: the moment the goal is accepted a re-fly is refused.
+    answer = call(m.node, refly, Trigger.Request())
+    assert not answer.success and "executing" in answer.message, answer.message
     m.spin_until(lambda: m.state.phase == EXECUTING, 20, "executing the re-fly")
-    # The planner hears of the execution on mission/state, possibly a moment after this client:
-    # ask until it refuses (an answer before that re-plans the same gaps: the same plan id).
-    for _ in range(25):
-        answer = call(m.node, refly, Trigger.Request())
-        if not answer.success:
-            break
-        assert m.trajectory.plan_id == refly_id
-        m.spin_for(0.2)
-    assert not answer.success and "executing" in answer.message
     # kill -9 of the planner mid re-fly: restarted, it republishes the re-fly, not the area
     m.graph.kill("coverage_planner")
     m.graph.start("coverage_planner", m.config, m.args)

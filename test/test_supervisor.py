@@ -374,3 +374,53 @@ def test_setpoints_never_jump_under_random_commands(commands):
             for i, p in enumerate(formation_at(plan.flight, sup.snapshot(tt), tt).offsets.positions, start=1):
                 rec.add(i, tt, p)
     assert not rec.violations, rec.violations[:3]
+
+
+def test_a_goal_and_a_refly_are_never_both_accepted():
+    """mission/plan_refly is decided by the supervisor: once accepted, no goal starts the plan in
+    hand until the re-fly's plan is loaded (or the planner refuses it); once a goal runs, a
+    re-fly is refused."""
+    sup = supervisor()
+    sup.begin_refly(11.0)
+    refused(Refusal.BUSY, sup.execute, 11.5)
+    refused(Refusal.BUSY, sup.begin_refly, 11.5)  # one at a time
+    sup.end_refly(12.0, "the planner refused: no gap")
+    sup.execute(12.0)
+    refused(Refusal.BUSY, sup.begin_refly, 12.5)
+    sup.abort(13.0)
+    run(sup, 13.0, 30.0)
+    sup.begin_refly(30.0)
+    other = mission(**{"quality.coverage_length": 150.0}).flight
+    sup.load(other, 31.0)  # the re-fly's plan: goals start it
+    sup.execute(31.5)
+    assert sup.phase is Phase.EXECUTING and sup.plan.plan_id == other.plan_id
+
+
+def test_the_same_plan_again_changes_nothing_in_every_phase_it_may_arrive_in():
+    """A planner or optimiser restart republishes the plan in hand: after it completed too."""
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 11.0 + plan.flight.duration + 5.0, dt=0.5)
+    assert sup.phase is Phase.COMPLETE
+    before = sup.state
+    assert "nothing changes" in sup.load(plan.flight, 1e4)
+    assert sup.phase is Phase.COMPLETE and sup.revision == before.revision
+
+
+def test_an_action_that_ends_outside_the_table_is_refused_and_the_state_kept(monkeypatch):
+    """The table guards the actions: a defect that would end in a phase not listed is refused
+    (TransitionError, a CommandRefused the node logs) and nothing changes."""
+    from mission_manager.core.execution import machine
+
+    sup = supervisor()
+    before = sup.state
+
+    def broken(d, s, now, *args):
+        d.phase = Phase.COMPLETE
+        d.changed = True
+
+    monkeypatch.setitem(machine.TABLE, (Phase.READY, Event.PAUSE), Go(frozenset({Phase.PAUSING}), broken))
+    with pytest.raises(machine.TransitionError) as info:
+        sup.pause(12.0)
+    assert "would end in COMPLETE" in str(info.value) and sup.state is before

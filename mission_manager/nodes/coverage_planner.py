@@ -9,10 +9,11 @@ executing or paused (the parameter lock); the current plan stays published. Buil
 messages of a large plan runs in a worker thread, off the executor (in `bringup` the setpoint
 stream shares it).
 
-Service mission/plan_refly (std_srvs/Trigger, SPEC section 9): plan a follow-up mission over
-the gap polygons of the last coverage/gaps (coverage_monitor's), as `mission-plan --refly`
-does, and publish it in place of the area's plan (refused while a mission is executing or
-paused). The gaps are kept in `coverage.refly_file` with the parameters they were planned
+Service coverage_planner/plan_refly (std_srvs/Trigger, SPEC section 9; the operator's
+mission/plan_refly is mode_supervisor's, which decides it against the phase and asks here):
+plan a follow-up mission over the gap polygons of the last coverage/gaps (coverage_monitor's),
+as `mission-plan --refly` does, and publish it in place of the area's plan (refused too while
+a mission is executing or paused, as this node hears it). The gaps are kept in `coverage.refly_file` with the parameters they were planned
 for, so a restarted planner republishes the same re-fly (the same plan id) until mission/state
 says that plan completed or was aborted (the planner learns the re-fly's plan id from the
 trajectory carrying its waypoints digest); a change of a parameter plans the whole area again.
@@ -73,7 +74,8 @@ class CoveragePlanner(Node):
         self._values = dict(values)
         self._gaps: list[np.ndarray] | None = None
         self.create_subscription(CoverageGaps, "coverage/gaps", self._on_gaps, LATCHED)
-        self.create_service(Trigger, "mission/plan_refly", self._on_plan_refly)
+        # The operator's mission/plan_refly is mode_supervisor's (it owns the phase); it asks here.
+        self.create_service(Trigger, "~/plan_refly", self._on_plan_refly)
         params.on_change(self, NAME, self._replan, self._lock.why)
         self.add_post_set_parameters_callback(lambda _params: self._build_pending())
         self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))

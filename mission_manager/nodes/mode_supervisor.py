@@ -30,6 +30,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -43,8 +44,8 @@ from formation_msgs.srv import RequestInspection
 from ..core.execution import persistence
 from ..core.execution.health import HealthMonitor, HealthSettings
 from ..core.execution.reference import FlightPlan
-from ..core.execution.snapshot import Phase, Snapshot
 from ..core.execution.restore import fleet_check_due, restore_decision, watch_stream
+from ..core.execution.snapshot import Phase, Snapshot
 from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from ..core.planning.config import SUPERVISOR
 from ..errors import CommandRefused, InspectionRejected, MissionError, Refusal, Rejection
@@ -63,6 +64,7 @@ STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arriv
 SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
+REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 
 
 class ModeSupervisor(Node):
@@ -127,6 +129,13 @@ class ModeSupervisor(Node):
         self.create_service(Trigger, "mission/pause", self._on_pause)
         self.create_service(Trigger, "mission/resume", self._on_resume)
         self.create_service(Trigger, "mission/abort", self._on_abort)
+        # mission/plan_refly is decided here, where the phase is owned; the planner plans it. Its
+        # handler awaits the planner's answer: in a callback group of its own, so the suspended
+        # call holds nothing else (the default group is mutually exclusive).
+        self.create_service(
+            Trigger, "mission/plan_refly", self._on_plan_refly, callback_group=MutuallyExclusiveCallbackGroup()
+        )
+        self._refly_client = self.create_client(Trigger, "coverage_planner/plan_refly")
         self._action = ActionServer(
             self,
             ExecuteMission,
@@ -371,6 +380,43 @@ class ModeSupervisor(Node):
     def _on_abort(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         return self._trigger(response, lambda now: self._sup.abort(now, "aborted by mission/abort"))
 
+    async def _on_plan_refly(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Refused while a mission runs; else the planner is asked (without blocking this node)
+        and, until its plan arrives, no goal starts the plan in hand."""
+        try:
+            self._sup.begin_refly(self._now())
+        except CommandRefused as exc:
+            response.success, response.message = False, f"re-fly refused: {exc}"
+            self.get_logger().warning(response.message)
+            return response
+        answer = await self._ask_planner()
+        if answer is None:
+            response.success = False
+            response.message = f"re-fly refused: coverage_planner did not answer within {REFLY_WAIT:g} s"
+        else:
+            response.success, response.message = answer.success, answer.message
+        if not response.success:
+            self._sup.end_refly(self._now(), response.message)
+        self.get_logger().info(f"mission/plan_refly: {response.message}")
+        self._publish()
+        return response
+
+    async def _ask_planner(self) -> Trigger.Response | None:
+        """coverage_planner/plan_refly's answer, or None after REFLY_WAIT (steady) without one."""
+        done = Future()
+        if not self._refly_client.service_is_ready():
+            return None
+        call = self._refly_client.call_async(Trigger.Request())
+        call.add_done_callback(lambda f: done.done() or done.set_result(f.result()))
+        timer = self.create_timer(
+            REFLY_WAIT, lambda: done.done() or done.set_result(None), clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+        try:
+            return await done
+        finally:
+            timer.cancel()
+            self.destroy_timer(timer)
+
     def _on_cancel_inspection(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         return self._trigger(response, self._sup.cancel)
 
@@ -419,9 +465,12 @@ class ModeSupervisor(Node):
             self._try_restore()
             return
         now = self._now()
-        self._watch_fleet(now)
-        for line in self._sup.update(now):
-            self.get_logger().info(line)
+        try:
+            self._watch_fleet(now)
+            for line in self._sup.update(now):
+                self.get_logger().info(line)
+        except MissionError as exc:  # a defect refused by the phase table: the state is kept, the stream goes on
+            self.get_logger().error(str(exc))
         if self._goal is not None:
             handle = self._goal
             if handle.is_cancel_requested and self._sup.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):

@@ -22,6 +22,7 @@ from .view import positions
 
 def load(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan) -> str:
     """Take a new plan (READY); the same plan again changes nothing."""
+    d.replanning = False  # a re-fly being planned has arrived (or the planner sent the same plan)
     if d.plan is not None and plan.plan_id == d.plan.plan_id:
         return f"plan {plan.plan_id[:12]} again: nothing changes"
     held = positions(d, s, now)
@@ -59,6 +60,10 @@ def start(
     """Start the mission at ``start_time``: join the slots (when the fleet is not in them), then
     run tau from rest."""
     _check_plan_id(d, plan_id)
+    if d.replanning:
+        raise CommandRefused(
+            "a re-fly plan is on its way (mission/plan_refly): send the goal for it once it is READY", Refusal.BUSY
+        )
     start_time = float(start_time)
     if not (math.isfinite(start_time) and 0.0 <= start_time < d.plan.duration):
         raise CommandRefused(
@@ -184,6 +189,22 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
 def abort(d: Draft, s: SupervisorSettings, now: float, reason: str) -> str:
     d.changed = True
     return begin_stop(d, now, reason, Phase.ABORTED)
+
+
+def begin_refly(d: Draft, s: SupervisorSettings, now: float) -> str:
+    """mission/plan_refly: from now until its plan arrives (or the planner refuses), no goal
+    starts the plan in hand (decided here, where the phase is owned: no window in which a goal
+    and a re-fly are both accepted)."""
+    if d.replanning:
+        raise CommandRefused("a re-fly is already being planned", Refusal.BUSY)
+    d.replanning = True
+    return f"re-fly asked for in phase {d.phase.name.lower()}"
+
+
+def end_refly(d: Draft, s: SupervisorSettings, now: float, why: str) -> str:
+    """The re-fly will not come (refused, or the planner did not answer): goals may start again."""
+    d.replanning = False
+    return why
 
 
 # --- time ------------------------------------------------------------------------------------

@@ -37,9 +37,19 @@ class Event(Enum):
     INSPECT = "inspect"  # mission/request_inspection
     CANCEL = "cancel"  # mission/cancel_inspection
     RESTORE = "restore"  # a recorded state after a restart
+    REFLY = "refly"  # mission/plan_refly asks the planner for a re-fly plan
+    REFLY_ENDED = "refly_ended"  # ... which will not come (refused, no answer)
 
 
 Action = Callable[..., Any]
+
+
+class TransitionError(CommandRefused):
+    """An action ended in a phase the table does not list for its event (a defect, never an
+    operator's error): the transition is refused and the state is kept."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, Refusal.NONE)
 
 
 @dataclass(frozen=True)
@@ -94,13 +104,18 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
         t[phase, Event.RESUME] = Refuse("the mission is not paused (phase {phase})", Refusal.NOT_APPLICABLE)
         t[phase, Event.ABORT] = Refuse("nothing to abort (phase {phase})", Refusal.NOT_APPLICABLE)
         t[phase, Event.RESTORE] = Refuse("a recorded state is taken only at start-up (phase {phase})", Refusal.BUSY)
+        t[phase, Event.REFLY_ENDED] = Go(same, actions.end_refly)
         if phase in LOCKED:
+            t[phase, Event.REFLY] = Refuse(
+                "the mission is {phase}: a re-fly is planned once it has completed or been aborted", Refusal.BUSY
+            )
             t[phase, Event.LOAD] = Refuse(_locked_plan, Refusal.BUSY)
             t[phase, Event.INSPECT] = Go(same, inspections.request)
         else:
-            t[phase, Event.LOAD] = Go(frozenset({P.READY}), actions.load)
+            t[phase, Event.LOAD] = Go(frozenset({P.READY, phase}), actions.load)  # the same plan: no change
             t[phase, Event.EXECUTE] = Go(frozenset({P.EXECUTING}), actions.start)
             t[phase, Event.INSPECT] = Go(same, inspections.request)
+            t[phase, Event.REFLY] = Go(same, actions.begin_refly)
     idle = "no mission is running yet: no plan has arrived"
     t[P.IDLE, Event.EXECUTE] = Refuse("no plan has been received yet", Refusal.NO_PLAN)
     t[P.IDLE, Event.INSPECT] = Refuse(idle, Rejection.NO_MISSION, InspectionRejected)
@@ -143,8 +158,11 @@ def step(
     draft = Draft(state)
     answer = entry.action(draft, settings, now, *args)
     new = draft.freeze()
-    if new.phase not in entry.targets:
-        raise AssertionError(f"{event.value} in {state.phase.name} ended in {new.phase.name}: not in the table")
+    if new.phase not in entry.targets:  # a defect of an action: refuse it, the state stays as it was
+        raise TransitionError(
+            f"{event.value} in {state.phase.name} would end in {new.phase.name}, which the phase table does not "
+            "allow: nothing changed (a defect: please report it)"
+        )
     if draft.changed:
         new = replace(new, revision=draft.revision + 1)
     return new, answer

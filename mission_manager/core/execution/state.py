@@ -94,6 +94,8 @@ class SupervisorState:
     # READY: the agents whose hold was checked against a pose
     posed_hold: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     loss_note: str = ""  # the last loss, said again in the reason of the re-spread it causes
+    # mission/plan_refly was accepted and its plan has not arrived yet: no goal starts the old one
+    replanning: bool = False
 
     def tau(self, now: float) -> float:
         """Mission time at node time ``now`` (the join's target while joining)."""

@@ -118,6 +118,14 @@ class MissionSupervisor:
         """End the running inspection: the formation returns to surveillance."""
         return self._step(Event.CANCEL, now)
 
+    def begin_refly(self, now: float) -> str:
+        """mission/plan_refly was asked for: refused while a mission runs; until the re-fly plan
+        arrives (``load``) or ``end_refly``, no goal starts the plan in hand."""
+        return self._step(Event.REFLY, now)
+
+    def end_refly(self, now: float, why: str) -> str:
+        return self._step(Event.REFLY_ENDED, now, why)
+
     def restore(self, record: Snapshot, plan: FlightPlan, now: float, live: bool) -> str:
         """Take back a recorded state for the same plan after a restart (see ``restore``); a
         record of another plan is discarded and the plan loaded READY."""
