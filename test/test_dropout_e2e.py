@@ -10,7 +10,10 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from dds import demo_fixture
+from mission_manager.core.planning.config import load_parameters
+from mission_manager.parameters import SPECS
+
+from dds import TEST_DIR, demo_fixture
 
 pytestmark = pytest.mark.dds
 
@@ -25,7 +28,15 @@ def test_the_line_re_forms_with_four_and_the_mission_completes(dropout):
     lost = [e for e in run["events"] if "UAV 2 lost" in e[2]]
     assert lost and "re-forming without UAVs [2]" in lost[0][2]
     t_lost = lost[0][0]
-    assert 100.0 < t_lost <= 100.0 + 5.0 + 1.0 + 1.0  # pose_timeout 5 s + a pose period + a tick
+    # From the model: the simulator's last pose of UAV 2 is stamped within one step after the
+    # fault time (the first step that starts at or after it is silent); in lock-step the
+    # supervisor takes it within one step of its stamp (its clock at the stamp or the step
+    # before); LOST is the first check, one per step, at which that pose is older than
+    # fleet.pose_timeout.
+    values = load_parameters(TEST_DIR / "config" / "dropout_short.yaml")
+    fault = float(values["demo.faults"][0].split()[2])
+    period, timeout = float(values.get("sim.period", SPECS["sim.period"].default)), float(values["fleet.pose_timeout"])
+    assert fault + timeout - period < t_lost < fault + timeout + 2.0 * period, t_lost
     assert lost[0][3] == [True, False, True, True, True]
     assert [g["outcome"] for g in run["goals"]] == [1, 1]  # the mission and the re-fly, both COMPLETED
     assert run["continuity"]["violations"] == 0

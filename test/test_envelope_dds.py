@@ -1,5 +1,6 @@
 """The physical envelope over DDS (SPEC section 8): for the README's request on the paper's
-mission and for hypothesis-generated requests, every agent's setpoints keep their climb and
+mission and for requests across a lane (the random ones are the core's: test_transition), every
+agent's setpoints keep their climb and
 descent rates and the altitude bounds, and the footprints tile the line at every sampled instant
 of the transitions. The nodes run on simulated time driven by this test (20x real time)."""
 
@@ -8,8 +9,6 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
 from rosgraph_msgs.msg import Clock
 
 from formation_msgs.msg import MissionState
@@ -88,8 +87,15 @@ def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mis
     assert over and all(abs(o.altitudes[2] - answer.altitudes[2]) < 1.0 for o in over)
 
 
-def test_random_valid_requests_keep_the_envelope(probe, start_mission, tmp_path):
-    """One graph, one long lane (5 km), hypothesis-drawn requests one after the other."""
+# Requests across the hypothesis ranges of the core's test (test_transition): the far side, the
+# middle with three UAVs, the near side; each one is valid where it is asked (300 m ahead on a
+# 5 km lane), so each must be accepted.
+REQUESTS = [(-95.0, 20.0, 1), (10.0, 90.0, 3), (60.0, 60.0, 2)]
+
+
+def test_requests_across_the_lane_keep_the_envelope(probe, start_mission, tmp_path):
+    """One graph, one long lane (5 km): requests one after the other, each accepted, each flown
+    within the climb and descent rates and the altitude bounds, the line tiling throughout."""
     from mission_manager.core.planning.config import load_parameters, mission_config
 
     config = tmp_path / "long.yaml"
@@ -102,15 +108,8 @@ def test_random_valid_requests_keep_the_envelope(probe, start_mission, tmp_path)
     m = start_on_sim_time(probe, start_mission, config)
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 10.0, 60, "the mission under way")
-    flown = []
-
-    @settings(max_examples=4, deadline=None, database=None, suppress_health_check=list(HealthCheck))
-    @given(st.floats(-95.0, 95.0), st.floats(20.0, 120.0), st.integers(1, 3))
-    def request(offset, length, count):
+    for offset, length, count in REQUESTS:
         m.spin_until(lambda: m.state.mode == MissionState.MODE_SURVEILLANCE, 60, "surveillance")
         answer, first = fly_inspection(m, 300.0, offset, length, count)
-        assume(answer.accepted)
-        flown.append(check_window(m, first, env))
-
-    request()
-    assert flown and max(flown) > 10
+        assert answer.accepted and answer.code == RequestInspection.Response.CODE_ACCEPTED, answer.message
+        assert check_window(m, first, env) > 10, (offset, length, count, answer.message)

@@ -5,6 +5,7 @@ margin and the area minus the hole imaged."""
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, Polygon
 
 from dds import TEST_DIR, demo_fixture
@@ -13,10 +14,28 @@ pytestmark = pytest.mark.dds
 
 HOLE = Polygon([(600.0, 220.0), (820.0, 260.0), (760.0, 420.0), (620.0, 380.0)])
 MARGIN = 10.0
-# [m] the simulated vehicles' 2nd-order tracking without acceleration feed-forward: up to 2 m
-# where the line decelerates into a stop at the margin (a lane's end next to a hole, at 50x).
-# The setpoints themselves keep the margin exactly (asserted on every one of them).
-TRACKING = 2.5
+
+
+def tracking(config: str) -> float:
+    """[m] How far a simulated vehicle may run past its setpoints where the line brakes towards a
+    hole (a lane's end beside it), from the model: ``sim.fleet.stop_overshoot`` with the
+    simulator's gains, step and tick, for a stop at the leader's acceleration limit from any
+    speed up to the agents' bound. The setpoints themselves keep the margin exactly (asserted
+    on every one of them)."""
+    from mission_manager.core.planning.config import load_parameters
+    from mission_manager.parameters import SPECS
+    from mission_manager.sim.fleet import TrackingGains, stop_overshoot
+
+    v = load_parameters(TEST_DIR / "config" / f"{config}.yaml")
+    get = lambda name: float(v.get(name, SPECS[name].default))  # noqa: E731
+    gains = TrackingGains(get("sim.omega"), get("sim.zeta"), get("sim.max_speed"), get("sim.max_acceleration"))
+    speeds = np.linspace(0.5 * get("limits.cruise_speed"), get("limits.max_agent_speed"), 8)
+    return max(
+        stop_overshoot(gains, s, get("limits.max_acceleration"), get("sim.period"), get("sim.step")) for s in speeds
+    )
+
+
+TRACKING = tracking("nofly_short")
 
 
 def assert_setpoints_clear(run: dict) -> None:
@@ -27,8 +46,8 @@ def assert_setpoints_clear(run: dict) -> None:
 
 def assert_flown_clear(out, run: dict, holes: list[Polygon]) -> dict:
     """The goal completed; the monitor counted no entry and nothing closer than tracking allows;
-    every setpoint kept the margin; every UAV's recorded track (1 Hz samples joined) kept it
-    within tracking; no setpoint jumped. Returns the monitor's tracks."""
+    every setpoint kept the margin; every UAV's recorded poses kept it within tracking; no setpoint
+    jumped. Returns the monitor's tracks."""
     assert [g["outcome"] for g in run["goals"]] == [1]
     nf = run["monitor"]["no_fly"]
     assert nf["no_fly_holes"] == len(holes) and nf["entries"] == 0 and nf["min_distance_m"] >= MARGIN - TRACKING
@@ -36,7 +55,8 @@ def assert_flown_clear(out, run: dict, holes: list[Polygon]) -> dict:
     data = np.load(out / "monitor.npz")
     for i in range(1, run["fleet_size"] + 1):
         for h in holes:
-            assert LineString(data[f"uav_{i}"][:, 1:3]).distance(h) >= MARGIN - TRACKING - 0.5, i  # 10 m/s
+            poses = shapely.points(data[f"uav_{i}"][:, 1:3])  # every pose the monitor recorded
+            assert shapely.distance(h, poses).min() >= MARGIN - TRACKING, i
     assert run["continuity"]["violations"] == 0
     return data
 

@@ -151,3 +151,46 @@ def test_paper_mode_switches_the_targets_on_acceptance():
     assert math.isinf(sup.transition.profile.max_rate)
     assert insp.transition_start == pytest.approx(sup.tau(30.0))
     assert sup.transition.lengths(sup.tau(30.0) + 0.01) == pytest.approx(insp.layout.targets)
+
+
+LONG_LANE = {"area.polygon": [0.0, 0.0, 5000.0, 0.0, 5000.0, 600.0, 0.0, 600.0]}
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-95.0, 95.0), st.floats(20.0, 120.0), st.integers(1, 3))
+def test_random_requests_are_refused_with_a_code_or_flown_within_the_envelope(offset, length, count):
+    """The DDS test's requests, drawn at random (no assume: every draw checks something): 300 m
+    ahead on a 5 km lane, each is refused with its code and nothing changes, or flown with every
+    agent within its climb and descent rates and the altitude bounds, the line tiling."""
+    from mission_manager.errors import InspectionRejected, Rejection
+
+    plan = mission(**LONG_LANE)
+    env = plan.config.geometry.envelope
+    try:
+        sup, insp = schedule(plan, ahead=300.0, offset=offset, count=count, length=length)
+    except InspectionRejected as exc:
+        assert exc.rule is not Rejection.ACCEPTED and str(exc)
+        return
+    samples = sample(plan, sup, insp, dt=0.2, after=30.0)
+    t = np.array([s[0] for s in samples])
+    pos = np.array([s[2] for s in samples])
+    vz = np.diff(pos[:, :, 2], axis=0) / np.diff(t)[:, None]
+    assert vz.max() <= env.max_climb_rate * (1 + 1e-6) and -vz.min() <= env.max_descent_rate * (1 + 1e-6)
+    z = pos[:, :, 2]
+    assert z.min() >= env.min_altitude - 1e-9 and z.max() <= env.max_altitude + 1e-9
+    L = plan.config.swath
+    for _, _, p, lengths, yaw in samples[::5]:
+        x = p[:, :2] @ np.array([math.sin(yaw), -math.cos(yaw)])
+        iv = np.stack([x - lengths / 2, x + lengths / 2], axis=1)
+        assert np.allclose(iv[1:, 0], iv[:-1, 1], atol=1e-6) and iv[-1, 1] - iv[0, 0] >= L - 1e-6
+
+
+@pytest.mark.parametrize(("offset", "length", "count"), [(-95.0, 20.0, 1), (10.0, 90.0, 3), (60.0, 60.0, 2)])
+def test_the_dds_tests_requests_are_valid_where_they_are_asked(offset, length, count):
+    """test_envelope_dds asserts these are accepted and flown as a change of layout: so they are,
+    in the core, 300 m ahead (none is the surveillance layout again)."""
+    plan = mission(**LONG_LANE)
+    _, insp = schedule(plan, ahead=300.0, offset=offset, count=count, length=length)
+    assert insp.assigned_ids
+    uniform = plan.config.swath / plan.config.fleet_size
+    assert not np.allclose(insp.layout.targets, uniform)

@@ -9,6 +9,7 @@ tracked without lag. Integrated with semi-implicit Euler on a fixed step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,3 +62,32 @@ class Fleet:
         limit = g.max_speed if speed_factor is None else (g.max_speed * speed_factor)[:, None]
         self.velocity = np.where(live, _clip_norm(self.velocity + acc * dt, limit), 0.0)
         self.position = np.where(live, self.position + self.velocity * dt, self.position)
+
+
+def stop_overshoot(gains: TrackingGains, speed: float, deceleration: float, period: float, step: float) -> float:
+    """How far the simulated vehicle runs past a stop its setpoints make: cruise at ``speed``,
+    brake at ``deceleration`` to rest, setpoints every ``period`` (held in between, their
+    velocity estimated from the last two), integrated every ``step``. The tracker gets no
+    acceleration feed-forward, so while braking it runs ahead of its setpoint by about
+    deceleration / omega^2 (critically damped, it then settles back without crossing); the held
+    setpoints, whose velocity estimate still says "moving" one period after the stop, carry it
+    further. This is the model's bound on a camera entering a margin where the line brakes
+    towards a hole (test_nofly_e2e)."""
+    fleet = Fleet(1, gains)
+    cruise = 10.0 * period + 5.0 / gains.omega  # [s] long enough to settle at cruise
+    brake = speed / deceleration
+
+    def ref(t: float) -> float:
+        tau = min(max(t - cruise, 0.0), brake)
+        return speed * min(t, cruise) + speed * tau - 0.5 * deceleration * tau * tau
+
+    stop = ref(math.inf)
+    n = max(1, round(period / step))
+    worst = 0.0
+    for k in range(int((cruise + brake) / period) + int(10.0 / (gains.omega * period)) + 10):
+        t = k * period
+        fleet.set_setpoint(0, np.array([ref(t), 0.0, 0.0]), 0.0, t)
+        for _ in range(n):
+            fleet.step(period / n)
+            worst = max(worst, float(fleet.position[0, 0]) - stop)
+    return worst
