@@ -18,6 +18,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from formation_msgs.action import ExecuteMission
@@ -26,7 +27,7 @@ from formation_msgs.srv import RequestInspection
 from mission_manager.demo.processes import ProcessGroup, executable
 from mission_manager.demo.recorder import ContinuityRecorder
 from mission_manager.ros.qos import LATCHED, POSES
-from mission_manager.ros.stamps import from_time
+from mission_manager.ros.stamps import from_time, to_time
 
 TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
@@ -44,6 +45,7 @@ __all__ = [
     "run_demo",
     "set_param",
     "spin_until",
+    "start_on_sim_time",
 ]
 
 
@@ -108,6 +110,24 @@ def demo_fixture(tmp_path_factory, name: str, timeout: float) -> tuple[Path, dic
     out = tmp_path_factory.mktemp(name)
     run_demo(TEST_DIR / "config" / f"{name}.yaml", out, timeout)
     return out, json.loads((out / "run.json").read_text())
+
+
+TICK = 0.0125  # [s] of wall time between the /clock ticks of ``start_on_sim_time``
+
+
+def start_on_sim_time(probe: Node, start_mission, speed: float, **params) -> Mission:
+    """The graph of ``start_mission(**params)`` on simulated time that this test's probe drives
+    (/clock every TICK of wall time, ``speed`` times real time, while the test spins the probe):
+    minutes of mission time in seconds, with no simulator in the loop."""
+    sim = {"t": 100.0}
+    pub = probe.create_publisher(Clock, "/clock", 10)
+
+    def tick() -> None:
+        sim["t"] += speed * TICK
+        pub.publish(Clock(clock=to_time(sim["t"])))
+
+    probe.create_timer(TICK, tick)
+    return start_mission(use_sim_time="true", **params)
 
 
 def set_param(m: Mission, node_name: str, param: Parameter):

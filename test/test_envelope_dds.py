@@ -9,31 +9,16 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
-from rosgraph_msgs.msg import Clock
 
 from formation_msgs.msg import MissionState
 from formation_msgs.srv import RequestInspection
 from mission_manager.demo.geometry import ahead_of
-from mission_manager.ros.stamps import from_time, to_time
+from mission_manager.ros.stamps import from_time
 
-from dds import ROOT, TEST_DIR
+from dds import ROOT, TEST_DIR, start_on_sim_time
 
 pytestmark = pytest.mark.dds
-STEP = 0.25  # simulated seconds per /clock tick
-TICK = 0.0125  # wall seconds per tick: 20x real time
-
-
-def start_on_sim_time(probe, start_mission, config):
-    sim = {"t": 100.0}
-    pub = probe.create_publisher(Clock, "/clock", 10)
-
-    def tick():
-        sim["t"] += STEP
-        pub.publish(Clock(clock=to_time(sim["t"])))
-
-    probe.create_timer(TICK, tick)
-    m = start_mission(config=config, fleet_size=7 if "mission" in config.name else 5, use_sim_time="true")
-    return m
+SPEED = 20.0  # simulated seconds per wall second (the probe drives /clock)
 
 
 def check_window(m, first: int, env) -> int:
@@ -75,7 +60,7 @@ def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mis
 
     config = ROOT / "config" / "mission.yaml"
     env = mission_config(load_parameters(config)).geometry.envelope
-    m = start_on_sim_time(probe, start_mission, config)
+    m = start_on_sim_time(probe, start_mission, SPEED, config=config, fleet_size=7)
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 300.0, 120, "mission time 300 s")
     answer, first = fly_inspection(m, 1500.0, 202.5, 135.0, 5)
@@ -105,7 +90,7 @@ def test_requests_across_the_lane_keep_the_envelope(probe, start_mission, tmp_pa
         .replace("1200.0, 0.0, 1200.0, 600.0", "5000.0, 0.0, 5000.0, 600.0")
     )
     env = mission_config(load_parameters(config)).geometry.envelope
-    m = start_on_sim_time(probe, start_mission, config)
+    m = start_on_sim_time(probe, start_mission, SPEED, config=config)
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 10.0, 60, "the mission under way")
     for offset, length, count in REQUESTS:

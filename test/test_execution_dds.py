@@ -94,7 +94,8 @@ def test_every_command_answered_and_refused_with_a_reason(start_mission):
     r = m.trigger(m.resume_client)
     assert not r.success
     taus = m.mission_times()
-    assert np.all(np.diff(taus) >= -1e-9)
+    back = np.flatnonzero(np.diff(taus) < -1e-9)
+    assert not len(back), [(int(i), taus[max(0, i - 3) : i + 4].tolist()) for i in back[:3]]
     assert not m.recorder.violations, m.recorder.violations[:3]
 
 

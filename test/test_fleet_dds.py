@@ -52,7 +52,8 @@ def test_open_loop_without_poses_then_a_stopped_pose_stream_re_forms_the_line(st
     assert m.state.health[2] == MissionState.HEALTH_LOST and "pose" in m.state.health_reasons[2]
     assert any("UAV 3 lost" in s.reason for s in m.states), [s.reason for s in m.states][-5:]
     assert "re-forming without UAVs [3]" in m.state.reason
-    assert m.state.phase == EXECUTING  # 4 UAVs cover 200 m within the envelope: the mission goes on
+    # 4 UAVs cover 200 m within the envelope: the mission goes on
+    assert m.state.phase == EXECUTING, [s.reason for s in m.states][-6:]
     # the re-spread runs in mission time; wait for its end and read the layout the nodes publish
     # (its end: the lost UAV's length exactly 0, which the last microns before it are not)
     m.spin_until(

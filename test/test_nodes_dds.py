@@ -20,7 +20,7 @@ from mission_manager.ros.conversions import msg_to_plan
 from mission_manager.ros.qos import LATCHED
 from mission_manager.ros.stamps import from_time
 
-from dds import NODES, TEST_DIR, call, executable, set_param, spin_until
+from dds import NODES, TEST_DIR, call, executable, set_param, spin_until, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 CONFIG = TEST_DIR / "config" / "small.yaml"
@@ -109,8 +109,8 @@ def test_late_joiner_receives_the_plans_and_the_state(start_mission, rclpy_conte
     late.destroy_node()
 
 
-def test_inspection_descends_spreads_tiles_and_returns(start_mission):
-    m = start_mission()
+def test_inspection_descends_spreads_tiles_and_returns(probe, start_mission):
+    m = start_on_sim_time(probe, start_mission, 8.0)  # a minute of mission in seconds
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 3.0, 20, "the mission under way")
     geo = m.trajectory.geometry

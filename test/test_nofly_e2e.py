@@ -8,7 +8,7 @@ import pytest
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from dds import TEST_DIR, demo_fixture
+from dds import TEST_DIR, demo_fixture, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 
@@ -133,7 +133,7 @@ def test_cells_swept_in_their_own_directions_are_flown_turning_at_rest_over_dds(
     assert "the line turning at rest" in (out / "report.md").read_text()
 
 
-def test_a_goal_beyond_the_hole_joins_round_it_over_dds(start_mission):
+def test_a_goal_beyond_the_hole_joins_round_it_over_dds(probe, start_mission):
     """The four nodes as processes, open loop: a goal starting the mission where the leader is
     beyond the hole. The supervisor's join (mission/state join_via) leads every UAV round the
     hole; every UAV's setpoint stream, consecutive setpoints joined, keeps out of the margin,
@@ -142,7 +142,7 @@ def test_a_goal_beyond_the_hole_joins_round_it_over_dds(start_mission):
     from mission_manager.ros.conversions import msg_to_plan
 
     hole = Polygon([(85.0, 30.0), (115.0, 30.0), (115.0, 70.0), (85.0, 70.0)])
-    m = start_mission(config=TEST_DIR / "config" / "nofly_join.yaml")
+    m = start_on_sim_time(probe, start_mission, 8.0, config=TEST_DIR / "config" / "nofly_join.yaml")
     plan = msg_to_plan(m.trajectory)
     taus = np.linspace(0.0, plan.duration * 0.999, 4000)
     xy = plan.reference.polynomial.evaluate(taus)[:, :2]

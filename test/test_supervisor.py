@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mission_manager.core.execution.machine import TABLE, Event, Go, Refuse
+from mission_manager.core.execution.ramps import STOP_LEAD
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.execution.snapshot import Mode, Phase
 from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
@@ -148,6 +149,24 @@ def test_pause_and_abort_stop_within_the_acceleration_limit():
     a = formation_at(plan.flight, sup.snapshot(stop + 5), stop + 5).offsets.positions
     b = formation_at(plan.flight, sup.snapshot(stop + 50), stop + 50).offsets.positions
     assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("stop", ["pause", "abort"])
+def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
+    # the stream extrapolates the clock it last had: any delivery within STOP_LEAD sees the old
+    # and the new clock agree, so switching to the new one never sends tau back
+    sup = supervisor()
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    old = sup.clock
+    getattr(sup, stop)(40.0)
+    new = sup.clock
+    assert new.start == pytest.approx(40.0 + STOP_LEAD) and sup.phase is Phase.PAUSING
+    t = np.linspace(40.0, 40.0 + STOP_LEAD, 31)
+    np.testing.assert_allclose(new.tau(t), old.tau(t), rtol=0, atol=1e-12)
+    # and after it the new clock is never ahead of what the old one would have said
+    later = np.linspace(40.0 + STOP_LEAD, new.ramp_end + 1.0, 200)
+    assert np.all(np.asarray(new.tau(later)) <= np.asarray(old.tau(later)) + 1e-12)
 
 
 def test_completion_at_the_end_of_the_plan():

@@ -44,7 +44,7 @@ from formation_msgs.srv import RequestInspection
 from ..core.execution import persistence
 from ..core.execution.health import HealthMonitor, HealthSettings
 from ..core.execution.reference import FlightPlan
-from ..core.execution.restore import fleet_check_due, restore_decision, watch_stream
+from ..core.execution.restore import fleet_check_due, restore_decision, watch_stream, watchdog_due
 from ..core.execution.snapshot import Phase, Snapshot
 from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from ..core.planning.config import SUPERVISOR
@@ -64,6 +64,7 @@ STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arriv
 SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
+WATCH_PERIOD = 0.05  # [s] of steady time between runs of the setpoint-stream watchdog
 REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 
 
@@ -148,7 +149,8 @@ class ModeSupervisor(Node):
         self.create_timer(self._tick_period, self._tick)
         # The stream watchdog runs on the steady clock: under sim time a stalled clock must not
         # hide a dead stream, nor a fast one fake it.
-        self.create_timer(0.05, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._watch_wall = time.monotonic()
+        self.create_timer(WATCH_PERIOD, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self._record is None:
             self._publish()
 
@@ -447,8 +449,17 @@ class ModeSupervisor(Node):
         sup = self._sup
         wall = time.monotonic()
         silent = wall - self._stream_wall
+        late = not watchdog_due(wall - self._watch_wall, WATCH_PERIOD, self._stream_timeout)
+        self._watch_wall = wall
         action, self._stream_back_since = watch_stream(
-            sup.phase, sup.fault, silent, self._stream_back_since, wall, self._stream_timeout, self._resume_after_fault
+            sup.phase,
+            sup.fault,
+            silent,
+            self._stream_back_since,
+            wall,
+            self._stream_timeout,
+            self._resume_after_fault,
+            late,
         )
         if action == "pause":
             self.get_logger().error(sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True))

@@ -21,7 +21,7 @@
     monitor:
       summary_period: 20.0
     demo:
-      speed_up: 50.0
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 240.0
       pause:
         time: 20.0

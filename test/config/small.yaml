@@ -18,3 +18,6 @@
       rate: 20.0
     supervisor:
       rate: 20.0
+      # two graphs share two cores under make test: a process starved for half a second is
+      # load, not a dead stream (the kill -9 tests hold the stream dead for 2 s)
+      stream_timeout: 1.0

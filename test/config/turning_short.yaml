@@ -31,7 +31,7 @@
       summary_period: 20.0
       gaps_period: 10.0
     demo:
-      speed_up: 50.0
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 300.0
       min_imaged: 0.99
       pause:

@@ -8,10 +8,19 @@ from .clock import MissionClock, plan_ramp
 from .snapshot import Phase
 from .state import Draft
 
+STOP_LEAD = 0.3  # [s] a deceleration from a steady rate is announced this long before it starts
+
 
 def ramp(d: Draft, now: float, target: float) -> MissionClock:
-    """The clock from its state now ramping to the rate ``target`` within the acceleration limit."""
+    """The clock from its state now ramping to the rate ``target`` within the acceleration limit.
+
+    A deceleration from a steady rate starts STOP_LEAD after ``now``: the setpoint stream
+    extrapolates the clock it last received, so a slower clock taking effect at once would send
+    its tau back by the delivery latency's share (lambda^2 / 2 ramp) when it arrives; announced
+    ahead, it arrives before it differs (mid-ramp the change starts at once, as before)."""
     steady = d.clock.rate_slope(now) == 0.0
+    if steady and target < d.clock.rate(now):
+        now += STOP_LEAD
     plan = d.plan
     if d.join is not None:
         derivatives = d.join.derivatives

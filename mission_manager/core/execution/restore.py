@@ -69,12 +69,25 @@ def restore_decision(
 
 
 def watch_stream(
-    phase: Phase, fault: str, silent: float, back_since: float | None, wall: float, timeout: float, resume: bool
+    phase: Phase,
+    fault: str,
+    silent: float,
+    back_since: float | None,
+    wall: float,
+    timeout: float,
+    resume: bool,
+    late: bool = False,
 ) -> tuple[str | None, float | None]:
     """The setpoint-stream watchdog: ("pause", _) when an executing mission's stream has been
     silent for ``timeout``; ("resume", _) once a stream fault's pause has seen the stream healthy
     for RESUME_DELAY (with ``resume``, supervisor.resume_after_fault); else (None, _). The second
-    value is the new ``back_since`` (when the stream came back)."""
+    value is the new ``back_since`` (when the stream came back).
+
+    ``late``: this watchdog run itself came late (``watchdog_due`` false): the node was stalled,
+    and the stream's messages that arrived meanwhile are still queued behind the timer, so a
+    silence is not judged now but at the next run, once they are taken."""
+    if late:
+        return None, back_since
     if phase is Phase.EXECUTING and silent > timeout:
         return "pause", None
     if fault and phase in (Phase.PAUSED, Phase.PAUSING) and resume:
@@ -92,3 +105,10 @@ def fleet_check_due(since_last: float, pose_timeout: float, tick_period: float) 
     simulated clock) longer than half the pose timeout or three ticks, the poses that arrived
     meanwhile are still queued behind the timer: judge at the next tick instead."""
     return since_last <= max(0.5 * pose_timeout, 3.0 * tick_period)
+
+
+def watchdog_due(since_last: float, period: float, timeout: float) -> bool:
+    """Whether a periodic watchdog run ``since_last`` seconds after the previous one may judge a
+    silence: not after a stall of its own node longer than three periods or half the timeout
+    (what it would call silence is the node's own delay, with the messages still queued)."""
+    return since_last <= max(3.0 * period, 0.5 * timeout)

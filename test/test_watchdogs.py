@@ -1,0 +1,68 @@
+"""The supervisor node's policies, in the core (core/execution/restore.py): the setpoint-stream
+watchdog, the restore decision and when a fleet check may judge; each rule with a case that
+breaks only it."""
+
+import pytest
+
+from mission_manager.core.execution.restore import (
+    RESUME_DELAY,
+    fleet_check_due,
+    restore_decision,
+    watch_stream,
+    watchdog_due,
+)
+from mission_manager.core.execution.snapshot import Phase
+
+TIMEOUT, PERIOD = 0.5, 0.05
+
+
+def test_an_executing_mission_pauses_once_the_stream_is_silent_longer_than_the_timeout():
+    assert watch_stream(Phase.EXECUTING, "", TIMEOUT + 0.01, None, 10.0, TIMEOUT, True) == ("pause", None)
+    assert watch_stream(Phase.EXECUTING, "", TIMEOUT - 0.01, None, 10.0, TIMEOUT, True) == (None, None)
+    for phase in (Phase.READY, Phase.PAUSED, Phase.COMPLETE, Phase.ABORTED):  # nothing to pause
+        assert watch_stream(phase, "", 10.0, None, 10.0, TIMEOUT, True)[0] is None
+
+
+def test_a_late_watchdog_run_does_not_judge_a_silence_that_is_its_own_stall():
+    # the node itself stalled for 2 s: its timer fires before the queued stream messages are taken
+    assert not watchdog_due(2.0, PERIOD, TIMEOUT)
+    assert watch_stream(Phase.EXECUTING, "", 2.0, None, 10.0, TIMEOUT, True, late=True) == (None, None)
+    # the next, punctual run judges what it sees
+    assert watchdog_due(PERIOD, PERIOD, TIMEOUT)
+    assert watch_stream(Phase.EXECUTING, "", 2.0 + PERIOD, None, 10.0, TIMEOUT, True)[0] == "pause"
+
+
+@pytest.mark.parametrize(
+    ("since", "due"),
+    [(0.05, True), (0.15, True), (0.25, True), (0.26, False), (1.0, False)],  # max(3 periods, timeout / 2) = 0.25 s
+)
+def test_a_watchdog_run_is_late_after_three_periods_or_half_the_timeout(since, due):
+    assert watchdog_due(since, PERIOD, TIMEOUT) is due
+
+
+def test_a_stream_fault_pause_resumes_after_the_stream_has_been_healthy_for_the_delay():
+    fault = "setpoint stream silent for 0.60 s"
+    # the stream comes back at wall 20: the time is noted, no resume yet
+    assert watch_stream(Phase.PAUSED, fault, 0.01, None, 20.0, TIMEOUT, True) == (None, 20.0)
+    assert watch_stream(Phase.PAUSED, fault, 0.01, 20.0, 20.0 + RESUME_DELAY - 0.01, TIMEOUT, True) == (None, 20.0)
+    assert watch_stream(Phase.PAUSED, fault, 0.01, 20.0, 20.0 + RESUME_DELAY, TIMEOUT, True) == ("resume", None)
+    # silent again before the delay: the count starts over
+    assert watch_stream(Phase.PAUSED, fault, TIMEOUT + 0.1, 20.0, 20.5, TIMEOUT, True) == (None, None)
+    # without supervisor.resume_after_fault, or after an operator's pause (no fault), it stays paused
+    assert watch_stream(Phase.PAUSED, fault, 0.01, 20.0, 30.0, TIMEOUT, False)[0] is None
+    assert watch_stream(Phase.PAUSED, "", 0.01, 20.0, 30.0, TIMEOUT, True)[0] is None
+
+
+def test_the_restore_waits_for_the_recorded_plans_stream_then_gives_up_on_it():
+    assert restore_decision("p1", "p1", 0.1, 0.0, TIMEOUT, 3.0) is True  # live stream of that plan
+    assert restore_decision("p1", "p2", 0.1, 0.0, TIMEOUT, 3.0) is None  # another plan's stream: wait
+    assert restore_decision("p1", "p1", TIMEOUT + 0.1, 1.0, TIMEOUT, 3.0) is None  # silent: wait
+    assert restore_decision("p1", "p1", TIMEOUT + 0.1, 3.0, TIMEOUT, 3.0) is False  # waited enough: dead
+
+
+@pytest.mark.parametrize(
+    ("since", "pose_timeout", "tick", "due"),
+    [(0.05, 5.0, 0.05, True), (2.5, 5.0, 0.05, True), (2.6, 5.0, 0.05, False), (0.3, 0.2, 0.1, True)],
+)
+def test_a_fleet_check_after_a_stall_waits_for_the_queued_poses(since, pose_timeout, tick, due):
+    assert fleet_check_due(since, pose_timeout, tick) is due
