@@ -3,9 +3,11 @@ that keep the line clear, fill lanes, and transits round the no-fly zones.
 
 Everything is computed in sweep frames (along a, across c) with exact polygons (shapely): the
 plan's, and one per other direction a cell is swept in; waypoints are assembled in the plan's.
-This module chooses the layout and assembles the waypoints; ``core/sweep_geometry.py`` holds one
-line's geometry in one frame (K', cells, lanes, fills, transits), ``core/directions.py`` the
-frames, the cells' own directions and the turning points.
+This module chooses the layout and assembles the waypoints; ``line_region`` holds one line's
+geometry in one frame (K', cells, lanes, fills, transits), ``directions`` the frames, the cells'
+own directions and the turning points. Its nouns: a ``CellLane`` (a lane of a cell, cut where the
+line would enter K'), a ``LanePiece`` (one piece flown in one go), a ``Variant`` (a layout tried),
+its ``Objective`` (what layouts are ranked by) and the ``Candidate`` (the planned layout).
 
 - **Where the leader may be.** In the ``lane_axis`` formation frame the line is a fixed row of
   camera centres at cross-track offsets c_i from the leader; no centre may come within the
@@ -22,7 +24,7 @@ frames, the cells' own directions and the turning points.
   width L spread evenly over the cell (they overlap when w is not a whole number of swaths; a
   cell narrower than L gets one lane placed where the line keeps clearest), each lane flown
   over the cell's along-track extent in its strip, minus where the line would enter K'.
-- **A line fitted to a cell** (core/respace.py): the cell's n lanes flown by a line narrowed
+- **A line fitted to a cell** (``trajectory.respace`` times its holds): the cell's n lanes flown by a line narrowed
   to tile it (``fitted_swath``), lower, where that images more of the cell and its band than the
   whole line (a corridor between holes the whole line cannot enter); each lane then has its
   own swath and a transit between two swaths a re-space point (``_respace_route``) where the
@@ -32,14 +34,14 @@ frames, the cells' own directions and the turning points.
   between two holes is one cell whatever angle the plan's lanes cross it at. Each cell is swept
   along its decomposition's axis, its own longest edge (``cell_axis``) or the plan's, each with
   its own sweep (K' of the line turned to that axis) and fitted line, whichever images the most
-  of it and its band, then flies least (``_own_direction_lanes``). Lanes keep alternating over
-  the whole plan, each along its own axis (``_Frames`` holds the frames; a block's ends are
+  of it and its band, then flies least (``directions.own_direction_lanes``). Lanes keep alternating
+  over the whole plan, each along its own axis (``directions.Frames`` holds the frames; a block's ends are
   mapped into the plan frame for the order). Between lanes of different axes a **turning point**
-  (``_turn_route``) on the transit lets the line turn about the still leader: no camera can
+  (``directions.turn_route``) on the transit lets the line turn about the still leader: no camera can
   reach a margin there whatever the axis (the leader is farther than the line's half width).
-- **Layouts**, all planned and the best kept (nothing left unimaged outside the margin band,
-  then the least of the band, then the whole line over fitted ones, then the shorter path plus
-  a U-turn per lane and L |turn| per turn): the cells above, with and without fitted lines and
+- **Layouts** (``Variant``), all planned and the best kept (``Objective``: nothing left unimaged
+  outside the margin band, then the least of the band, then the whole line over fitted ones,
+  then the shorter path plus a U-turn per lane and L |turn| per turn): the cells above, with and without fitted lines and
   own directions, the cells of each hole-edge decomposition, and the paper's **strips** over
   the whole area cut where the line would enter K' (better when the holes are small against L).
 - **Fill lanes.** A line of equal footprints flying across a slanted no-fly edge stops when its
@@ -58,7 +60,6 @@ frames, the cells' own directions and the turning points.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,8 +71,8 @@ from shapely.ops import unary_union
 from ...errors import InvalidPolygon
 from ..mission.geometry import MissionGeometry
 from .directions import Frames, hole_axes, own_direction_lanes, turn_route
-from .lanes import CoveragePlan, Lane, SweepFrame, axis_headings
-from .line_region import CLEARANCE, Cell, Sweep, fitted_cell_lanes, min_line_swath, to_map
+from .lanes import CoveragePlan, Lane, SweepFrame, axis_headings, lane_stations
+from .line_region import CLEARANCE, Cell, CellLane, LanePiece, Sweep, fitted_cell_lanes, min_line_swath, to_map
 from .order import LaneBlock, order_blocks
 from .route import NoRoute, densify, filled, parts
 
@@ -88,22 +89,142 @@ class CellPlan:
     layout: str = "cells"  # "cells" (the decomposition) or "strips" (the area's strips, cut at the holes)
 
 
-def _blocks(lanes: list[tuple]) -> list[list[tuple[float, float, float, float, int]]]:
-    """Blocks of (c, lo, hi, L, k) lanes of one cell (or of the strips): runs of consecutive
-    lanes that are one piece each; a lane cut in pieces by a hole makes each piece a block."""
-    blocks: list[list[tuple[float, float, float, float, int]]] = []
-    run: list[tuple[float, float, float, float, int]] = []
-    for c, pieces, swath, k in sorted((ln for ln in lanes if ln[1]), key=lambda ln: ln[0]):
-        if len(pieces) == 1:
-            run.append((c, pieces[0][0], pieces[0][1], swath, k))
+@dataclass(frozen=True)
+class Variant:
+    """One layout tried: the cells of the decomposition in sweep frame ``frame`` (or the
+    area's ``strips``), with lines fitted to the cells (``fit``) and each cell along its own
+    direction (``turn``)."""
+
+    frame: int
+    layout: str  # "cells" or "strips"
+    fit: bool = False
+    turn: bool = False
+
+
+@dataclass(frozen=True, order=True)
+class Objective:
+    """What a layout is ranked by, in this order: anything left unimaged outside the margin
+    band; the band left unimaged (in units of L x the footprint's half length, so that slivers
+    do not decide); a line narrower than the whole one anywhere (holds to re-space: only where
+    it images more); the flown cost (path, a U-turn of L per lane, L |turn| per turn)."""
+
+    uncovered: bool
+    band: int
+    fitted: bool
+    cost: float
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A planned layout with its rank and what it leaves unimaged (plan frame)."""
+
+    objective: Objective
+    variant: Variant
+    plan: CoveragePlan
+    fill_lanes: int
+    residual: Polygon | MultiPolygon  # outside the margin band
+    band: Polygon | MultiPolygon  # inside it
+    shapes: tuple[Polygon, ...]  # the cells (map frame)
+
+
+def _blocks(lanes: list[CellLane]) -> list[list[LanePiece]]:
+    """Blocks of one cell's lanes (or of the strips): runs of consecutive lanes that are one
+    piece each; a lane cut in pieces by a hole makes each piece a block."""
+    blocks: list[list[LanePiece]] = []
+    run: list[LanePiece] = []
+    for lane in sorted((ln for ln in lanes if ln.pieces), key=lambda ln: ln.centre):
+        if len(lane.pieces) == 1:
+            run.extend(lane.split())
             continue
         if run:
             blocks.append(run)
             run = []
-        blocks.extend([[(c, lo, hi, swath, k)] for lo, hi in pieces])
+        blocks.extend([piece] for piece in lane.split())
     if run:
         blocks.append(run)
     return blocks
+
+
+class _Layouts:
+    """The layouts of one plan (see the module doc): each variant's lanes, fill lanes, waypoints
+    and rank; the cells of each decomposition and their whole-line lanes computed once."""
+
+    def __init__(self, geometry: MissionGeometry, frames: Frames, spacing: float, start_local, quick: bool) -> None:
+        self.geometry, self.frames, self.spacing, self.start, self.quick = geometry, frames, spacing, start_local, quick
+        self.nominal = frames.sweeps[0].nominal
+        self.min_area = max(1.0, 1e-9 * self.nominal.required.area)
+        self.min_swath = min_line_swath(geometry)
+        self._cells: dict[int, tuple[list[Cell], list[list[CellLane]]]] = {}
+
+    def variants(self) -> list[Variant]:
+        """The plan frame's cells (the whole line; in full plans also fitted lines, and each cell
+        along its own direction), the strips, and in full plans the cells of decompositions cut
+        along the no-fly holes' edges, each cell along its own direction. A sketch (``quick``)
+        ranks sweep directions: without fill lanes its coverage says little, and a narrower line
+        images the same lanes."""
+        out = [Variant(0, "cells"), Variant(0, "strips")]
+        if self.quick:
+            return out
+        cut = [k for k in dict.fromkeys(self.frames.add(yaw) for yaw in hole_axes(self.geometry)) if k != 0]
+        out += [Variant(0, "cells", True, False), Variant(0, "cells", True, True)]
+        return out + [Variant(k, "cells", True, turn) for k in cut for turn in (False, True)]
+
+    def cells(self, k: int) -> tuple[list[Cell], list[list[CellLane]]]:
+        """The cells of the decomposition in frame k and each one's lanes of the whole line."""
+        if k not in self._cells:
+            sweep = self.frames.sweeps[k].nominal
+            cells = sweep.cells()
+            self._cells[k] = cells, [sweep.cell_lanes(cell) for cell in cells]
+        return self._cells[k]
+
+    def lanes(self, v: Variant) -> list[list[CellLane]]:
+        """The lanes of ``v``, one group per cell (one group of strips)."""
+        if v.layout == "strips":
+            return [self.nominal.strip_lanes()]
+        cells, lanes_of = self.cells(v.frame)
+        if v.fit:
+            sweeps = self.frames.sweeps[v.frame]
+            lanes_of = [fitted_cell_lanes(sweeps, c, w, self.min_swath) for c, w in zip(cells, lanes_of, strict=True)]
+        if v.turn:
+            lanes_of = [
+                own_direction_lanes(self.frames, c, v.frame, w, self.min_swath)
+                for c, w in zip(cells, lanes_of, strict=True)
+            ]
+        return lanes_of
+
+    def candidate(self, v: Variant, polygon: np.ndarray) -> Candidate | None:
+        """``v`` planned and ranked; None when it is the same as a variant before it, gives no
+        lane, or (fitted or turned) finds no clear re-space or turning point."""
+        frames, swath = self.frames, self.nominal.swath
+        lanes_of = self.lanes(v)
+        lanes = [ln for group in lanes_of for ln in group]
+        fitted = any(ln.swath != swath for ln in lanes)
+        turned = any(ln.frame != 0 for ln in lanes)
+        if v.frame == 0 and ((v.fit and not v.turn and not fitted) or (v.turn and not turned)):
+            return None  # the same as a variant before it
+        imaged = unary_union([frames.imaged(ln) for ln in lanes if ln.pieces] or [Polygon()])
+        # Fill lanes along the decomposition's direction (a turn less per fill lane).
+        own = frames.sweeps[v.frame].nominal
+        fills = [] if self.quick else own.fill(frames.shape_own(v.frame, imaged), self.min_area)
+        imaged = unary_union([imaged] + [frames.imaged(ln) for ln in fills])
+        blocks = [b for group in lanes_of for b in _blocks(group)] + [[p] for ln in fills for p in ln.split()]
+        if not blocks:
+            return None
+        try:
+            plan = _assemble(frames, blocks, self.start, polygon, self.spacing, route=not self.quick)
+        except InvalidPolygon:
+            if fitted or any(p.frame != 0 for blk in blocks for p in blk):
+                return None  # no clear re-space or turning point: the whole line along the plan's direction
+            raise
+        out, band = self.nominal.residual(imaged)
+        axes = np.asarray(plan.lane_axes) if plan.lane_axes else np.zeros(1)
+        cost = plan.path_length + swath * len(plan.lanes) + swath * float(np.abs(np.diff(axes)).sum())
+        rank = Objective(out.area > self.min_area, round(band.area / (swath * self.nominal.reach)), fitted, cost)
+        if v.layout == "cells":
+            shapes = tuple(to_map(cell.shape, own.frame) for cell in self.cells(v.frame)[0])
+        else:
+            shapes = (to_map(self.nominal.required, self.nominal.frame),)
+        return Candidate(rank, v, plan, len(fills), out, band, shapes)
 
 
 def plan_cells(
@@ -117,100 +238,26 @@ def plan_cells(
     """The boustrophedon waypoints of an area with holes in ``frame`` (see the module doc);
     with ``region`` (map-frame shapely geometry), of that part of it only (a re-fly's gaps).
     ``quick``: no fill lanes and straight transits, a sketch to rank sweep directions by."""
-    frames = Frames(geometry, frame, region)
-    sweeps = frames.sweeps[0]
-    sw = sweeps.nominal
-    polygon, swath = geometry.polygon, geometry.swath
     start_local = None
     if start is not None:
         a, c = frame.to_local(np.asarray(start, dtype=float)[None, :])
         start_local = np.array([a[0], c[0]])
-    min_area = max(1.0, 1e-9 * sw.required.area)
-    min_swath = min_line_swath(geometry)
-    # Layouts: the plan frame's cells (the whole line; fitted lines; each cell along its own
-    # direction), the strips, and, in full plans, the cells of decompositions cut along the
-    # no-fly holes' edges, each cell along its own direction. Fitted cells and own directions
-    # only in full plans: a sketch ranks directions, without fill lanes its coverage says
-    # little, and a narrower line images the same lanes.
-    decompositions = [0]
-    if not quick:
-        decompositions += [k for k in dict.fromkeys(frames.add(yaw) for yaw in hole_axes(geometry)) if k != 0]
-    variants = [(0, "cells", False, False), (0, "strips", False, False)]
-    if not quick:
-        variants += [(0, "cells", True, False), (0, "cells", True, True)]
-        variants += [(k, "cells", True, turn) for k in decompositions[1:] for turn in (False, True)]
-    cells_of: dict[int, list[Cell]] = {}
-    whole_of: dict[int, list[list[tuple]]] = {}
-    options = []
-    for kd, layout, fit, turn in variants:
-        if layout == "cells":
-            if kd not in cells_of:
-                swd = frames.sweeps[kd].nominal
-                cells_of[kd] = swd.cells()
-                whole_of[kd] = [[(c, p, swath, kd) for c, p in swd.cell_lanes(cell)] for cell in cells_of[kd]]
-            cells, lanes_of = cells_of[kd], whole_of[kd]
-            if fit:
-                lanes_of = [
-                    [
-                        (c, p, L, kd)
-                        for c, p, L in fitted_cell_lanes(frames.sweeps[kd], cell, [ln[:3] for ln in w], min_swath)
-                    ]
-                    for cell, w in zip(cells, lanes_of, strict=True)
-                ]
-            if turn:
-                lanes_of = [
-                    own_direction_lanes(frames, cell, kd, w, min_swath) for cell, w in zip(cells, lanes_of, strict=True)
-                ]
-        else:
-            lanes_of = [[(c, p, swath, 0) for c, p in sw.strip_lanes()]]
-        lanes = [ln for group in lanes_of for ln in group]
-        fitted = any(L != swath for _, _, L, _ in lanes)
-        turned = any(k != 0 for *_, k in lanes)
-        if kd == 0 and ((fit and not turn and not fitted) or (turn and not turned)):
-            continue  # the same as a variant before it
-        imaged = unary_union(
-            [frames.shape_common(k, frames[k, L].imaged(c, p)) for c, p, L, k in lanes if p] or [Polygon()]
-        )
-        # Fill lanes along the decomposition's direction (a turn less per fill lane).
-        swd = frames.sweeps[kd].nominal
-        fills = [] if quick else swd.fill(frames.shape_own(kd, imaged), min_area)
-        imaged = unary_union([imaged] + [frames.shape_common(kd, swd.imaged(c, p)) for c, p in fills])
-        blocks = [b for group in lanes_of for b in _blocks(group)] + [
-            [(c, lo, hi, swath, kd)] for c, pieces in fills for lo, hi in pieces
-        ]
-        if not blocks:
-            continue
-        try:
-            plan = _assemble(frames, blocks, start_local, polygon, spacing, route=not quick)
-        except InvalidPolygon:
-            if fitted or any(ln[4] != 0 for blk in blocks for ln in blk):
-                continue  # no clear re-space or turning point: the whole line along the plan's direction
-            raise
-        out, band = sw.residual(imaged)
-        axes = np.asarray(plan.lane_axes) if plan.lane_axes else np.zeros(1)
-        cost = plan.path_length + swath * len(plan.lanes) + swath * float(np.abs(np.diff(axes)).sum())
-        # Coverage first (nothing left outside the band, then the least of the band), then the
-        # whole line (a narrower one only where it images more: no holds), then cost.
-        key = (out.area > min_area, round(band.area / (swath * sw.reach)), fitted, cost)
-        shapes = (
-            tuple(to_map(cell.shape, frames.sweeps[kd].nominal.frame) for cell in cells)
-            if layout == "cells"
-            else (to_map(sw.required, frame),)
-        )
-        options.append((key, layout, plan, len(fills), out, band, shapes))
-    if not options:
+    layouts = _Layouts(geometry, Frames(geometry, frame, region), spacing, start_local, quick)
+    candidates = [layouts.candidate(v, geometry.polygon) for v in layouts.variants()]
+    candidates = [c for c in candidates if c is not None]
+    if not candidates:
         raise InvalidPolygon(
             "the area with its holes produced no lane: every lane would bring a UAV into a no-fly hole"
         )
-    _, layout, plan, n_fill, out, band, shapes = min(options, key=lambda o: o[0])
+    best = min(candidates, key=lambda c: c.objective)
     info = CellPlan(
-        cells=shapes,
-        fill_lanes=n_fill,
-        unreachable=to_map(band, frame),
-        residual=to_map(out, frame),
-        layout=layout,
+        cells=best.shapes,
+        fill_lanes=best.fill_lanes,
+        unreachable=to_map(best.band, frame),
+        residual=to_map(best.residual, frame),
+        layout=best.variant.layout,
     )
-    return plan, info
+    return best.plan, info
 
 
 def _respace_route(a: Sweep, b: Sweep, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
@@ -263,7 +310,7 @@ def _respace_route(a: Sweep, b: Sweep, p: np.ndarray, q: np.ndarray) -> tuple[li
 
 
 def _assemble(
-    frames: Frames, blocks, start_local, polygon: np.ndarray, spacing: float, route: bool = True
+    frames: Frames, blocks: list[list[LanePiece]], start_local, polygon: np.ndarray, spacing: float, route: bool = True
 ) -> CoveragePlan:
     """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating (each
     along its own frame's axis), with the transits routed round K' (of the line of the lanes
@@ -273,7 +320,7 @@ def _assemble(
     frame = sw.frame
     lane_blocks = [
         LaneBlock(
-            np.array([b[0] for b in blk]), np.array([[b[1], b[2]] for b in blk]), frames.to_common(int(blk[0][4]))
+            np.array([p.centre for p in blk]), np.array([[p.lo, p.hi] for p in blk]), frames.to_common(blk[0].frame)
         )
         for blk in blocks
     ]
@@ -288,13 +335,11 @@ def _assemble(
     last: np.ndarray | None = None  # plan frame
     for b, rev in order:
         blk = blocks[b][::-1] if rev else blocks[b]
-        for c, lo, hi, swath, k in blk:
+        for piece in blk:
+            c, lo, hi, swath, k = piece.centre, piece.lo, piece.hi, piece.swath, piece.frame
             index = len(lanes)
             direction = 1 if index % 2 == 0 else -1
-            n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
-            a = np.linspace(lo, hi, n + 1)
-            if direction < 0:
-                a = a[::-1]
+            a = lane_stations(((lo, hi),), spacing, direction)
             lane = frames.common(k, np.column_stack([a, np.full(a.size, c)]))
             if last is not None and np.hypot(*(lane[0] - last)) <= 1e-6:
                 if len(lane) == 1:

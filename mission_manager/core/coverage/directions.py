@@ -15,7 +15,7 @@ from shapely.ops import unary_union
 from ...errors import InvalidPolygon
 from ..mission.geometry import MissionGeometry
 from .lanes import SweepFrame
-from .line_region import CLEARANCE, Cell, Sweep, Sweeps, fitted_cell_lanes, local, to_map
+from .line_region import CLEARANCE, Cell, CellLane, Sweep, Sweeps, fitted_cell_lanes, flown, local, to_map
 from .route import NoRoute, densify, parts
 
 TURN_MIN = math.radians(2.0)  # a cell whose longest edge is within this of the plan's direction is swept along it
@@ -57,13 +57,21 @@ class Frames:
         for k, t in enumerate(self.turns):
             if abs(t - turn) < 1e-9:
                 return k
-        self.sweeps.append(Sweeps(self._geometry, frame, self._region))
+        self.sweeps.append(Sweeps(self._geometry, frame, self._region, key=len(self.sweeps)))
         self.turns.append(turn)
         return len(self.turns) - 1
 
     def __getitem__(self, key: tuple[int, float]) -> Sweep:
         k, swath = key
         return self.sweeps[k][swath]
+
+    def sweep_of(self, lane: CellLane) -> Sweep:
+        """The line (frame and swath) that flies ``lane``."""
+        return self.sweeps[lane.frame][lane.swath]
+
+    def imaged(self, lane: CellLane):
+        """What ``lane`` images, in the plan frame."""
+        return self.shape_common(lane.frame, self.sweep_of(lane).imaged(lane.centre, lane.pieces))
 
     def to_common(self, k: int) -> np.ndarray | None:
         """The affine map (2, 3) of frame k's (a, c) into the plan frame's (None for k = 0)."""
@@ -111,12 +119,9 @@ def turned_cell(cell: Cell, frames: Frames, k_from: int, k: int) -> Cell:
     return Cell(shape, lo, hi, at_hole(lo), at_hole(hi))
 
 
-def lane_cost(lanes: list[tuple]) -> float:
-    """Flown length of lanes (c, pieces, L, k): their pieces plus a U-turn of L each."""
-    return sum(hi - lo + swath for _, pieces, swath, _ in lanes for lo, hi in pieces)
-
-
-def own_direction_lanes(frames: Frames, cell: Cell, k_cell: int, lanes: list[tuple], min_swath: float) -> list[tuple]:
+def own_direction_lanes(
+    frames: Frames, cell: Cell, k_cell: int, lanes: list[CellLane], min_swath: float
+) -> list[CellLane]:
     """The lanes of ``cell`` (of frame ``k_cell``, its lanes ``lanes`` along that frame's axis),
     or along the cell's own longest edge or the plan's direction (each with its own fitted line
     where that images more), whichever images the most of the cell and the band beside it, then
@@ -127,12 +132,12 @@ def own_direction_lanes(frames: Frames, cell: Cell, k_cell: int, lanes: list[tup
     near = sw_cell.required.intersection(cell.shape.buffer(sw_cell.margin + 2.0 * CLEARANCE, quad_segs=2))
     near = frames.shape_common(k_cell, near)
 
-    def gain(lns: list[tuple]) -> float:
-        shapes = [frames.shape_common(kk, frames[kk, L].imaged(c, p)) for c, p, L, kk in lns if p]
+    def gain(lns: list[CellLane]) -> float:
+        shapes = [frames.imaged(ln) for ln in lns if ln.pieces]
         return near.intersection(unary_union(shapes)).area if shapes else 0.0
 
-    def cost(lns: list[tuple]) -> float:
-        return lane_cost(lns) + 2.0 * swath * abs(frames.turns[lns[0][3]] if lns else 0.0)
+    def cost(lns: list[CellLane]) -> float:
+        return flown(lns) + 2.0 * swath * abs(frames.turns[lns[0].frame] if lns else 0.0)
 
     options = [lanes]
     own = frames.add(cell_axis(to_map(cell.shape, sw_cell.frame)))
@@ -140,8 +145,8 @@ def own_direction_lanes(frames: Frames, cell: Cell, k_cell: int, lanes: list[tup
         if k == k_cell:
             continue
         turned = turned_cell(cell, frames, k_cell, k)
-        whole = [(c, p, swath) for c, p in frames.sweeps[k].nominal.cell_lanes(turned)]
-        options.append([(c, p, L, k) for c, p, L in fitted_cell_lanes(frames.sweeps[k], turned, whole, min_swath)])
+        whole = frames.sweeps[k].nominal.cell_lanes(turned)
+        options.append(fitted_cell_lanes(frames.sweeps[k], turned, whole, min_swath))
     tol = max(1.0, 0.01 * cell.shape.area)
     scored = [(gain(o), cost(o), i) for i, o in enumerate(options)]
     top = max(g for g, _, _ in scored)

@@ -107,6 +107,19 @@ def sweep_frame(polygon: np.ndarray) -> SweepFrame:
     return SweepFrame(origin=a[k].copy(), along=along, across=across)
 
 
+def lane_stations(pieces, spacing: float, direction: int, tol: float = -math.inf) -> np.ndarray:
+    """The along-track stations of a lane's waypoints over ``pieces`` (low to high): each piece
+    cut into the fewest equal steps of at most ``spacing`` (a piece no longer than ``tol`` is one
+    station), flown backwards when ``direction`` < 0. The one rule from lanes to waypoints (the
+    area's strips, the cells, the re-fly's gaps)."""
+    runs = []
+    for lo, hi in pieces:
+        n = max(1, math.ceil((hi - lo) / spacing - 1e-9)) if hi - lo > tol else 0
+        runs.append(np.linspace(lo, hi, n + 1))
+    a = np.concatenate(runs)
+    return a[::-1] if direction < 0 else a
+
+
 def strip_intervals(
     along: np.ndarray, across: np.ndarray, c0: float, c1: float, tol: float = 1e-9
 ) -> list[tuple[float, float]]:
@@ -181,13 +194,8 @@ def plan_coverage(polygon: np.ndarray, swath: float, spacing: float, frame: Swee
         index = len(lanes)
         direction = 1 if index % 2 == 0 else -1
         offset = c0 + 0.5 * swath
-        runs = []
-        for s, e in intervals:
-            n = max(1, math.ceil((e - s) / spacing - 1e-9)) if e - s > tol else 0
-            runs.append(np.linspace(s, e, n + 1))
-        a = np.concatenate(runs)
+        a = lane_stations(intervals, spacing, direction, tol)
         if direction < 0:
-            a = a[::-1]
             intervals = intervals[::-1]
         pts_a.append(a)
         pts_c.append(np.full(a.size, offset))

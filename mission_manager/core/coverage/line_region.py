@@ -42,6 +42,40 @@ class Cell:
     far: bool
 
 
+@dataclass(frozen=True)
+class CellLane:
+    """A lane of a cell (or of the strips) in its sweep frame: the leader's cross-track offset
+    ``centre``, the along-track ``pieces`` it flies (the lane minus where the line would enter
+    K'), the ``swath`` of the line flying it and the key of its sweep ``frame`` (0 the plan's
+    own; see ``directions.Frames``)."""
+
+    centre: float
+    pieces: tuple[tuple[float, float], ...]
+    swath: float
+    frame: int = 0
+
+    def split(self) -> list[LanePiece]:
+        """Its pieces, each one flown in one go."""
+        return [LanePiece(self.centre, lo, hi, self.swath, self.frame) for lo, hi in self.pieces]
+
+
+@dataclass(frozen=True)
+class LanePiece:
+    """One piece of a lane flown in one go (leader's cross-track offset, along-track extent,
+    swath, sweep frame): what the order strings into blocks."""
+
+    centre: float
+    lo: float
+    hi: float
+    swath: float
+    frame: int = 0
+
+
+def flown(lanes: list[CellLane]) -> float:
+    """The flown length of ``lanes``: their pieces plus a U-turn of L each."""
+    return sum(hi - lo + lane.swath for lane in lanes for lo, hi in lane.pieces)
+
+
 def local(geom, frame: SweepFrame):
     """A map-frame geometry in the sweep frame (a, c)."""
     al, ac, o = frame.along, frame.across, frame.origin
@@ -65,12 +99,19 @@ class Sweep:
     """The geometry of one plan in the sweep frame."""
 
     def __init__(
-        self, geometry: MissionGeometry, frame: SweepFrame, region=None, slack: float = 0.0, base: Sweep | None = None
+        self,
+        geometry: MissionGeometry,
+        frame: SweepFrame,
+        region=None,
+        slack: float = 0.0,
+        base: Sweep | None = None,
+        key: int = 0,
     ) -> None:
         """``base``: the sweep of the same area and holes for another swath, whose required area
-        and no-fly zone this one shares (only the line differs)."""
+        and no-fly zone this one shares (only the line differs); ``key``: the frame's key, which
+        its lanes carry."""
         polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
-        self.slack, self.margin = slack, margin
+        self.slack, self.margin, self.key = slack, margin, key
         footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
         self.frame = frame
         self.swath = swath
@@ -172,9 +213,14 @@ class Sweep:
         new_hi = min(free_hi, new_lo + 2.0 * self.reach)
         return max(free_lo, min(new_lo, new_hi - 2.0 * self.reach)), new_hi
 
-    def imaged(self, c: float, pieces: list[tuple[float, float]]):
+    def imaged(self, c: float, pieces) -> Polygon:
+        """What the line imaged flying ``pieces`` at cross-track c (the footprints' union)."""
         half = 0.5 * self.swath
         return unary_union([box(s - self.reach, c - half, e + self.reach, c + half) for s, e in pieces])
+
+    def lane(self, c: float, pieces) -> CellLane:
+        """The lane of this line at cross-track c over ``pieces``."""
+        return CellLane(float(c), tuple(pieces), self.swath, self.key)
 
     # --- cells
     def cells(self) -> list[Cell]:
@@ -245,8 +291,8 @@ class Sweep:
             return self.swath
         return float(fitted)
 
-    def cell_lanes(self, cell: Cell) -> list[tuple[float, list[tuple[float, float]]]]:
-        """The lanes of one cell: (cross-track centre, along-track pieces)."""
+    def cell_lanes(self, cell: Cell) -> list[CellLane]:
+        """The lanes of one cell, this line's."""
         L = self.swath
         lo, hi = self.extent(cell)
         cell = cell.shape
@@ -254,21 +300,21 @@ class Sweep:
         n = max(1, math.ceil(w / L - 1e-9))
         if n > 1:
             centres = np.linspace(lo + 0.5 * L, hi - 0.5 * L, n)
-            return [(float(c), self._lane(cell, float(c), lo, hi)) for c in centres]
+            return [self.lane(c, self._lane(cell, float(c), lo, hi)) for c in centres]
         best = None
         for c in (0.5 * (lo + hi), lo + 0.5 * L, hi - 0.5 * L):
             pieces = self._lane(cell, c, lo, hi)
             gain = cell.intersection(self.imaged(c, pieces)).area if pieces else 0.0
             if best is None or gain > best[0] + 1e-6:
                 best = (gain, c, pieces)
-        return [(best[1], best[2])]
+        return [self.lane(best[1], best[2])]
 
     def _lane(self, cell, c: float, lo: float, hi: float) -> list[tuple[float, float]]:
         half = 0.5 * self.swath
         target = cell.intersection(box(self.a_lo, max(lo, c - half), self.a_hi, min(hi, c + half)))
         return self.pieces(target, c)
 
-    def strip_lanes(self) -> list[tuple[float, list[tuple[float, float]]]]:
+    def strip_lanes(self) -> list[CellLane]:
         """The paper's strips over the whole area (L apart from its first edge), each lane cut
         where the line would enter K': the alternative to cells when holes are small."""
         _, c_min, _, c_max = self.required.bounds
@@ -278,7 +324,7 @@ class Sweep:
         for k in range(n):
             c = c_min + (k + 0.5) * self.swath
             target = self.required.intersection(box(self.a_lo, c - half, self.a_hi, c + half))
-            lanes.append((c, self.pieces(target, c)))
+            lanes.append(self.lane(c, self.pieces(target, c)))
         return lanes
 
     # --- fill
@@ -289,11 +335,11 @@ class Sweep:
             return left, Polygon()
         return left.difference(self.zone), left.intersection(self.zone)
 
-    def fill(self, imaged, min_area: float) -> list[tuple[float, list[tuple[float, float]]]]:
+    def fill(self, imaged, min_area: float) -> list[CellLane]:
         """Fill lanes for what is left (greedy, see the module doc): first everything outside the
         margin band, then the band where a camera on its edge can still reach a camera
         footprint's worth of it (``band_gain``); slivers below that are not worth a lane."""
-        lanes: list[tuple[float, list[tuple[float, float]]]] = []
+        lanes: list[CellLane] = []
         stuck: set[tuple[float, float, float, float]] = set()
         cam = self.swath / len(self.offsets)
         band_gain = max(min_area, 0.5 * cam * self.reach)
@@ -309,7 +355,7 @@ class Sweep:
             if best is None or best[0] <= need:
                 stuck.add(tuple(round(b, 6) for b in g.bounds))
                 continue
-            lanes.append((best[1], best[2]))
+            lanes.append(self.lane(best[1], best[2]))
             imaged = unary_union([imaged, self.imaged(best[1], best[2])])
         return lanes
 
@@ -356,22 +402,20 @@ def min_line_swath(geometry: MissionGeometry) -> float:
 class Sweeps:
     """The sweep-frame geometry of one plan for each swath its lanes fly at."""
 
-    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region) -> None:
-        self._geometry, self._frame, self._region = geometry, frame, region
-        self.nominal = Sweep(geometry, frame, region)
+    def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region, key: int = 0) -> None:
+        self._geometry, self._frame, self._region, self._key = geometry, frame, region, key
+        self.nominal = Sweep(geometry, frame, region, key=key)
         self._by_swath = {self.nominal.swath: self.nominal}
 
     def __getitem__(self, swath: float) -> Sweep:
         if swath not in self._by_swath:
             geometry = replace(self._geometry, swath=swath)
-            self._by_swath[swath] = Sweep(geometry, self._frame, self._region, SLACK, base=self.nominal)
+            self._by_swath[swath] = Sweep(geometry, self._frame, self._region, SLACK, base=self.nominal, key=self._key)
         return self._by_swath[swath]
 
 
-def fitted_cell_lanes(
-    sweeps: Sweeps, cell: Cell, lanes: list[tuple[float, list[tuple[float, float]], float]], min_swath: float
-) -> list[tuple[float, list[tuple[float, float]], float]]:
-    """The lanes (c, pieces, L) of one cell: ``lanes``, the whole line's, or those of the line
+def fitted_cell_lanes(sweeps: Sweeps, cell: Cell, lanes: list[CellLane], min_swath: float) -> list[CellLane]:
+    """The lanes of one cell: ``lanes``, the whole line's, or those of the line
     fitted to the cell (``fitted_swath``) where that images more of it (a corridor the whole
     line cannot enter, a cell narrower than the line); elsewhere the whole line's overlapping
     lanes image it as well without the re-spacing holds."""
@@ -380,13 +424,13 @@ def fitted_cell_lanes(
     if fitted == sw.swath:
         return lanes
     narrow = sweeps[fitted]
-    alt = [(c, p, fitted) for c, p in narrow.cell_lanes(cell)]
+    alt = narrow.cell_lanes(cell)
 
     # What they image of the cell and of the margin band beside it.
     near = sw.required.intersection(cell.shape.buffer(sw.margin + 2.0 * CLEARANCE, quad_segs=2))
 
-    def gain(sweep: Sweep, lns) -> float:
-        shapes = [sweep.imaged(c, p) for c, p, _ in lns if p]
+    def gain(sweep: Sweep, lns: list[CellLane]) -> float:
+        shapes = [sweep.imaged(ln.centre, ln.pieces) for ln in lns if ln.pieces]
         return near.intersection(unary_union(shapes)).area if shapes else 0.0
 
     if gain(narrow, alt) > gain(sw, lanes) + max(1.0, 0.01 * cell.shape.area):  # worth the re-spacing

@@ -27,7 +27,7 @@ from shapely.ops import unary_union
 
 from ...errors import InvalidPolygon, MissionError
 from ..coverage.cells import plan_cells
-from ..coverage.lanes import CoveragePlan, Lane, SweepFrame, lane_headings, strip_intervals, sweep_frame
+from ..coverage.lanes import CoveragePlan, Lane, SweepFrame, lane_headings, lane_stations, strip_intervals, sweep_frame
 from ..coverage.order import LaneBlock, Order, order_blocks
 from ..execution.persistence import atomic_write
 from ..mission.polygon import signed_area
@@ -127,10 +127,7 @@ def refly_coverage(rings: list[np.ndarray], frame: SweepFrame, swath: float, spa
             index = len(lanes)
             direction = 1 if index % 2 == 0 else -1
             lo, hi = g.extents[k]
-            n = max(1, math.ceil((hi - lo) / spacing - 1e-9))
-            a = np.linspace(lo, hi, n + 1)
-            if direction < 0:
-                a = a[::-1]
+            a = lane_stations(((lo, hi),), spacing, direction)
             pts_a.append(a)
             pts_c.append(np.full(a.size, g.offsets[k]))
             lane_ids.append(np.full(a.size, index))
