@@ -125,10 +125,17 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
 
 
 def restart_bound(m) -> float:
-    """SPEC: the first setpoint after the streaming node restarts is within this of the last old one."""
+    """SPEC: the first setpoint after the streaming node restarts is within this of the last old
+    one: what the leader flies before the supervisor hears the silence (stream_timeout and one
+    watchdog period), the stop's announcement (CLOCK_LEAD) and its braking distance, + 1 m."""
+    from mission_manager.core.execution.ramps import CLOCK_LEAD
+    from mission_manager.core.planning.config import load_parameters
+    from mission_manager.nodes.mode_supervisor import WATCH_PERIOD
+
     t = m.trajectory
     v, a = t.speed_limit, t.acceleration_limit
-    return v * 0.5 + v * v / (2.0 * a) + 1.0
+    timeout = float(load_parameters(m.config)["supervisor.stream_timeout"])
+    return v * (timeout + WATCH_PERIOD + CLOCK_LEAD) + v * v / (2.0 * a) + 1.0
 
 
 @pytest.mark.parametrize("victim", NODES)
@@ -245,4 +252,45 @@ def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_missio
     assert "no execution state restored" in log
     if content is not None:
         assert "ERROR" in log and ("not JSON" in log or "corrupt" in log)
+    assert all(m.graph.alive().values())
+
+
+def _damage(path, how: str) -> None:
+    """The state file as the issue found it after a crash: deleted, garbage, a NaN clock."""
+    if how == "deleted":
+        path.unlink()
+    elif how == "garbage":
+        path.write_bytes(b"\x00\xff garbage \xfe" * 50)
+    else:
+        rec = json.loads(path.read_text())
+        rec["clock"][1] = float("nan")
+        path.write_text(json.dumps(rec))
+
+
+@pytest.mark.parametrize("how", ["deleted", "garbage", "nan clock"])
+def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_paused(start_mission, how):
+    m = start_mission(**{"mission.restore_wait": 10.0})
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    m.spin_for(1.5)  # a state-file write
+    m.graph.kill("mode_supervisor")
+    _damage(m.state_file, how)
+    m.spin_for(1.0)
+    m.graph.start("mode_supervisor", m.config, m.args, log_name="mode_supervisor-2")
+    m.spin_until(
+        lambda: "without a usable state file" in m.graph.log("mode_supervisor-2") and m.state.phase == PAUSED,
+        40,
+        "the restarted supervisor PAUSED at the live stream",
+    )
+    assert "without a usable state file" in m.state.reason
+    tau = m.state.mission_time
+    assert tau > 5.0  # the stream's tau, not 0
+    # held where the stream was: every setpoint still, and no step of the stream across the
+    # restart beyond the continuity bound (the recorder sees every setpoint)
+    assert setpoints_still(m, 1.0)
+    assert not m.recorder.violations, m.recorder.violations[:3]
+    r = m.trigger(m.resume_client)
+    assert r.success, r.message
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > tau + 2.0, 40, "resumed")
+    assert not m.recorder.violations, m.recorder.violations[:3]
     assert all(m.graph.alive().values())

@@ -72,3 +72,77 @@ def test_bad_files_give_a_clear_error(tmp_path, content, message):
         path.write_text(content)
     with pytest.raises(persistence.StateFileError, match=message):
         persistence.read(path)
+
+
+def _record_file(tmp_path, edit=None):
+    """A real record of a busy mission, written and edited as a damaged file would be."""
+    plan, snap = busy_snapshot()
+    path = tmp_path / "state.json"
+    persistence.write(path, snap, 1.0)
+    if edit is not None:
+        rec = json.loads(path.read_text())
+        edit(rec)
+        path.write_text(json.dumps(rec))
+    return plan, path
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe" * 10), "is not text"),
+        (lambda p: p.write_text("[" * 200_000 + "]" * 200_000), "nested too deeply"),
+        (lambda p: p.write_text(p.read_text()[: len(p.read_text()) // 2]), "is not JSON"),
+        (lambda p: p.write_text(""), "is not JSON"),
+        (lambda p: p.write_text("garbage"), "is not JSON"),
+        (lambda p: (p.unlink(), p.mkdir()), "cannot read"),
+        (lambda p: p.write_text(" " * (persistence.MAX_BYTES + 1)), "more than a state record"),
+    ],
+)
+def test_files_that_crashed_the_supervisor_are_refused_with_one_clear_error(tmp_path, damage, message):
+    _, path = _record_file(tmp_path)
+    damage(path)
+    with pytest.raises(persistence.StateFileError, match=message):
+        persistence.read(path)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda r: r.update(version=99), "version 99"),
+        (lambda r: r.update(phase="FLYING"), "corrupt state record"),
+        (lambda r: r["clock"].__setitem__(2, 7.0), "corrupt state record"),  # a rate of 7
+        (lambda r: r.update(fleet={"active": [True], "lost_hold": [[0.0] * 3] * 5}), "corrupt state record"),
+    ],
+)
+def test_records_that_cannot_be_read_back_are_refused(tmp_path, edit, message):
+    _, path = _record_file(tmp_path, edit)
+    with pytest.raises(persistence.StateFileError, match=message):
+        persistence.read(path)
+
+
+@pytest.mark.parametrize(
+    ("edit", "problem"),
+    [
+        (lambda r: r["clock"].__setitem__(1, float("nan")), "not finite"),
+        (lambda r: r["clock"].__setitem__(1, 1e12), "outside"),
+        (lambda r: r["clock"].__setitem__(1, -500.0), "outside"),
+        (lambda r: r.update(hold=[[0.0, 0.0, 0.0]] * 2), "the hold has shape (2, 3)"),
+        (lambda r: r["fleet"].update(lost_hold=[[float("nan")] * 3] * 5), "the lost UAVs' holds is not finite"),
+        (lambda r: r["transition"].update({"to": [1.0, 2.0]}), "the layout's lengths"),
+    ],
+)
+def test_records_with_values_out_of_their_domain_are_not_taken_back(tmp_path, edit, problem):
+    from mission_manager.core.execution.restore import record_problem
+
+    plan, path = _record_file(
+        tmp_path, lambda r: (r.update(fleet={"active": [True] * 5, "lost_hold": [[0.0] * 3] * 5}), edit(r))
+    )
+    record = persistence.read(path)
+    assert problem in (record_problem(record, plan.flight) or "")
+
+
+def test_a_sound_record_has_no_problem(tmp_path):
+    from mission_manager.core.execution.restore import record_problem
+
+    plan, path = _record_file(tmp_path)
+    assert record_problem(persistence.read(path), plan.flight) is None

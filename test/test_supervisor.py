@@ -9,8 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mission_manager.core.execution.machine import TABLE, Event, Go, Refuse
-from mission_manager.core.execution.ramps import STOP_LEAD
+from mission_manager.core.execution.ramps import CLOCK_LEAD
 from mission_manager.core.execution.reference import formation_at
+from mission_manager.core.execution.restore import LiveSetpoints
 from mission_manager.core.execution.snapshot import Mode, Phase
 from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.formation.inspection import InspectionRequest
@@ -153,7 +154,7 @@ def test_pause_and_abort_stop_within_the_acceleration_limit():
 
 @pytest.mark.parametrize("stop", ["pause", "abort"])
 def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
-    # the stream extrapolates the clock it last had: any delivery within STOP_LEAD sees the old
+    # the stream extrapolates the clock it last had: any delivery within CLOCK_LEAD sees the old
     # and the new clock agree, so switching to the new one never sends tau back
     sup = supervisor()
     sup.execute(11.0)
@@ -161,12 +162,49 @@ def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
     old = sup.clock
     getattr(sup, stop)(40.0)
     new = sup.clock
-    assert new.start == pytest.approx(40.0 + STOP_LEAD) and sup.phase is Phase.PAUSING
-    t = np.linspace(40.0, 40.0 + STOP_LEAD, 31)
+    assert new.start == pytest.approx(40.0 + CLOCK_LEAD) and sup.phase is Phase.PAUSING
+    t = np.linspace(40.0, 40.0 + CLOCK_LEAD, 31)
     np.testing.assert_allclose(new.tau(t), old.tau(t), rtol=0, atol=1e-12)
     # and after it the new clock is never ahead of what the old one would have said
-    later = np.linspace(40.0 + STOP_LEAD, new.ramp_end + 1.0, 200)
+    later = np.linspace(40.0 + CLOCK_LEAD, new.ramp_end + 1.0, 200)
     assert np.all(np.asarray(new.tau(later)) <= np.asarray(old.tau(later)) + 1e-12)
+
+
+def test_every_command_is_announced_ahead_the_stream_agrees_until_it_takes_effect():
+    """A consumer that extrapolates the last state it had and hears of a command within
+    CLOCK_LEAD sees no difference: old and new state give the same setpoints until then."""
+    from mission_manager.demo.geometry import ahead_of
+
+    plan = mission()
+    sup = supervisor(plan)
+
+    def agrees(command, now, *args):
+        old = sup.state
+        before = [formation_at(plan.flight, sup.snapshot(t), t).offsets.positions for t in lead(now)]
+        command(now, *args)
+        after = [formation_at(plan.flight, sup.snapshot(t), t).offsets.positions for t in lead(now)]
+        assert sup.state is not old
+        np.testing.assert_allclose(np.array(after), np.array(before), rtol=0, atol=1e-9)
+
+    def lead(now):
+        return np.linspace(now, now + CLOCK_LEAD, 7)
+
+    agrees(sup.execute, 11.0)
+    run(sup, 11.0, 30.0)
+    f, pr = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
+    centre = ahead_of(f[0], f[1], pr.formation_yaw, pr.lane, 300.0, 80.0)
+    old = sup.state
+    before = [sup.positions(t) for t in lead(30.0)]
+    sup.request(InspectionRequest(centre, 60.0, count=3), 30.0)
+    assert sup.state is not old
+    np.testing.assert_allclose([sup.positions(t) for t in lead(30.0)], before, rtol=0, atol=1e-9)
+    agrees(sup.cancel, 31.0)
+    run(sup, 31.0, 60.0)
+    agrees(sup.pause, 60.0)
+    run(sup, 60.0, 80.0)
+    agrees(sup.resume, 80.0)
+    run(sup, 80.0, 100.0)
+    agrees(sup.abort, 100.0)
 
 
 def test_completion_at_the_end_of_the_plan():
@@ -327,6 +365,66 @@ def test_restart_of_the_whole_graph_comes_back_paused_at_the_recorded_tau():
     again.resume(80.0)
     run(again, 80.0, 100.0)
     assert again.tau(100.0) > again.tau(80.0)
+
+
+def _live(sup, t, plan_id=None):
+    """What the stream of ``sup`` said at t (the distance computer's last offsets)."""
+    snap = sup.snapshot(t)
+    return LiveSetpoints(sup.positions(t), plan_id or snap.plan_id, snap.phase, snap.mission_time(t), snap.fleet)
+
+
+@pytest.mark.parametrize("at", [50.0, 95.0])
+def test_a_restart_without_a_record_holds_the_live_setpoints_paused_and_resume_joins_from_there(at):
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    if at == 95.0:  # in an inspection: the line is not the surveillance layout
+        run(sup, 11.0, 30.0)
+        f, pr = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
+        from mission_manager.demo.geometry import ahead_of
+
+        centre = ahead_of(f[0], f[1], pr.formation_yaw, pr.lane, 700.0, 80.0)
+        sup.request(InspectionRequest(centre, 60.0, count=3), 30.0)
+    run(sup, 11.0 if at == 50.0 else 30.0, at)
+    assert (sup.mode is Mode.INSPECTION) is (at == 95.0)
+    live = _live(sup, at)
+    again = MissionSupervisor(SupervisorSettings(), at + 0.5)
+    again.adopt(plan.flight, at + 0.5, live, "no state file")
+    assert again.phase is Phase.PAUSED and "no state file" in again.reason
+    assert again.tau(at + 0.5) == pytest.approx(live.mission_time, abs=1e-12)
+    for t in (at + 0.5, at + 30.0):  # held exactly where the stream was
+        assert np.array_equal(again.positions(t), live.positions)
+    again.resume(at + 30.0)
+    assert (again.phase is Phase.EXECUTING and again.join is not None) or at == 50.0
+    # from the hold to the slots at that tau, then the clock: no jump on the way
+    v_max = plan.flight.geometry.envelope.max_agent_speed
+    prev, t = again.positions(at + 30.0), at + 30.0
+    while t < at + 30.0 + 120.0:
+        t += 0.05
+        again.update(t)
+        now = again.positions(t)
+        assert np.abs(now - prev).max() <= v_max * 0.05 * 1.05 + 1e-9, t
+        prev = now
+    assert again.join is None and again.tau(t) > live.mission_time
+
+
+def test_a_restart_without_a_record_of_a_ready_or_other_plan_stream_is_ready_held_there():
+    plan, other = mission(), mission(**{"quality.coverage_length": 150.0})
+    sup = supervisor(other)
+    sup.execute(11.0)
+    run(sup, 11.0, 40.0)
+    live = _live(sup, 40.0)
+    again = MissionSupervisor(SupervisorSettings(), 41.0)
+    again.adopt(plan.flight, 41.0, live, "no state file")
+    assert again.phase is Phase.READY and np.array_equal(again.positions(41.0), live.positions)
+    again.execute(50.0)  # a goal joins from there
+    assert again.join is not None and np.allclose(again.positions(50.0), live.positions)
+
+
+def test_the_live_setpoints_are_adopted_only_at_start_up():
+    sup = supervisor()
+    live = _live(sup, 11.0)
+    refused(Refusal.BUSY, sup.adopt, mission().flight, 12.0, live, "no state file")
 
 
 def test_a_record_of_another_plan_is_discarded():

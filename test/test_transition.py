@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mission_manager.core.execution.ramps import CLOCK_LEAD
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.formation import law as formation
 from mission_manager.core.formation.inspection import InspectionRequest
@@ -149,8 +150,9 @@ def test_paper_mode_switches_the_targets_on_acceptance():
     plan = mission()
     sup, insp = schedule(plan, transition="paper", lead_distance=0.0)
     assert math.isinf(sup.transition.profile.max_rate)
-    assert insp.transition_start == pytest.approx(sup.tau(30.0))
-    assert sup.transition.lengths(sup.tau(30.0) + 0.01) == pytest.approx(insp.layout.targets)
+    start = sup.tau(30.0 + CLOCK_LEAD)  # announced ahead, as every change
+    assert insp.transition_start == pytest.approx(start)
+    assert sup.transition.lengths(start + 0.01) == pytest.approx(insp.layout.targets)
 
 
 LONG_LANE = {"area.polygon": [0.0, 0.0, 5000.0, 0.0, 5000.0, 600.0, 0.0, 600.0]}

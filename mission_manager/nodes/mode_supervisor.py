@@ -44,7 +44,14 @@ from formation_msgs.srv import RequestInspection
 from ..core.execution import persistence
 from ..core.execution.health import HealthMonitor, HealthSettings
 from ..core.execution.reference import FlightPlan
-from ..core.execution.restore import fleet_check_due, restore_decision, watch_stream, watchdog_due
+from ..core.execution.restore import (
+    LiveSetpoints,
+    fleet_check_due,
+    record_problem,
+    restore_decision,
+    watch_stream,
+    watchdog_due,
+)
 from ..core.execution.snapshot import Phase, Snapshot
 from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from ..core.planning.config import SUPERVISOR
@@ -108,6 +115,7 @@ class ModeSupervisor(Node):
         self._feedback_wall = -1e9
         self._written_signature: tuple | None = None
         self._record: Snapshot | None = None
+        self._no_record: str | None = None  # why no record was usable: the live stream decides (adopt)
         self._pending_plan: FlightPlan | None = None
         self._unloaded: FlightPlan | None = None
         self._restoring_since: float | None = None
@@ -151,7 +159,7 @@ class ModeSupervisor(Node):
         # hide a dead stream, nor a fast one fake it.
         self._watch_wall = time.monotonic()
         self.create_timer(WATCH_PERIOD, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        if self._record is None:
+        if not self._restoring:
             self._publish()
 
     # --- clocks, files ---------------------------------------------------------------------
@@ -161,12 +169,17 @@ class ModeSupervisor(Node):
 
     def _load_record(self) -> None:
         if self._file is None:
+            self._no_record = "mission.state_file is empty"
             return
         try:
             self._record = persistence.read(self._file)
         except persistence.StateFileError as exc:
             level = self.get_logger().info if not self._file.exists() else self.get_logger().error
-            level(f"no execution state restored: {exc}; starting without a mission (IDLE, READY once a plan arrives)")
+            self._no_record = str(exc)
+            level(
+                f"no execution state restored: {exc}; once the plan arrives, a live setpoint stream (a restart "
+                "of this node alone) is held where it is, otherwise the plan is READY"
+            )
             return
         self.get_logger().info(
             f"recorded state of plan {self._record.plan_id[:12]} ({self._record.phase.name.lower()} at tau = "
@@ -198,7 +211,18 @@ class ModeSupervisor(Node):
             self.get_logger().error(f"ignored leader trajectory: {exc}")
             return
         self._listen_to_fleet(plan.geometry.fleet_size)
+        if self._no_record is not None:
+            self._pending_plan = plan  # held until the live stream (or its absence) decides: _try_restore
+            self._restoring_since = time.monotonic()
+            return
         if self._record is not None:
+            problem = record_problem(self._record, plan) if self._record.plan_id == plan.plan_id else None
+            if problem is not None:
+                self.get_logger().error(f"the recorded state in {self._file} is unusable: {problem}")
+                self._record, self._no_record = None, f"the recorded state is unusable: {problem}"
+                self._pending_plan = plan
+                self._restoring_since = time.monotonic()
+                return
             if self._record.plan_id == plan.plan_id:
                 self._pending_plan = plan
                 self._restoring_since = time.monotonic()
@@ -207,7 +231,10 @@ class ModeSupervisor(Node):
                 f"the recorded state is for plan {self._record.plan_id[:12]}, the current plan is "
                 f"{plan.plan_id[:12]}: record discarded"
             )
-            self._record = None
+            self._record, self._no_record = None, f"the recorded state is for plan {self._record.plan_id[:12]}"
+            self._pending_plan = plan
+            self._restoring_since = time.monotonic()
+            return
         self._load(plan)
 
     def _listen_to_fleet(self, size: int) -> None:
@@ -284,12 +311,25 @@ class ModeSupervisor(Node):
             self._stream_read_wall = wall
             self._stream_live_plan = deserialize_message(raw, FormationOffsets).plan_id
         plan = self._sup.plan
-        if (plan is not None and self._stream_live_plan == plan.plan_id) or self._record is not None:
+        restoring = self._record is not None or self._no_record is not None
+        if (plan is not None and self._stream_live_plan == plan.plan_id) or restoring:
             self._stream_wall = wall
+        if self._no_record is not None and self._pending_plan is not None:
+            self._try_adopt()  # right on a fresh message: the hold is where the stream is now
 
     # --- the restore decision -------------------------------------------------------------
 
+    @property
+    def _restoring(self) -> bool:
+        """Whether the state after a restart is still being decided (a record to take back, or
+        none usable and the live stream to hear): meanwhile this node says nothing, so the
+        distance computer keeps streaming what it last had."""
+        return self._record is not None or self._no_record is not None
+
     def _try_restore(self) -> None:
+        if self._no_record is not None:
+            self._try_adopt()
+            return
         record = self._record
         if record is None or self._restoring_since is None:
             return
@@ -309,6 +349,48 @@ class ModeSupervisor(Node):
         self._restoring_since = None
         self.get_logger().warning(line)
         self._publish(force_file=True)
+
+    def _try_adopt(self) -> None:
+        """No usable state file: once the plan is in, a live setpoint stream of anything but that
+        plan READY is adopted (held where it is, PAUSED at its tau when its mission was under way:
+        ``restore.adopt``); with no stream within mission.restore_wait the plan is loaded READY."""
+        plan = self._pending_plan
+        if plan is None or self._restoring_since is None:
+            return
+        wall = time.monotonic()
+        live = self._live_setpoints() if wall - self._stream_wall < self._stream_timeout else None
+        if live is None and wall - self._restoring_since < self._restore_wait:
+            return  # the stream may still be starting (discovery)
+        why, self._no_record, self._record = self._no_record, None, None
+        self._pending_plan = self._restoring_since = None
+        n = plan.geometry.fleet_size
+        same_ready = live is not None and live.plan_id == plan.plan_id and live.phase in (Phase.IDLE, Phase.READY)
+        if live is None or same_ready or not live.usable(n):
+            if live is not None and not live.usable(n):
+                self.get_logger().error(f"the live setpoint stream is not {n} finite positions: not adopted")
+            self._load(plan)
+            return
+        line = self._sup.adopt(plan, self._now(), live, why)
+        self.get_logger().warning(line)
+        self._publish(force_file=True)
+
+    def _live_setpoints(self) -> LiveSetpoints | None:
+        """The last formation/offsets received, as where the fleet is told to be."""
+        if not self._recent_offsets:
+            return None
+        try:
+            msg = deserialize_message(self._recent_offsets[-1][1], FormationOffsets)
+            phase = Phase(msg.phase)
+        except (ValueError, TypeError) as exc:
+            self.get_logger().error(f"unreadable formation/offsets: {exc}")
+            return None
+        return LiveSetpoints(
+            np.array([[p.x, p.y, p.z] for p in msg.positions], dtype=float).reshape(-1, 3),
+            msg.plan_id,
+            phase,
+            float(msg.mission_time),
+            np.asarray(msg.active, dtype=bool) if len(msg.active) else None,
+        )
 
     # --- commands -----------------------------------------------------------------------------
 
@@ -444,7 +526,7 @@ class ModeSupervisor(Node):
     def _watch_stream(self) -> None:
         """Pause when the setpoint stream is silent; resume when it is back after such a pause
         (the rule: ``core.execution.restore.watch_stream``)."""
-        if self._record is not None:
+        if self._restoring:
             return
         sup = self._sup
         wall = time.monotonic()
@@ -472,7 +554,7 @@ class ModeSupervisor(Node):
         if self._unloaded is not None and self._now() > 0.0:
             plan, self._unloaded = self._unloaded, None
             self._load(plan)
-        if self._record is not None:
+        if self._restoring:
             self._try_restore()
             return
         now = self._now()
@@ -515,8 +597,8 @@ class ModeSupervisor(Node):
     def _publish(self, force_file: bool = False, periodic: bool = False) -> None:
         """mission/state on every change, and at least every STATE_PERIOD of steady time (the
         message extrapolates exactly, so consumers need no faster republishing)."""
-        if self._record is not None:
-            return  # nothing is said until the recorded state is restored or discarded
+        if self._restoring:
+            return  # nothing is said until the recorded state is restored or the live stream adopted
         wall = time.monotonic()
         fresh = self._sup.revision == self._published_revision and not self._sup.health_changed
         if periodic and fresh and wall - self._published_wall < STATE_PERIOD:

@@ -13,7 +13,7 @@ import numpy as np
 from ...errors import CommandRefused, Refusal
 from .clock import MissionClock
 from .line import check_line, deactivate, join_to, late, line_fits, new_line, respread, surveillance
-from .ramps import begin_stop, ramp, ramp_from_rest
+from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
 from .reference import FlightPlan
 from .snapshot import Phase
 from .state import Draft, PlanFrames, SupervisorSettings
@@ -87,7 +87,7 @@ def start(
     if join is not None:
         d.join = join
         d.join_mission_time = start_time
-        d.clock = MissionClock(now, 0.0, 1.0, 1.0, 0.0, join.duration)
+        d.clock = join_clock(now, join.duration)
         d.reason = (
             f"joining: {join.duration:.1f} s to the start slots at tau = {start_time:.1f} s "
             f"(layers {join.layers.min():.1f}-{join.layers.max():.1f} m)"
@@ -154,7 +154,7 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
     here = positions(d, s, now)  # the setpoints now (an inactive UAV at its hold)
     before = d.active
     back = new_line(d)
-    if not back and not d.respread_pending:
+    if not back and not d.respread_pending and d.hold is None:
         return ""
     tau = d.tau(now)
     try:
@@ -164,6 +164,7 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
         raise
     dropped = d.inspection
     d.inspection = None
+    d.hold = None  # held after a restart without a record: the join leads from the hold to the slots
     d.transition = surveillance(d)
     d.respread_pending = False
     geo = d.plan.geometry
@@ -180,7 +181,7 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
     else:
         d.join = join
         d.join_mission_time = tau
-        d.clock = MissionClock(now, 0.0, 1.0, 1.0, 0.0, join.duration)
+        d.clock = join_clock(now, join.duration)
         d.reason = f"resuming at tau = {tau:.1f} s: joining for {join.duration:.1f} s, {what}"
     d.changed = True
     return d.reason
@@ -230,7 +231,7 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
             d.reason = f"joined: waiting for UAVs {waiting} to reach their slots (fleet.join_timeout)"
             events.append(d.reason)
         else:
-            events.append(_start_after_join(d, end, "joined"))
+            events.append(_start_after_join(d, now, "joined"))
     if d.waiting_since is not None and d.phase is Phase.EXECUTING:
         waiting = late(d, s)
         if not waiting:

@@ -20,7 +20,7 @@ from ..formation.law import Layout, across_axis, surveillance_layout
 from ..formation.progress import formation_yaw
 from ..formation.transition import LayoutTransition, Pace, Profile, pace
 from .health import FleetHealth, Health
-from .ramps import begin_stop
+from .ramps import CLOCK_LEAD, begin_stop
 from .reference import join_breaches, surveillance_slots
 from .snapshot import Phase
 from .state import Draft, SupervisorSettings
@@ -203,7 +203,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
 def respread(d: Draft, s: SupervisorSettings, now: float) -> str:
     """Transition from the lengths now to L shared by the active UAVs, paced by the envelope of
     the agents that fly it (the footprints tile at every instant)."""
-    tau = d.tau(now)
+    tau = d.tau(now + CLOCK_LEAD)  # announced ahead, as every change (ramps.CLOCK_LEAD)
     geo = d.plan.geometry
     current = d.transition.lengths(tau)
     layout = Layout(targets(d), np.zeros(len(d.active), dtype=bool), d.transition.side)

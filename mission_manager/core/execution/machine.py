@@ -37,6 +37,7 @@ class Event(Enum):
     INSPECT = "inspect"  # mission/request_inspection
     CANCEL = "cancel"  # mission/cancel_inspection
     RESTORE = "restore"  # a recorded state after a restart
+    ADOPT = "adopt"  # a restart without a usable record: hold where the live setpoints are
     REFLY = "refly"  # mission/plan_refly asks the planner for a re-fly plan
     REFLY_ENDED = "refly_ended"  # ... which will not come (refused, no answer)
 
@@ -104,6 +105,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
         t[phase, Event.RESUME] = Refuse("the mission is not paused (phase {phase})", Refusal.NOT_APPLICABLE)
         t[phase, Event.ABORT] = Refuse("nothing to abort (phase {phase})", Refusal.NOT_APPLICABLE)
         t[phase, Event.RESTORE] = Refuse("a recorded state is taken only at start-up (phase {phase})", Refusal.BUSY)
+        t[phase, Event.ADOPT] = Refuse("the live setpoints are adopted only at start-up (phase {phase})", Refusal.BUSY)
         t[phase, Event.REFLY_ENDED] = Go(same, actions.end_refly)
         if phase in LOCKED:
             t[phase, Event.REFLY] = Refuse(
@@ -120,6 +122,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
     t[P.IDLE, Event.EXECUTE] = Refuse("no plan has been received yet", Refusal.NO_PLAN)
     t[P.IDLE, Event.INSPECT] = Refuse(idle, Rejection.NO_MISSION, InspectionRejected)
     t[P.IDLE, Event.RESTORE] = Go(ALL - {P.IDLE}, restore.restore)
+    t[P.IDLE, Event.ADOPT] = Go(frozenset({P.READY, P.PAUSED}), restore.adopt)
     for phase in ENDED:
         t[phase, Event.INSPECT] = Refuse(
             "the mission has ended ({phase}): nothing left to inspect", Rejection.NO_MISSION, InspectionRejected

@@ -19,6 +19,7 @@ from .clock import MissionClock
 from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
 
 VERSION = 1
+MAX_BYTES = 1 << 22  # [B] a record of a fleet of hundreds is far smaller: anything larger is not one
 
 
 class StateFileError(ValueError):
@@ -177,7 +178,7 @@ def from_record(rec: dict[str, Any]) -> Snapshot:
         )
     except StateFileError:
         raise
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as exc:
         raise StateFileError(f"corrupt state record: {type(exc).__name__}: {exc}") from exc
 
 
@@ -204,15 +205,24 @@ def atomic_write(path: Path, data: str) -> None:
 def read(path: Path) -> Snapshot:
     """The recorded Snapshot; StateFileError when missing or unusable."""
     try:
+        if path.stat().st_size > MAX_BYTES:
+            raise StateFileError(f"{path} is {path.stat().st_size} bytes, more than a state record ({MAX_BYTES})")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
         raise StateFileError(f"no state file at {path}") from exc
     except OSError as exc:
         raise StateFileError(f"cannot read {path}: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise StateFileError(f"{path} is not text (byte {exc.start} is not UTF-8)") from exc
     try:
         rec = json.loads(text)
     except json.JSONDecodeError as exc:
         raise StateFileError(f"{path} is not JSON ({exc.msg} at line {exc.lineno})") from exc
+    except RecursionError as exc:
+        raise StateFileError(f"{path} is nested too deeply to be a state record") from exc
     if not isinstance(rec, dict):
         raise StateFileError(f"{path} does not hold a state record")
-    return from_record(rec)
+    try:
+        return from_record(rec)
+    except RecursionError as exc:
+        raise StateFileError(f"{path} is nested too deeply to be a state record") from exc

@@ -8,19 +8,19 @@ from .clock import MissionClock, plan_ramp
 from .snapshot import Phase
 from .state import Draft
 
-STOP_LEAD = 0.3  # [s] a deceleration from a steady rate is announced this long before it starts
+CLOCK_LEAD = 0.3  # [s] a change of the clock or of the layout is announced this long before it takes effect
 
 
 def ramp(d: Draft, now: float, target: float) -> MissionClock:
     """The clock from its state now ramping to the rate ``target`` within the acceleration limit.
 
-    A deceleration from a steady rate starts STOP_LEAD after ``now``: the setpoint stream
-    extrapolates the clock it last received, so a slower clock taking effect at once would send
-    its tau back by the delivery latency's share (lambda^2 / 2 ramp) when it arrives; announced
-    ahead, it arrives before it differs (mid-ramp the change starts at once, as before)."""
+    From a steady rate the ramp starts CLOCK_LEAD after ``now``: the setpoint stream extrapolates
+    the state it last received, so a change taking effect at once would reach it after it had
+    begun (its tau sent back, or forward, by the delivery latency's share); announced ahead, it
+    arrives while the old and the new clock still agree (mid-ramp the change starts at once)."""
     steady = d.clock.rate_slope(now) == 0.0
-    if steady and target < d.clock.rate(now):
-        now += STOP_LEAD
+    if steady:
+        now += CLOCK_LEAD
     plan = d.plan
     if d.join is not None:
         derivatives = d.join.derivatives
@@ -35,12 +35,18 @@ def ramp(d: Draft, now: float, target: float) -> MissionClock:
 
 
 def ramp_from_rest(d: Draft, now: float, tau: float) -> MissionClock:
-    """The clock starting from rest at ``tau`` and ramping to cruise."""
+    """The clock at rest at ``tau`` until CLOCK_LEAD after ``now``, then ramping to cruise."""
     plan = d.plan
     _, duration, _ = plan_ramp(
         plan.leader_derivatives(), tau, 0.0, 1.0, plan.acceleration_limit, plan.duration, steady=False
     )
-    return MissionClock(now, tau, 0.0, 1.0, duration, plan.duration)
+    return MissionClock(now + CLOCK_LEAD, tau, 0.0, 1.0, duration, plan.duration)
+
+
+def join_clock(now: float, duration: float) -> MissionClock:
+    """The join's clock: at 0 (every agent where it is) until CLOCK_LEAD after ``now``, then
+    running at rate 1 to ``duration``."""
+    return MissionClock(now + CLOCK_LEAD, 0.0, 1.0, 1.0, 0.0, duration)
 
 
 def begin_stop(d: Draft, now: float, reason: str, target: Phase, fault: str = "") -> str:

@@ -8,6 +8,9 @@ exactly; otherwise an executing one comes back PAUSED at the recorded mission ti
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from .clock import MissionClock
@@ -17,6 +20,25 @@ from .snapshot import Phase, Snapshot
 from .state import Draft, PlanFrames, SupervisorSettings
 
 RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
+MOVING = (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED)  # a stream of these phases: a mission under way
+
+
+@dataclass(frozen=True)
+class LiveSetpoints:
+    """Where the fleet is told to be now, as the supervisor hears it after a restart: the last
+    formation/offsets (plan, phase, tau, every agent's setpoint and who is in the line), or,
+    with no stream, the poses on uav_<i>/pose (``plan_id`` empty, ``phase`` None)."""
+
+    positions: np.ndarray  # (N, 3) map frame [m]
+    plan_id: str = ""
+    phase: Phase | None = None
+    mission_time: float = 0.0
+    active: np.ndarray | None = None  # (N,) bool
+
+    def usable(self, n: int) -> bool:
+        """Whether these are N finite positions (anything else is not a place to hold at)."""
+        pos = np.asarray(self.positions, dtype=float)
+        return pos.shape == (n, 3) and bool(np.isfinite(pos).all())
 
 
 def restore(d: Draft, s: SupervisorSettings, now: float, record: Snapshot, plan: FlightPlan, live: bool) -> str:
@@ -53,6 +75,99 @@ def restore(d: Draft, s: SupervisorSettings, now: float, record: Snapshot, plan:
         )
     else:
         d.reason = f"restored after a restart: {record.phase.name.lower()}"
+    return d.reason
+
+
+def _finite(name: str, value, shape: tuple[int, ...] | None = None) -> str | None:
+    """Why ``value`` is not finite numbers of ``shape`` (None when it is)."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return f"{name} is not an array of numbers of shape {shape}"
+    if shape is not None and a.shape != shape:
+        return f"{name} has shape {a.shape}, expected {shape}"
+    if not np.isfinite(a).all():
+        return f"{name} is not finite"
+    return None
+
+
+def record_problem(record: Snapshot, plan: FlightPlan) -> str | None:
+    """What makes ``record`` unusable for ``plan`` (None when nothing does): every number
+    finite, every array of the fleet's shape, the clock within the plan (or the join) and its
+    rates in [0, 1]. A record that fails is not taken back in part: the restart adopts the live
+    setpoints instead (``adopt``)."""
+    n = plan.geometry.fleet_size
+    c = record.clock
+    limit = record.join.duration if record.join is not None else plan.duration
+    checks = [_finite("the clock", [c.start, c.mission_time, c.rate_from, c.rate_to, c.ramp], (5,))]
+    if record.hold is not None:
+        checks.append(_finite("the hold", record.hold, (n, 3)))
+    if record.join is not None:
+        j = record.join
+        k = len(j.durations) - 3
+        checks += [_finite("the join's start", j.start, (n, 3)), _finite("the join's goal", j.goal, (n, 3))]
+        checks += [_finite("the join's layers", j.layers, (n,)), _finite("the join's durations", j.durations)]
+        checks += [_finite("the join's corners", j.corners, (max(k, 0), n, 2)) if k >= 0 else "the join has no legs"]
+        if k >= 0 and (np.asarray(j.durations) < 0.0).any():
+            checks.append("the join's durations are negative")
+    if record.transition is not None:
+        tr, pr = record.transition, record.transition.profile
+        checks += [_finite("the layout's lengths", [tr.lengths_from, tr.lengths_to], (2, n))]
+        checks += [_finite("the layout's profile", [pr.start, pr.value, pr.rate, pr.target])]
+        if np.asarray(tr.assigned).shape != (n,):
+            checks.append(f"the layout's assignment is not {n} flags")
+    if record.fleet is not None:
+        if np.asarray(record.fleet.active).shape != (n,):
+            checks.append(f"the fleet's line is not {n} flags")
+        checks.append(_finite("the lost UAVs' holds", record.fleet.lost_hold, (n, 3)))
+    if record.inspection is not None:
+        i = record.inspection
+        checks += [_finite("the inspection's layout", i.layout.targets, (n,)), _finite("its centre", i.center, (2,))]
+        checks += [_finite("its times", [i.length, i.offset, i.near_time, i.far_time])]
+    problem = next((c for c in checks if c), None)
+    if problem is not None:
+        return problem
+    if not all(0.0 <= r <= 1.0 for r in (c.rate_from, c.rate_to)):
+        return f"the clock's rates {c.rate_from}, {c.rate_to} are outside [0, 1]"
+    tau = float(c.tau(record.stamp)) if math.isfinite(record.stamp) else math.nan
+    raw = c.mission_time
+    if not (math.isfinite(tau) and 0.0 <= raw <= limit + 1e-6):
+        return f"the recorded tau = {raw} s is outside [0, {limit:.1f}] s"
+    return None
+
+
+def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: LiveSetpoints, why: str) -> str:
+    """A restart without a usable state file (``why``) while the fleet is told where to be
+    (``live``): the first setpoints continue it, never a jump. ``plan`` is loaded with every
+    agent held at its live setpoint: a mission of that plan under way comes back PAUSED at the
+    stream's tau (mission/resume joins the line from there to its slots at that tau, then runs
+    the clock); anything else READY, held there (a goal joins from there)."""
+    n = plan.geometry.fleet_size
+    d.plan, d.frames = plan, PlanFrames.of(plan)
+    d.active, d.lost_hold = np.ones(n, dtype=bool), np.zeros((n, 3))
+    d.hold = np.asarray(live.positions, dtype=float).copy()
+    d.join, d.join_mission_time, d.inspection = None, 0.0, None
+    d.transition = surveillance(d)
+    d.fault, d.waiting_since = "", None
+    d.posed_hold = np.zeros(n, dtype=bool)
+    d.changed = True
+    source = "the setpoint stream" if live.phase is not None else "the UAVs' poses"
+    tau = float(live.mission_time)
+    if live.plan_id == plan.plan_id and live.phase in MOVING and math.isfinite(tau) and 0.0 <= tau <= plan.duration:
+        d.phase = Phase.PAUSED
+        d.stop_target = Phase.PAUSED
+        d.clock = MissionClock.hold(now, tau, plan.duration)
+        d.reason = (
+            f"restarted without a usable state file ({why}): paused where {source} held the fleet at "
+            f"tau = {tau:.1f} s; mission/resume joins the line there and continues"
+        )
+        return d.reason
+    d.phase = Phase.READY
+    d.clock = MissionClock.hold(now, 0.0, plan.duration)
+    d.reason = (
+        f"restarted without a usable state file ({why}): plan {plan.plan_id[:12]} ready, every UAV held where "
+        f"{source} had it; an ExecuteMission goal joins from there"
+    )
     return d.reason
 
 

@@ -22,6 +22,7 @@ from .health import FleetHealth
 from .inspections import Acceptance
 from .machine import Event, step
 from .reference import FlightPlan
+from .restore import LiveSetpoints
 from .snapshot import Mode, Snapshot
 from .state import SupervisorSettings, SupervisorState
 
@@ -125,6 +126,11 @@ class MissionSupervisor:
 
     def end_refly(self, now: float, why: str) -> str:
         return self._step(Event.REFLY_ENDED, now, why)
+
+    def adopt(self, plan: FlightPlan, now: float, live: LiveSetpoints, why: str) -> str:
+        """A restart without a usable state file: ``plan`` loaded with the fleet held at its live
+        setpoints (PAUSED at the stream's tau when a mission of that plan was under way)."""
+        return self._step(Event.ADOPT, now, plan, live, why)
 
     def restore(self, record: Snapshot, plan: FlightPlan, now: float, live: bool) -> str:
         """Take back a recorded state for the same plan after a restart (see ``restore``); a
