@@ -383,6 +383,17 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         nodes=(SUPERVISOR,),
     ),
     _p(
+        "supervisor.clock_lead",
+        0.3,
+        "a change of the mission clock or of the layout (start, pause, resume, abort, join, inspection, "
+        "re-spread) takes effect this long after it is decided, so the setpoint stream has it before "
+        "(node clock: more than the worst delivery of mission/state to distance_computer)",
+        "s",
+        0.0,
+        10.0,
+        nodes=(SUPERVISOR,),
+    ),
+    _p(
         "supervisor.resume_after_fault",
         True,
         "resume by itself once the setpoint stream is back after a pause it made for a silent stream",

@@ -118,7 +118,10 @@ TICK = 0.0125  # [s] of wall time between the /clock ticks of ``start_on_sim_tim
 def start_on_sim_time(probe: Node, start_mission, speed: float, **params) -> Mission:
     """The graph of ``start_mission(**params)`` on simulated time that this test's probe drives
     (/clock every TICK of wall time, ``speed`` times real time, while the test spins the probe):
-    minutes of mission time in seconds, with no simulator in the loop."""
+    minutes of mission time in seconds, with no simulator in the loop. supervisor.clock_lead is
+    the default's wall time in simulated seconds (0.3 s x ``speed``): the nodes' clocks differ by
+    the delivery of /clock, and every change must reach the stream before it takes effect."""
+    params.setdefault("supervisor.clock_lead", 0.3 * speed)
     sim = {"t": 100.0}
     pub = probe.create_publisher(Clock, "/clock", 10)
 

@@ -95,6 +95,7 @@ def test_requests_across_the_lane_keep_the_envelope(probe, start_mission, tmp_pa
     m.spin_until(lambda: m.offsets[-1].mission_time > 10.0, 60, "the mission under way")
     for offset, length, count in REQUESTS:
         m.spin_until(lambda: m.state.mode == MissionState.MODE_SURVEILLANCE, 60, "surveillance")
-        answer, first = fly_inspection(m, 300.0, offset, length, count)
+        # as far ahead as the leader flies while the request is announced (supervisor.clock_lead)
+        answer, first = fly_inspection(m, 300.0 + m.trajectory.speed_limit * 0.3 * SPEED, offset, length, count)
         assert answer.accepted and answer.code == RequestInspection.Response.CODE_ACCEPTED, answer.message
         assert check_window(m, first, env) > 10, (offset, length, count, answer.message)

@@ -127,15 +127,17 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
 def restart_bound(m) -> float:
     """SPEC: the first setpoint after the streaming node restarts is within this of the last old
     one: what the leader flies before the supervisor hears the silence (stream_timeout and one
-    watchdog period), the stop's announcement (CLOCK_LEAD) and its braking distance, + 1 m."""
-    from mission_manager.core.execution.ramps import CLOCK_LEAD
+    watchdog period), the stop's announcement (supervisor.clock_lead) and its braking distance, + 1 m."""
     from mission_manager.core.planning.config import load_parameters
     from mission_manager.nodes.mode_supervisor import WATCH_PERIOD
 
     t = m.trajectory
     v, a = t.speed_limit, t.acceleration_limit
-    timeout = float(load_parameters(m.config)["supervisor.stream_timeout"])
-    return v * (timeout + WATCH_PERIOD + CLOCK_LEAD) + v * v / (2.0 * a) + 1.0
+    from mission_manager.parameters import PARAMETERS
+
+    values = {p.name: p.default for p in PARAMETERS} | load_parameters(m.config)
+    timeout, lead = float(values["supervisor.stream_timeout"]), float(values["supervisor.clock_lead"])
+    return v * (timeout + WATCH_PERIOD + lead) + v * v / (2.0 * a) + 1.0
 
 
 @pytest.mark.parametrize("victim", NODES)

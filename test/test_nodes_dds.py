@@ -116,7 +116,8 @@ def test_inspection_descends_spreads_tiles_and_returns(probe, start_mission):
     geo = m.trajectory.geometry
     L, n = geo.coverage_length, geo.fleet_size
     length = 60.0
-    answer = m.ask(center=ahead(m, 260.0, L / 2 - length / 2 + 10.0), length=length, count=3)
+    lead = m.trajectory.speed_limit * 0.3 * 8.0  # flown while the request is announced (clock_lead)
+    answer = m.ask(center=ahead(m, 260.0 + lead, L / 2 - length / 2 + 10.0), length=length, count=3)
     assert answer.accepted and answer.code == Code.CODE_ACCEPTED, answer.message
     assert list(answer.assigned_ids) == [3, 4, 5]
     assert answer.transition_start < answer.transition_end <= answer.near_edge_time < answer.far_edge_time

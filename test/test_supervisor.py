@@ -9,7 +9,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mission_manager.core.execution.machine import TABLE, Event, Go, Refuse
-from mission_manager.core.execution.ramps import CLOCK_LEAD
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.execution.restore import LiveSetpoints
 from mission_manager.core.execution.snapshot import Mode, Phase
@@ -154,7 +153,7 @@ def test_pause_and_abort_stop_within_the_acceleration_limit():
 
 @pytest.mark.parametrize("stop", ["pause", "abort"])
 def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
-    # the stream extrapolates the clock it last had: any delivery within CLOCK_LEAD sees the old
+    # the stream extrapolates the clock it last had: any delivery within SupervisorSettings().clock_lead sees the old
     # and the new clock agree, so switching to the new one never sends tau back
     sup = supervisor()
     sup.execute(11.0)
@@ -162,17 +161,17 @@ def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
     old = sup.clock
     getattr(sup, stop)(40.0)
     new = sup.clock
-    assert new.start == pytest.approx(40.0 + CLOCK_LEAD) and sup.phase is Phase.PAUSING
-    t = np.linspace(40.0, 40.0 + CLOCK_LEAD, 31)
+    assert new.start == pytest.approx(40.0 + SupervisorSettings().clock_lead) and sup.phase is Phase.PAUSING
+    t = np.linspace(40.0, 40.0 + SupervisorSettings().clock_lead, 31)
     np.testing.assert_allclose(new.tau(t), old.tau(t), rtol=0, atol=1e-12)
     # and after it the new clock is never ahead of what the old one would have said
-    later = np.linspace(40.0 + CLOCK_LEAD, new.ramp_end + 1.0, 200)
+    later = np.linspace(40.0 + SupervisorSettings().clock_lead, new.ramp_end + 1.0, 200)
     assert np.all(np.asarray(new.tau(later)) <= np.asarray(old.tau(later)) + 1e-12)
 
 
 def test_every_command_is_announced_ahead_the_stream_agrees_until_it_takes_effect():
     """A consumer that extrapolates the last state it had and hears of a command within
-    CLOCK_LEAD sees no difference: old and new state give the same setpoints until then."""
+    SupervisorSettings().clock_lead sees no difference: old and new state give the same setpoints until then."""
     from mission_manager.demo.geometry import ahead_of
 
     plan = mission()
@@ -187,7 +186,7 @@ def test_every_command_is_announced_ahead_the_stream_agrees_until_it_takes_effec
         np.testing.assert_allclose(np.array(after), np.array(before), rtol=0, atol=1e-9)
 
     def lead(now):
-        return np.linspace(now, now + CLOCK_LEAD, 7)
+        return np.linspace(now, now + SupervisorSettings().clock_lead, 7)
 
     agrees(sup.execute, 11.0)
     run(sup, 11.0, 30.0)

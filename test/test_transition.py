@@ -9,7 +9,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.execution.ramps import CLOCK_LEAD
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.formation import law as formation
 from mission_manager.core.formation.inspection import InspectionRequest
@@ -150,7 +149,7 @@ def test_paper_mode_switches_the_targets_on_acceptance():
     plan = mission()
     sup, insp = schedule(plan, transition="paper", lead_distance=0.0)
     assert math.isinf(sup.transition.profile.max_rate)
-    start = sup.tau(30.0 + CLOCK_LEAD)  # announced ahead, as every change
+    start = sup.tau(30.0 + sup.settings.clock_lead)  # announced ahead, as every change
     assert insp.transition_start == pytest.approx(start)
     assert sup.transition.lengths(start + 0.01) == pytest.approx(insp.layout.targets)
 

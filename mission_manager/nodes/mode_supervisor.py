@@ -89,6 +89,7 @@ class ModeSupervisor(Node):
             join_layer_spacing=float(v["mission.join_layer_spacing"]),
             slot_tolerance=float(v["fleet.slot_tolerance"]),
             join_timeout=float(v["fleet.join_timeout"]),
+            clock_lead=float(v["supervisor.clock_lead"]),
         )
         self._health_settings = HealthSettings(
             float(v["fleet.pose_timeout"]), float(v["fleet.max_tracking_error"]), float(v["fleet.error_timeout"])
@@ -358,9 +359,12 @@ class ModeSupervisor(Node):
         if plan is None or self._restoring_since is None:
             return
         wall = time.monotonic()
+        waited = wall - self._restoring_since >= self._restore_wait
         live = self._live_setpoints() if wall - self._stream_wall < self._stream_timeout else None
-        if live is None and wall - self._restoring_since < self._restore_wait:
+        if live is None and not waited:
             return  # the stream may still be starting (discovery)
+        if live is not None and not waited and not self._state_heard():
+            return  # the hold would reach the stream only after discovery, the fleet moved on meanwhile
         why, self._no_record, self._record = self._no_record, None, None
         self._pending_plan = self._restoring_since = None
         n = plan.geometry.fleet_size
@@ -373,6 +377,12 @@ class ModeSupervisor(Node):
         line = self._sup.adopt(plan, self._now(), live, why)
         self.get_logger().warning(line)
         self._publish(force_file=True)
+
+    def _state_heard(self) -> bool:
+        """Whether mission/state reaches every reader the graph knows of (distance_computer among
+        them): a restarted node's new publisher is matched only once discovery has run."""
+        readers = self.count_subscribers(self._state_pub.topic_name)
+        return readers > 0 and self._state_pub.get_subscription_count() >= readers
 
     def _live_setpoints(self) -> LiveSetpoints | None:
         """The last formation/offsets received, as where the fleet is told to be."""

@@ -87,14 +87,14 @@ def start(
     if join is not None:
         d.join = join
         d.join_mission_time = start_time
-        d.clock = join_clock(now, join.duration)
+        d.clock = join_clock(now, join.duration, s.clock_lead)
         d.reason = (
             f"joining: {join.duration:.1f} s to the start slots at tau = {start_time:.1f} s "
             f"(layers {join.layers.min():.1f}-{join.layers.max():.1f} m)"
         )
     else:
         d.join = None
-        d.clock = ramp_from_rest(d, now, start_time)
+        d.clock = ramp_from_rest(d, now, start_time, s.clock_lead)
         d.reason = f"executing from tau = {start_time:.1f} s"
     if back:
         d.reason += f"; UAVs {back} re-admitted"
@@ -127,7 +127,7 @@ def take_over(d: Draft, s: SupervisorSettings, now: float, plan_id: str, start_t
 
 def pause(d: Draft, s: SupervisorSettings, now: float, reason: str, fault: bool) -> str:
     d.changed = True
-    return begin_stop(d, now, reason, Phase.PAUSED, reason if fault else "")
+    return begin_stop(d, now, reason, Phase.PAUSED, s.clock_lead, reason if fault else "")
 
 
 def resume(d: Draft, s: SupervisorSettings, now: float) -> str:
@@ -139,7 +139,7 @@ def resume(d: Draft, s: SupervisorSettings, now: float) -> str:
             return rejoin
     if d.respread_pending:
         check_line(d)  # a line that cannot cover L (a loss paused it) stays paused
-    d.clock = ramp(d, now, 1.0)
+    d.clock = ramp(d, now, 1.0, s.clock_lead)
     d.phase = Phase.EXECUTING
     d.fault = ""
     d.reason = f"resumed at tau = {d.tau(now):.1f} s"
@@ -176,12 +176,12 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
     if dropped is not None:
         what += f"; inspection {dropped.id} ended"
     if join is None:
-        d.clock = ramp_from_rest(d, now, tau)
+        d.clock = ramp_from_rest(d, now, tau, s.clock_lead)
         d.reason = f"resumed at tau = {tau:.1f} s with {what}"
     else:
         d.join = join
         d.join_mission_time = tau
-        d.clock = join_clock(now, join.duration)
+        d.clock = join_clock(now, join.duration, s.clock_lead)
         d.reason = f"resuming at tau = {tau:.1f} s: joining for {join.duration:.1f} s, {what}"
     d.changed = True
     return d.reason
@@ -189,7 +189,7 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
 
 def abort(d: Draft, s: SupervisorSettings, now: float, reason: str) -> str:
     d.changed = True
-    return begin_stop(d, now, reason, Phase.ABORTED)
+    return begin_stop(d, now, reason, Phase.ABORTED, s.clock_lead)
 
 
 def begin_refly(d: Draft, s: SupervisorSettings, now: float) -> str:
@@ -231,16 +231,16 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
             d.reason = f"joined: waiting for UAVs {waiting} to reach their slots (fleet.join_timeout)"
             events.append(d.reason)
         else:
-            events.append(_start_after_join(d, now, "joined"))
+            events.append(_start_after_join(d, s, now, "joined"))
     if d.waiting_since is not None and d.phase is Phase.EXECUTING:
         waiting = late(d, s)
         if not waiting:
-            events.append(_start_after_join(d, now, "all UAVs in their slots"))
+            events.append(_start_after_join(d, s, now, "all UAVs in their slots"))
         elif now - d.waiting_since >= s.join_timeout:
             for i in waiting:
                 events.append(deactivate(d, s, now, i - 1, "not in its slot at the end of the join"))
             if d.phase is Phase.EXECUTING and d.active.any():
-                events.append(_start_after_join(d, now, f"join timeout: going on without UAVs {waiting}"))
+                events.append(_start_after_join(d, s, now, f"join timeout: going on without UAVs {waiting}"))
     if d.respread_pending and d.phase in (Phase.EXECUTING, Phase.PAUSING) and d.join is None:
         tau = d.tau(now)
         _, lam_rate = d.transition.lam(tau)
@@ -267,10 +267,10 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
     return events
 
 
-def _start_after_join(d: Draft, now: float, why: str) -> str:
+def _start_after_join(d: Draft, s: SupervisorSettings, now: float, why: str) -> str:
     tau = d.join_mission_time
     d.join = None
     d.waiting_since = None
-    d.clock = ramp_from_rest(d, now, tau)
+    d.clock = ramp_from_rest(d, now, tau, s.clock_lead)
     d.reason = f"{why}: executing from tau = {tau:.1f} s"
     return d.reason

@@ -26,7 +26,6 @@ from ..formation.law import Layout, expand_layout, inspection_layout
 from ..formation.progress import along_crossing, formation_yaw, lane_frame, lane_span
 from ..formation.transition import LayoutTransition, Pace, Profile
 from .line import pace_over
-from .ramps import CLOCK_LEAD
 from .reference import no_fly_breach
 from .snapshot import Inspection
 from .state import Draft, SupervisorSettings
@@ -52,7 +51,7 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
             Rejection.BUSY,
         )
     plan = d.plan
-    tau = d.tau(now + CLOCK_LEAD)  # planned from where the stream will be when it hears of it
+    tau = d.tau(now + s.clock_lead)  # planned from where the stream will be when it hears of it
     transition = d.transition
     _, lam_rate = transition.lam(tau)
     if abs(lam_rate) > 0.0 or (transition.profile.end > tau and not transition.profile.is_step):
@@ -244,9 +243,9 @@ def cancel(d: Draft, s: SupervisorSettings, now: float) -> str:
         raise CommandRefused("no inspection is running", Refusal.NOT_APPLICABLE)
     rate = min(insp.back_rate, d.transition.profile.max_rate)
     accel = min(insp.back_accel, d.transition.profile.max_accel)
-    # at rest, the return is announced ahead (ramps.CLOCK_LEAD); mid-transition it turns at once
+    # at rest, the return is announced ahead (supervisor.clock_lead); mid-transition it turns at once
     moving = d.transition.lam(d.tau(now))[1] != 0.0
-    d.transition = d.transition.toward(d.tau(now if moving else now + CLOCK_LEAD), 0.0, *s.limits(rate, accel))
+    d.transition = d.transition.toward(d.tau(now if moving else now + s.clock_lead), 0.0, *s.limits(rate, accel))
     d.inspection = None
     d.changed = True
     return f"inspection {insp.id} cancelled, back to surveillance"

@@ -20,7 +20,7 @@ from ..formation.law import Layout, across_axis, surveillance_layout
 from ..formation.progress import formation_yaw
 from ..formation.transition import LayoutTransition, Pace, Profile, pace
 from .health import FleetHealth, Health
-from .ramps import CLOCK_LEAD, begin_stop
+from .ramps import begin_stop
 from .reference import join_breaches, surveillance_slots
 from .snapshot import Phase
 from .state import Draft, SupervisorSettings
@@ -160,7 +160,7 @@ def deactivate(d: Draft, s: SupervisorSettings, now: float, agent: int, why: str
     except CommandRefused as exc:
         line += f": the UAVs left cannot cover the swath ({exc})"
         if d.phase is Phase.EXECUTING:
-            begin_stop(d, now, line, Phase.PAUSED)  # not a stream fault: no automatic resume
+            begin_stop(d, now, line, Phase.PAUSED, s.clock_lead)  # not a stream fault: no automatic resume
         else:
             d.reason = line
         return line
@@ -203,7 +203,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
 def respread(d: Draft, s: SupervisorSettings, now: float) -> str:
     """Transition from the lengths now to L shared by the active UAVs, paced by the envelope of
     the agents that fly it (the footprints tile at every instant)."""
-    tau = d.tau(now + CLOCK_LEAD)  # announced ahead, as every change (ramps.CLOCK_LEAD)
+    tau = d.tau(now + s.clock_lead)  # announced ahead, as every change (supervisor.clock_lead)
     geo = d.plan.geometry
     current = d.transition.lengths(tau)
     layout = Layout(targets(d), np.zeros(len(d.active), dtype=bool), d.transition.side)

@@ -8,19 +8,18 @@ from .clock import MissionClock, plan_ramp
 from .snapshot import Phase
 from .state import Draft
 
-CLOCK_LEAD = 0.3  # [s] a change of the clock or of the layout is announced this long before it takes effect
 
-
-def ramp(d: Draft, now: float, target: float) -> MissionClock:
+def ramp(d: Draft, now: float, target: float, lead: float) -> MissionClock:
     """The clock from its state now ramping to the rate ``target`` within the acceleration limit.
 
-    From a steady rate the ramp starts CLOCK_LEAD after ``now``: the setpoint stream extrapolates
+    From a steady rate the ramp starts ``lead`` (supervisor.clock_lead) after ``now``: the setpoint
+    stream extrapolates
     the state it last received, so a change taking effect at once would reach it after it had
     begun (its tau sent back, or forward, by the delivery latency's share); announced ahead, it
     arrives while the old and the new clock still agree (mid-ramp the change starts at once)."""
     steady = d.clock.rate_slope(now) == 0.0
     if steady:
-        now += CLOCK_LEAD
+        now += lead
     plan = d.plan
     if d.join is not None:
         derivatives = d.join.derivatives
@@ -34,22 +33,22 @@ def ramp(d: Draft, now: float, target: float) -> MissionClock:
     return d.clock.ramped(now, target, duration, delay)
 
 
-def ramp_from_rest(d: Draft, now: float, tau: float) -> MissionClock:
-    """The clock at rest at ``tau`` until CLOCK_LEAD after ``now``, then ramping to cruise."""
+def ramp_from_rest(d: Draft, now: float, tau: float, lead: float) -> MissionClock:
+    """The clock at rest at ``tau`` until ``lead`` after ``now``, then ramping to cruise."""
     plan = d.plan
     _, duration, _ = plan_ramp(
         plan.leader_derivatives(), tau, 0.0, 1.0, plan.acceleration_limit, plan.duration, steady=False
     )
-    return MissionClock(now + CLOCK_LEAD, tau, 0.0, 1.0, duration, plan.duration)
+    return MissionClock(now + lead, tau, 0.0, 1.0, duration, plan.duration)
 
 
-def join_clock(now: float, duration: float) -> MissionClock:
-    """The join's clock: at 0 (every agent where it is) until CLOCK_LEAD after ``now``, then
+def join_clock(now: float, duration: float, lead: float) -> MissionClock:
+    """The join's clock: at 0 (every agent where it is) until ``lead`` after ``now``, then
     running at rate 1 to ``duration``."""
-    return MissionClock(now + CLOCK_LEAD, 0.0, 1.0, 1.0, 0.0, duration)
+    return MissionClock(now + lead, 0.0, 1.0, 1.0, 0.0, duration)
 
 
-def begin_stop(d: Draft, now: float, reason: str, target: Phase, fault: str = "") -> str:
+def begin_stop(d: Draft, now: float, reason: str, target: Phase, lead: float, fault: str = "") -> str:
     """Decelerate to a stop that ends in ``target`` (PAUSED or ABORTED) with ``reason``; already
     at rest, the stop is immediate. Returns the reason now said."""
     d.stop_target, d.stop_reason = target, reason
@@ -59,7 +58,7 @@ def begin_stop(d: Draft, now: float, reason: str, target: Phase, fault: str = ""
         d.phase = Phase.ABORTED
         d.reason = reason
         return reason
-    d.clock = ramp(d, now, 0.0)
+    d.clock = ramp(d, now, 0.0, lead)
     d.phase = Phase.PAUSING
     d.reason = f"{reason}: decelerating for {d.clock.ramp_end - now:.1f} s" if target is Phase.PAUSED else reason
     return d.reason

@@ -38,6 +38,7 @@ class SupervisorSettings:
     join_layer_spacing: float = 5.0
     slot_tolerance: float = 5.0  # fleet.slot_tolerance: a joined UAV is in its slot within this [m]
     join_timeout: float = 30.0  # fleet.join_timeout: wait this long for the slots, then go without the late ones [s]
+    clock_lead: float = 0.3  # supervisor.clock_lead: a change takes effect this long after it is decided [s]
 
     @property
     def paper(self) -> bool:
