@@ -117,6 +117,8 @@ class Rejection(IntEnum):
     AGENT_INACTIVE = 20
     NO_FLY = 21
     NARROWED = 22
+    IN_HOLE = 23
+    EMPTY_WINDOW = 24
 
 
 class Refusal(IntEnum):

@@ -85,6 +85,20 @@ def test_bad_configuration_exits_with_the_reason(tmp_path, capsys):
         ("/**:\n  ros__parameters:\n    fleet: {size: 4}\n", "no default surveillance area"),
         ("/**:\n  ros__parameters:\n    fleet: {sise: 4}\n", "did you mean 'fleet.size'"),
         ("", "no parameters"),
+        ("/**:\n  ros__parameters:\n    area: [1, 2\n", "not valid YAML at line 4, column 1"),  # a syntax error
+        ("- 1\n- 2\n", "no parameters"),  # not a mapping
+        ("foo:\n  bar: 1\n", "no '/**' section"),
+        (  # a hole equal to the area (a GEOSException before)
+            "/**:\n  ros__parameters:\n    area: {polygon: [0.0, 0.0, 1000.0, 0.0, 1000.0, 500.0, 0.0, 500.0], "
+            "holes: [0.0, 0.0, 1000.0, 0.0, 1000.0, 500.0, 0.0, 500.0], hole_vertex_counts: [4], "
+            "hole_kinds: [no_fly]}\n",
+            "the holes cover the whole area",
+        ),
+        (  # a polygon at 1e300 (reported as collinear before: its area overflowed)
+            "/**:\n  ros__parameters:\n    area: {polygon: [0.0, 0.0, 1.0e+300, 0.0, 1.0e+300, 1.0e+300, 0.0, 1.0e+300]}\n",
+            "from the map origin",
+        ),
+        ("/**:\n  ros__parameters:\n    area: {polygon: [0.0, 'a', 1]}\n", "area.polygon must be a list of numbers"),
         (
             "/**:\n  ros__parameters:\n    area: {polygon: [0.0, 0.0, 900.0, 0.0, 900.0, 500.0]}\n"
             "    limits: {max_altitude: 50.0}\n",
@@ -97,3 +111,33 @@ def test_no_plan_without_a_clear_reason_and_exit_2(tmp_path, capsys, body, messa
     path.write_text(body)
     assert main([str(path)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_binary_file_exits_2_with_one_line(tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(b"\x89PNG\xff\xfe\x00\x01")
+    assert main([str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "not a text file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_node_given_a_yaml_it_cannot_parse_exits_2_with_the_reason(tmp_path):
+    import os
+    import subprocess
+
+    from dds import executable
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    area: [1, 2\n")
+    env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    done = subprocess.run(
+        [str(executable("coverage_planner")), "--ros-args", "--params-file", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
+    assert done.returncode == 2, done.stderr
+    assert (
+        "Traceback" not in done.stderr and "coverage_planner: cannot start" in done.stderr and str(path) in done.stderr
+    )

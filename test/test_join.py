@@ -64,3 +64,32 @@ def test_layers_fit_between_the_altitude_bounds():
     join = plan_join(start, goal, env, 10.0, spacing=5.0)
     assert join.layers.min() >= 80.0 and join.layers.max() <= 110.0
     assert np.diff(np.sort(join.layers)).min() == pytest.approx(30.0 / 11)
+
+
+def test_a_join_never_flies_faster_than_the_continuity_bound_v_i():
+    """The join is part of the setpoint stream: no agent faster than its v_i
+    (agent_max_speeds), even where the plan's cruise speed is higher (test/config/nofly_join.yaml:
+    cruise 15 m/s, v_i 11.44 m/s; the join reached 15 m/s before)."""
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+    from mission_manager.core.planning.config import load_parameters, mission_config
+    from mission_manager.core.planning.plan import plan_mission
+
+    from dds import TEST_DIR
+
+    f = plan_mission(mission_config(load_parameters(TEST_DIR / "config" / "nofly_join.yaml"))).flight
+    assert f.cruise_speed > f.agent_max_speeds.max()  # the case that broke the bound
+    taus = np.linspace(0.0, f.duration * 0.999, 4000)
+    xy = f.reference.polynomial.evaluate(taus)[:, :2]
+    beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 150.0, xy[:, 1] - 50.0))])
+    sup = MissionSupervisor(SupervisorSettings(), 0.0)
+    sup.load(f, 100.0)
+    sup.execute(100.5, f.plan_id, beyond)
+    assert sup.join is not None
+    dt = 0.01
+    ts = np.arange(100.5, 100.5 + sup.join.duration + 1.0, dt)
+    positions = []
+    for t in ts:
+        sup.update(float(t))
+        positions.append(sup.positions(float(t)))
+    speed = np.linalg.norm(np.diff(np.array(positions), axis=0), axis=2) / dt
+    assert (speed.max(axis=0) <= f.agent_max_speeds * (1 + 1e-9)).all(), speed.max(axis=0)

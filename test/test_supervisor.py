@@ -369,7 +369,10 @@ def test_restart_of_the_whole_graph_comes_back_paused_at_the_recorded_tau():
 def _live(sup, t, plan_id=None):
     """What the stream of ``sup`` said at t (the distance computer's last offsets)."""
     snap = sup.snapshot(t)
-    return LiveSetpoints(sup.positions(t), plan_id or snap.plan_id, snap.phase, snap.mission_time(t), snap.fleet)
+    fleet = snap.fleet.active if snap.fleet is not None else None
+    return LiveSetpoints(
+        sup.positions(t), plan_id or snap.plan_id, snap.phase, snap.mission_time(t), fleet, t, snap.time_rate(t)
+    )
 
 
 @pytest.mark.parametrize("at", [50.0, 95.0])
@@ -389,10 +392,20 @@ def test_a_restart_without_a_record_holds_the_live_setpoints_paused_and_resume_j
     live = _live(sup, at)
     again = MissionSupervisor(SupervisorSettings(), at + 0.5)
     again.adopt(plan.flight, at + 0.5, live, "no state file")
-    assert again.phase is Phase.PAUSED and "no state file" in again.reason
-    assert again.tau(at + 0.5) == pytest.approx(live.mission_time, abs=1e-12)
-    for t in (at + 0.5, at + 30.0):  # held exactly where the stream was
-        assert np.array_equal(again.positions(t), live.positions)
+    assert "no state file" in again.reason
+    if at == 50.0:
+        # the whole line in surveillance: it goes on from the stream and stops, no hold to snap to
+        assert again.phase is Phase.PAUSING
+        for t in np.linspace(at, at + 0.5 + again.settings.clock_lead, 9):  # what the stream would have said
+            np.testing.assert_allclose(again.positions(t), sup.positions(t), rtol=0, atol=1e-9)
+        run(again, at + 0.5, at + 30.0)
+        assert again.phase is Phase.PAUSED
+    else:
+        # an inspection's layout is not rebuilt from tau: held exactly where the stream was
+        assert again.phase is Phase.PAUSED
+        assert again.tau(at + 0.5) == pytest.approx(live.mission_time, abs=1e-12)
+        for t in (at + 0.5, at + 30.0):
+            assert np.array_equal(again.positions(t), live.positions)
     again.resume(at + 30.0)
     assert (again.phase is Phase.EXECUTING and again.join is not None) or at == 50.0
     # from the hold to the slots at that tau, then the clock: no jump on the way

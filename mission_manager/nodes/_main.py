@@ -10,12 +10,19 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from ..errors import MissionError
 
 EXIT_CONFIG = 2
+
+
+def _rcl_reason(exc: Exception) -> str:
+    """rcl's message without its source locations ("at /project/src/...")."""
+    text = str(exc).strip()
+    return text.split(", at /")[0]
 
 
 def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
@@ -26,7 +33,13 @@ def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
 def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
     """Spin the nodes of ``factories`` in this process on one single-threaded executor (long
     work, e.g. a trajectory solve, runs off the executor in the node itself)."""
-    rclpy.init(args=sys.argv if args is None else args)
+    argv = sys.argv if args is None else args
+    try:
+        rclpy.init(args=argv)
+    except RCLError as exc:  # rcl parses --params-file itself: a YAML it cannot read ends here
+        name = getattr(factories[0], "NAME", "node") if factories else "node"
+        print(f"{name}: cannot start: {_rcl_reason(exc)}", file=sys.stderr, flush=True)
+        sys.exit(EXIT_CONFIG)
     nodes: list[Node] = []
     executor = SingleThreadedExecutor()
     status = 0

@@ -400,6 +400,8 @@ class ModeSupervisor(Node):
             phase,
             float(msg.mission_time),
             np.asarray(msg.active, dtype=bool) if len(msg.active) else None,
+            from_time(msg.header.stamp),
+            float(msg.time_rate),
         )
 
     # --- commands -----------------------------------------------------------------------------

@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from shapely.geometry import Polygon
+from shapely.ops import unary_union
 
 from ...errors import (
     AboveMaxAltitude,
@@ -30,6 +32,8 @@ from .reference import no_fly_breach
 from .snapshot import Inspection
 from .state import Draft, SupervisorSettings
 from .view import progress
+
+WINDOW_MIN = 1e-6  # [s] a window shorter than this along the lane is empty
 
 
 @dataclass(frozen=True)
@@ -64,7 +68,9 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
     if prog.finished:
         raise InspectionRejected("the leader is at the end of the plan: nothing left to inspect", Rejection.NO_MISSION)
     sweep = d.frames.sweep
-    area = inspection_area(req, geo.polygon, lane_frame(plan.reference, prog.lane, sweep), prog, geo.swath)
+    frame = lane_frame(plan.reference, prog.lane, sweep)
+    area = inspection_area(req, geo.polygon, frame, prog, geo.swath)
+    _check_imaged(d, area, frame)
     layout = expand_layout(
         inspection_layout(
             area.offset,
@@ -90,6 +96,12 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
     far_time = along_crossing(plan.reference, sweep, area.lane, area.far_edge, tau)
     lane_end = min(lane_span(plan.reference, area.lane)[1], plan.duration)
     near_time, far_time = min(near_time, lane_end), min(far_time, lane_end)
+    if far_time - near_time <= WINDOW_MIN:
+        raise InspectionRejected(
+            f"lane {area.lane} ends at the area's near edge (tau {near_time:.1f} s): the square is never flown over "
+            "(a no-fly margin or the area's edge stops the lane there)",
+            Rejection.EMPTY_WINDOW,
+        )
     if s.paper:
         start, end = _paper_start(d, s, area, tau, near_time), None
         back_rate = back_accel = math.inf
@@ -131,6 +143,27 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
         f"{insp.transition_end:.1f} s, area {near_time:.1f}-{far_time:.1f} s"
     )
     return Acceptance(insp, altitudes, gsd, message)
+
+
+def _check_imaged(d: Draft, area: InspectionArea, frame) -> None:
+    """IN_HOLE: the square (in the lane's frame) has no part outside the area's holes, so
+    nothing of it is to be imaged (the holes are not required, a no-fly one is never entered)."""
+    holes = d.plan.geometry.holes
+    if not holes:
+        return
+    along, across = frame.to_local(area.center[None, :])
+    h = 0.5 * area.length
+    a, c = float(along[0]), float(across[0])
+    corners = frame.to_map(np.array([a - h, a + h, a + h, a - h]), np.array([c - h, c - h, c + h, c + h]))
+    square = Polygon(corners)
+    left = square.difference(unary_union([hole.shape for hole in holes]))
+    if left.area <= 1e-6 * square.area:
+        kinds = sorted({"no-fly" if hole.no_fly else "no-care" for hole in holes if hole.shape.intersects(square)})
+        raise InspectionRejected(
+            f"the square of {area.length:.1f} m at ({area.center[0]:.1f}, {area.center[1]:.1f}) lies inside the "
+            f"area's {' and '.join(kinds)} holes: nothing of it is to be imaged",
+            Rejection.IN_HOLE,
+        )
 
 
 def _check_window(

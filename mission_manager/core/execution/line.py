@@ -88,7 +88,10 @@ def join_to(d: Draft, s: SupervisorSettings, here: np.ndarray, tau: float) -> Jo
     slots[~d.active] = here[~d.active]
     geo = d.plan.geometry
     try:
-        join = plan_join(here, slots, geo.envelope, d.plan.cruise_speed, s.join_layer_spacing, d.frames.join_router)
+        # no faster than the plan's continuity bound v_i of any agent (agent_max_speeds): a join is
+        # part of the setpoint stream that bound promises to downstream controllers
+        speed = min(d.plan.cruise_speed, float(np.min(d.plan.agent_max_speeds)))
+        join = plan_join(here, slots, geo.envelope, speed, s.join_layer_spacing, d.frames.join_router)
     except NoRoute as exc:
         raise CommandRefused(
             f"{exc} (area.hole_margin = {geo.hole_margin:g} m): fly it clear of the hole first", Refusal.NO_FLY

@@ -15,12 +15,15 @@ import numpy as np
 
 from .clock import MissionClock
 from .line import surveillance
+from .ramps import begin_stop
 from .reference import FlightPlan
 from .snapshot import Phase, Snapshot
 from .state import Draft, PlanFrames, SupervisorSettings
+from .view import positions
 
 RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
 MOVING = (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED)  # a stream of these phases: a mission under way
+CONTINUE_TOLERANCE = 1e-3  # [m] a rebuilt clock reproduces the stream within this, or the line holds
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,8 @@ class LiveSetpoints:
     phase: Phase | None = None
     mission_time: float = 0.0
     active: np.ndarray | None = None  # (N,) bool
+    stamp: float = math.nan  # node time of the message
+    time_rate: float = math.nan  # r at that time
 
     def usable(self, n: int) -> bool:
         """Whether these are N finite positions (anything else is not a place to hold at)."""
@@ -138,14 +143,15 @@ def record_problem(record: Snapshot, plan: FlightPlan) -> str | None:
 
 def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: LiveSetpoints, why: str) -> str:
     """A restart without a usable state file (``why``) while the fleet is told where to be
-    (``live``): the first setpoints continue it, never a jump. ``plan`` is loaded with every
-    agent held at its live setpoint: a mission of that plan under way comes back PAUSED at the
-    stream's tau (mission/resume joins the line from there to its slots at that tau, then runs
-    the clock); anything else READY, held there (a goal joins from there)."""
+    (``live``): the first setpoints continue it, never a jump. A mission of that plan under way
+    whose stream a clock rebuilt from its tau and rate reproduces (the whole line in surveillance)
+    goes on from it and stops (PAUSING, then PAUSED; mission/resume continues); any other mission
+    of that plan comes back PAUSED at the stream's tau with every agent held at its live setpoint
+    (mission/resume joins the line from there to its slots at that tau, then runs the clock);
+    anything else READY, held there (a goal joins from there)."""
     n = plan.geometry.fleet_size
     d.plan, d.frames = plan, PlanFrames.of(plan)
     d.active, d.lost_hold = np.ones(n, dtype=bool), np.zeros((n, 3))
-    d.hold = np.asarray(live.positions, dtype=float).copy()
     d.join, d.join_mission_time, d.inspection = None, 0.0, None
     d.transition = surveillance(d)
     d.fault, d.waiting_since = "", None
@@ -153,7 +159,18 @@ def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: L
     d.changed = True
     source = "the setpoint stream" if live.phase is not None else "the UAVs' poses"
     tau = float(live.mission_time)
-    if live.plan_id == plan.plan_id and live.phase in MOVING and math.isfinite(tau) and 0.0 <= tau <= plan.duration:
+    ours = live.plan_id == plan.plan_id and live.phase in MOVING and math.isfinite(tau) and 0.0 <= tau <= plan.duration
+    if ours and _continues(d, s, live):
+        return begin_stop(
+            d,
+            now,
+            f"restarted without a usable state file ({why}): the line went on from the setpoint stream at tau = "
+            f"{tau:.1f} s and stops; mission/resume continues",
+            Phase.PAUSED,
+            s.clock_lead,
+        )
+    d.hold = np.asarray(live.positions, dtype=float).copy()
+    if ours:
         d.phase = Phase.PAUSED
         d.stop_target = Phase.PAUSED
         d.clock = MissionClock.hold(now, tau, plan.duration)
@@ -169,6 +186,25 @@ def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: L
         f"{source} had it; an ExecuteMission goal joins from there"
     )
     return d.reason
+
+
+def _continues(d: Draft, s: SupervisorSettings, live: LiveSetpoints) -> bool:
+    """Whether the stream is the whole line in surveillance at a steady rate, so that a clock
+    rebuilt from its tau and rate gives its setpoints (within CONTINUE_TOLERANCE): then the line
+    goes on from it and stops, instead of holding where one message said (which the stream,
+    still running, has left by the time the hold reaches it). Sets that clock on ``d``."""
+    r, t0 = float(live.time_rate), float(live.stamp)
+    if not (math.isfinite(t0) and 0.0 <= r <= 1.0):
+        return False
+    if live.active is not None and not np.asarray(live.active, dtype=bool).all():
+        return False
+    d.clock = MissionClock(t0, float(live.mission_time), r, r, 0.0, d.plan.duration)
+    d.phase, d.hold = Phase.EXECUTING, None
+    here = positions(d, s, t0)
+    if here is not None and float(np.abs(here - live.positions).max()) <= CONTINUE_TOLERANCE:
+        return True
+    d.phase = Phase.IDLE  # not reproduced: the caller holds instead
+    return False
 
 
 def restore_decision(

@@ -38,6 +38,7 @@ class HoleProblem(enum.Enum):
     NOT_SIMPLE = "not_simple"  # a hole with too few vertices, self-intersecting or without area
     OUTSIDE = "outside"  # a hole not inside the area
     OVERLAP = "overlap"  # two holes overlap or touch
+    NOTHING_LEFT = "nothing_left"  # the holes cover the whole area: nothing is left to image
 
 
 class InvalidHoles(MissionError):
@@ -120,6 +121,11 @@ def validate_holes(polygon: np.ndarray, holes: Sequence[Hole]) -> tuple[Hole, ..
             if shape.intersects(other.shape):
                 raise InvalidHoles(f"holes {j} and {k} overlap or touch: merge them into one", HoleProblem.OVERLAP)
         out.append(Hole(ring, hole.kind))
+    if out and required_area(polygon, out).area <= 1e-9 * area.area:
+        raise InvalidHoles(
+            "the holes cover the whole area: nothing is left to image (a hole may not be the area itself)",
+            HoleProblem.NOTHING_LEFT,
+        )
     return tuple(out)
 
 

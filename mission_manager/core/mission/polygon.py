@@ -11,6 +11,9 @@ from ...errors import InvalidPolygon
 _EPS = 1e-9
 
 
+MAX_COORDINATE = 1.0e7  # [m] a local map frame: 10 000 km from its origin is beyond any area on Earth
+
+
 def polygon_from_flat(flat: Sequence[float]) -> np.ndarray:
     """Vertices (m, 2) from the parameter form ``[x1, y1, x2, y2, ...]`` (map frame, metres)."""
     values = np.asarray(list(flat), dtype=float)
@@ -33,6 +36,13 @@ def validate_polygon(vertices: np.ndarray) -> np.ndarray:
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InvalidPolygon(f"polygon vertex {i + 1} = {pts[i].tolist()} is not finite")
+    far = np.abs(pts).max(axis=1) > MAX_COORDINATE
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        raise InvalidPolygon(
+            f"polygon vertex {i + 1} = {pts[i].tolist()} lies more than {MAX_COORDINATE:.0e} m from the map origin: "
+            "the map frame is local (ENU metres about the area; give a geographic area in WGS84 instead)"
+        )
     keep = np.linalg.norm(pts - np.roll(pts, 1, axis=0), axis=1) > _EPS
     if not keep.any():
         keep[0] = True

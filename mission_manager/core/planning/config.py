@@ -76,8 +76,17 @@ def load_parameters(path: str | Path, node: str | None = None) -> dict[str, Any]
     """Flattened ``ros__parameters`` of a ROS 2 parameter YAML: the ``/**`` section, then the
     section of ``node`` (if given) on top. Raises InvalidParameter for a file that holds no
     parameters at all (empty, or sections without ``ros__parameters``) and for unknown names."""
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+    except UnicodeDecodeError as exc:
+        raise InvalidParameter(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise InvalidParameter(f"{path}: not valid YAML{where}: {exc.problem}") from None
+    except yaml.YAMLError as exc:
+        raise InvalidParameter(f"{path}: not valid YAML: {exc}") from None
     if not isinstance(doc, Mapping) or not doc:
         raise InvalidParameter(f"{path}: no parameters (an empty file, or not a ROS 2 parameter YAML)")
     values: dict[str, Any] = {}
