@@ -64,3 +64,25 @@ def test_the_codes_are_the_services():
 
     assert RequestInspection.Response.CODE_IN_HOLE == Rejection.IN_HOLE
     assert RequestInspection.Response.CODE_EMPTY_WINDOW == Rejection.EMPTY_WINDOW
+
+
+def test_the_vectorised_camera_centres_are_the_formation_laws_at_every_instant():
+    """camera_centres_xy (the no-fly check's, all instants at once) against formation_offsets
+    evaluated one instant at a time: a plan with fitted cells and turns (a narrower line, other
+    axes) and one without."""
+    from mission_manager.core.execution.reference import camera_centres_xy, formation_offsets
+
+    from dds import TEST_DIR
+
+    for name in (TEST_DIR / "config" / "corridor_short.yaml", TEST_DIR / "config" / "turning_short.yaml"):
+        f = plan_mission(mission_config(load_parameters(name))).flight
+        n = f.geometry.fleet_size
+        taus = np.linspace(0.0, f.duration, 301)
+        rng = np.random.default_rng(3)
+        for side in (-1, 0, 1):
+            lengths = f.geometry.swath / n * rng.uniform(0.5, 1.5, n)
+            got = camera_centres_xy(f, taus, lengths, side)
+            want = np.array(
+                [formation_offsets(f, float(t), lengths, np.zeros(n, bool), side).positions[:, :2] for t in taus]
+            )
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)

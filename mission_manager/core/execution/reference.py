@@ -252,13 +252,32 @@ def no_fly_breach(
     taus = np.append(np.arange(t0, t1, dt), t1)
     for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
         lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
-        for tau in taus:
-            pos = formation_offsets(plan, float(tau), lengths, assigned, side).positions[:, :2]
-            near = shapely.dwithin(holes, shapely.points(pos), geo.hole_margin * (1.0 - 1e-9))
-            if near.any():
-                i = int(np.flatnonzero(near)[0])
-                return float(tau), i + 1, float(shapely.distance(holes, shapely.Point(pos[i])))
+        pos = camera_centres_xy(plan, taus, lengths, side)  # (k, N, 2), every instant at once
+        near = shapely.dwithin(holes, shapely.points(pos.reshape(-1, 2)), geo.hole_margin * (1.0 - 1e-9))
+        if near.any():
+            k, i = divmod(int(np.flatnonzero(near)[0]), pos.shape[1])  # the first instant, then agent
+            return float(taus[k]), i + 1, float(shapely.distance(holes, shapely.Point(pos[k, i])))
     return None
+
+
+def camera_centres_xy(plan: FlightPlan, taus: np.ndarray, lengths: np.ndarray, side: int) -> np.ndarray:
+    """The camera centres (k, N, 2) of the layout ``lengths`` at the mission times ``taus``, in
+    one vectorised evaluation: the horizontal positions of ``formation_offsets`` are the
+    reference plus, across track, each camera's offset in F, which is linear in the lengths
+    (and so scales with a fitted cell's narrower line)."""
+    ref = plan.reference
+    taus = np.asarray(taus, dtype=float)
+    lengths = np.asarray(lengths, dtype=float)
+    swath = plan.geometry.swath
+    chain = np.empty(len(lengths))
+    chain[0] = -(float(lengths.sum()) - lengths[0]) / 2.0
+    chain[1:] = (lengths[:-1] + lengths[1:]) / 2.0
+    x = formation.shift(lengths, swath, side) + np.cumsum(chain)  # (N,) at scale 1
+    scale = np.asarray(ref.swath_scale(taus, swath), dtype=float).reshape(-1)
+    yaw = np.asarray(formation_yaw(ref, taus, plan.formation_frame), dtype=float).reshape(-1)
+    sigma = np.asarray(ref.polynomial.evaluate(taus), dtype=float).reshape(len(taus), -1)[:, :2]
+    across = np.stack([np.sin(yaw), -np.cos(yaw)], axis=-1)  # (k, 2): F's +x in the map
+    return sigma[:, None, :] + (scale[:, None] * x[None, :])[:, :, None] * across[:, None, :]
 
 
 def join_breaches(geometry: MissionGeometry, paths: np.ndarray) -> list[tuple[int, float]]:
