@@ -17,6 +17,7 @@ from rclpy.node import Node
 from ..errors import MissionError
 
 EXIT_CONFIG = 2
+SPIN_TIMEOUT = 0.25  # [s] the longest a wait of the executor lasts before the context is checked
 
 
 def _rcl_reason(exc: Exception) -> str:
@@ -41,23 +42,37 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
         print(f"{name}: cannot start: {_rcl_reason(exc)}", file=sys.stderr, flush=True)
         sys.exit(EXIT_CONFIG)
     nodes: list[Node] = []
-    executor = SingleThreadedExecutor()
+    executor: SingleThreadedExecutor | None = None
     status = 0
     try:
+        executor = SingleThreadedExecutor()
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
-        executor.spin()
+        # not executor.spin(): a SIGINT that shuts the context down just as its wait set is made
+        # leaves that wait without a wake-up for ever; waiting at most SPIN_TIMEOUT at a time, the
+        # loop sees the context gone and ends
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except MissionError as exc:
         name = getattr(factory, "NAME", getattr(factory, "__name__", "node"))
         print(f"{name}: configuration error: {exc}", file=sys.stderr, flush=True)
         status = EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # a SIGINT shut the context down while a node was being made or a callback ran (rcl then
+        # raises from whatever touched it): the stop the operator asked for, status 0
     finally:
-        executor.shutdown()
+        if executor is not None:
+            executor.shutdown()
         for node in nodes:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except RCLError:  # already gone with the context
+                pass
         rclpy.try_shutdown()
     if status:
         sys.exit(status)
