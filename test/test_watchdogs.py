@@ -2,10 +2,13 @@
 watchdog, the restore decision and when a fleet check may judge; each rule with a case that
 breaks only it."""
 
+import numpy as np
 import pytest
 
 from mission_manager.core.execution.restore import (
     RESUME_DELAY,
+    LiveSetpoints,
+    adopt_decision,
     fleet_check_due,
     restore_decision,
     watch_stream,
@@ -66,3 +69,20 @@ def test_the_restore_waits_for_the_recorded_plans_stream_then_gives_up_on_it():
 )
 def test_a_fleet_check_after_a_stall_waits_for_the_queued_poses(since, pose_timeout, tick, due):
     assert fleet_check_due(since, pose_timeout, tick) is due
+
+
+def test_a_restart_without_a_record_waits_for_the_stream_then_adopts_or_loads():
+    n = 3
+    moving = LiveSetpoints(np.zeros((n, 3)), "p1", Phase.EXECUTING, 10.0)
+    assert adopt_decision(None, "p1", n, waited=False, heard=False) == "wait"  # the stream may be starting
+    assert adopt_decision(None, "p1", n, waited=True, heard=False) == "load"  # none: a fresh start
+    assert adopt_decision(moving, "p1", n, waited=False, heard=False) == "wait"  # mission/state not matched yet
+    assert adopt_decision(moving, "p1", n, waited=False, heard=True) == "adopt"
+    assert adopt_decision(moving, "p1", n, waited=True, heard=False) == "adopt"  # waited long enough
+    ready = LiveSetpoints(np.zeros((n, 3)), "p1", Phase.READY, 0.0)
+    assert adopt_decision(ready, "p1", n, waited=False, heard=True) == "load"  # this plan, still READY
+    assert adopt_decision(ready, "p2", n, waited=False, heard=True) == "adopt"  # another plan's: held there
+    broken = LiveSetpoints(np.full((n, 3), np.nan), "p1", Phase.EXECUTING, 10.0)
+    assert adopt_decision(broken, "p1", n, waited=False, heard=True) == "unusable"
+    short = LiveSetpoints(np.zeros((n - 1, 3)), "p1", Phase.EXECUTING, 10.0)
+    assert adopt_decision(short, "p1", n, waited=False, heard=True) == "unusable"

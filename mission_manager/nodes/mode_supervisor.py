@@ -46,6 +46,7 @@ from ..core.execution.health import HealthMonitor, HealthSettings
 from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
     LiveSetpoints,
+    adopt_decision,
     fleet_check_due,
     record_problem,
     restore_decision,
@@ -361,16 +362,14 @@ class ModeSupervisor(Node):
         wall = time.monotonic()
         waited = wall - self._restoring_since >= self._restore_wait
         live = self._live_setpoints() if wall - self._stream_wall < self._stream_timeout else None
-        if live is None and not waited:
-            return  # the stream may still be starting (discovery)
-        if live is not None and not waited and not self._state_heard():
-            return  # the hold would reach the stream only after discovery, the fleet moved on meanwhile
+        n = plan.geometry.fleet_size
+        action = adopt_decision(live, plan.plan_id, n, waited, live is not None and self._state_heard())
+        if action == "wait":
+            return
         why, self._no_record, self._record = self._no_record, None, None
         self._pending_plan = self._restoring_since = None
-        n = plan.geometry.fleet_size
-        same_ready = live is not None and live.plan_id == plan.plan_id and live.phase in (Phase.IDLE, Phase.READY)
-        if live is None or same_ready or not live.usable(n):
-            if live is not None and not live.usable(n):
+        if action != "adopt":
+            if action == "unusable":
                 self.get_logger().error(f"the live setpoint stream is not {n} finite positions: not adopted")
             self._load(plan)
             return

@@ -207,6 +207,21 @@ def _continues(d: Draft, s: SupervisorSettings, live: LiveSetpoints) -> bool:
     return False
 
 
+def adopt_decision(live: LiveSetpoints | None, plan_id: str, n: int, waited: bool, heard: bool) -> str:
+    """What a restart without a usable record does now, from what the node has heard: "wait"
+    (no live stream yet, or mission/state not yet matched to its readers, within
+    mission.restore_wait), "adopt" (``adopt``: a live stream of anything but this plan READY),
+    "load" (READY as a fresh start: no stream, the stream of this plan still READY), or
+    "unusable" (a stream that is not N finite positions: loaded READY, with an error)."""
+    if live is None:
+        return "load" if waited else "wait"
+    if not waited and not heard:
+        return "wait"  # the hold would reach the stream only after discovery, the fleet moved on meanwhile
+    if live.plan_id == plan_id and live.phase in (Phase.IDLE, Phase.READY):
+        return "load"
+    return "adopt" if live.usable(n) else "unusable"
+
+
 def restore_decision(
     record_plan: str, stream_plan: str, silent: float, waited: float, stream_timeout: float, restore_wait: float
 ) -> bool | None:
