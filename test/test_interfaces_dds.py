@@ -1,6 +1,7 @@
 """formation_msgs over real DDS between two processes, and package resolution like `ros2 run`."""
 
 import configparser
+import importlib
 import json
 import os
 import re
@@ -86,9 +87,14 @@ def test_service_round_trip_between_processes(probe, graph):
     assert list(response.gsd) == [float(request.count), request.center.y]
 
 
-def declared_executables() -> list[str]:
+def declared_entry_points() -> dict[str, str]:
+    """console_scripts of setup.py: executable name -> "module:callable"."""
     text = (ROOT / "setup.py").read_text()
-    return re.findall(r'"([\w-]+) = mission_manager[\w.]*:main"', text)
+    return dict(re.findall(r'"([\w-]+) = (mission_manager[\w.]*:\w+)"', text))
+
+
+def declared_executables() -> list[str]:
+    return list(declared_entry_points())
 
 
 def test_every_executable_resolves_like_ros2_run():
@@ -102,6 +108,9 @@ def test_every_executable_resolves_like_ros2_run():
     cfg = configparser.ConfigParser()
     cfg.read(ROOT / "setup.cfg")
     assert cfg["install"]["install_scripts"] == "$base/lib/mission_manager"
+    for name, target in declared_entry_points().items():  # every entry point names a callable
+        module, attr = target.split(":")
+        assert callable(getattr(importlib.import_module(module), attr)), name
 
 
 def test_packages_are_in_the_ament_index():

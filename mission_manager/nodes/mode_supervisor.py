@@ -213,27 +213,18 @@ class ModeSupervisor(Node):
             self.get_logger().error(f"ignored leader trajectory: {exc}")
             return
         self._listen_to_fleet(plan.geometry.fleet_size)
-        if self._no_record is not None:
-            self._pending_plan = plan  # held until the live stream (or its absence) decides: _try_restore
-            self._restoring_since = time.monotonic()
-            return
         if self._record is not None:
             problem = record_problem(self._record, plan) if self._record.plan_id == plan.plan_id else None
             if problem is not None:
                 self.get_logger().error(f"the recorded state in {self._file} is unusable: {problem}")
                 self._record, self._no_record = None, f"the recorded state is unusable: {problem}"
-                self._pending_plan = plan
-                self._restoring_since = time.monotonic()
-                return
-            if self._record.plan_id == plan.plan_id:
-                self._pending_plan = plan
-                self._restoring_since = time.monotonic()
-                return
-            self.get_logger().warning(
-                f"the recorded state is for plan {self._record.plan_id[:12]}, the current plan is "
-                f"{plan.plan_id[:12]}: record discarded"
-            )
-            self._record, self._no_record = None, f"the recorded state is for plan {self._record.plan_id[:12]}"
+            elif self._record.plan_id != plan.plan_id:
+                self.get_logger().warning(
+                    f"the recorded state is for plan {self._record.plan_id[:12]}, the current plan is "
+                    f"{plan.plan_id[:12]}: record discarded"
+                )
+                self._record, self._no_record = None, f"the recorded state is for plan {self._record.plan_id[:12]}"
+        if self._restoring:  # the record, or without one the live stream, decides: _try_restore
             self._pending_plan = plan
             self._restoring_since = time.monotonic()
             return
