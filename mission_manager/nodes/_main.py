@@ -6,6 +6,7 @@ executable with one line on stderr naming the parameter and the rule, and exit s
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable, Sequence
 
@@ -45,7 +46,13 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
     executor: SingleThreadedExecutor | None = None
     status = 0
     try:
-        executor = SingleThreadedExecutor()
+        # made with SIGINT held back: rclpy's handler interrupting the constructor leaves a half-made
+        # executor whose __del__ prints a traceback at exit (the signal is delivered right after)
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            executor = SingleThreadedExecutor()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
@@ -73,6 +80,9 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
                 node.destroy_node()
             except RCLError:  # already gone with the context
                 pass
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except RCLError:  # a SIGINT's handler shut the context down in the same instant
+            pass
     if status:
         sys.exit(status)
