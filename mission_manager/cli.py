@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"note: {note}")
         written = export(plan, values, args.export, args.sample_dt, args.firmware) if args.export else []
     except (MissionError, OSError) as exc:
-        print(f"mission-plan: {exc}", file=sys.stderr)
+        print(f"mission-plan: {exc} [{getattr(exc, 'code', 'OS_ERROR')}]", file=sys.stderr)
         return 2
     print(summary(plan))
     for path in written:

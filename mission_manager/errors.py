@@ -84,6 +84,13 @@ class AreaFileError(MissionError):
         self.problem = problem
 
 
+class PlanTooLarge(MissionError):
+    """The plan would exceed the planner's size bound (waypoints, lanes): refused before it is
+    built, with the estimate and the bound (``core.coverage.size``)."""
+
+    code = "PLAN_TOO_LARGE"
+
+
 class TrajectoryInfeasible(MissionError):
     """The trajectory optimiser could not meet the limits within its stretching rounds."""
 

@@ -1,4 +1,4 @@
-"""Regenerate the README's parameter table from mission_manager/parameters.py (test_config
+"""Regenerate the README's parameter table from mission_manager/parameters/ (test_config
 checks they agree): python scripts/readme_params.py"""
 
 import re

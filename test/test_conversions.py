@@ -1,7 +1,11 @@
 """Conversions between core types and messages, both ways, without DDS."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
+from geometry_msgs.msg import PoseStamped
+from rclpy.serialization import deserialize_message, serialize_message
 
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
@@ -99,8 +103,10 @@ def test_formation_round_trip():
     assert stamp == 12.0 and plan_id == "p"
     assert np.array_equal(back.offsets.positions, f.offsets.positions)
     assert np.array_equal(back.offsets.chain, f.offsets.chain)
-    setpoints = cv.setpoints(f.offsets, 12.0)
+    setpoints = [deserialize_message(raw, PoseStamped) for raw in cv.setpoints(f.offsets, 12.0)]
     assert [s.pose.position.z for s in setpoints] == list(f.offsets.positions[:, 2])
+    assert [s.pose.position.x for s in setpoints] == list(f.offsets.positions[:, 0])
+    assert all(s.header.frame_id == "map" and s.header.stamp.sec == 12 for s in setpoints)
 
 
 def test_request_round_trip():
@@ -152,3 +158,29 @@ def test_the_fleet_survives_the_round_trips_of_the_message_and_the_state_file(tm
     f = formation_at(plan.flight, snap, 60.0)
     np.testing.assert_allclose(f.offsets.positions[3], snap.fleet.lost_hold[3])
     assert list(cv.formation_to_msg(f, 60.0, plan.flight.plan_id).active) == list(snap.fleet.active)
+
+
+@pytest.mark.parametrize("when", [12.0, 45.0, 61.5])
+@pytest.mark.parametrize("inspecting", [False, True])
+def test_the_offsets_written_as_cdr_read_back_as_the_message(when, inspecting):
+    """The distance computer publishes formation_cdr's bytes: rclpy must read back exactly the
+    message formation_to_msg builds (every field, any layout, a line with a UAV out)."""
+    from formation_msgs.msg import FormationOffsets
+    from mission_manager.core.formation.inspection import InspectionRequest
+    from mission_manager.demo.geometry import ahead_of
+
+    plan = mission()
+    sup = supervisor(plan)
+    if inspecting:
+        f0 = sup.positions(11.0).mean(axis=0)
+        p = sup.progress(11.0)
+        sup.request(
+            InspectionRequest(ahead_of(f0[0], f0[1], p.formation_yaw, p.lane, 500.0, 60.0), 60.0, count=2), 11.0
+        )
+    f = formation_at(plan.flight, sup.snapshot(when), when)
+    if inspecting:
+        f = replace(f, active=np.array([True, False, True, True, True][: len(f.offsets.lengths)]))
+    want = cv.formation_to_msg(f, when, "0123abc", 2**32 + 5)
+    raw = cv.formation_cdr(f, when, "0123abc", 2**32 + 5)
+    assert deserialize_message(raw, FormationOffsets) == want
+    assert len(raw) == len(serialize_message(want))

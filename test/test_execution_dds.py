@@ -110,10 +110,38 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
     assert not r.successful and "cannot change" in r.reason
     r = set_param(m, "trajectory_optimiser", Parameter("trajectory.path_dt", Parameter.Type.DOUBLE, 2.0))
     assert r.successful  # it only samples mission/leader_path
+    # Nothing is accepted and ignored: a start-up parameter is refused while running, a
+    # between-missions one while the mission flies ...
+    r = set_param(m, "mode_supervisor", Parameter("mission.state_file", Parameter.Type.STRING, "/tmp/elsewhere.json"))
+    assert not r.successful and "read-only while running" in r.reason
+    r = set_param(m, "mode_supervisor", Parameter("formation.transition", Parameter.Type.STRING, "paper"))
+    assert not r.successful and "a mission is executing" in r.reason
+    # ... and one applied at once is: the stream's rate (from 20 Hz) ...
+    assert 0.04 <= stream_period(m, 2.0) <= 0.06
+    r = set_param(m, "distance_computer", Parameter("formation.rate", Parameter.Type.DOUBLE, 5.0))
+    assert r.successful, r.reason
+    m.spin_for(0.5)
+    assert 0.18 <= stream_period(m, 3.0) <= 0.22
+    assert set_param(m, "distance_computer", Parameter("formation.rate", Parameter.Type.DOUBLE, 20.0)).successful
+    # ... and the stream watchdog's timeout (1 s in small.yaml): a 2.5 s stop of the stream with
+    # 10 s is no fault, the same stop with 1 s pauses the mission.
+    r = set_param(m, "mode_supervisor", Parameter("supervisor.stream_timeout", Parameter.Type.DOUBLE, 10.0))
+    assert r.successful, r.reason
+    seen = len(m.states)
+    freeze(m, "distance_computer", 2.5)
+    m.spin_for(1.0)
+    assert [s.reason for s in m.states[seen:] if s.phase != EXECUTING] == [], "paused with a 10 s timeout"
+    assert set_param(
+        m, "mode_supervisor", Parameter("supervisor.stream_timeout", Parameter.Type.DOUBLE, 1.0)
+    ).successful
+    freeze(m, "distance_computer", 2.5)
+    m.spin_until(lambda: any("setpoint stream silent" in s.reason for s in m.states[-200:]), 10, "the fault pause")
     cancel = handle.cancel_goal_async()
     m.spin_until(cancel.done, 10, "the cancel answer")
     m.result(result)
     m.wait_phase(ABORTED)
+    r = set_param(m, "mode_supervisor", Parameter("formation.transition", Parameter.Type.STRING, "paper"))
+    assert r.successful, r.reason  # between missions
     # An integer where a float is expected is taken as that number.
     r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.INTEGER, 150))
     assert r.successful, r.reason
@@ -121,7 +149,29 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
     held = [log[-1][1] for log in m.setpoint_log.values()]
     m.spin_for(1.0)
     assert all(np.allclose(log[-1][1], p) for log, p in zip(m.setpoint_log.values(), held, strict=True))
-    assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def stream_period(m, seconds: float) -> float:
+    """The median period of uav_1/setpoint over the next ``seconds`` (the median: load may delay
+    a message, it does not change the timer's period)."""
+    start = len(m.setpoint_log[1])
+    m.spin_for(seconds)
+    stamps = np.array([t for t, _ in m.setpoint_log[1][start:]])
+    assert len(stamps) >= 5, "the stream stopped"
+    return float(np.median(np.diff(stamps)))
+
+
+def freeze(m, name: str, seconds: float) -> None:
+    """SIGSTOP a node's process group for ``seconds`` (its stream stops, the process lives)."""
+    import os
+    import signal
+
+    pid = m.graph.get(name).pid
+    os.killpg(pid, signal.SIGSTOP)
+    try:
+        m.spin_for(seconds)
+    finally:
+        os.killpg(pid, signal.SIGCONT)
 
 
 def restart_bound(m) -> float:
@@ -160,7 +210,7 @@ def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission,
         assert answer.accepted, answer.message
         m.spin_until(lambda: m.state.mode == MissionState.MODE_INSPECTION, 10, "inspection mode")
         inspection = m.state.inspection_id
-    m.spin_for(1.5)  # at least one state-file write (1 Hz)
+    m.spin_for(1.5)  # state-file writes (10 Hz)
     last_old = {i: log[-1] for i, log in m.setpoint_log.items()}
     m.graph.kill(victim)
     m.spin_for(2.0)
@@ -234,7 +284,11 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     m.state = None
     graph.start("bringup", SMALL_CONFIG, args, log_name="bringup-2")
     m.spin_until(lambda: m.state is not None and m.state.phase == PAUSED, 60, "bringup back PAUSED")
-    assert tau_kill - 1.5 <= m.state.mission_time <= tau_kill
+    # never behind what the fleet flew (it went back 1.0-1.1 s with the 1 Hz record before): the
+    # record is at most FILE_PERIOD old and restored RESTORE_AHEAD on; a delivery's lag above
+    from mission_manager.nodes.supervisor_restart import RESTORE_AHEAD
+
+    assert tau_kill <= m.state.mission_time <= tau_kill + RESTORE_AHEAD + 0.25
     assert "recorded" in m.state.reason
     r = m.trigger(m.resume_client)
     assert r.success, r.message

@@ -20,7 +20,7 @@ from mission_manager.ros.conversions import msg_to_plan
 from mission_manager.ros.qos import LATCHED
 from mission_manager.ros.stamps import from_time
 
-from dds import NODES, TEST_DIR, call, executable, set_param, spin_until, start_on_sim_time
+from dds import NODES, TEST_DIR, call, executable, set_param, spin_for, spin_until, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 CONFIG = TEST_DIR / "config" / "small.yaml"
@@ -247,4 +247,18 @@ def test_no_polygon_no_plan_and_a_clear_message(probe, graph, tmp_path):
     empty.write_text("/**:\n  ros__parameters:\n    fleet: {size: 5}\n")
     graph.start("coverage_planner", empty)
     spin_until(probe, lambda: "no default surveillance area" in graph.log("coverage_planner"), 30, "the message")
+    assert graph.alive()["coverage_planner"]
+
+
+def test_an_area_too_large_to_plan_is_refused_with_its_code_and_the_node_keeps_running(probe, graph, tmp_path):
+    """A 1000 km square (item 9 of the hardening issue: 6 GB, then dead) is refused before
+    anything is built, and the node stays up for a better area."""
+    huge = tmp_path / "huge.yaml"
+    huge.write_text(
+        "/**:\n  ros__parameters:\n    area: {polygon: [0.0, 0.0, 1.0e+6, 0.0, 1.0e+6, 1.0e+6, 0.0, 1.0e+6]}\n"
+        "    fleet: {size: 5}\n    quality: {coverage_length: 200.0}\n"
+    )
+    graph.start("coverage_planner", huge)
+    spin_until(probe, lambda: "[PLAN_TOO_LARGE]" in graph.log("coverage_planner"), 30, "the refusal")
+    spin_for(probe, 1.0)
     assert graph.alive()["coverage_planner"]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from mission_manager.ros import conversions as cv
 from mission_manager.ros.path_cdr import _read_uniform, from_message, read_path
@@ -60,3 +60,27 @@ def test_the_optimiser_reads_the_planners_waypoints_as_the_message_says():
     b, alt_b = cv.msg_to_waypoints(msg)
     assert alt_a == alt_b == 93.0 and np.array_equal(a.waypoints, b.waypoints)
     assert np.allclose(a.headings, b.headings, atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", ["map", "", "a", "ab", "abcd", "world_enu_frame"])
+@pytest.mark.parametrize("stamp", [0.0, 12.25, 1797528117.883447069, 99.9999999996])
+def test_setpoints_written_as_cdr_are_what_rclpy_serialises(frame, stamp):
+    from mission_manager.ros.path_cdr import pose_stamped_cdr
+    from mission_manager.ros.stamps import to_time, yaw_quaternion
+
+    rng = np.random.default_rng(7)
+    positions = rng.uniform(-5000.0, 5000.0, (9, 3))
+    q = yaw_quaternion(0.7)
+    raw = pose_stamped_cdr(positions, [q.x, q.y, q.z, q.w], stamp, frame)
+    for p, got in zip(positions, raw, strict=True):
+        msg = PoseStamped()
+        msg.header.stamp, msg.header.frame_id = to_time(stamp), frame
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in p)
+        msg.pose.orientation = q
+        ref = serialize_message(msg)
+        # byte for byte but the alignment padding before the Point, which rclpy leaves
+        # uninitialised (our zeros): 4 encapsulation + 12 + the string
+        start = 4 + 12 + len(frame) + 1
+        end = start + (-(start - 4) % 8)
+        assert len(got) == len(ref) and got[:start] == ref[:start] and got[end:] == ref[end:]
+        assert deserialize_message(got, PoseStamped) == msg

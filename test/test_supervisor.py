@@ -337,6 +337,26 @@ def test_stream_fault_pause_records_the_fault_and_resume_clears_it():
     assert math.isfinite(sup.tau(41.0))
 
 
+def test_an_abort_during_a_fault_pause_ends_the_fault_so_nothing_resumes_by_itself():
+    """Seen over DDS: a stream fault's pause, the goal cancelled while it decelerated, then the
+    stream back: the watchdog resumed an aborting mission and the refusal ended the node."""
+    from mission_manager.core.execution.restore import RESUME_DELAY, watch_stream
+
+    sup = supervisor()
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    sup.pause(30.0, "setpoint stream silent for 1.0 s", fault=True)
+    sup.abort(31.0, "aborted: ExecuteMission goal cancelled")
+    assert sup.phase is Phase.PAUSING and sup.fault == ""
+    # the stream back and healthy for longer than RESUME_DELAY: no resume asked for
+    action, back = watch_stream(sup.phase, sup.fault, 0.0, None, 32.0, 1.0, True)
+    assert action is None
+    action, _ = watch_stream(sup.phase, sup.fault, 0.0, back, 32.0 + 2 * RESUME_DELAY, 1.0, True)
+    assert action is None
+    run(sup, 31.0, 60.0)
+    assert sup.phase is Phase.ABORTED
+
+
 def test_restart_with_a_live_stream_goes_on_exactly():
     plan = mission()
     sup = supervisor(plan)
@@ -364,6 +384,29 @@ def test_restart_of_the_whole_graph_comes_back_paused_at_the_recorded_tau():
     again.resume(80.0)
     run(again, 80.0, 100.0)
     assert again.tau(100.0) > again.tau(80.0)
+
+
+@pytest.mark.parametrize("stopping", [False, True])
+def test_the_whole_graph_restored_ahead_is_never_behind_the_last_setpoint(stopping):
+    """The record is at most FILE_PERIOD old when the graph dies: taken ``ahead`` past it, the
+    restored tau is where the clock was then (the fleet flew it until the graph died), a clock
+    that was stopping stopped on its own ramp; never past now."""
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 50.0)
+    if stopping:
+        sup.pause(49.6, "paused by the operator")
+    record = sup.snapshot(49.7)
+    again = MissionSupervisor(SupervisorSettings(), 80.0)
+    again.restore(record, plan.flight, 80.0, live=False, ahead=0.2)
+    assert again.phase is Phase.PAUSED
+    assert again.tau(80.0) == pytest.approx(sup.tau(49.9), abs=1e-9)
+    assert again.tau(80.0) > sup.tau(49.7)  # the clock moves (a ramp takes time to stop)
+    # a restart sooner than ``ahead`` after the record: the clock at most as it is now
+    soon = MissionSupervisor(SupervisorSettings(), 49.8)
+    soon.restore(record, plan.flight, 49.8, live=False, ahead=0.2)
+    assert soon.tau(49.8) == pytest.approx(sup.tau(49.8), abs=1e-9)
 
 
 def _live(sup, t, plan_id=None):

@@ -102,6 +102,22 @@ def test_every_agent_within_its_climb_descent_and_speed_bounds():
     assert z.min() >= env.min_altitude and z.max() <= env.max_altitude
 
 
+@pytest.mark.parametrize(
+    ("offset", "count", "length"),
+    [(-60.0, 3, 150.0), (-120.0, 2, 60.0), (80.0, 3, 60.0)],  # the first two flew 12.52 and 11.95 m/s before
+)
+def test_no_layout_change_flies_an_agent_faster_than_its_v_i(offset, count, length):
+    """The continuity bound's v_i (the plan's agent_max_speeds) holds through the way in and
+    the return, in 3-D (the hardening issue: a return flew 15 m/s against v_i = 11.95)."""
+    plan = mission()
+    sup, insp = schedule(plan, offset=offset, count=count, length=length)
+    samples = sample(plan, sup, insp, dt=0.02)
+    t = np.array([s[0] for s in samples])
+    pos = np.array([s[2] for s in samples])
+    v = np.linalg.norm(np.diff(pos, axis=0), axis=2) / np.diff(t)[:, None]
+    assert (v.max(axis=0) <= plan.flight.agent_max_speeds * (1 + 1e-3)).all(), v.max(axis=0)
+
+
 def test_assigned_uavs_at_inspection_altitude_before_the_near_edge():
     plan = mission()
     sup, insp = schedule(plan)

@@ -6,6 +6,7 @@ executable with one line on stderr naming the parameter and the rule, and exit s
 
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -56,6 +57,10 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
+        # The start-up's objects (modules, rclpy, numpy, scipy: ~60 000) out of the collector's
+        # sight: a full collection over them paused the setpoint stream 25 ms (2.5 periods at 100 Hz)
+        gc.collect()
+        gc.freeze()
         # not executor.spin(): a SIGINT that shuts the context down just as its wait set is made
         # leaves that wait without a wake-up for ever; waiting at most SPIN_TIMEOUT at a time, the
         # loop sees the context gone and ends

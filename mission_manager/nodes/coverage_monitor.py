@@ -88,6 +88,7 @@ class CoverageMonitor(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         p = params.declare(self, NAME)
+        params.on_change(self, NAME)  # read at start-up: a change while running is refused
         self._n = int(p["fleet.size"])
         camera = CameraModel(
             float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"])

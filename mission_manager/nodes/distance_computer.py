@@ -5,13 +5,15 @@ formation law (``core.reference``) for the plan and the last mission/state: the 
 tau(t) is extrapolated exactly from the state (never from a trajectory stamp plus wall time),
 the layout follows the state's transition, joins and holds come from the state too. So the
 setpoints are a pure function of the two latched messages and the clock: this node keeps no
-state a restart could lose. It publishes formation/offsets, uav_<i>/setpoint (i = 1..N) and
-formation/footprints every tick, also while the mission holds (an autopilot in offboard mode
-needs the stream), and warns when its timer falls behind.
+state a restart could lose. It publishes formation/offsets and uav_<i>/setpoint (i = 1..N, written
+as CDR bytes from one array) every tick, also while the mission holds (an autopilot in offboard
+mode needs the stream), formation/footprints at most FOOTPRINT_RATE, and warns when its timer
+falls behind.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -27,13 +29,16 @@ from ..core.formation import law as formation
 from ..core.planning.config import DISTANCE
 from ..errors import MissionError
 from ..ros import params
-from ..ros.conversions import formation_to_msg, msg_to_plan, msg_to_snapshot, setpoints
+from ..ros.conversions import formation_cdr, msg_to_plan, msg_to_snapshot, setpoints
 from ..ros.markers import footprints
 from ..ros.qos import LATCHED, STREAM, family_publisher
 from ._main import run
 
 NAME = DISTANCE
 KEEP_PLANS = 4  # plans kept by id: the executing one survives a newer one arriving
+# [Hz] formation/footprints at most this often (every k-th tick): RViz draws no faster, and 50
+# markers cost 2 ms to build and serialise, a fifth of a tick at 100 Hz
+FOOTPRINT_RATE = 10.0
 
 
 class DistanceComputer(Node):
@@ -42,13 +47,6 @@ class DistanceComputer(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         values = params.declare(self, NAME)
-        params.on_change(self, NAME, lambda _v: None)
-        self._gains = formation.Gains(
-            values["formation.k_p"],
-            values["formation.k_alpha"],
-            values["formation.k_beta"],
-            values["formation.leader_feedforward"],
-        )
         self._plans: dict[str, FlightPlan] = {}
         self._snapshot: Snapshot | None = None
         self._paper: tuple[str, formation.FormationState, float] | None = None  # plan, state, tau
@@ -57,11 +55,31 @@ class DistanceComputer(Node):
         self._setpoint_pubs: list = []
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
-        self._period = 1.0 / float(values["formation.rate"])
-        self._footprints = bool(values["formation.footprints"])
-        self._timer = self.create_timer(self._period, self._on_timer)
+        self._timer = None
+        self._ticks = 0
         self._last_tick = None
         self._late_warned = 0.0
+        self._values: dict[str, Any] = {}
+        self._apply(values)
+        params.on_change(self, NAME, apply=self._apply)
+
+    def _apply(self, changed: dict[str, Any]) -> None:
+        """Take parameter values (all at start-up, the changed ones later): the gains and the
+        footprints from the next tick, a new rate by a new timer (the stream goes on: the next
+        tick is a new period after the last)."""
+        self._values.update(changed)
+        v = self._values
+        self._gains = formation.Gains(
+            v["formation.k_p"], v["formation.k_alpha"], v["formation.k_beta"], v["formation.leader_feedforward"]
+        )
+        self._footprints = bool(v["formation.footprints"])
+        period = 1.0 / float(v["formation.rate"])
+        self._footprint_every = max(1, math.ceil(float(v["formation.rate"]) / FOOTPRINT_RATE - 1e-9))
+        if self._timer is None or period != self._period:
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+            self._period = period
+            self._timer = self.create_timer(self._period, self._on_timer)
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
         try:
@@ -110,11 +128,13 @@ class DistanceComputer(Node):
         else:
             self._paper = None
             out = formation_at(plan, snap, now)
-        self._offsets_pub.publish(formation_to_msg(out, now, plan.plan_id, snap.revision))
-        for pub, sp in zip(self._setpoint_pubs, setpoints(out.offsets, now), strict=False):
-            pub.publish(sp)
-        if self._footprints:
-            self._footprint_pub.publish(footprints(out.offsets, now, 3.0 * self._period))
+        self._offsets_pub.publish(formation_cdr(out, now, plan.plan_id, snap.revision))
+        for pub, raw in zip(self._setpoint_pubs, setpoints(out.offsets, now), strict=False):
+            pub.publish(raw)
+        self._ticks += 1
+        if self._footprints and self._ticks >= self._footprint_every:
+            self._ticks = 0
+            self._footprint_pub.publish(footprints(out.offsets, now, 3.0 * self._period * self._footprint_every))
 
     def _on_timer(self) -> None:
         self._watch_rate()

@@ -45,6 +45,7 @@ class FleetSimulator(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         p = params.declare(self, NAME)
+        params.on_change(self, NAME)  # read at start-up: a change while running is refused
         self._n = int(p["fleet.size"])
         self._period, self._step = float(p["sim.period"]), float(p["sim.step"])
         self._stall = float(p["sim.stall_timeout"])

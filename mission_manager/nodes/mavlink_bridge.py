@@ -49,6 +49,7 @@ class MavlinkBridge(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         p = params.declare(self, NAME)
+        params.on_change(self, NAME)  # read at start-up: a change while running is refused
         self._vehicles = vehicle_table(
             list(p["mavlink.urls"]), list(p["mavlink.system_ids"]), list(p["mavlink.origin_offsets"])
         )

@@ -13,7 +13,7 @@
   and the distance to where the formation law has the UAV; fleet.* parameters) in mission/state;
   a LOST UAV leaves the line and the others re-spread over L (SPEC section 9). No pose at all:
   open loop, as the paper, and mission/state says so (closed_loop false).
-- The execution state is written atomically to mission.state_file on every change and at 1 Hz.
+- The execution state is written atomically to mission.state_file on every change and at 10 Hz.
   After a restart the recorded mission goes on if the setpoint stream is still live (only this
   node restarted), else it comes back PAUSED at the recorded tau; mission/resume continues.
 
@@ -41,7 +41,7 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
-from ..core.execution.health import HealthMonitor, HealthSettings
+from ..core.execution.health import HealthMonitor
 from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
     fleet_check_due,
@@ -49,19 +49,19 @@ from ..core.execution.restore import (
     watch_stream,
     watchdog_due,
 )
-from ..core.execution.snapshot import Phase, Snapshot
+from ..core.execution.snapshot import LOCKED, Phase, Snapshot
 from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
-from ..core.planning.config import SUPERVISOR
+from ..core.planning.config import SUPERVISOR, supervisor_settings
 from ..errors import CommandRefused, InspectionRejected, MissionError, Refusal, Rejection
 from ..ros import params
 from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
-from ..ros.files import mission_file
+from ..ros.files import LatestWriter, mission_file
 from ..ros.lockstep import PoseAcknowledger
 from ..ros.path_cdr import header_stamp
 from ..ros.qos import LATCHED, LATEST_POSE, QUIET_SUBSCRIPTION, STREAM, family_subscription
 from ..ros.stamps import from_time
 from ._main import run
-from .supervisor_restart import SupervisorRestart
+from .supervisor_restart import FILE_PERIOD, SupervisorRestart
 
 NAME = SUPERVISOR
 STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
@@ -78,29 +78,16 @@ class ModeSupervisor(SupervisorRestart, Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         v = params.declare(self, NAME)
-        params.on_change(self, NAME, lambda _v: None)
-        self._settings = SupervisorSettings(
-            gap_rule=bool(v["formation.gap_rule"]),
-            transition=str(v["formation.transition"]),
-            lead_distance=float(v["inspection.lead_distance"]),
-            join_layer_spacing=float(v["mission.join_layer_spacing"]),
-            slot_tolerance=float(v["fleet.slot_tolerance"]),
-            join_timeout=float(v["fleet.join_timeout"]),
-            clock_lead=float(v["supervisor.clock_lead"]),
-        )
-        self._health_settings = HealthSettings(
-            float(v["fleet.pose_timeout"]), float(v["fleet.max_tracking_error"]), float(v["fleet.error_timeout"])
-        )
         self._health: HealthMonitor | None = None
+        self._tick_timer = None
+        self._values: dict[str, Any] = {}
+        self._sup = MissionSupervisor(SupervisorSettings(), self._now())
+        self._apply(v)
         self._pose_subs: list = []
         self._ack = PoseAcknowledger(self, 0, bool(v["sim.ack"]))
         self._recent_offsets: deque[tuple[float, bytes]] = deque(maxlen=RECENT_OFFSETS)
         self._fleet_tick = -1e9  # node time of the last health check
-        self._autostart = bool(v["mission.autostart"])
-        self._stream_timeout = float(v["supervisor.stream_timeout"])
-        self._resume_after_fault = bool(v["supervisor.resume_after_fault"])
         self._restore_wait = float(v["mission.restore_wait"])
-        self._sup = MissionSupervisor(self._settings, self._now())
         self._goal: ServerGoalHandle | None = None
         self._goal_done: Future | None = None
         self._stream_wall = -1e9  # steady time of the last offsets of the current plan
@@ -118,6 +105,7 @@ class ModeSupervisor(SupervisorRestart, Node):
         self._unloaded: FlightPlan | None = None
         self._restoring_since: float | None = None
         self._file = mission_file(str(v["mission.state_file"]), "mission_state.json")
+        self._writer: LatestWriter | None = None
         self._load_record()
         self._state_pub = self.create_publisher(MissionState, "mission/state", LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
@@ -151,14 +139,47 @@ class ModeSupervisor(SupervisorRestart, Node):
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _handle: CancelResponse.ACCEPT,
         )
-        self._tick_period = 1.0 / float(v["supervisor.rate"])
-        self.create_timer(self._tick_period, self._tick)
+        self._start_ticks()
+        params.on_change(self, NAME, locked=self._mission_runs, apply=self._apply)
         # The stream watchdog runs on the steady clock: under sim time a stalled clock must not
         # hide a dead stream, nor a fast one fake it.
         self._watch_wall = time.monotonic()
         self.create_timer(WATCH_PERIOD, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if not self._restoring:
             self._publish()
+
+    # --- parameters ----------------------------------------------------------------------------
+
+    def _apply(self, changed: dict[str, Any]) -> None:
+        """Take parameter values (all at start-up, the changed ones later, see ``params.on_change``):
+        the settings of every decision from now on, the health thresholds, the stream watchdog's
+        timeout, autostart for the next plan, a new supervisor.rate by a new timer."""
+        self._values.update(changed)
+        v = self._values
+        self._settings, self._health_settings = supervisor_settings(v)
+        if self._health is not None:
+            self._health.settings = self._health_settings
+        self._sup.settings = self._settings
+        self._autostart = bool(v["mission.autostart"])
+        self._stream_timeout = float(v["supervisor.stream_timeout"])
+        self._resume_after_fault = bool(v["supervisor.resume_after_fault"])
+        period = 1.0 / float(v["supervisor.rate"])
+        if self._tick_timer is not None and period != self._tick_period:
+            self._tick_period = period
+            self._start_ticks()
+        self._tick_period = period
+
+    def _start_ticks(self) -> None:
+        if self._tick_timer is not None:
+            self.destroy_timer(self._tick_timer)
+        self._tick_timer = self.create_timer(self._tick_period, self._tick)
+
+    def _mission_runs(self) -> str | None:
+        """Why the between-missions parameters may not change now (None when no mission runs)."""
+        phase = self._sup.phase
+        if phase in LOCKED:
+            return f"a mission is {phase.name.lower()}: change it once the mission completes or is aborted"
+        return None
 
     # --- clocks, files ---------------------------------------------------------------------
 
@@ -422,11 +443,16 @@ class ModeSupervisor(SupervisorRestart, Node):
             self._resume_after_fault,
             late,
         )
-        if action == "pause":
-            self.get_logger().error(sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True))
-            self._publish()
-        elif action == "resume":
-            self.get_logger().warning(f"setpoint stream back: {sup.resume(self._now())}")
+        try:
+            if action == "pause":
+                self.get_logger().error(
+                    sup.pause(self._now(), f"setpoint stream silent for {silent:.2f} s", fault=True)
+                )
+            elif action == "resume":
+                self.get_logger().warning(f"setpoint stream back: {sup.resume(self._now())}")
+        except CommandRefused as exc:  # the phase table refused it: a defect, the state is kept
+            self.get_logger().error(f"stream watchdog: {exc}")
+        if action is not None:
             self._publish()
 
     def _tick(self) -> None:
@@ -472,6 +498,8 @@ class ModeSupervisor(SupervisorRestart, Node):
                     )
                 )
         self._publish(periodic=True)
+        if not self._restoring and time.monotonic() - self._file_wall >= FILE_PERIOD:
+            self._write_file(self._sup.snapshot(now))
 
     def _publish(self, force_file: bool = False, periodic: bool = False) -> None:
         """mission/state on every change, and at least every STATE_PERIOD of steady time (the

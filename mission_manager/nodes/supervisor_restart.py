@@ -5,6 +5,7 @@ holds the state these methods read and set."""
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -15,9 +16,14 @@ from formation_msgs.msg import FormationOffsets
 from ..core.execution import persistence
 from ..core.execution.restore import LiveSetpoints, adopt_decision, restore_decision
 from ..core.execution.snapshot import Phase, Snapshot
+from ..ros.files import LatestWriter
 from ..ros.stamps import from_time
 
-FILE_PERIOD = 1.0  # [s] between state-file writes when nothing changes
+FILE_PERIOD = 0.1  # [s] between state-file writes when nothing changes
+# [s] a restore after a restart of the whole graph takes the recorded clock this far past the
+# record: the fleet flew on until the graph died, at most FILE_PERIOD after the last write (with
+# the supervisor on time), so the restored tau is never behind the last setpoint streamed
+RESTORE_AHEAD = 2.0 * FILE_PERIOD
 
 
 class SupervisorRestart:
@@ -43,6 +49,9 @@ class SupervisorRestart:
         )
 
     def _write_file(self, snap: Snapshot, force: bool = False) -> None:
+        """Hand the record of ``snap`` to the writer thread: on every change (phase, clock, join,
+        inspections, hold, layout, line) and at least every FILE_PERIOD, so a restart of the
+        whole graph finds the clock at most FILE_PERIOD old (``restore`` takes it RESTORE_AHEAD on)."""
         if self._file is None:
             return
         wall = time.monotonic()
@@ -51,12 +60,13 @@ class SupervisorRestart:
         signature += (None if snap.fleet is None else tuple(snap.fleet.active),)
         if not force and signature == self._written_signature and wall - self._file_wall < FILE_PERIOD:
             return
-        try:
-            persistence.write(self._file, snap, time.time())
-        except OSError as exc:
-            self.get_logger().error(f"cannot write the state file {self._file}: {exc}")
-            return
+        if self._writer is None:
+            self._writer = LatestWriter(self._file, persistence.atomic_write, self._write_failed)
+        self._writer.submit(json.dumps(persistence.to_record(snap, time.time())))
         self._written_signature, self._file_wall = signature, wall
+
+    def _write_failed(self, exc: OSError) -> None:
+        self.get_logger().error(f"cannot write the state file {self._file}: {exc}")
 
     # --- the restore decision -------------------------------------------------------------
 
@@ -85,7 +95,7 @@ class SupervisorRestart:
         )
         if live is None:
             return
-        line = self._sup.restore(record, self._pending_plan, self._now(), live)
+        line = self._sup.restore(record, self._pending_plan, self._now(), live, RESTORE_AHEAD)
         self._record = None
         self._restoring_since = None
         self.get_logger().warning(line)

@@ -106,7 +106,7 @@ class TrajectoryOptimiser(Node):
         super().__init__(NAME, **kwargs)
         params.declare(self, NAME)
         self._lock = PlanLock(self)
-        params.on_change(self, NAME, self._check_settings, self._lock.why, unlocked_names=(PATH_DT,))
+        params.on_change(self, NAME, self._check_settings, self._lock.why)  # path_dt: resampled at once
         self.add_post_set_parameters_callback(lambda _p: self._request_solve())
         self._traj_pub = self.create_publisher(PolynomialTrajectory, "mission/leader_trajectory", LATCHED)
         self._path_pub = self.create_publisher(Path, "mission/leader_path", LATCHED)

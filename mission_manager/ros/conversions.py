@@ -31,6 +31,7 @@ from ..core.trajectory.polynomial import PiecewisePolynomial
 from ..errors import InvalidPolygon, MissionError
 from ..geo import GeoOrigin
 from . import path_cdr
+from .cdr import CdrWriter
 from .stamps import FRAME, from_time, header, to_time, yaw_quaternion
 
 
@@ -305,6 +306,31 @@ def formation_to_msg(f: Formation, stamp: float, plan_id: str, revision: int = 0
     )
 
 
+def formation_cdr(f: Formation, stamp: float, plan_id: str, revision: int = 0) -> bytes:
+    """``formation_to_msg`` serialised, written straight from the arrays (``ros.cdr``): what the
+    distance computer publishes every tick (rclpy reads back the same message, a test checks)."""
+    off, lv = f.offsets, f.leader_velocity
+    n = len(off.lengths)
+    w = CdrWriter()
+    w.stamp(stamp, FRAME)
+    w.u8(int(f.mode))
+    w.u8(int(f.phase))
+    w.string(plan_id)
+    w.f64(float(f.mission_time), float(f.time_rate))
+    w.u32(int(revision) % 2**32)
+    w.f64(float(off.formation_yaw), *(float(v) for v in off.leader[:3]), *(float(v) for v in lv[:3]))
+    w.f64(float(off.length_unassigned), float(off.length_assigned), float(off.swath))
+    w.f64_array(np.asarray(off.chain, dtype=float).reshape(-1, 3), 3)
+    w.f64_array(off.lengths)
+    w.f64_array(off.widths)
+    w.f64_array(off.altitudes)
+    w.f64_array(off.gsd)
+    w.bool_array(off.assigned)
+    w.f64_array(np.asarray(off.positions, dtype=float).reshape(-1, 3), 3)
+    w.bool_array(np.ones(n, dtype=bool) if f.active is None else f.active)
+    return w.bytes()
+
+
 def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
     """The formation of a received message, its stamp and plan id."""
     lp = msg.leader_position
@@ -328,16 +354,12 @@ def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
     return f, from_time(msg.header.stamp), msg.plan_id
 
 
-def setpoints(off: Offsets, stamp: float) -> list[PoseStamped]:
-    """uav_<i>/setpoint: camera-centre position and the formation yaw, map frame."""
-    out = []
+def setpoints(off: Offsets, stamp: float) -> list[bytes]:
+    """uav_<i>/setpoint: camera-centre position and the formation yaw, map frame, serialised
+    (geometry_msgs/PoseStamped CDR, written from the positions array in one go: rclpy publishes
+    bytes as they are)."""
     q = yaw_quaternion(off.formation_yaw)
-    for p in off.positions:
-        msg = PoseStamped(header=header(stamp))
-        msg.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-        msg.pose.orientation = q
-        out.append(msg)
-    return out
+    return path_cdr.pose_stamped_cdr(off.positions, (q.x, q.y, q.z, q.w), stamp, FRAME)
 
 
 # --- mission state (Snapshot <-> MissionState) -----------------------------------------------

@@ -4,6 +4,8 @@ place ROS 2 tools already use for a node's own data."""
 from __future__ import annotations
 
 import os
+import threading
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -16,3 +18,40 @@ def mission_file(value: str, name: str) -> Path | None:
     if value.lower() == "none":
         return None
     return Path(value).expanduser() if value else mission_home() / name
+
+
+class LatestWriter:
+    """Writes the newest text handed to it with ``write`` (atomically, synced) in a thread of its
+    own, so a slow disk never holds the executor that streams and watches; texts handed over
+    while one is being written are replaced by the newest (only the latest state matters).
+    ``on_error`` is called (from that thread) with each OSError; ``flush`` waits until the newest
+    text is on disk."""
+
+    def __init__(self, path: Path, write: Callable[[Path, str], None], on_error: Callable[[OSError], None]) -> None:
+        self._path, self._write, self._on_error = path, write, on_error
+        self._pending: str | None = None
+        self._busy = False
+        self._cv = threading.Condition()
+        threading.Thread(target=self._run, name="state-file", daemon=True).start()
+
+    def submit(self, text: str) -> None:
+        with self._cv:
+            self._pending = text
+            self._cv.notify_all()
+
+    def flush(self, timeout: float = 5.0) -> bool:
+        with self._cv:
+            return self._cv.wait_for(lambda: self._pending is None and not self._busy, timeout)
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._pending is not None)
+                text, self._pending, self._busy = self._pending, None, True
+            try:
+                self._write(self._path, text)
+            except OSError as exc:
+                self._on_error(exc)
+            with self._cv:
+                self._busy = False
+                self._cv.notify_all()

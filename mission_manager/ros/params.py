@@ -4,8 +4,9 @@ At start-up every value given (``--params-file``, ``-p``) is checked before it i
 integer where a float is expected is taken as the number it is, a bad value or an unknown name
 raises InvalidParameter with one line naming the parameter and the rule (the executable then
 exits with status 2, see ``_main``). Later changes (``ros2 param set``) go through the same
-rules, the node's own check (``validate``) and, for the parameters that shape the plan, the
-parameter lock: refused while a mission is executing or paused, with the reason.
+rules, the node's own check (``validate``) and the schema's rule of when each may change
+(``ParamSpec.change``): applied at once, replanned (refused while a mission is executing or
+paused, with the reason) or read-only while running.
 """
 
 from __future__ import annotations
@@ -19,7 +20,17 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..errors import InvalidParameter, MissionError
-from ..parameters import ParamSpec, check_value, coerce, specs_for, unknown_names
+from ..parameters import (
+    AT_ONCE,
+    AT_START,
+    BETWEEN_MISSIONS,
+    REPLANS,
+    ParamSpec,
+    check_value,
+    coerce,
+    specs_for,
+    unknown_names,
+)
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -98,14 +109,18 @@ def current(node: Node, name: str) -> dict[str, Any]:
 def on_change(
     node: Node,
     name: str,
-    validate: Callable[[dict[str, Any]], None],
+    validate: Callable[[dict[str, Any]], None] = lambda _values: None,
     locked: Callable[[], str | None] = lambda: None,
-    unlocked_names: tuple[str, ...] = (),
+    apply: Callable[[dict[str, Any]], None] | None = None,
 ) -> None:
-    """Check parameter changes: each value against its rule, then the parameter lock (``locked``
-    returns why the plan may not change now; ``unlocked_names`` may change anyway), then
-    ``validate`` with all values as they would be (it raises MissionError with the reason).
-    A refused change leaves every value as it was; `ros2 param set` prints the reason."""
+    """Check parameter changes on node ``name`` (``ros2 param set``), then apply them. Each value
+    is checked against its rule; then when it may change (``ParamSpec.change_in``): a start-up
+    parameter is refused ("read-only while running"), a plan-shaping or between-missions one
+    while ``locked`` says why not (a mission executing or paused); then ``validate`` sees all
+    values as they would be (it raises MissionError with the reason). A refused change leaves
+    every value as it was; `ros2 param set` prints the reason. Once set, ``apply`` gets the new
+    values of the parameters applied at once (``AT_ONCE``, ``BETWEEN_MISSIONS``): no change is
+    accepted and then ignored."""
     specs = {s.name: s for s in specs_for(name)}
 
     def coerce_ints(params: list[Parameter]) -> list[Parameter]:
@@ -131,17 +146,39 @@ def on_change(
             if values.get(p.name) != value:
                 changed.append(p.name)
             values[p.name] = value
-        why = locked()
-        if why and any(n not in unlocked_names for n in changed):
-            return _refuse(node, f"{', '.join(changed)} not changed: {why}")
+        problem = change_problem(name, changed, locked())
+        if problem:
+            return _refuse(node, problem)
         try:
             validate(values)
         except MissionError as exc:
             return _refuse(node, f"{exc} [{exc.code}]")
         return SetParametersResult(successful=True)
 
+    def applied(params: list[Parameter]) -> None:
+        live = {p.name: coerce(specs[p.name], _plain(p)) for p in params if p.name in specs}
+        live = {k: v for k, v in live.items() if specs[k].change_in(name) in (AT_ONCE, BETWEEN_MISSIONS)}
+        if live and apply is not None:
+            apply(live)
+            node.get_logger().info("applied: " + ", ".join(f"{k} = {v!r}" for k, v in live.items()))
+
     node.add_pre_set_parameters_callback(coerce_ints)
     node.add_on_set_parameters_callback(callback)
+    node.add_post_set_parameters_callback(applied)
+
+
+def change_problem(name: str, changed: list[str], why_locked: str | None) -> str | None:
+    """Why node ``name`` may not change the parameters ``changed`` now (None if it may):
+    start-up parameters never while it runs, the plan-shaping and between-missions ones not
+    while ``why_locked`` (the mission's reason, None when no mission runs)."""
+    specs = {s.name: s for s in specs_for(name)}
+    fixed = [n for n in changed if specs[n].change_in(name) == AT_START]
+    if fixed:
+        return f"{', '.join(fixed)}: read-only while running (read at start-up): restart {name} with the new value"
+    held = [n for n in changed if specs[n].change_in(name) in (REPLANS, BETWEEN_MISSIONS)]
+    if held and why_locked:
+        return f"{', '.join(held)} not changed: {why_locked}"
+    return None
 
 
 def _refuse(node: Node, reason: str) -> SetParametersResult:

@@ -1,4 +1,5 @@
-"""Read a serialised nav_msgs/Path straight into numpy arrays.
+"""Read a serialised nav_msgs/Path straight into numpy arrays, and write PoseStamped messages
+straight from them.
 
 rclpy's ``deserialize_message`` builds one Python object per pose (and per header, point and
 quaternion) while holding the GIL: 0.4 s for the 18 000 poses of a fine grid, during which no
@@ -6,7 +7,10 @@ other thread of the process runs — in `bringup` that stalls the setpoint strea
 are read here instead, vectorised, from the CDR bytes (little- or big-endian XCDR1, as every
 ROS 2 RMW sends them): a Path whose poses all carry the same frame_id (what the coverage planner
 publishes) is a header, a count and fixed-size records after the first one. Anything else
-falls back to ``deserialize_message`` and gives the same arrays.
+falls back to ``deserialize_message`` and gives the same arrays. The other way, the setpoint
+stream's N PoseStamped per tick are written as CDR bytes from one numpy array
+(``pose_stamped_cdr``): building and serialising 50 message objects took 1 ms a tick, a
+tenth of the period at 100 Hz; rclpy publishes the bytes as they are.
 
 CDR layout (alignment relative to the byte after the 4-byte encapsulation header):
 ``Path = {Header header; PoseStamped[] poses}``, ``Header = {int32 sec; uint32 nanosec;
@@ -119,3 +123,27 @@ def _read_uniform(raw: bytes) -> PathArrays | None:
         return PathArrays(frame, out[:, :3].copy(), out[:, 3:].copy())
     except (ValueError, IndexError, UnicodeDecodeError):
         return None
+
+
+_CDR_LE = b"\x00\x01\x00\x00"  # the encapsulation of little-endian XCDR1 (what rclpy sends on x86-64)
+
+
+def pose_stamped_cdr(positions: np.ndarray, orientation: np.ndarray, stamp: float, frame_id: str) -> list[bytes]:
+    """One serialised geometry_msgs/PoseStamped per row of ``positions`` (k, 3), all with
+    ``orientation`` (x, y, z, w), ``stamp`` [s] and ``frame_id``: byte for byte what
+    ``serialize_message`` gives (a test checks it), built as one array."""
+    frame = frame_id.encode("utf-8") + b"\x00"
+    head = 12 + len(frame)  # sec, nanosec, length, the string (offsets after the encapsulation)
+    pad = -head % 8  # the Point's float64s are 8-aligned
+    size = 4 + head + pad + 56
+    sec, nanosec = divmod(round(stamp * 1e9), 1_000_000_000)  # as stamps.to_time
+    prefix = _CDR_LE + struct.pack("<iII", sec, nanosec, len(frame)) + frame + b"\x00" * pad
+    k = len(positions)
+    out = np.empty((k, size), dtype=np.uint8)
+    out[:, : len(prefix)] = np.frombuffer(prefix, np.uint8)
+    values = np.empty((k, 7), dtype="<f8")
+    values[:, :3] = positions
+    values[:, 3:] = np.asarray(orientation, dtype=float)
+    out[:, len(prefix) :] = values.view(np.uint8).reshape(k, 56)
+    data = out.tobytes()
+    return [data[i * size : (i + 1) * size] for i in range(k)]

@@ -27,6 +27,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from ...parameters import default
+
 MAX_DELAY = 60.0  # [s] a pose stamped longer ago than this is judged at its arrival time
 GROUP = 0.05  # [s] poses this close in time are checked against one evaluation of the law (0.5 m at 10 m/s)
 
@@ -43,9 +45,9 @@ class Health(IntEnum):
 class HealthSettings:
     """fleet.pose_timeout, fleet.max_tracking_error, fleet.error_timeout (SPEC section 9)."""
 
-    pose_timeout: float = 2.0
-    max_tracking_error: float = 25.0
-    error_timeout: float = 3.0
+    pose_timeout: float = default("fleet.pose_timeout")
+    max_tracking_error: float = default("fleet.max_tracking_error")
+    error_timeout: float = default("fleet.error_timeout")
 
 
 @dataclass(frozen=True)

@@ -264,8 +264,22 @@ def _timed_start(
             f"request it at least {(duration - (reach - tau)) * speed:.0f} m earlier",
             Rejection.TOO_CLOSE,
         )
-    back = pace_over(d, current, layout, -1.0, far_time, min(plan.duration, far_time + duration * 2.0))
-    return start, reach, fwd, back
+    return start, reach, fwd, _return_pace(d, current, layout, far_time, duration)
+
+
+def _return_pace(d: Draft, current: np.ndarray, layout: Layout, far_time: float, guess: float) -> Pace:
+    """The return's pace over the window it flies through from the far edge: the window grown
+    until the return fits in it (a return paced by the agents' speed bound over a faster leader
+    may take longer than the way in)."""
+    window = 2.0 * guess
+    back = pace_over(d, current, layout, -1.0, far_time, min(d.plan.duration, far_time + window))
+    for _ in range(6):
+        duration = Profile(0.0, 0.0, 0.0, 1.0, back.max_rate, back.max_accel).duration
+        if duration <= window or far_time + window >= d.plan.duration:
+            break
+        window = duration * 1.1
+        back = pace_over(d, current, layout, -1.0, far_time, min(d.plan.duration, far_time + window))
+    return back
 
 
 def cancel(d: Draft, s: SupervisorSettings, now: float) -> str:

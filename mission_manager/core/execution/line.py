@@ -179,7 +179,8 @@ def deactivate(d: Draft, s: SupervisorSettings, now: float, agent: int, why: str
 
 def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t0: float, t1: float) -> Pace:
     """How fast the layout change from ``current`` to ``layout`` may go over mission times
-    [t0, t1]: paced by the slowest agent's climb or descent and its speed on top of the leader's."""
+    [t0, t1]: paced by the slowest agent's climb or descent and its speed on top of the leader's,
+    each agent within the plan's v_i (``pace``)."""
     plan = d.plan
     geo = plan.geometry
     ref = plan.reference
@@ -200,6 +201,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
         acc,
         axes,
         d.active if not d.active.all() else None,
+        plan.agent_max_speeds,
     )
 
 

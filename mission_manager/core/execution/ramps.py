@@ -52,8 +52,8 @@ def begin_stop(d: Draft, now: float, reason: str, target: Phase, lead: float, fa
     """Decelerate to a stop that ends in ``target`` (PAUSED or ABORTED) with ``reason``; already
     at rest, the stop is immediate. Returns the reason now said."""
     d.stop_target, d.stop_reason = target, reason
-    if target is Phase.PAUSED:
-        d.fault = fault
+    # An abort ends a fault's pause too: nothing resumes by itself once the stream is back.
+    d.fault = fault if target is Phase.PAUSED else ""
     if target is Phase.ABORTED and not (d.clock.rate(now) > 0.0 or d.clock.rate_to > 0.0):
         d.phase = Phase.ABORTED
         d.reason = reason

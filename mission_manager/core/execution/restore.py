@@ -46,8 +46,14 @@ class LiveSetpoints:
         return pos.shape == (n, 3) and bool(np.isfinite(pos).all())
 
 
-def restore(d: Draft, s: SupervisorSettings, now: float, record: Snapshot, plan: FlightPlan, live: bool) -> str:
-    """Take back ``record`` for the same ``plan`` (the machine loads another plan instead)."""
+def restore(
+    d: Draft, s: SupervisorSettings, now: float, record: Snapshot, plan: FlightPlan, live: bool, ahead: float = 0.0
+) -> str:
+    """Take back ``record`` for the same ``plan`` (the machine loads another plan instead). With
+    the stream live the recorded clock goes on exactly; with it dead the mission comes back at
+    the recorded clock ``ahead`` seconds past the record (at most now): the graph died at most
+    that long after its last write, and the fleet flew the clock until then, so the restored tau
+    is never behind the last setpoint (a clock that was stopping stops on its own ramp)."""
     d.plan, d.frames = plan, PlanFrames.of(plan)
     n = plan.geometry.fleet_size
     fleet = record.fleet
@@ -69,7 +75,7 @@ def restore(d: Draft, s: SupervisorSettings, now: float, record: Snapshot, plan:
         d.clock = record.clock
         d.reason = f"restored after a restart, mission goes on at tau = {d.tau(now):.1f} s"
         return d.reason
-    recorded = float(record.clock.tau(record.stamp))
+    recorded = float(record.clock.tau(min(record.stamp + max(ahead, 0.0), max(now, record.stamp))))
     limit = record.join.duration if record.join is not None else plan.duration
     d.clock = MissionClock.hold(now, recorded, limit)
     if record.phase in (Phase.EXECUTING, Phase.PAUSING):

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ...parameters import default
 from ..coverage.lanes import SweepFrame
 from ..coverage.route import Router
 from ..formation.join import Join
@@ -32,13 +33,15 @@ from .snapshot import Inspection, Phase
 class SupervisorSettings:
     """The supervisor's own parameters (everything else comes with the plan)."""
 
-    gap_rule: bool = True
-    transition: str = "smooth"  # or "paper"
-    lead_distance: float = 50.0  # the schema default (inspection.lead_distance)
-    join_layer_spacing: float = 5.0
-    slot_tolerance: float = 5.0  # fleet.slot_tolerance: a joined UAV is in its slot within this [m]
-    join_timeout: float = 30.0  # fleet.join_timeout: wait this long for the slots, then go without the late ones [s]
-    clock_lead: float = 0.3  # supervisor.clock_lead: a change takes effect this long after it is decided [s]
+    gap_rule: bool = default("formation.gap_rule")
+    transition: str = default("formation.transition")  # or "paper"
+    lead_distance: float = default("inspection.lead_distance")
+    join_layer_spacing: float = default("mission.join_layer_spacing")
+    slot_tolerance: float = default("fleet.slot_tolerance")  # a joined UAV is in its slot within this [m]
+    join_timeout: float = default(
+        "fleet.join_timeout"
+    )  # wait this long for the slots, then go without the late ones [s]
+    clock_lead: float = default("supervisor.clock_lead")  # a change takes effect this long after it is decided [s]
 
     @property
     def paper(self) -> bool:

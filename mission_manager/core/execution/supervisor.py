@@ -132,7 +132,7 @@ class MissionSupervisor:
         setpoints (PAUSED at the stream's tau when a mission of that plan was under way)."""
         return self._step(Event.ADOPT, now, plan, live, why)
 
-    def restore(self, record: Snapshot, plan: FlightPlan, now: float, live: bool) -> str:
+    def restore(self, record: Snapshot, plan: FlightPlan, now: float, live: bool, ahead: float = 0.0) -> str:
         """Take back a recorded state for the same plan after a restart (see ``restore``); a
         record of another plan is discarded and the plan loaded READY."""
         if record.plan_id != plan.plan_id:
@@ -141,4 +141,4 @@ class MissionSupervisor:
                 f"recorded state is for plan {record.plan_id[:12]}, the current plan is {plan.plan_id[:12]}: "
                 "starting READY"
             )
-        return self._step(Event.RESTORE, now, record, plan, live)
+        return self._step(Event.RESTORE, now, record, plan, live, ahead)

@@ -158,6 +158,9 @@ def agent_centres(lengths: np.ndarray, swath: float, side: int) -> np.ndarray:
     return footprint_intervals(np.asarray(lengths, dtype=float), swath, side).mean(axis=1)
 
 
+SPEED_ROOM = 1.0  # [m/s] an agent's speed bound in a layout change is at least the leader's + this
+
+
 @dataclass(frozen=True)
 class Pace:
     """The fastest lambda profile the envelope allows between two layouts, and why."""
@@ -179,16 +182,22 @@ def pace(
     leader_acceleration: float,
     across_axes: np.ndarray,
     moving: np.ndarray | None = None,
+    speed_bounds: np.ndarray | None = None,
 ) -> Pace:
     """V and A of lambda for a transition heading ``direction`` (+1 towards ``lengths_to``).
 
     Vertical: agent i moves (h_i^1 - h_i^0) lambda': the climbers within max_climb_rate, the
     descenders within max_descent_rate, both ways within max_agent_acceleration / 2.
-    Horizontal: agent i moves (x_i^1 - x_i^0) lambda' across the line on top of the leader
-    velocity u (samples over the transition's window, with the map-frame across axis of each):
-    ||u + c w_i|| <= max_agent_speed for the largest c, and the acceleration budget left by the
-    leader, max_agent_acceleration - max ||sigma''||, for lambda''. ``moving`` (N,) bool limits
-    all this to the agents that fly their slot (an inactive agent holds elsewhere, SPEC 9).
+    Speed: agent i moves (x_i^1 - x_i^0) lambda' across the line and (h_i^1 - h_i^0) lambda'
+    up on top of the leader velocity u (samples over the transition's window, with the
+    map-frame across axis of each): its 3-D speed ||(u + c w_i, c dh_i)|| <= s_i for the
+    largest c, where s_i is agent i's bound ``speed_bounds`` (the plan's v_i: a layout change
+    never flies an agent faster than its surveillance reference, SPEC 8's continuity bound)
+    within limits.max_agent_speed; where the leader itself is that fast in the window, s_i is
+    the leader's speed + SPEED_ROOM (so a layout change still ends). The acceleration budget
+    left by the leader, max_agent_acceleration - max ||sigma''||, bounds lambda''. ``moving``
+    (N,) bool limits all this to the agents that fly their slot (an inactive agent holds
+    elsewhere, SPEC 9).
     """
     h0 = np.asarray(camera.altitude(np.asarray(lengths_from, dtype=float)), dtype=float)
     h1 = np.asarray(camera.altitude(np.asarray(lengths_to, dtype=float)), dtype=float)
@@ -207,22 +216,32 @@ def pace(
         limits.append((envelope.max_descent_rate / -dh[i], f"agent {i + 1}'s descent of {-dh[i]:.1f} m"))
     u = np.atleast_2d(np.asarray(leader_velocity, dtype=float))[:, :2]
     axes = np.atleast_2d(np.asarray(across_axes, dtype=float))
-    s = envelope.max_agent_speed
-    moving = np.abs(dx) > 1e-9
+    uu = np.einsum("kd,kd->k", u, u)[:, None]
+    bound = np.full(len(dx), envelope.max_agent_speed)
+    if speed_bounds is not None:
+        room = min(envelope.max_agent_speed, math.sqrt(float(uu.max())) + SPEED_ROOM)
+        bound = np.clip(np.asarray(speed_bounds, dtype=float), room, envelope.max_agent_speed)
+    moving = (np.abs(dx) > 1e-9) | (np.abs(dh) > 1e-9)
     if moving.any():
         w = dx[None, moving, None] * axes[:, None, :]  # (k, agents, 2)
         uw = np.einsum("kd,kad->ka", u, w)
-        ww = np.einsum("kad,kad->ka", w, w)
-        uu = np.einsum("kd,kd->k", u, u)[:, None]
+        ww = np.einsum("kad,kad->ka", w, w) + dh[None, moving] ** 2
+        s = bound[None, moving]
         disc = uw * uw - ww * (uu - s * s)
         c = np.where(disc >= 0.0, (-uw + np.sqrt(np.maximum(disc, 0.0))) / ww, 0.0)
         k, a = np.unravel_index(int(np.argmin(c)), c.shape)
         agent = int(np.flatnonzero(moving)[a])
-        limits.append((max(float(c[k, a]), 0.0), f"agent {agent + 1}'s move of {abs(dx[agent]):.1f} m across"))
+        limits.append(
+            (
+                max(float(c[k, a]), 0.0),
+                f"agent {agent + 1}'s speed bound {bound[agent]:.2f} m/s (its move of {abs(dx[agent]):.1f} m across, "
+                f"{abs(dh[agent]):.1f} m up or down)",
+            )
+        )
     v_max, why = min(limits, key=lambda item: item[0])
     a_budget = envelope.max_agent_acceleration - leader_acceleration
     accel = [(math.inf, "")]
-    if moving.any():
+    if (np.abs(dx) > 1e-9).any():
         accel.append((max(a_budget, 0.0) / float(np.abs(dx).max()), "horizontal acceleration"))
     if (up | down).any():
         accel.append((0.5 * envelope.max_agent_acceleration / float(np.abs(dh).max()), "vertical acceleration"))

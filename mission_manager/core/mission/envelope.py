@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, InvalidLimits
+from ...parameters import default
 from .camera import Camera
 
 
@@ -21,13 +22,13 @@ from .camera import Camera
 class Envelope:
     """Bounds of every agent. ``min_altitude`` / ``max_altitude`` / ``max_gsd`` 0 = no bound."""
 
-    min_altitude: float = 10.0
-    max_altitude: float = 120.0
-    max_climb_rate: float = 3.0
-    max_descent_rate: float = 2.0
-    max_agent_speed: float = 15.0
-    max_agent_acceleration: float = 4.0
-    max_gsd: float = 0.0
+    min_altitude: float = default("limits.min_altitude")
+    max_altitude: float = default("limits.max_altitude")
+    max_climb_rate: float = default("limits.max_climb_rate")
+    max_descent_rate: float = default("limits.max_descent_rate")
+    max_agent_speed: float = default("limits.max_agent_speed")
+    max_agent_acceleration: float = default("limits.max_agent_acceleration")
+    max_gsd: float = default("quality.max_gsd")
 
     def __post_init__(self) -> None:
         for name in ("min_altitude", "max_altitude", "max_gsd"):

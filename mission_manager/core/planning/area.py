@@ -24,6 +24,7 @@ import numpy as np
 
 from ..coverage.cells import CellPlan, plan_cells
 from ..coverage.lanes import CoveragePlan, SweepFrame, plan_coverage, sweep_frame
+from ..coverage.size import MAX_LANES, MAX_WAYPOINTS, check_size, coverage_size
 from ..mission.geometry import MissionGeometry
 from ..trajectory.optimiser import LeaderTrajectory
 from .config import MissionConfig
@@ -116,13 +117,19 @@ def plan_area(config: MissionConfig, time_plan=None) -> AreaPlan:
     coverage with the trajectory optimiser (coverage -> LeaderTrajectory); needed for best."""
     geometry, spacing, start = config.geometry, config.spacing, config.start
     longest = sweep_frame(geometry.polygon)
+    rings = [h.ring for h in geometry.holes]
+    check_size(coverage_size(geometry.polygon, rings, geometry.swath, spacing, longest), geometry.swath, spacing)
     if config.sweep != "best":
         coverage, cells = oriented(geometry, spacing, longest, start)
         return AreaPlan(coverage, cells, longest.yaw)
     settings = config.trajectory
     scored = []
     for yaw in candidate_yaws(geometry):
-        sketch, _ = oriented(geometry, spacing, frame_at(geometry.polygon, yaw), start, quick=True)
+        frame = frame_at(geometry.polygon, yaw)
+        size = coverage_size(geometry.polygon, rings, geometry.swath, spacing, frame)
+        if size.waypoints > MAX_WAYPOINTS or size.lanes > MAX_LANES:
+            continue  # a direction too large to plan is no candidate (the longest edge's is not one)
+        sketch, _ = oriented(geometry, spacing, frame, start, quick=True)
         scored.append((estimated_time(sketch, settings.cruise_speed, settings.max_acceleration), yaw))
     scored.sort(key=lambda s: s[0])
     shortlist = [

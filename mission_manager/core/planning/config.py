@@ -38,6 +38,8 @@ from ...parameters import (  # noqa: F401  (the schema's names, re-exported for 
     specs_for,
     unknown_names,
 )
+from ..execution.health import HealthSettings
+from ..execution.state import SupervisorSettings
 from ..mission.camera import Camera, formation_coverage_length
 from ..mission.envelope import Envelope
 from ..mission.geometry import MissionGeometry
@@ -217,6 +219,24 @@ def trajectory_settings(values: Mapping[str, Any], altitude: float = 0.0) -> tup
         max_stretch_rounds=int(v["trajectory.max_stretch_rounds"]),
     )
     return settings, str(v["formation.frame"])
+
+
+def supervisor_settings(values: Mapping[str, Any]) -> tuple[SupervisorSettings, HealthSettings]:
+    """The supervisor's decision settings and the fleet health thresholds (defaults filled)."""
+    v = with_defaults(values, node_parameter_names(SUPERVISOR))
+    settings = SupervisorSettings(
+        gap_rule=bool(v["formation.gap_rule"]),
+        transition=str(v["formation.transition"]),
+        lead_distance=float(v["inspection.lead_distance"]),
+        join_layer_spacing=float(v["mission.join_layer_spacing"]),
+        slot_tolerance=float(v["fleet.slot_tolerance"]),
+        join_timeout=float(v["fleet.join_timeout"]),
+        clock_lead=float(v["supervisor.clock_lead"]),
+    )
+    health = HealthSettings(
+        float(v["fleet.pose_timeout"]), float(v["fleet.max_tracking_error"]), float(v["fleet.error_timeout"])
+    )
+    return settings, health
 
 
 @dataclass(frozen=True)

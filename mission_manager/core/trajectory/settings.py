@@ -6,24 +6,25 @@ import math
 from dataclasses import dataclass
 
 from ...errors import InvalidLimits
+from ...parameters import default
 
 
 @dataclass(frozen=True)
 class TrajectorySettings:
     """Speed and acceleration bounds of the virtual leader and the optimiser's knobs."""
 
-    degree: int = 7
-    cruise_speed: float = 10.0
-    max_speed: float = 12.0
-    max_acceleration: float = 2.5
+    degree: int = default("trajectory.degree")
+    cruise_speed: float = default("limits.cruise_speed")
+    max_speed: float = default("limits.max_speed")
+    max_acceleration: float = default("limits.max_acceleration")
     altitude: float = 0.0  # z of the leader reference [m]
-    samples_per_segment: int = 50  # dense check: at least this many per segment
+    samples_per_segment: int = default("trajectory.samples_per_segment")  # dense check: at least this many per segment
     check_interval: float = 1.0  # ... and at most this far apart [s]
-    merge_collinear: bool = True
-    keep_segments: int = 2  # waypoint segments kept at each lane end when merging
+    merge_collinear: bool = default("trajectory.merge_collinear")
+    keep_segments: int = default("trajectory.keep_segments")  # waypoint segments kept at each lane end when merging
     cut_margin: float = 0.02  # cuts sit at (1 - margin) of the limit
     max_cut_rounds: int = 30
-    max_stretch_rounds: int = 8
+    max_stretch_rounds: int = default("trajectory.max_stretch_rounds")
     stretch_factor: float = 1.3
     # The dense check accepts a sample within this fraction above a limit: far above rounding
     # (~1e-15 relative, whatever the CPU), far below anything physical; the cuts sit at
