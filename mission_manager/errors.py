@@ -7,58 +7,82 @@ import enum
 from enum import IntEnum
 
 
+class ErrorCode(enum.StrEnum):
+    """Every error type's stable code, in one place (each MissionError subclass has its own; a
+    test checks they are one per type and that every one is used)."""
+
+    MISSION_ERROR = "MISSION_ERROR"
+    INVALID_PARAMETER = "INVALID_PARAMETER"
+    INVALID_CAMERA = "INVALID_CAMERA"
+    INVALID_QUALITY = "INVALID_QUALITY"
+    INVALID_POLYGON = "INVALID_POLYGON"
+    INVALID_LIMITS = "INVALID_LIMITS"
+    ABOVE_MAX_ALTITUDE = "ABOVE_MAX_ALTITUDE"
+    BELOW_MIN_ALTITUDE = "BELOW_MIN_ALTITUDE"
+    ABOVE_MAX_GSD = "ABOVE_MAX_GSD"
+    AREA_FILE = "AREA_FILE"
+    PLAN_TOO_LARGE = "PLAN_TOO_LARGE"
+    INVALID_HOLES = "INVALID_HOLES"
+    TRAJECTORY_INFEASIBLE = "TRAJECTORY_INFEASIBLE"
+    INSPECTION_REJECTED = "INSPECTION_REJECTED"
+    COMMAND_REFUSED = "COMMAND_REFUSED"
+    MALFORMED_MESSAGE = "MALFORMED_MESSAGE"
+    GAPS_FILE = "GAPS_FILE"
+    TRANSITION_ERROR = "TRANSITION_ERROR"
+
+
 class MissionError(ValueError):
     """Base of every input error of the planning core."""
 
-    code = "MISSION_ERROR"
+    code = ErrorCode.MISSION_ERROR
 
 
 class InvalidParameter(MissionError):
     """A parameter value of the wrong type or outside its range, or an unknown parameter name."""
 
-    code = "INVALID_PARAMETER"
+    code = ErrorCode.INVALID_PARAMETER
 
 
 class InvalidCamera(MissionError):
     """Camera angles or resolution out of range."""
 
-    code = "INVALID_CAMERA"
+    code = ErrorCode.INVALID_CAMERA
 
 
 class InvalidQuality(MissionError):
     """Requested image quality (coverage length or GSD) unusable."""
 
-    code = "INVALID_QUALITY"
+    code = ErrorCode.INVALID_QUALITY
 
 
 class InvalidPolygon(MissionError):
     """Surveillance polygon malformed: too few vertices, non-finite, self-intersecting, no area."""
 
-    code = "INVALID_POLYGON"
+    code = ErrorCode.INVALID_POLYGON
 
 
 class InvalidLimits(MissionError):
     """Speed, acceleration or trajectory settings out of range."""
 
-    code = "INVALID_LIMITS"
+    code = ErrorCode.INVALID_LIMITS
 
 
 class AboveMaxAltitude(InvalidLimits):
     """A layout (the surveillance plan or an inspection) would put an agent above limits.max_altitude."""
 
-    code = "ABOVE_MAX_ALTITUDE"
+    code = ErrorCode.ABOVE_MAX_ALTITUDE
 
 
 class BelowMinAltitude(InvalidLimits):
     """A layout would put an agent below limits.min_altitude."""
 
-    code = "BELOW_MIN_ALTITUDE"
+    code = ErrorCode.BELOW_MIN_ALTITUDE
 
 
 class AboveMaxGsd(InvalidLimits):
     """A layout would image coarser than quality.max_gsd."""
 
-    code = "ABOVE_MAX_GSD"
+    code = ErrorCode.ABOVE_MAX_GSD
 
 
 class AreaProblem(enum.Enum):
@@ -77,7 +101,7 @@ class AreaFileError(MissionError):
     """A geographic area (GeoJSON, KML, QGroundControl .plan, area.origin) that cannot be used;
     the message names the file and the problem, ``problem`` says which rule it broke."""
 
-    code = "AREA_FILE"
+    code = ErrorCode.AREA_FILE
 
     def __init__(self, message: str, problem: AreaProblem) -> None:
         super().__init__(message)
@@ -88,13 +112,34 @@ class PlanTooLarge(MissionError):
     """The plan would exceed the planner's size bound (waypoints, lanes): refused before it is
     built, with the estimate and the bound (``core.coverage.size``)."""
 
-    code = "PLAN_TOO_LARGE"
+    code = ErrorCode.PLAN_TOO_LARGE
+
+
+class HoleProblem(enum.Enum):
+    """Which rule a hole breaks (InvalidHoles.problem)."""
+
+    COUNTS = "counts"  # area.hole_vertex_counts does not split area.holes
+    KINDS = "kinds"  # area.hole_kinds of the wrong length or an unknown kind
+    NOT_SIMPLE = "not_simple"  # a hole with too few vertices, self-intersecting or without area
+    OUTSIDE = "outside"  # a hole not inside the area
+    OVERLAP = "overlap"  # two holes overlap or touch
+    NOTHING_LEFT = "nothing_left"  # the holes cover the whole area: nothing is left to image
+
+
+class InvalidHoles(MissionError):
+    """Holes that cannot be used; ``problem`` says which rule (and the message which hole)."""
+
+    code = ErrorCode.INVALID_HOLES
+
+    def __init__(self, message: str, problem: HoleProblem) -> None:
+        super().__init__(message)
+        self.problem = problem
 
 
 class TrajectoryInfeasible(MissionError):
     """The trajectory optimiser could not meet the limits within its stretching rounds."""
 
-    code = "TRAJECTORY_INFEASIBLE"
+    code = ErrorCode.TRAJECTORY_INFEASIBLE
 
 
 class Rejection(IntEnum):
@@ -147,7 +192,7 @@ class InspectionRejected(MissionError):
     """An inspection request that cannot be met; the message is the reason returned to the
     caller, ``rule`` the machine-readable code."""
 
-    code = "INSPECTION_REJECTED"
+    code = ErrorCode.INSPECTION_REJECTED
 
     def __init__(self, message: str, rule: Rejection) -> None:
         super().__init__(message)
@@ -157,7 +202,7 @@ class InspectionRejected(MissionError):
 class CommandRefused(MissionError):
     """An execution command (goal, pause, resume, abort) that is not applicable now."""
 
-    code = "COMMAND_REFUSED"
+    code = ErrorCode.COMMAND_REFUSED
 
     def __init__(self, message: str, reason_code: int = 0) -> None:
         super().__init__(message)

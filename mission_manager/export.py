@@ -23,13 +23,12 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from .core.formation.progress import lane_axis, leader_progress
+from .core.formation.progress import ahead_of, lane_axis, leader_progress
 from .core.mission.camera import footprint_corners
 from .core.planning.config import node_parameter_names, with_defaults
 from .core.planning.plan import MissionPlan, surveillance_tracks
 from .core.trajectory.profile import minimum_jerk
 from .core.trajectory.respace import hold_segments
-from .demo.geometry import ahead_of
 from .errors import InvalidParameter
 from .geo import GeoOrigin
 from .parameters import DEMO

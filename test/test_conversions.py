@@ -13,9 +13,11 @@ from formation_msgs.srv import RequestInspection
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.execution.snapshot import Phase
 from mission_manager.core.formation.inspection import InspectionRequest
-from mission_manager.demo.geometry import ahead_of
+from mission_manager.core.formation.progress import ahead_of
 from mission_manager.errors import Refusal, Rejection
 from mission_manager.ros import conversions as cv
+from mission_manager.ros import mission_state as ms
+from mission_manager.ros import stream as st
 
 from factories import mission, run, supervisor
 
@@ -70,7 +72,7 @@ def test_snapshot_round_trip_gives_the_same_formation():
         run(sup, t_cmd - 15.0 if t_cmd > 60 else 30.0, t_cmd)
         command(t_cmd)
         snap = sup.snapshot(t_cmd)
-        back = cv.msg_to_snapshot(cv.snapshot_to_msg(snap))
+        back = ms.msg_to_snapshot(ms.snapshot_to_msg(snap))
         assert back.phase is snap.phase and back.revision == snap.revision
         for t in (t_cmd, t_cmd + 1.0, t_cmd + 3.3, t_cmd + 40.0):
             a = formation_at(plan.flight, snap, t)
@@ -84,7 +86,7 @@ def test_join_survives_the_round_trip():
     sup = supervisor(plan)
     sup.execute(11.0, start_time=200.0)
     snap = sup.snapshot(15.0)
-    back = cv.msg_to_snapshot(cv.snapshot_to_msg(snap))
+    back = ms.msg_to_snapshot(ms.snapshot_to_msg(snap))
     assert back.joining and back.phase is Phase.EXECUTING
     assert (
         np.abs(
@@ -99,11 +101,11 @@ def test_formation_round_trip():
     plan = mission()
     sup = supervisor(plan)
     f = formation_at(plan.flight, sup.snapshot(12.0), 12.0)
-    back, stamp, plan_id = cv.msg_to_formation(cv.formation_to_msg(f, 12.0, "p", 7))
+    back, stamp, plan_id = st.msg_to_formation(st.formation_to_msg(f, 12.0, "p", 7))
     assert stamp == 12.0 and plan_id == "p"
     assert np.array_equal(back.offsets.positions, f.offsets.positions)
     assert np.array_equal(back.offsets.chain, f.offsets.chain)
-    setpoints = [deserialize_message(raw, PoseStamped) for raw in cv.setpoints(f.offsets, 12.0)]
+    setpoints = [deserialize_message(raw, PoseStamped) for raw in st.setpoints(f.offsets, 12.0)]
     assert [s.pose.position.z for s in setpoints] == list(f.offsets.positions[:, 2])
     assert [s.pose.position.x for s in setpoints] == list(f.offsets.positions[:, 0])
     assert all(s.header.frame_id == "map" and s.header.stamp.sec == 12 for s in setpoints)
@@ -142,9 +144,9 @@ def test_the_fleet_survives_the_round_trips_of_the_message_and_the_state_file(tm
     run(sup, 40.0, 45.0)
     snap = sup.snapshot(45.0)
     assert not snap.fleet.active[3] and snap.transition.lengths_to[3] == 0.0
-    msg = cv.snapshot_to_msg(snap)
+    msg = ms.snapshot_to_msg(snap)
     assert list(msg.health) == list(health) and msg.health_reasons[3] and msg.closed_loop
-    back = cv.msg_to_snapshot(msg)
+    back = ms.msg_to_snapshot(msg)
     path = tmp_path / "state.json"
     persistence.write(path, snap, 1.0)
     restored = persistence.read(path)
@@ -157,7 +159,7 @@ def test_the_fleet_survives_the_round_trips_of_the_message_and_the_state_file(tm
             assert list(b.active) == list(a.active)
     f = formation_at(plan.flight, snap, 60.0)
     np.testing.assert_allclose(f.offsets.positions[3], snap.fleet.lost_hold[3])
-    assert list(cv.formation_to_msg(f, 60.0, plan.flight.plan_id).active) == list(snap.fleet.active)
+    assert list(st.formation_to_msg(f, 60.0, plan.flight.plan_id).active) == list(snap.fleet.active)
 
 
 @pytest.mark.parametrize("when", [12.0, 45.0, 61.5])
@@ -167,7 +169,7 @@ def test_the_offsets_written_as_cdr_read_back_as_the_message(when, inspecting):
     message formation_to_msg builds (every field, any layout, a line with a UAV out)."""
     from formation_msgs.msg import FormationOffsets
     from mission_manager.core.formation.inspection import InspectionRequest
-    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.core.formation.progress import ahead_of
 
     plan = mission()
     sup = supervisor(plan)
@@ -180,7 +182,51 @@ def test_the_offsets_written_as_cdr_read_back_as_the_message(when, inspecting):
     f = formation_at(plan.flight, sup.snapshot(when), when)
     if inspecting:
         f = replace(f, active=np.array([True, False, True, True, True][: len(f.offsets.lengths)]))
-    want = cv.formation_to_msg(f, when, "0123abc", 2**32 + 5)
-    raw = cv.formation_cdr(f, when, "0123abc", 2**32 + 5)
+    want = st.formation_to_msg(f, when, "0123abc", 2**32 + 5)
+    raw = st.formation_cdr(f, when, "0123abc", 2**32 + 5)
     assert deserialize_message(raw, FormationOffsets) == want
     assert len(raw) == len(serialize_message(want))
+
+
+def test_every_error_type_has_a_code_of_its_own_and_every_code_a_type():
+    """One form for the error codes (errors.ErrorCode): each MissionError subclass one code,
+    none shared, none unused; and the codes of the interfaces' rejections and refusals agree
+    with the enums (test_codes_agree_with_the_interfaces)."""
+    import mission_manager.core.execution.machine
+    import mission_manager.core.planning.refly  # noqa: F401  (defines GapsFileError)
+    from mission_manager.errors import ErrorCode, MissionError
+
+    def subclasses(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from subclasses(sub)
+
+    types = [MissionError, *subclasses(MissionError)]
+    assert [t.__name__ for t in types if "code" not in t.__dict__] == []  # none borrows its parent's
+    codes = [t.code for t in types]
+    assert all(isinstance(c, ErrorCode) for c in codes)
+    assert len(codes) == len(set(codes)), sorted(codes)
+    assert set(codes) == set(ErrorCode)
+    assert f"{ErrorCode.PLAN_TOO_LARGE}" == "PLAN_TOO_LARGE"  # formats as its value in logs
+
+
+def test_every_camera_and_envelope_field_names_the_plan_and_crosses_the_geometry_message():
+    """The plan id and the geometry message take the camera's and the envelope's fields from
+    the dataclasses themselves: a field changed changes the id, and every field survives the
+    message (before, each was spelled out by hand: one forgotten kept the old id)."""
+    from dataclasses import fields
+
+    from mission_manager.core.execution.reference import plan_digest
+
+    f = mission().flight
+    geo = f.geometry
+    args = (f.formation_frame, f.speed_limit, f.acceleration_limit, f.cruise_speed, f.agent_max_speeds)
+    assert plan_digest(f.reference, geo, *args) == f.plan_id
+    for part in ("camera", "envelope"):
+        obj = getattr(geo, part)
+        for field in fields(obj):
+            value = getattr(obj, field.name)
+            other = replace(geo, **{part: replace(obj, **{field.name: type(value)(value * 0.97 + 1)})})
+            assert plan_digest(f.reference, other, *args) != f.plan_id, field.name
+            back = cv.msg_to_geometry(cv.geometry_to_msg(other))
+            assert getattr(getattr(back, part), field.name) == getattr(getattr(other, part), field.name)

@@ -12,7 +12,7 @@ from geometry_msgs.msg import Point
 
 from formation_msgs.msg import MissionState
 from formation_msgs.srv import RequestInspection
-from mission_manager.demo.geometry import ahead_of
+from mission_manager.core.formation.progress import ahead_of
 from mission_manager.ros.stamps import from_time
 
 from dds import ROOT, TEST_DIR, start_on_sim_time

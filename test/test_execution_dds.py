@@ -200,7 +200,7 @@ def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission,
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
     if victim == "mode_supervisor":
         # An inspection in progress must survive the supervisor's restart.
-        from mission_manager.demo.geometry import ahead_of
+        from mission_manager.core.formation.progress import ahead_of
 
         o = m.offsets[-1]
         x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, 700.0, 80.0)

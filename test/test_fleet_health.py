@@ -202,7 +202,7 @@ def test_the_mission_pauses_when_n_minus_1_would_break_max_altitude():
 
 
 def _request_ahead(sup, t, distance=450.0, across=60.0, **kw):
-    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.core.formation.progress import ahead_of
 
     f = formation_at(sup.plan, sup.snapshot(t), t).offsets
     p = sup.progress(t)

@@ -23,13 +23,20 @@ from shapely.ops import unary_union
 from mission_manager.core.coverage.lanes import plan_coverage, sweep_frame
 from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.formation.inspection import InspectionRequest
-from mission_manager.core.mission.holes import HoleProblem, InvalidHoles, grown
+from mission_manager.core.formation.progress import ahead_of
+from mission_manager.core.mission.holes import grown
 from mission_manager.core.planning.area import frame_at, variants
 from mission_manager.core.planning.config import mission_config
 from mission_manager.core.planning.plan import plan_mission
 from mission_manager.core.planning.refly import plan_refly
-from mission_manager.demo.geometry import ahead_of
-from mission_manager.errors import InspectionRejected, InvalidPolygon, Rejection
+from mission_manager.errors import (
+    HoleProblem,
+    InspectionRejected,
+    InvalidHoles,
+    InvalidParameter,
+    InvalidPolygon,
+    Rejection,
+)
 
 from factories import SMALL, run
 
@@ -383,18 +390,61 @@ def test_the_ledger_counts_no_hole_as_a_gap():
 
 def test_the_monitor_watch_counts_entries_and_the_margin_on_hand_made_poses():
     from mission_manager.monitor.zones import MonitoredHoles, NoFlyWatch
+    from mission_manager.parameters.holes import hole_rings
 
-    holes = MonitoredHoles.from_flat(
-        [0, 0, 10, 0, 10, 10, 0, 10, 50, 50, 60, 50, 60, 60], [4, 3], ["no_fly", "no_care"], 5.0
-    )
+    rings, kinds = hole_rings([0, 0, 10, 0, 10, 10, 0, 10, 50, 50, 60, 50, 60, 60], [4, 3], ["no_fly", "no_care"])
+    holes = MonitoredHoles(rings, kinds, 5.0)
     watch = NoFlyWatch(holes)
     for x, y in ((20.0, 5.0), (13.0, 5.0), (5.0, 5.0), (55.0, 52.0)):  # 10 m, 3 m, inside, in the no-care hole
         watch.add(0, 0.0, x, y)
     s = watch.summary()
     assert s["entries"] == 1 and s["within_margin"] == 2 and s["min_distance_m"] == 0.0
     assert s["first_entry"][0] == 1 and s["no_fly_holes"] == 1
-    with pytest.raises(ValueError):
-        MonitoredHoles.from_flat([0, 0, 1, 0, 1, 1], [4], [], 5.0)
+    with pytest.raises(InvalidHoles) as info:
+        hole_rings([0, 0, 1, 0, 1, 1], [4], [])
+    assert info.value.problem is HoleProblem.COUNTS
+
+
+@pytest.mark.parametrize(
+    ("given", "in_file", "problem"),
+    [
+        (["no_fly"], (), HoleProblem.KINDS),  # area.hole_kinds: one for two holes (the monitor spread it)
+        ((), ("no_care",), ("no_care", "no_care")),  # the file's one kind is every hole's (geo.read_area)
+        ((), (), ("no_fly", "no_fly")),
+    ],
+)
+def test_the_monitor_reads_an_area_files_hole_kinds_by_the_planners_rule(tmp_path, given, in_file, problem):
+    """One kind for two holes was spread over both by the monitor and refused by the planner:
+    both now read the parameter forms with parameters.holes, so they agree on every file."""
+    from mission_manager.nodes.coverage_monitor import monitored_area
+    from mission_manager.parameters import SPECS
+
+    area = {
+        "type": "Feature",
+        "properties": {"hole_kinds": list(in_file)} if in_file else {},
+        "geometry": {
+            "type": "Polygon",
+            "coordinates": [
+                [[8.0, 47.0], [8.01, 47.0], [8.01, 47.01], [8.0, 47.01], [8.0, 47.0]],
+                [[8.001, 47.001], [8.002, 47.001], [8.002, 47.002], [8.001, 47.001]],
+                [[8.005, 47.005], [8.006, 47.005], [8.006, 47.006], [8.005, 47.005]],
+            ],
+        },
+    }
+    path = tmp_path / "area.geojson"
+    path.write_text(json.dumps(area))
+    p = {name: spec.default for name, spec in SPECS.items()} | {"area.file": str(path), "area.hole_kinds": list(given)}
+    planner = {"area.file": str(path), "area.hole_kinds": list(given), "fleet.size": 7}
+    if not isinstance(problem, HoleProblem):
+        _, holes = monitored_area(p)
+        assert holes.kinds == problem
+        assert tuple(h.kind for h in mission_config(planner).geometry.holes) == problem
+        return
+    with pytest.raises(InvalidParameter):
+        monitored_area(p)
+    with pytest.raises(InvalidHoles) as info:
+        mission_config(planner)
+    assert info.value.problem is problem
 
 
 def test_the_geometry_message_carries_the_holes_both_ways():
@@ -503,7 +553,7 @@ def test_a_routed_join_survives_mission_state_and_the_state_file(tmp_path):
     puts every UAV where the supervisor does at any time of the join."""
     from mission_manager.core.execution import persistence
     from mission_manager.core.execution.reference import formation_at
-    from mission_manager.ros import conversions as cv
+    from mission_manager.ros import mission_state as ms
 
     _, plan, sup, beyond = _join_case()
     sup.execute(11.0, start_time=beyond)
@@ -511,7 +561,7 @@ def test_a_routed_join_survives_mission_state_and_the_state_file(tmp_path):
     snap = sup.snapshot(12.0)
     path = tmp_path / "state.json"
     persistence.write(path, snap, 12.0)
-    for back in (cv.msg_to_snapshot(cv.snapshot_to_msg(snap)), persistence.read(path)):
+    for back in (ms.msg_to_snapshot(ms.snapshot_to_msg(snap)), persistence.read(path)):
         assert len(back.join.corners) == len(sup.join.corners)
         for t in np.linspace(11.0, 11.0 + sup.join.duration, 41):
             a = formation_at(plan.flight, snap, t).offsets.positions

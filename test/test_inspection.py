@@ -13,9 +13,8 @@ from mission_manager.core.execution.snapshot import Mode
 from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.formation.inspection import InspectionRequest, inspection_area
 from mission_manager.core.formation.law import footprint_intervals, inspection_layout
-from mission_manager.core.formation.progress import LeaderProgress
+from mission_manager.core.formation.progress import LeaderProgress, ahead_of
 from mission_manager.core.mission.envelope import Envelope
-from mission_manager.demo.geometry import ahead_of
 from mission_manager.errors import InspectionRejected, Rejection
 
 from conftest import PAPER_CAMERA, rectangle

@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
-from mission_manager.demo.geometry import ahead_of
+from mission_manager.core.formation.progress import ahead_of
 from mission_manager.parameters import specs_for
 from mission_manager.ros.conversions import msg_to_plan
 from mission_manager.ros.qos import LATCHED

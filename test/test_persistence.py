@@ -9,7 +9,7 @@ import pytest
 from mission_manager.core.execution import persistence
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.formation.inspection import InspectionRequest
-from mission_manager.demo.geometry import ahead_of
+from mission_manager.core.formation.progress import ahead_of
 
 from factories import mission, run, supervisor
 

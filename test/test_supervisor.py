@@ -172,7 +172,7 @@ def test_a_stop_is_announced_ahead_so_the_stream_never_runs_tau_back(stop):
 def test_every_command_is_announced_ahead_the_stream_agrees_until_it_takes_effect():
     """A consumer that extrapolates the last state it had and hears of a command within
     SupervisorSettings().clock_lead sees no difference: old and new state give the same setpoints until then."""
-    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.core.formation.progress import ahead_of
 
     plan = mission()
     sup = supervisor(plan)
@@ -251,7 +251,7 @@ def test_inspection_holds_while_paused_and_completes_on_mission_time():
     run(sup, 11.0, 40.0)
     p = sup.progress(40.0)
     f = formation_at(plan.flight, sup.snapshot(40.0), 40.0).offsets
-    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.core.formation.progress import ahead_of
 
     centre = ahead_of(f.leader[0], f.leader[1], f.formation_yaw, p.lane, 450.0, 80.0)
     acc = sup.request(InspectionRequest(centre, 60.0, count=3), 40.0)
@@ -426,7 +426,7 @@ def test_a_restart_without_a_record_holds_the_live_setpoints_paused_and_resume_j
     if at == 95.0:  # in an inspection: the line is not the surveillance layout
         run(sup, 11.0, 30.0)
         f, pr = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
-        from mission_manager.demo.geometry import ahead_of
+        from mission_manager.core.formation.progress import ahead_of
 
         centre = ahead_of(f[0], f[1], pr.formation_yaw, pr.lane, 700.0, 80.0)
         sup.request(InspectionRequest(centre, 60.0, count=3), 30.0)
@@ -507,7 +507,7 @@ def test_a_record_of_another_plan_is_discarded():
 def test_setpoints_never_jump_under_random_commands(commands):
     """SPEC section 8: consecutive setpoints at 20 Hz keep ||p2 - p1|| <= v_i dt + 0.5 m through
     joins, pauses, resumes, aborts, inspections and cancels."""
-    from mission_manager.demo.geometry import ahead_of
+    from mission_manager.core.formation.progress import ahead_of
     from mission_manager.demo.recorder import ContinuityRecorder
     from mission_manager.errors import InspectionRejected
 

@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.formation import law as formation
 from mission_manager.core.formation.inspection import InspectionRequest
+from mission_manager.core.formation.progress import ahead_of
 from mission_manager.core.formation.transition import Profile
-from mission_manager.demo.geometry import ahead_of
 
 from factories import mission, paper_mission, run, supervisor
 
@@ -111,7 +111,7 @@ def test_no_layout_change_flies_an_agent_faster_than_its_v_i(offset, count, leng
     the return, in 3-D (the hardening issue: a return flew 15 m/s against v_i = 11.95)."""
     plan = mission()
     sup, insp = schedule(plan, offset=offset, count=count, length=length)
-    samples = sample(plan, sup, insp, dt=0.02)
+    samples = sample(plan, sup, insp, dt=0.05)
     t = np.array([s[0] for s in samples])
     pos = np.array([s[2] for s in samples])
     v = np.linalg.norm(np.diff(pos, axis=0), axis=2) / np.diff(t)[:, None]

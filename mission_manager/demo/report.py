@@ -9,20 +9,16 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import asdict
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Polygon as PolygonPatch
-from shapely.geometry import Polygon as ShapelyPolygon
 
 from ..core.planning.area import plan_area
 from ..core.planning.plan import flight_kinematics
-from ..monitor.grid import CameraModel, inside_polygon, rectangle
+from ..monitor.grid import inside_polygon, rectangle
 from ..ros.conversions import msg_to_plan
+from .figures import draw
 
 # --- what the report is made of -----------------------------------------------------------------
 
@@ -109,12 +105,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "lane_axis_yaw": plan.reference.lane_axis_yaw,
         "planned_agent_lengths_m": planned.tolist(),
         "agents": _track_figures(tracks),
-        "envelope": {
-            "min_altitude": env.min_altitude,
-            "max_altitude": env.max_altitude,
-            "max_climb_rate": env.max_climb_rate,
-            "max_descent_rate": env.max_descent_rate,
-        },
+        "envelope": asdict(env),
         "inspection": insp,
         "pause": rec.pause,
         "goal": rec.goal,
@@ -350,210 +341,6 @@ def _no_fly_rows(run: dict) -> list[str]:
 # --- figures ------------------------------------------------------------------------------------
 
 
-def _figures(out: Path, run: dict) -> list[str]:
-    data = np.load(out / "monitor.npz")
-    poly = data["polygon"]
-    n = run["fleet_size"]
-    tracks = [data[f"uav_{i}"] for i in range(1, n + 1)]
-    leader = np.asarray(run["leader"])
-    insp = run.get("inspection") or {}
-    fig, ax = plt.subplots(figsize=(8, 7))
-    ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-    camera = CameraModel(
-        run["camera"]["horizontal_fov"], run["camera"]["vertical_fov"], run["camera"]["image_width_px"]
-    )
-    for i, tr in enumerate(tracks):
-        if len(tr) == 0:
-            continue
-        ax.plot(tr[:, 1] / 1000, tr[:, 2] / 1000, lw=0.5, color=plt.cm.viridis(i / max(n - 1, 1)))
-        step = max(1, len(tr) // 150)
-        for _t, x, y, z, yaw in tr[::step]:
-            length, width = camera.footprint(z)
-            ax.add_patch(
-                PolygonPatch(rectangle(x, y, yaw, length, width) / 1000, closed=True, alpha=0.15, lw=0, fc="tab:blue")
-            )
-    ax.plot(leader[:, 0] / 1000, leader[:, 1] / 1000, "r--", lw=0.8, label="virtual leader")
-    _draw_holes(ax, run)
-    if insp.get("accepted"):
-        sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
-        ax.add_patch(PolygonPatch(sq / 1000, closed=True, fill=False, ec="tab:orange", lw=2, label="inspection area"))
-    _save_map(fig, ax, "Leader and agent paths, camera footprints", out / "paths.png")
-
-    figures = ["paths.png", "speed.png", "altitude.png"]
-    if run.get("faults") or run.get("refly"):
-        figures += _dropout_figures(out, run, tracks, poly)
-    _speed_plot(out / "speed.png", run)
-    taus = np.array([row[1] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
-    times = np.array([row[0] for row in run["speed_log"]]) if run["speed_log"] else np.zeros(0)
-    span = None
-    if insp.get("accepted"):
-        span = (insp["transition_start"], insp["far_edge_time"])
-    _altitude_plot(out / "altitude.png", tracks, times, taus, None, span, "Altitude of every UAV (simulated)")
-    if span is not None:
-        window = (insp["transition_start"] - 60.0, insp["far_edge_time"] + 120.0)
-        _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
-        figures.append("altitude_inspection.png")
-    return figures
-
-
-def _draw_holes(ax, run: dict) -> None:
-    """Holes (no-fly red and hatched, with the margin dotted; no-care blue) and the cells."""
-    for k, c in enumerate((run.get("cells") or {}).get("polygons", [])):
-        label = "cells" if k == 0 else None
-        ax.add_patch(PolygonPatch(np.asarray(c) / 1000, closed=True, fill=False, ec="0.5", lw=0.6, ls="-", label=label))
-    seen = set()
-    for h in run.get("holes", []):
-        ring = np.asarray(h["ring"])
-        no_fly = h["kind"] == "no_fly"
-        label = None if h["kind"] in seen else ("no-fly hole" if no_fly else "no-care hole")
-        seen.add(h["kind"])
-        ax.add_patch(
-            PolygonPatch(
-                ring / 1000,
-                closed=True,
-                fill=no_fly,
-                fc=(0.85, 0.1, 0.1, 0.25) if no_fly else "none",
-                ec="tab:red" if no_fly else "tab:blue",
-                hatch="xx" if no_fly else None,
-                lw=1.5,
-                ls="-" if no_fly else "--",
-                label=label,
-            )
-        )
-        if no_fly and run.get("hole_margin_m", 0.0) > 0.0:
-            band = ShapelyPolygon(ring).buffer(run["hole_margin_m"])
-            xy = np.asarray(band.exterior.coords)
-            ax.plot(xy[:, 0] / 1000, xy[:, 1] / 1000, ":", color="tab:red", lw=0.8)
-
-
-def _save_map(fig, ax, title: str, path: Path) -> None:
-    """Finish and write a map figure (km, equal axes)."""
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (km)")
-    ax.set_ylabel("y (km)")
-    ax.set_title(title)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.autoscale_view()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
-def _fault_time(run: dict) -> float | None:
-    times = [float(f.split()[2]) for f in run.get("faults", []) if len(f.split()) >= 3]
-    return min(times) if times else None
-
-
-def _dropout_figures(out: Path, run: dict, tracks: list[np.ndarray], poly: np.ndarray) -> list[str]:
-    """The re-forming in the altitudes (simulated time around the first fault), the live
-    coverage of the ledger, and the gaps with the re-fly's tracks."""
-    names = []
-    t_fault = _fault_time(run)
-    n = len(tracks)
-    if t_fault is not None:
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        for i, tr in enumerate(tracks):
-            sel = (tr[:, 0] >= t_fault - 60.0) & (tr[:, 0] <= t_fault + 240.0) if len(tr) else []
-            if len(tr) and np.any(sel):
-                ax.plot(tr[sel, 0], tr[sel, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
-        ax.axvline(t_fault, color="tab:red", lw=1, ls="--", label="fault")
-        ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("altitude (m)")
-        ax.set_title("Re-forming after the dropout: the others climb to cover L between them")
-        ax.legend(fontsize=7, ncol=4)
-        fig.tight_layout()
-        fig.savefig(out / "altitude_dropout.png", dpi=130)
-        plt.close(fig)
-        names.append("altitude_dropout.png")
-    log = np.asarray(run.get("coverage_log") or np.zeros((0, 4)), dtype=float)
-    if len(log):
-        fig, ax = plt.subplots(figsize=(8, 3.2))
-        ax.plot(log[:, 0], log[:, 1] * 100, lw=1, color="tab:blue", label="imaged (coverage/summary)")
-        if t_fault is not None:
-            ax.axvline(t_fault, color="tab:red", lw=1, ls="--", label="fault")
-        refly_t = (run.get("refly") or {}).get("requested_t")
-        if refly_t:
-            ax.axvline(refly_t, color="tab:green", lw=1, ls="--", label="re-fly planned")
-        ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("imaged (%)")
-        ax.set_title("Live coverage ledger")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "coverage_live.png", dpi=130)
-        plt.close(fig)
-        names.append("coverage_live.png")
-    r = run.get("refly") or {}
-    gaps = (r.get("gaps") or {}).get("polygons", [])
-    if gaps:
-        fig, ax = plt.subplots(figsize=(8, 7))
-        ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-        for k, g in enumerate(gaps):
-            ax.add_patch(
-                PolygonPatch(
-                    np.asarray(g) / 1000, closed=True, fc="tab:red", alpha=0.6, label="gaps" if k == 0 else None
-                )
-            )
-        t0 = r.get("requested_t", math.inf)
-        for i, tr in enumerate(tracks):
-            sel = tr[:, 0] >= t0 if len(tr) else []
-            if len(tr) and np.any(sel):
-                ax.plot(tr[sel, 1] / 1000, tr[sel, 2] / 1000, lw=0.8, color=plt.cm.viridis(i / max(n - 1, 1)))
-        _save_map(fig, ax, "Gaps after the mission and the re-fly's tracks", out / "refly.png")
-        names.append("refly.png")
-    return names
-
-
-def _speed_plot(path: Path, run: dict) -> None:
-    """Leader speed as flown (r |sigma'|) against node time, the pause shaded."""
-    log = np.asarray(run["speed_log"]) if run["speed_log"] else np.zeros((0, 4))
-    fig, ax = plt.subplots(figsize=(8, 3.2))
-    if len(log):
-        t0 = log[0, 0]
-        ax.plot(log[:, 0] - t0, log[:, 2], lw=1, color="tab:red", label="leader speed as flown")
-        p = run.get("pause") or {}
-        if "requested_t" in p and "resume_sent" in p:
-            ax.axvspan(p["requested_t"] - t0, p["resume_sent"] - t0, color="tab:grey", alpha=0.25, label="pause")
-            ax.set_xlim(max(0.0, p["requested_t"] - t0 - 30.0), p["resume_sent"] - t0 + 30.0)
-    ax.set_xlabel("time since the first setpoint (s)")
-    ax.set_ylabel("speed (m/s)")
-    ax.set_title("Pause and resume: the mission clock ramps within the acceleration limit")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
-def _altitude_plot(
-    path: Path,
-    tracks: list[np.ndarray],
-    times: np.ndarray,
-    taus: np.ndarray,
-    window: tuple[float, float] | None,
-    span: tuple[float, float] | None,
-    title: str,
-) -> None:
-    """Altitude against mission time of every track (node time mapped to tau through the
-    offsets' log), the inspection span shaded."""
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    n = len(tracks)
-    for i, tr in enumerate(tracks):
-        if len(tr) == 0 or len(times) < 2:
-            continue
-        t = np.interp(tr[:, 0], times, taus)
-        sel = np.ones(len(t), bool) if window is None else (t >= window[0]) & (t <= window[1])
-        sel &= tr[:, 0] <= times[-1]  # the first mission only (a re-fly's tau starts again)
-        ax.plot(t[sel], tr[sel, 3], lw=1, label=f"uav {i + 1}", color=plt.cm.viridis(i / max(n - 1, 1)))
-    if span is not None:
-        ax.axvspan(*span, color="tab:orange", alpha=0.15, label="inspection (transition to far edge)")
-    ax.set_xlabel("mission time τ (s)")
-    ax.set_ylabel("altitude (m)")
-    ax.set_title(title)
-    ax.legend(fontsize=7, ncol=4)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
 def _dropout(run: dict) -> str:
     """Faults, what the supervisor did about them, the gaps and the re-fly."""
     if not run.get("faults") and not run.get("refly"):
@@ -588,7 +375,7 @@ def _dropout(run: dict) -> str:
 
 
 def write(out: Path, run: dict) -> Path:
-    figures = _figures(out, run)
+    figures = draw(out, run)
     text = [
         f"# Mission report: {Path(run['config']).name}",
         "",

@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Path as PathMsg
 from rclpy.action import ActionClient
 from rclpy.node import Node
@@ -24,11 +23,11 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
+from ..core.formation.progress import ahead_of
 from ..core.mission.holes import no_fly_union
 from ..ros.conversions import msg_to_geometry
 from ..ros.qos import LATCHED, POSES
 from ..ros.stamps import from_time
-from .geometry import ahead_of
 from .recorder import ContinuityRecorder, NoFlyRecorder
 
 PHASES = {0: "idle", 1: "ready", 2: "executing", 3: "pausing", 4: "paused", 5: "complete", 6: "aborted"}
@@ -292,9 +291,3 @@ class DemoSession:
             f"{MODES.get(s.mode, '?'):12s} | lane {s.lane:3d} | covered {covered:7.3f} % | "
             f"wall {time.monotonic() - self.rec.start_wall:5.0f} s"
         )
-
-
-def spin_for(node: Node, seconds: float) -> None:
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.01)

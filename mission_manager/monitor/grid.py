@@ -33,10 +33,6 @@ def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np
     )
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> float:
-    return float(a[0] * b[1] - a[1] * b[0])
-
-
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise hull of a few points (monotone chain, on plain floats: the monitor
     calls it for every pose)."""

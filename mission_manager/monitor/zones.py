@@ -25,15 +25,6 @@ class MonitoredHoles:
     kinds: tuple[str, ...] = ()
     margin: float = 0.0
 
-    @classmethod
-    def from_flat(cls, flat: list[float], counts: list[int], kinds: list[str], margin: float) -> MonitoredHoles:
-        pts = np.asarray(flat, dtype=float).reshape(-1, 2)
-        if sum(int(c) for c in counts) != len(pts):
-            raise ValueError(f"area.hole_vertex_counts = {list(counts)} does not split the {len(pts)} vertices")
-        ends = np.cumsum([int(c) for c in counts]).astype(int)
-        rings = tuple(pts[e - int(c) : e] for c, e in zip(counts, ends, strict=True))
-        return cls(rings, tuple(kinds) or ("no_fly",) * len(rings), float(margin))
-
     @property
     def no_fly(self) -> list[np.ndarray]:
         return [r for r, k in zip(self.rings, self.kinds, strict=True) if k == "no_fly"]

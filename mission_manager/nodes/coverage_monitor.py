@@ -28,12 +28,13 @@ from std_msgs.msg import String
 
 from formation_msgs.msg import CoverageGaps, CoverageSummary, MissionState
 
-from ..errors import InvalidParameter
+from ..errors import InvalidHoles, InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
 from ..monitor.grid import CameraModel, CoverageGrid
 from ..monitor.ledger import CoverageLedger, write_gaps
 from ..monitor.zones import MonitoredHoles, NoFlyWatch
 from ..parameters import MONITOR
+from ..parameters.holes import file_hole_kinds, hole_rings
 from ..ros import params
 from ..ros.files import mission_home
 from ..ros.lockstep import PoseAcknowledger
@@ -67,18 +68,18 @@ def monitored_area(p: dict[str, Any]) -> tuple[np.ndarray, MonitoredHoles]:
     if path:
         area = read_area(path)
         ring, _, rings = area_in_map(area, GeoOrigin(*origin) if origin else None)
-        kinds = tuple(p["area.hole_kinds"]) or area.hole_kinds or ("no_fly",) * len(rings)
-        if len(kinds) == 1 and len(rings) > 1:
-            kinds = kinds * len(rings)
-        return ring, MonitoredHoles(tuple(rings), tuple(kinds), margin)
+        try:
+            kinds = file_hole_kinds(p["area.hole_kinds"], area.hole_kinds, len(rings), path)
+        except InvalidHoles as exc:
+            raise InvalidParameter(str(exc)) from exc
+        return ring, MonitoredHoles(tuple(rings), kinds, margin)
     if len(flat) < 6:
         raise InvalidParameter("area.polygon (or area.file) is not set: the monitor needs the area to measure")
     try:
-        holes = MonitoredHoles.from_flat(
-            list(p["area.holes"]), list(p["area.hole_vertex_counts"]), list(p["area.hole_kinds"]), margin
-        )
-    except ValueError as exc:
+        rings, kinds = hole_rings(p["area.holes"], p["area.hole_vertex_counts"], p["area.hole_kinds"])
+    except InvalidHoles as exc:
         raise InvalidParameter(str(exc)) from exc
+    holes = MonitoredHoles(rings, kinds, margin)
     return np.asarray(flat, dtype=float).reshape(-1, 2), holes
 
 

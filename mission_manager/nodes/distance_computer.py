@@ -29,9 +29,11 @@ from ..core.formation import law as formation
 from ..core.planning.config import DISTANCE
 from ..errors import MissionError
 from ..ros import params
-from ..ros.conversions import formation_cdr, msg_to_plan, msg_to_snapshot, setpoints
+from ..ros.conversions import msg_to_plan
 from ..ros.markers import footprints
+from ..ros.mission_state import msg_to_snapshot
 from ..ros.qos import LATCHED, STREAM, family_publisher
+from ..ros.stream import formation_cdr, setpoints
 from ._main import run
 
 NAME = DISTANCE

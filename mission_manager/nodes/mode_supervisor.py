@@ -26,8 +26,6 @@ import time
 from collections import deque
 from typing import Any
 
-import numpy as np
-from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -44,7 +42,6 @@ from formation_msgs.srv import RequestInspection
 from ..core.execution.health import HealthMonitor
 from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
-    fleet_check_due,
     record_problem,
     watch_stream,
     watchdog_due,
@@ -54,25 +51,25 @@ from ..core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from ..core.planning.config import SUPERVISOR, supervisor_settings
 from ..errors import CommandRefused, InspectionRejected, MissionError, Refusal, Rejection
 from ..ros import params
-from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request, snapshot_to_msg
+from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_request
 from ..ros.files import LatestWriter, mission_file
 from ..ros.lockstep import PoseAcknowledger
+from ..ros.mission_state import snapshot_to_msg
 from ..ros.path_cdr import header_stamp
-from ..ros.qos import LATCHED, LATEST_POSE, QUIET_SUBSCRIPTION, STREAM, family_subscription
-from ..ros.stamps import from_time
+from ..ros.qos import LATCHED, QUIET_SUBSCRIPTION, STREAM
 from ._main import run
+from .supervisor_fleet import SupervisorFleet
 from .supervisor_restart import FILE_PERIOD, SupervisorRestart
 
 NAME = SUPERVISOR
 STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
-SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
 WATCH_PERIOD = 0.05  # [s] of steady time between runs of the setpoint-stream watchdog
 REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 
 
-class ModeSupervisor(SupervisorRestart, Node):
+class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:
@@ -211,56 +208,6 @@ class ModeSupervisor(SupervisorRestart, Node):
             self._restoring_since = time.monotonic()
             return
         self._load(plan)
-
-    def _listen_to_fleet(self, size: int) -> None:
-        """uav_<i>/pose for i = 1..N (more subscriptions when a bigger fleet's plan arrives)."""
-        if self._health is None or self._health.size != size:
-            self._health = HealthMonitor(size, self._health_settings)
-        for i in range(len(self._pose_subs), size):
-            self._pose_subs.append(
-                self.create_subscription(
-                    PoseStamped,
-                    f"uav_{i + 1}/pose",
-                    lambda m, i=i: self._on_pose(i, m),
-                    LATEST_POSE,
-                    event_callbacks=family_subscription(i),
-                )
-            )
-
-    def _on_pose(self, agent: int, msg: PoseStamped) -> None:
-        if self._health is not None:
-            p = msg.pose.position
-            stamp = from_time(msg.header.stamp)
-            self._health.pose(agent, self._now(), np.array([p.x, p.y, p.z]), stamp)
-            self._ack.seen(agent, stamp)
-
-    def _watch_fleet(self, now: float) -> None:
-        health, sup = self._health, self._sup
-        if health is None or sup.plan is None or len(sup.active) != health.size:
-            return
-        since, self._fleet_tick = now - self._fleet_tick, now
-        if not fleet_check_due(since, health.settings.pose_timeout, self._tick_period):
-            return  # this node stalled: the poses that arrived meanwhile are queued behind the timer
-        if health.updated:  # new poses: their distance to the setpoints of their time
-            health.measure(now, self._setpoints_at)
-        for line in sup.observe(now, health.classify(now), health.position.copy()):
-            self.get_logger().warning(line)
-
-    def _setpoints_at(self, t: float) -> np.ndarray:
-        """Every agent's setpoint as distance_computer published it at node time t (the latest
-        formation/offsets stamped at or before t, within SETPOINT_MATCH); the formation law
-        evaluated here when the stream has none (it does, unless it is dead)."""
-        best = None
-        for stamp, raw in reversed(self._recent_offsets):
-            if stamp <= t + 1e-6:
-                best = (stamp, raw)
-                break
-        plan = self._sup.plan
-        if best is not None and t - best[0] <= SETPOINT_MATCH:
-            msg = deserialize_message(best[1], FormationOffsets)
-            if plan is not None and msg.plan_id == plan.plan_id and len(msg.positions) == len(self._sup.active):
-                return np.array([[p.x, p.y, p.z] for p in msg.positions])
-        return self._sup.positions(t)
 
     def _load(self, plan: FlightPlan) -> None:
         self._listen_to_fleet(plan.geometry.fleet_size)

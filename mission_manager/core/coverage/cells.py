@@ -35,7 +35,7 @@ its ``Objective`` (what layouts are ranked by) and the ``Candidate`` (the planne
   along its decomposition's axis, its own longest edge (``cell_axis``) or the plan's, each with
   its own sweep (K' of the line turned to that axis) and fitted line, whichever images the most
   of it and its band, then flies least (``directions.own_direction_lanes``). Lanes keep alternating
-  over the whole plan, each along its own axis (``directions.Frames`` holds the frames; a block's ends are
+  over the whole plan, each along its own axis (``directions.CellFrames`` holds the frames; a block's ends are
   mapped into the plan frame for the order). Between lanes of different axes a **turning point**
   (``directions.turn_route``) on the transit lets the line turn about the still leader: no camera can
   reach a margin there whatever the axis (the leader is farther than the line's half width).
@@ -70,9 +70,9 @@ from shapely.ops import unary_union
 
 from ...errors import InvalidPolygon
 from ..mission.geometry import MissionGeometry
-from .directions import Frames, hole_axes, own_direction_lanes, turn_route
+from .directions import CellFrames, hole_axes, own_direction_lanes, turn_route
 from .lanes import CoveragePlan, Lane, SweepFrame, axis_headings, lane_stations
-from .line_region import CLEARANCE, Cell, CellLane, LanePiece, Sweep, fitted_cell_lanes, min_line_swath, to_map
+from .line_region import CLEARANCE, Cell, CellLane, LanePiece, LineRegion, fitted_cell_lanes, min_line_swath, to_map
 from .order import LaneBlock, order_blocks
 from .route import NoRoute, densify, filled, parts
 
@@ -149,7 +149,7 @@ class _Layouts:
     """The layouts of one plan (see the module doc): each variant's lanes, fill lanes, waypoints
     and rank; the cells of each decomposition and their whole-line lanes computed once."""
 
-    def __init__(self, geometry: MissionGeometry, frames: Frames, spacing: float, start_local, quick: bool) -> None:
+    def __init__(self, geometry: MissionGeometry, frames: CellFrames, spacing: float, start_local, quick: bool) -> None:
         self.geometry, self.frames, self.spacing, self.start, self.quick = geometry, frames, spacing, start_local, quick
         self.nominal = frames.sweeps[0].nominal
         self.min_area = max(1.0, 1e-9 * self.nominal.required.area)
@@ -242,7 +242,7 @@ def plan_cells(
     if start is not None:
         a, c = frame.to_local(np.asarray(start, dtype=float)[None, :])
         start_local = np.array([a[0], c[0]])
-    layouts = _Layouts(geometry, Frames(geometry, frame, region), spacing, start_local, quick)
+    layouts = _Layouts(geometry, CellFrames(geometry, frame, region), spacing, start_local, quick)
     candidates = [layouts.candidate(v, geometry.polygon) for v in layouts.variants()]
     candidates = [c for c in candidates if c is not None]
     if not candidates:
@@ -260,7 +260,7 @@ def plan_cells(
     return best.plan, info
 
 
-def _respace_route(a: Sweep, b: Sweep, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+def _respace_route(a: LineRegion, b: LineRegion, p: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     """A transit from ``p`` (line a) to ``q`` (line b) with the re-space point X on it, where
     the leader clears the holes for line a, line b and every line between (each camera's span
     between its two offsets swept over the grown holes; convex hulls, so never less). Narrowing,
@@ -310,7 +310,12 @@ def _respace_route(a: Sweep, b: Sweep, p: np.ndarray, q: np.ndarray) -> tuple[li
 
 
 def _assemble(
-    frames: Frames, blocks: list[list[LanePiece]], start_local, polygon: np.ndarray, spacing: float, route: bool = True
+    frames: CellFrames,
+    blocks: list[list[LanePiece]],
+    start_local,
+    polygon: np.ndarray,
+    spacing: float,
+    route: bool = True,
 ) -> CoveragePlan:
     """The waypoints of ``blocks`` in the order of ``order_blocks``, lanes alternating (each
     along its own frame's axis), with the transits routed round K' (of the line of the lanes

@@ -15,7 +15,7 @@ from shapely.ops import unary_union
 from ...errors import InvalidPolygon
 from ..mission.geometry import MissionGeometry
 from .lanes import SweepFrame
-from .line_region import CLEARANCE, Cell, CellLane, Sweep, Sweeps, fitted_cell_lanes, flown, local, to_map
+from .line_region import CLEARANCE, Cell, CellLane, LineRegion, LineRegions, fitted_cell_lanes, flown, local, to_map
 from .route import NoRoute, densify, parts
 
 TURN_MIN = math.radians(2.0)  # a cell whose longest edge is within this of the plan's direction is swept along it
@@ -40,13 +40,13 @@ def turned_frame(frame: SweepFrame, yaw: float) -> tuple[SweepFrame, float]:
     return SweepFrame(frame.origin.copy(), rot @ frame.along, rot @ frame.across), float(turn)
 
 
-class Frames:
+class CellFrames:
     """The sweep frames of one plan: key 0 the plan's own, then one per cell swept along its own
-    longest edge; each with its sweeps (one per swath) and its turn from the plan's direction."""
+    longest edge; each with its line regions (one per swath) and its turn from the plan's direction."""
 
     def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region) -> None:
         self._geometry, self._region = geometry, region
-        self.sweeps: list[Sweeps] = [Sweeps(geometry, frame, region)]
+        self.sweeps: list[LineRegions] = [LineRegions(geometry, frame, region)]
         self.turns: list[float] = [0.0]
 
     def add(self, yaw: float) -> int:
@@ -57,15 +57,15 @@ class Frames:
         for k, t in enumerate(self.turns):
             if abs(t - turn) < 1e-9:
                 return k
-        self.sweeps.append(Sweeps(self._geometry, frame, self._region, key=len(self.sweeps)))
+        self.sweeps.append(LineRegions(self._geometry, frame, self._region, key=len(self.sweeps)))
         self.turns.append(turn)
         return len(self.turns) - 1
 
-    def __getitem__(self, key: tuple[int, float]) -> Sweep:
+    def __getitem__(self, key: tuple[int, float]) -> LineRegion:
         k, swath = key
         return self.sweeps[k][swath]
 
-    def sweep_of(self, lane: CellLane) -> Sweep:
+    def sweep_of(self, lane: CellLane) -> LineRegion:
         """The line (frame and swath) that flies ``lane``."""
         return self.sweeps[lane.frame][lane.swath]
 
@@ -101,7 +101,7 @@ class Frames:
         return geom if k == 0 else local(to_map(geom, self.sweeps[0].nominal.frame), self.sweeps[k].nominal.frame)
 
 
-def turned_cell(cell: Cell, frames: Frames, k_from: int, k: int) -> Cell:
+def turned_cell(cell: Cell, frames: CellFrames, k_from: int, k: int) -> Cell:
     """A cell of frame ``k_from`` in frame ``k``, with which of its new sides lie at a no-fly hole."""
     sw = frames.sweeps[k].nominal
     shape = local(to_map(cell.shape, frames.sweeps[k_from].nominal.frame), sw.frame)
@@ -120,7 +120,7 @@ def turned_cell(cell: Cell, frames: Frames, k_from: int, k: int) -> Cell:
 
 
 def own_direction_lanes(
-    frames: Frames, cell: Cell, k_cell: int, lanes: list[CellLane], min_swath: float
+    frames: CellFrames, cell: Cell, k_cell: int, lanes: list[CellLane], min_swath: float
 ) -> list[CellLane]:
     """The lanes of ``cell`` (of frame ``k_cell``, its lanes ``lanes`` along that frame's axis),
     or along the cell's own longest edge or the plan's direction (each with its own fitted line
@@ -164,7 +164,7 @@ def hole_axes(geometry: MissionGeometry) -> list[float]:
 
 
 def turn_route(
-    frames: Frames, a: tuple[int, float], b: tuple[int, float], p: np.ndarray, q: np.ndarray
+    frames: CellFrames, a: tuple[int, float], b: tuple[int, float], p: np.ndarray, q: np.ndarray
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """A transit from ``p`` (line a: frame key and swath) to ``q`` (line b) whose axes differ,
     with the turning point X on it (plan frame): there the leader clears the no-fly zone by the

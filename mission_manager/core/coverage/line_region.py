@@ -47,7 +47,7 @@ class CellLane:
     """A lane of a cell (or of the strips) in its sweep frame: the leader's cross-track offset
     ``centre``, the along-track ``pieces`` it flies (the lane minus where the line would enter
     K'), the ``swath`` of the line flying it and the key of its sweep ``frame`` (0 the plan's
-    own; see ``directions.Frames``)."""
+    own; see ``directions.CellFrames``)."""
 
     centre: float
     pieces: tuple[tuple[float, float], ...]
@@ -95,8 +95,10 @@ def leader_obstacle(zone_local, offsets: np.ndarray):
     return unary_union([translate(zone_local, 0.0, -float(c)) for c in offsets])
 
 
-class Sweep:
-    """The geometry of one plan in the sweep frame."""
+class LineRegion:
+    """What one line of a given swath can fly in one sweep frame: the area it must image, the
+    no-fly zone its centre must keep out of, and its lanes' reach (the plan's geometry in that
+    frame; ``SweepFrame`` is the frame itself, ``coverage.sweep`` the choice of direction)."""
 
     def __init__(
         self,
@@ -104,7 +106,7 @@ class Sweep:
         frame: SweepFrame,
         region=None,
         slack: float = 0.0,
-        base: Sweep | None = None,
+        base: LineRegion | None = None,
         key: int = 0,
     ) -> None:
         """``base``: the sweep of the same area and holes for another swath, whose required area
@@ -399,22 +401,24 @@ def min_line_swath(geometry: MissionGeometry) -> float:
     return float(geometry.fleet_size * geometry.camera.coverage_length(env.min_altitude))
 
 
-class Sweeps:
-    """The sweep-frame geometry of one plan for each swath its lanes fly at."""
+class LineRegions:
+    """The ``LineRegion`` of one plan's frame for each swath its lanes fly at."""
 
     def __init__(self, geometry: MissionGeometry, frame: SweepFrame, region, key: int = 0) -> None:
         self._geometry, self._frame, self._region, self._key = geometry, frame, region, key
-        self.nominal = Sweep(geometry, frame, region, key=key)
+        self.nominal = LineRegion(geometry, frame, region, key=key)
         self._by_swath = {self.nominal.swath: self.nominal}
 
-    def __getitem__(self, swath: float) -> Sweep:
+    def __getitem__(self, swath: float) -> LineRegion:
         if swath not in self._by_swath:
             geometry = replace(self._geometry, swath=swath)
-            self._by_swath[swath] = Sweep(geometry, self._frame, self._region, SLACK, base=self.nominal, key=self._key)
+            self._by_swath[swath] = LineRegion(
+                geometry, self._frame, self._region, SLACK, base=self.nominal, key=self._key
+            )
         return self._by_swath[swath]
 
 
-def fitted_cell_lanes(sweeps: Sweeps, cell: Cell, lanes: list[CellLane], min_swath: float) -> list[CellLane]:
+def fitted_cell_lanes(sweeps: LineRegions, cell: Cell, lanes: list[CellLane], min_swath: float) -> list[CellLane]:
     """The lanes of one cell: ``lanes``, the whole line's, or those of the line
     fitted to the cell (``fitted_swath``) where that images more of it (a corridor the whole
     line cannot enter, a cell narrower than the line); elsewhere the whole line's overlapping
@@ -429,7 +433,7 @@ def fitted_cell_lanes(sweeps: Sweeps, cell: Cell, lanes: list[CellLane], min_swa
     # What they image of the cell and of the margin band beside it.
     near = sw.required.intersection(cell.shape.buffer(sw.margin + 2.0 * CLEARANCE, quad_segs=2))
 
-    def gain(sweep: Sweep, lns: list[CellLane]) -> float:
+    def gain(sweep: LineRegion, lns: list[CellLane]) -> float:
         shapes = [sweep.imaged(ln.centre, ln.pieces) for ln in lns if ln.pieces]
         return near.intersection(unary_union(shapes)).area if shapes else 0.0
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from enum import Enum
 from typing import Any
 
-from ...errors import CommandRefused, InspectionRejected, MissionError, Refusal, Rejection
+from ...errors import CommandRefused, ErrorCode, InspectionRejected, MissionError, Refusal, Rejection
 from . import actions, inspections, line, restore
 from .snapshot import LOCKED, Phase
 from .state import Draft, SupervisorSettings, SupervisorState
@@ -48,6 +48,8 @@ Action = Callable[..., Any]
 class TransitionError(CommandRefused):
     """An action ended in a phase the table does not list for its event (a defect, never an
     operator's error): the transition is refused and the state is kept."""
+
+    code = ErrorCode.TRANSITION_ERROR
 
     def __init__(self, message: str) -> None:
         super().__init__(message, Refusal.NONE)

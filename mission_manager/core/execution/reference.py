@@ -15,7 +15,7 @@ transition (``TransitionMode.PAPER``) integrates instead and lives in ``formatio
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 import shapely
@@ -107,17 +107,8 @@ def plan_digest(
             [
                 geometry.fleet_size,
                 geometry.swath,
-                cam.horizontal_fov,
-                cam.vertical_fov,
-                cam.image_width_px,
-                cam.image_height_px,
-                env.min_altitude,
-                env.max_altitude,
-                env.max_climb_rate,
-                env.max_descent_rate,
-                env.max_agent_speed,
-                env.max_agent_acceleration,
-                env.max_gsd,
+                *(getattr(cam, f.name) for f in fields(cam)),  # every field: one added is named too
+                *(getattr(env, f.name) for f in fields(env)),
                 speed_limit,
                 acceleration_limit,
                 cruise_speed,

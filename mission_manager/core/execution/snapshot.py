@@ -81,10 +81,6 @@ class FleetStatus:
     reasons: tuple[str, ...] = ()
     closed_loop: bool = False
 
-    @classmethod
-    def open_loop(cls, size: int) -> FleetStatus:
-        return cls(np.ones(size, bool), np.zeros((size, 3)), np.zeros(size, np.uint8), ("",) * size, False)
-
     @property
     def all_active(self) -> bool:
         return bool(self.active.all())

@@ -180,3 +180,16 @@ def along_crossing(
         else:
             lo = mid
     return hi
+
+
+def ahead_of(
+    leader_x: float, leader_y: float, formation_yaw: float, lane: int, distance: float, across: float
+) -> tuple[float, float]:
+    """A point ``distance`` ahead of the leader on its lane, ``across`` right of the lane axis
+    (F's +x); lanes alternate, even ones flown along the lane axis. Where an inspection of the
+    area ahead goes (the export's, the demo's and the tests' requests)."""
+    direction = 1 if lane % 2 == 0 else -1
+    return (
+        leader_x + direction * distance * math.cos(formation_yaw) + across * math.sin(formation_yaw),
+        leader_y + direction * distance * math.sin(formation_yaw) - across * math.cos(formation_yaw),
+    )

@@ -39,10 +39,6 @@ class MissionGeometry:
         return min(self.lane_swaths, default=self.swath)
 
     @property
-    def has_no_fly(self) -> bool:
-        return any(h.no_fly for h in self.holes)
-
-    @property
     def surveillance_length(self) -> float:
         """l_i = L / N in surveillance."""
         return self.swath / self.fleet_size

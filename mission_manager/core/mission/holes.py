@@ -9,7 +9,6 @@ simple polygon, inside the area, none overlapping another. Geometry is exact (sh
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,36 +18,13 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
-from ...errors import MissionError
+from ...errors import HoleProblem, InvalidHoles, MissionError
+from ...parameters.holes import HOLE_KINDS, NO_CARE, NO_FLY, hole_rings  # noqa: F401  (the kinds, for the core)
 from .polygon import validate_polygon
 
-NO_FLY = "no_fly"
-NO_CARE = "no_care"
-HOLE_KINDS = (NO_FLY, NO_CARE)
 # A round buffer is drawn as a polygon with this many segments per quarter circle; its
 # vertices lie on the circle, so it is grown by 1/cos(pi/(4q)) to contain the true buffer.
 QUAD_SEGS = 4
-
-
-class HoleProblem(enum.Enum):
-    """Which rule a hole breaks (InvalidHoles.problem)."""
-
-    COUNTS = "counts"  # area.hole_vertex_counts does not split area.holes
-    KINDS = "kinds"  # area.hole_kinds of the wrong length or an unknown kind
-    NOT_SIMPLE = "not_simple"  # a hole with too few vertices, self-intersecting or without area
-    OUTSIDE = "outside"  # a hole not inside the area
-    OVERLAP = "overlap"  # two holes overlap or touch
-    NOTHING_LEFT = "nothing_left"  # the holes cover the whole area: nothing is left to image
-
-
-class InvalidHoles(MissionError):
-    """Holes that cannot be used; ``problem`` says which rule (and the message which hole)."""
-
-    code = "INVALID_HOLES"
-
-    def __init__(self, message: str, problem: HoleProblem) -> None:
-        super().__init__(message)
-        self.problem = problem
 
 
 @dataclass(frozen=True)
@@ -68,32 +44,9 @@ class Hole:
 
 
 def holes_from_flat(flat: Sequence[float], counts: Sequence[int], kinds: Sequence[str]) -> tuple[Hole, ...]:
-    """Holes from the parameter form (SPEC section 11); kinds default to no_fly."""
-    values = [float(v) for v in flat]
-    counts = [int(c) for c in counts]
-    if not values and not counts:
-        if kinds:
-            raise InvalidHoles(f"area.hole_kinds has {len(kinds)} entries but there are no holes", HoleProblem.KINDS)
-        return ()
-    if len(values) % 2:
-        raise InvalidHoles(
-            f"area.holes has {len(values)} numbers: it must be flat pairs [x1, y1, ...]", HoleProblem.COUNTS
-        )
-    if any(c < 3 for c in counts) or sum(counts) != len(values) // 2:
-        raise InvalidHoles(
-            f"area.hole_vertex_counts = {counts} must be at least 3 per hole and add up to the "
-            f"{len(values) // 2} vertices of area.holes",
-            HoleProblem.COUNTS,
-        )
-    kinds = list(kinds) or [NO_FLY] * len(counts)
-    if len(kinds) != len(counts):
-        raise InvalidHoles(
-            f"area.hole_kinds has {len(kinds)} entries for {len(counts)} holes: one per hole, or none (all no_fly)",
-            HoleProblem.KINDS,
-        )
-    pts = np.asarray(values).reshape(-1, 2)
-    ends = np.cumsum(counts)
-    return tuple(Hole(pts[e - c : e].copy(), kind) for c, e, kind in zip(counts, ends, kinds, strict=True))
+    """Holes from the parameter form (SPEC section 11, ``parameters.holes``); kinds default to no_fly."""
+    rings, kinds = hole_rings(flat, counts, kinds)
+    return tuple(Hole(r, k) for r, k in zip(rings, kinds, strict=True))
 
 
 def validate_holes(polygon: np.ndarray, holes: Sequence[Hole]) -> tuple[Hole, ...]:

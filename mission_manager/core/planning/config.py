@@ -38,12 +38,13 @@ from ...parameters import (  # noqa: F401  (the schema's names, re-exported for 
     specs_for,
     unknown_names,
 )
+from ...parameters.holes import file_hole_kinds
 from ..execution.health import HealthSettings
 from ..execution.state import SupervisorSettings
 from ..mission.camera import Camera, formation_coverage_length
 from ..mission.envelope import Envelope
 from ..mission.geometry import MissionGeometry
-from ..mission.holes import NO_FLY, Hole, HoleProblem, InvalidHoles, holes_from_flat, validate_holes
+from ..mission.holes import Hole, holes_from_flat, validate_holes
 from ..mission.polygon import polygon_from_flat, validate_polygon
 from ..trajectory.settings import TrajectorySettings
 
@@ -155,11 +156,7 @@ def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple
                 f"area.file = {path!r} and area.holes are both set: give the holes as the file's interior rings",
                 AreaProblem.MIXED_ORIGIN,
             )
-        kinds = list(v.get("area.hole_kinds", [])) or list(area.hole_kinds) or [NO_FLY] * len(rings)
-        if len(kinds) != len(rings):
-            raise InvalidHoles(
-                f"area.hole_kinds has {len(kinds)} entries for the {len(rings)} holes of {path}", HoleProblem.KINDS
-            )
+        kinds = file_hole_kinds(v.get("area.hole_kinds", []), area.hole_kinds, len(rings), path)
         holes = tuple(Hole(r, k) for r, k in zip(rings, kinds, strict=True))
         return outer, origin, area.notes, validate_holes(outer, holes)
     if not flat:

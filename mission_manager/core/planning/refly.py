@@ -25,7 +25,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
-from ...errors import InvalidPolygon, MissionError
+from ...errors import ErrorCode, InvalidPolygon, MissionError
 from ..coverage.cells import plan_cells
 from ..coverage.lanes import CoveragePlan, Lane, SweepFrame, lane_headings, lane_stations, strip_intervals, sweep_frame
 from ..coverage.order import LaneBlock, Order, order_blocks
@@ -38,7 +38,7 @@ from .plan import MissionPlan, plan_mission
 class GapsFileError(MissionError):
     """A gaps file that cannot be read (what is wrong, and where)."""
 
-    code = "GAPS_FILE"
+    code = ErrorCode.GAPS_FILE
 
 
 def read_gaps(path: Path) -> list[np.ndarray]:
