@@ -10,6 +10,7 @@ from rclpy.parameter import Parameter
 
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
+from mission_manager.ros.stamps import from_time
 
 from dds import NODES, set_param
 
@@ -24,11 +25,15 @@ EXECUTING, PAUSING, PAUSED, ABORTED, READY = (
 
 
 def setpoints_still(m, seconds: float = 2.0) -> bool:
+    """Whether every setpoint stamped after the state last received (the phase the test just
+    saw) holds still over the next ``seconds``: under load a setpoint stamped before that state
+    (the tail of a stop's ramp) may still be queued behind it."""
+    since = from_time(m.state.header.stamp)
     start = {i: len(log) for i, log in m.setpoint_log.items()}
     m.spin_for(seconds)
     moved = 0.0
     for i, log in m.setpoint_log.items():
-        new = [p for _, p in log[start[i] :]]
+        new = [p for t, p in log[start[i] :] if t >= since]
         assert len(new) >= 5, "the setpoint stream must go on while the mission holds"
         moved = max(moved, float(np.abs(np.array(new) - new[0]).max()))
     return moved == 0.0
