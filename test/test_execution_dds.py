@@ -109,6 +109,12 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
     plan_id = m.state.plan_id
     handle, result = m.execute()
     m.wait_phase(EXECUTING)
+    # mission/state reaches each node on a path of its own: the planner's lock is as current as
+    # the last state it heard (CI once asked it within milliseconds of the goal, before that
+    # state had reached it). A republish later (STATE_PERIOD) every reader has it.
+    from mission_manager.nodes.mode_supervisor import STATE_PERIOD
+
+    m.spin_for(STATE_PERIOD)
     r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.DOUBLE, 150.0))
     assert not r.successful and "cannot change until it completes or is aborted" in r.reason
     r = set_param(m, "trajectory_optimiser", Parameter("limits.cruise_speed", Parameter.Type.DOUBLE, 8.0))

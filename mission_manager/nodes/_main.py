@@ -19,6 +19,7 @@ from rclpy.node import Node
 from ..errors import MissionError
 
 EXIT_CONFIG = 2
+rclpy_started = False  # rclpy.init has run in this process (read by entry._quiet)
 SPIN_TIMEOUT = 0.25  # [s] the longest a wait of the executor lasts before the context is checked
 
 
@@ -36,9 +37,11 @@ def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
 def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
     """Spin the nodes of ``factories`` in this process on one single-threaded executor (long
     work, e.g. a trajectory solve, runs off the executor in the node itself)."""
+    global rclpy_started
     argv = sys.argv if args is None else args
     try:
         rclpy.init(args=argv)
+        rclpy_started = True  # from here a SIGINT ends the spin loop (entry._quiet no longer exits at once)
     except RCLError as exc:  # rcl parses --params-file itself: a YAML it cannot read ends here
         name = getattr(factories[0], "NAME", "node") if factories else "node"
         print(f"{name}: cannot start: {_rcl_reason(exc)}", file=sys.stderr, flush=True)

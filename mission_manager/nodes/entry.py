@@ -7,12 +7,28 @@ the shutdown exit 0 the same way."""
 from __future__ import annotations
 
 import importlib
+import os
 import signal
+import sys
 from collections.abc import Callable
 
 
 def _quiet(_signum: int, _frame) -> None:
-    raise SystemExit(0)
+    """Ctrl-C: before rclpy runs, end the process at once with status 0 (nothing to clean up
+    yet; an exception raised here could land inside the import machinery's own callbacks,
+    which swallow it: seen 1 in 3 at 0.6 s, the executable then ran on). Once rclpy runs, its
+    own handler (which calls this one after it) has shut the context down: the spin loop of
+    ``_main.run_all`` ends and cleans up in order. Nothing is raised then: an exception in
+    the middle of rclpy's calls left its handles half-released, and the process ended with
+    SIGSEGV (1 in 30)."""
+    main = sys.modules.get("mission_manager.nodes._main")
+    if not getattr(main, "rclpy_started", False):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:  # interrupted inside a write of its own: what is buffered is lost
+                pass
+        os._exit(0)
 
 
 def _entry(module: str) -> Callable[[], None]:

@@ -463,6 +463,11 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         self._published_revision, self._published_wall = snap.revision, wall
         self._write_file(snap, force_file)
 
+    def destroy_node(self) -> None:
+        if self._writer is not None:
+            self._writer.flush(1.0)  # the last record on disk before the process ends
+        super().destroy_node()
+
 
 def main(args: list[str] | None = None) -> None:
     run(ModeSupervisor, args)

@@ -29,6 +29,8 @@ class LatestWriter:
 
     def __init__(self, path: Path, write: Callable[[Path, str], None], on_error: Callable[[OSError], None]) -> None:
         self._path, self._write, self._on_error = path, write, on_error
+        for stale in path.parent.glob(f"{path.name}.*.tmp"):  # left by a process killed mid-write
+            stale.unlink(missing_ok=True)
         self._pending: str | None = None
         self._busy = False
         self._cv = threading.Condition()
