@@ -201,12 +201,21 @@ class Mission:
 
     # --- commands -----------------------------------------------------------------------------
 
-    def execute(self, timeout: float = 20.0, **goal):
-        """Send an ExecuteMission goal; returns (goal handle, result future)."""
+    def execute(self, timeout: float = 20.0, resend: float = 5.0, **goal):
+        """Send an ExecuteMission goal; returns (goal handle, result future). A goal request
+        with no response after ``resend`` seconds is sent again (twice CI saw one never reach a
+        live supervisor whose ticks ran on: a lost DDS request, as ``call`` guards services
+        against; a second goal while the first runs is refused BUSY, so the first answer wins)."""
         assert self.action.wait_for_server(timeout_sec=timeout), "no mission/execute action server"
-        future = self.action.send_goal_async(ExecuteMission.Goal(**goal))
-        self.spin_until(future.done, timeout, "the goal response")
-        handle = future.result()
+        futures = [self.action.send_goal_async(ExecuteMission.Goal(**goal))]
+        deadline = time.monotonic() + timeout
+        while not any(f.done() for f in futures):
+            if time.monotonic() > deadline:
+                raise AssertionError(f"timed out after {timeout:.0f} s waiting for the goal response")
+            if time.monotonic() > deadline - timeout + resend * len(futures):
+                futures.append(self.action.send_goal_async(ExecuteMission.Goal(**goal)))
+            rclpy.spin_once(self.node, timeout_sec=0.02)
+        handle = next(f for f in futures if f.done()).result()
         assert handle.accepted
         return handle, handle.get_result_async()
 
