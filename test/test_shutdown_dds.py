@@ -6,13 +6,31 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
 from dds import TEST_DIR, executable
 
 pytestmark = pytest.mark.dds
-DELAYS = (0.3, 0.6, 0.9, 1.2, 2.5)  # [s] after the start: imports, init, construction, spinning
+DELAYS = (0.0, 0.3, 0.6, 0.9, 2.2)  # [s] after our code runs: imports, init, construction, spinning
+# Our code runs once the process maps a compiled module the setuptools script wrapper never
+# loads (numpy's or rclpy's): before that the interpreter and the wrapper start (CI's cold
+# clone took over 0.3 s there), which the product does not own.
+OURS = ("_multiarray_umath", "_rclpy_pybind11")
+
+
+def wait_for_our_code(pid: int, timeout: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            maps = Path(f"/proc/{pid}/maps").read_text()
+        except OSError:
+            return  # ended already: the assertion says how
+        if any(name in maps for name in OURS):
+            return
+        time.sleep(0.005)
+    pytest.fail(f"process {pid} did not reach its imports in {timeout:.0f} s")
 
 
 @pytest.mark.parametrize("node", ["distance_computer", "mode_supervisor"])
@@ -29,6 +47,7 @@ def test_sigint_at_any_moment_of_the_start_exits_0_without_a_traceback(node, tmp
             text=True,
             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as a shell's foreground job
         )
+        wait_for_our_code(proc.pid)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         try:
