@@ -20,7 +20,7 @@ def _quiet(_signum: int, _frame) -> None:
     own handler (which calls this one after it) has shut the context down: the spin loop of
     ``_main.run_all`` ends and cleans up in order. Nothing is raised then: an exception in
     the middle of rclpy's calls left its handles half-released, and the process ended with
-    SIGSEGV (1 in 30)."""
+    SIGSEGV (1 run of the shutdown test in 17)."""
     main = sys.modules.get("mission_manager.nodes._main")
     if not getattr(main, "rclpy_started", False):
         for stream in (sys.stdout, sys.stderr):
