@@ -207,3 +207,10 @@ class CommandRefused(MissionError):
     def __init__(self, message: str, reason_code: int = 0) -> None:
         super().__init__(message)
         self.reason_code = reason_code
+
+
+class MalformedMessage(MissionError):
+    """A received message (or a state record) whose fields do not fit together (sizes, frame,
+    values)."""
+
+    code = ErrorCode.MALFORMED_MESSAGE

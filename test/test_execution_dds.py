@@ -201,39 +201,81 @@ def restart_bound(m) -> float:
     return v * (timeout + WATCH_PERIOD + lead) + v * v / (2.0 * a) + 1.0
 
 
-@pytest.mark.parametrize("victim", NODES)
-def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission, victim):
+def test_kill_9_of_each_pipeline_node_in_turn_keeps_tau_and_the_mission(start_mission):
+    """One mission, three real faults in turn: the planner and the optimiser (the mission flies
+    on, untouched), then the streaming node (the mission pauses on the silence and resumes by
+    itself once the stream is back). tau stays monotone, the plan the same, and the only step
+    beyond the continuity bound is the one across the stream's restart, within its bound."""
+    m = start_mission(**{"mission.restore_wait": 10.0})
+    plan_id = m.state.plan_id
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    for victim in ("coverage_planner", "trajectory_optimiser"):
+        m.graph.kill(victim)
+        m.spin_for(2.0)
+        m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
+        m.spin_until(lambda v=victim: "[INFO]" in m.graph.log(f"{v}-2"), 40, f"the restarted {victim}")
+        tau = m.offsets[-1].mission_time
+        m.spin_until(lambda t=tau: m.offsets[-1].mission_time > t + 2.0, 20, f"tau running after {victim}")
+        assert m.state.plan_id == plan_id and m.state.phase == EXECUTING, (victim, m.state.reason)
+        assert not m.recorder.violations, (victim, m.recorder.violations[:3])
+    victim = "distance_computer"
+    m.spin_for(0.5)
+    last_old = {i: log[-1] for i, log in m.setpoint_log.items()}
+    m.graph.kill(victim)
+    m.spin_for(2.0)
+    m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
+    # The stream was silent: the mission paused, and resumes by itself once it is back.
+    m.spin_until(lambda: any(s.phase in (PAUSING, PAUSED) for s in m.states[-50:]), 20, "a fault pause")
+    assert "setpoint stream silent" in " ".join(s.reason for s in m.states)
+    tau = max(o.mission_time for o in m.offsets)
+    m.spin_until(
+        lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > tau + 3.0, 40, "the mission executing again"
+    )
+    m.spin_for(2.0)
+    assert m.state.plan_id == plan_id and m.state.phase == EXECUTING
+    taus = m.mission_times()
+    assert np.all(np.diff(taus) >= -1e-9), "tau went backwards"
+    # The step across the restart is held to the restart bound, every other one to the
+    # continuity bound.
+    bound = restart_bound(m)
+    first_new = {}
+    for i, (t_old, p_old) in last_old.items():
+        new = [(t, p) for t, p in m.setpoint_log[i] if t > t_old]
+        assert new and np.linalg.norm(new[0][1] - p_old) <= bound
+        first_new[i] = new[0][0]
+    others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
+    assert not others, others[:3]
+
+
+def test_kill_9_of_the_supervisor_mid_inspection_keeps_tau_the_mission_and_the_inspection(start_mission):
+    """The supervisor restarts from its state file on the live stream: the mission executes on,
+    the inspection in progress survives, a new goal takes the orphaned mission over and
+    mission/abort ends it."""
+    from geometry_msgs.msg import Point
+
+    from mission_manager.core.formation.progress import ahead_of
+
+    victim = "mode_supervisor"
     # a restarted supervisor waits up to restore_wait for the live stream: discovery on a loaded
     # CI machine can take longer than the 3 s default, and this test is about the live path
     m = start_mission(**{"mission.restore_wait": 10.0})
     plan_id = m.state.plan_id
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
-    if victim == "mode_supervisor":
-        # An inspection in progress must survive the supervisor's restart.
-        from mission_manager.core.formation.progress import ahead_of
-
-        o = m.offsets[-1]
-        x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, 700.0, 80.0)
-        from geometry_msgs.msg import Point
-
-        answer = m.ask(center=Point(x=x, y=y), length=60.0, count=3)
-        assert answer.accepted, answer.message
-        m.spin_until(lambda: m.state.mode == MissionState.MODE_INSPECTION, 10, "inspection mode")
-        inspection = m.state.inspection_id
+    o = m.offsets[-1]
+    x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, 700.0, 80.0)
+    answer = m.ask(center=Point(x=x, y=y), length=60.0, count=3)
+    assert answer.accepted, answer.message
+    m.spin_until(lambda: m.state.mode == MissionState.MODE_INSPECTION, 10, "inspection mode")
+    inspection = m.state.inspection_id
     m.spin_for(1.5)  # state-file writes (10 Hz)
-    last_old = {i: log[-1] for i, log in m.setpoint_log.items()}
     m.graph.kill(victim)
     m.spin_for(2.0)
     m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
-    if victim == "distance_computer":
-        # The stream was silent: the mission paused, and resumes by itself once it is back.
-        m.spin_until(lambda: any(s.phase in (PAUSING, PAUSED) for s in m.states[-50:]), 20, "a fault pause")
-        assert "setpoint stream silent" in " ".join(s.reason for s in m.states)
-    if victim == "mode_supervisor":
-        # The last state before the kill is still the newest one received: wait for the new
-        # supervisor's own (it restores once the latched plan reaches it).
-        m.spin_until(lambda: "restored" in m.graph.log(f"{victim}-2"), 40, "the restarted supervisor's restore")
+    # The last state before the kill is still the newest one received: wait for the new
+    # supervisor's own (it restores once the latched plan reaches it).
+    m.spin_until(lambda: "restored" in m.graph.log(f"{victim}-2"), 40, "the restarted supervisor's restore")
     m.spin_until(
         lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > m.offsets[0].mission_time + 10.0,
         40,
@@ -241,39 +283,22 @@ def test_kill_9_of_any_node_mid_mission_keeps_tau_and_the_mission(start_mission,
     )
     m.spin_for(2.0)
     assert m.state.plan_id == plan_id and m.state.phase == EXECUTING
-    if victim == "mode_supervisor":
-        assert m.state.inspection_id == inspection and m.state.mode == MissionState.MODE_INSPECTION
-        assert "restored" in m.graph.log(f"{victim}-2")
-        # The goal died with the old supervisor: a new one takes the mission over where it is,
-        # and mission/abort (no goal needed) ends it.
-        tau = m.offsets[-1].mission_time
-        _, result = m.execute()
-        m.spin_for(1.0)
-        assert m.state.phase == EXECUTING and "goal attached" in m.state.reason
-        assert m.offsets[-1].mission_time >= tau
-        answer = m.trigger(m.abort_client)
-        assert answer.success, answer.message
-        outcome = m.result(result)
-        assert outcome.outcome == ExecuteMission.Result.OUTCOME_ABORTED and "mission/abort" in outcome.message
-        m.wait_phase(ABORTED)
-        assert not m.trigger(m.abort_client).success  # nothing left to abort
-        assert not m.recorder.violations, m.recorder.violations[:3]
-        return
-    taus = m.mission_times()
-    assert np.all(np.diff(taus) >= -1e-9), "tau went backwards"
-    if victim == "distance_computer":
-        # The step across the restart is held to the restart bound, every other one to the
-        # continuity bound.
-        bound = restart_bound(m)
-        first_new = {}
-        for i, (t_old, p_old) in last_old.items():
-            new = [(t, p) for t, p in m.setpoint_log[i] if t > t_old]
-            assert new and np.linalg.norm(new[0][1] - p_old) <= bound
-            first_new[i] = new[0][0]
-        others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
-        assert not others, others[:3]
-    else:
-        assert not m.recorder.violations, m.recorder.violations[:3]
+    assert m.state.inspection_id == inspection and m.state.mode == MissionState.MODE_INSPECTION
+    # The goal died with the old supervisor: a new one takes the mission over where it is,
+    # and mission/abort (no goal needed) ends it.
+    tau = m.offsets[-1].mission_time
+    _, result = m.execute()
+    m.spin_for(1.0)
+    assert m.state.phase == EXECUTING and "goal attached" in m.state.reason
+    assert m.offsets[-1].mission_time >= tau
+    answer = m.trigger(m.abort_client)
+    assert answer.success, answer.message
+    outcome = m.result(result)
+    assert outcome.outcome == ExecuteMission.Result.OUTCOME_ABORTED and "mission/abort" in outcome.message
+    m.wait_phase(ABORTED)
+    assert not m.trigger(m.abort_client).success  # nothing left to abort
+    assert np.all(np.diff(m.mission_times()) >= -1e-9), "tau went backwards"
+    assert not m.recorder.violations, m.recorder.violations[:3]
 
 
 def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, tmp_path):
@@ -291,7 +316,7 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     tau_kill = m.offsets[-1].mission_time
     graph.kill("bringup")
     recorded = json.loads(state_file.read_text())
-    assert recorded["phase"] == "EXECUTING"
+    assert recorded["state"]["phase"] == EXECUTING
     m.state = None
     graph.start("bringup", SMALL_CONFIG, args, log_name="bringup-2")
     m.spin_until(lambda: m.state is not None and m.state.phase == PAUSED, 60, "bringup back PAUSED")
@@ -307,7 +332,7 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     m.spin_until(lambda: m.offsets[-1].mission_time > tau + 2.0, 30, "tau running after resume")
 
 
-@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": 1})])
+@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": 2})])
 def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_mission, content):
     m = start_mission(wait_ready=False, nodes=())  # only the harness; write the file first
     if content is not None:
@@ -330,34 +355,41 @@ def _damage(path, how: str) -> None:
         path.write_bytes(b"\x00\xff garbage \xfe" * 50)
     else:
         rec = json.loads(path.read_text())
-        rec["clock"][1] = float("nan")
+        rec["state"]["clock_mission_time"] = float("nan")
         path.write_text(json.dumps(rec))
 
 
-@pytest.mark.parametrize("how", ["deleted", "garbage", "nan clock"])
-def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_paused(start_mission, how):
+def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_paused(start_mission):
+    """Three restarts of the supervisor in one mission, each over a state file damaged as the
+    issue found one after a crash (garbage, a NaN clock, deleted): each time the new
+    supervisor holds the live stream PAUSED at its tau, and the resume joins and flies on."""
     m = start_mission(**{"mission.restore_wait": 10.0})
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
-    m.spin_for(1.5)  # a state-file write
-    m.graph.kill("mode_supervisor")
-    _damage(m.state_file, how)
-    m.spin_for(1.0)
-    m.graph.start("mode_supervisor", m.config, m.args, log_name="mode_supervisor-2")
-    m.spin_until(
-        lambda: "without a usable state file" in m.graph.log("mode_supervisor-2") and m.state.phase == PAUSED,
-        40,
-        "the restarted supervisor PAUSED at the live stream",
-    )
-    assert "without a usable state file" in m.state.reason
-    tau = m.state.mission_time
-    assert tau > 5.0  # the stream's tau, not 0
-    # held where the stream was: every setpoint still, and no step of the stream across the
-    # restart beyond the continuity bound (the recorder sees every setpoint)
-    assert setpoints_still(m, 1.0)
-    assert not m.recorder.violations, m.recorder.violations[:3]
-    r = m.trigger(m.resume_client)
-    assert r.success, r.message
-    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time > tau + 2.0, 40, "resumed")
-    assert not m.recorder.violations, m.recorder.violations[:3]
+    for k, how in enumerate(("garbage", "nan clock", "deleted"), start=2):
+        name = f"mode_supervisor-{k}"
+        m.spin_for(1.5)  # a state-file write
+        assert m.state_file.exists(), how
+        m.graph.kill("mode_supervisor")
+        _damage(m.state_file, how)
+        m.spin_for(1.0)
+        m.graph.start("mode_supervisor", m.config, m.args, log_name=name)
+        m.spin_until(
+            lambda n=name: "without a usable state file" in m.graph.log(n) and m.state.phase == PAUSED,
+            40,
+            f"the restarted supervisor PAUSED at the live stream ({how})",
+        )
+        assert "without a usable state file" in m.state.reason, how
+        tau = m.state.mission_time
+        assert tau > 5.0, how  # the stream's tau, not 0
+        # held where the stream was: every setpoint still, and no step of the stream across the
+        # restart beyond the continuity bound (the recorder sees every setpoint)
+        assert setpoints_still(m, 1.0), how
+        assert not m.recorder.violations, (how, m.recorder.violations[:3])
+        r = m.trigger(m.resume_client)
+        assert r.success, (how, r.message)
+        m.spin_until(
+            lambda t=tau: m.state.phase == EXECUTING and m.offsets[-1].mission_time > t + 2.0, 40, f"resumed ({how})"
+        )
+        assert not m.recorder.violations, (how, m.recorder.violations[:3])
     assert all(m.graph.alive().values())

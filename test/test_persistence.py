@@ -63,7 +63,8 @@ def test_a_failed_write_leaves_the_previous_record(tmp_path, monkeypatch):
         ("{not json", "is not JSON"),
         ("[1, 2]", "does not hold a state record"),
         (json.dumps({"version": 99}), "version 99"),
-        (json.dumps({"version": 1, "phase": "EXECUTING"}), "corrupt state record"),
+        (json.dumps({"version": 1, "phase": "EXECUTING"}), "version 1, expected 2"),
+        (json.dumps({"version": 2, "state": {"phase": 2}, "inspection": None}), "corrupt state record"),
     ],
 )
 def test_bad_files_give_a_clear_error(tmp_path, content, message):
@@ -109,9 +110,12 @@ def test_files_that_crashed_the_supervisor_are_refused_with_one_clear_error(tmp_
     ("edit", "message"),
     [
         (lambda r: r.update(version=99), "version 99"),
-        (lambda r: r.update(phase="FLYING"), "corrupt state record"),
-        (lambda r: r["clock"].__setitem__(2, 7.0), "corrupt state record"),  # a rate of 7
-        (lambda r: r.update(fleet={"active": [True], "lost_hold": [[0.0] * 3] * 5}), "corrupt state record"),
+        (lambda r: r["state"].update(phase=9), "corrupt state record"),
+        (lambda r: r["state"].update(clock_rate_from=7.0), "corrupt state record"),  # a rate of 7
+        (lambda r: r["state"].update(active=[True], lost_positions=[[0.0] * 3] * 5), "active, lost_positions"),
+        (lambda r: r["state"].update(layout_to=[1.0, 2.0]), "layout_from and layout_to differ"),
+        (lambda r: r["inspection"].pop("layout"), "corrupt state record"),
+        (lambda r: r.pop("state"), "corrupt state record"),
     ],
 )
 def test_records_that_cannot_be_read_back_are_refused(tmp_path, edit, message):
@@ -123,19 +127,19 @@ def test_records_that_cannot_be_read_back_are_refused(tmp_path, edit, message):
 @pytest.mark.parametrize(
     ("edit", "problem"),
     [
-        (lambda r: r["clock"].__setitem__(1, float("nan")), "not finite"),
-        (lambda r: r["clock"].__setitem__(1, 1e12), "outside"),
-        (lambda r: r["clock"].__setitem__(1, -500.0), "outside"),
-        (lambda r: r.update(hold=[[0.0, 0.0, 0.0]] * 2), "the hold has shape (2, 3)"),
-        (lambda r: r["fleet"].update(lost_hold=[[float("nan")] * 3] * 5), "the lost UAVs' holds is not finite"),
-        (lambda r: r["transition"].update({"to": [1.0, 2.0]}), "the layout's lengths"),
+        (lambda r: r["state"].update(clock_mission_time=float("nan")), "not finite"),
+        (lambda r: r["state"].update(clock_mission_time=1e12), "outside"),
+        (lambda r: r["state"].update(clock_mission_time=-500.0), "outside"),
+        (lambda r: r["state"].update(hold_positions=[[0.0, 0.0, 0.0]] * 2), "the hold has shape (2, 3)"),
+        (lambda r: r["state"].update(lost_positions=[[float("nan")] * 3] * 5), "the lost UAVs' holds is not finite"),
+        (lambda r: r["state"].update(layout_to=[float("nan")] * 5), "the layout's lengths"),
     ],
 )
 def test_records_with_values_out_of_their_domain_are_not_taken_back(tmp_path, edit, problem):
     from mission_manager.core.execution.restore import record_problem
 
     plan, path = _record_file(
-        tmp_path, lambda r: (r.update(fleet={"active": [True] * 5, "lost_hold": [[0.0] * 3] * 5}), edit(r))
+        tmp_path, lambda r: (r["state"].update(active=[True] * 5, lost_positions=[[0.0] * 3] * 5), edit(r))
     )
     record = persistence.read(path)
     assert problem in (record_problem(record, plan.flight) or "")
@@ -146,3 +150,45 @@ def test_a_sound_record_has_no_problem(tmp_path):
 
     plan, path = _record_file(tmp_path)
     assert record_problem(persistence.read(path), plan.flight) is None
+
+
+def test_the_record_is_the_mission_states_fields_exactly_and_strict_json(tmp_path):
+    """One field list: the record's state holds every MissionState field and nothing else, the
+    file is JSON a strict reader takes (no Infinity or NaN tokens), and the inspection's
+    bookkeeping is every Inspection field the message does not carry."""
+    import dataclasses
+
+    from formation_msgs.msg import MissionState
+    from mission_manager.core.execution.fields import INSPECTION_IN_MESSAGE
+    from mission_manager.core.execution.snapshot import Inspection
+
+    _, path = _record_file(tmp_path)
+
+    def refuse(token):
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    rec = json.loads(path.read_text(), parse_constant=refuse)
+    assert set(rec) == {"version", "wall_time", "state", "inspection"}
+    assert set(rec["state"]) == set(MissionState.get_fields_and_field_types())
+    in_message = set(INSPECTION_IN_MESSAGE)
+    assert in_message <= {f.name for f in dataclasses.fields(Inspection)}
+    assert set(rec["inspection"]) == {f.name for f in dataclasses.fields(Inspection)} - in_message
+    assert set(INSPECTION_IN_MESSAGE.values()) <= set(rec["state"])
+
+
+def test_the_file_and_the_message_carry_the_same_fields_for_the_same_snapshot():
+    """Both copies are one codec: the message's fields, read back, equal the record's state
+    (times to the nanosecond the message keeps)."""
+    from mission_manager.core.execution.fields import to_fields
+    from mission_manager.ros import mission_state as ms
+
+    _, snap = busy_snapshot()
+    record = persistence.to_record(snap, 1.0)["state"]
+    from_message = ms.msg_fields(ms.snapshot_to_msg(snap))
+    assert set(record) == set(from_message)
+    for name, value in to_fields(snap).items():
+        got = from_message[name]
+        if isinstance(value, float):
+            assert got == pytest.approx(value, rel=0, abs=1e-6 if name in ("header", "clock_start") else 0.0), name
+        else:
+            assert np.array_equal(np.asarray(got, dtype=object), np.asarray(value, dtype=object)) or got == value, name

@@ -22,12 +22,11 @@ Either drops the record.
 
 from __future__ import annotations
 
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from typing import Any
 
 import numpy as np
 from nav_msgs.msg import Path
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_srvs.srv import Trigger
@@ -44,6 +43,7 @@ from ..core.planning.refly import read_refly_record, refly_inputs, write_refly_r
 from ..core.trajectory.respace import fitted_geometry
 from ..errors import MissionError
 from ..ros import params
+from ..ros.background import Background
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
 from ..ros.files import mission_file
 from ..ros.lock import PlanLock
@@ -59,7 +59,7 @@ class CoveragePlanner(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         self._pending: tuple[CoveragePlan, Geometry] | None = None
-        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="waypoints")
+        self._worker = Background(self, "waypoints", self._publish_built)
         self._building: Future | None = None
         self._building_refly = False
         values = params.declare(self, NAME)
@@ -78,7 +78,6 @@ class CoveragePlanner(Node):
         self.create_service(Trigger, "~/plan_refly", self._on_plan_refly)
         params.on_change(self, NAME, self._replan, self._lock.why)
         self.add_post_set_parameters_callback(lambda _params: self._build_pending())
-        self.create_timer(0.05, self._publish_built, clock=Clock(clock_type=ClockType.STEADY_TIME))
         try:
             for note in area_notes(values):
                 self.get_logger().warning(note)
@@ -191,7 +190,7 @@ class CoveragePlanner(Node):
         self.get_logger().info(f"published {summary}")
 
     def destroy_node(self) -> None:
-        self._worker.shutdown(wait=False, cancel_futures=True)
+        self._worker.shutdown()
         super().destroy_node()
 
 

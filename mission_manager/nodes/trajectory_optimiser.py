@@ -12,12 +12,11 @@ mission is executing or paused (the parameter lock) and published once it is not
 
 from __future__ import annotations
 
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
 from nav_msgs.msg import Path
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
@@ -27,6 +26,7 @@ from ..core.planning.config import TRAJECTORY, trajectory_settings
 from ..core.planning.plan import build_flight_plan, check_envelope, solve_received
 from ..errors import MissionError
 from ..ros import params
+from ..ros.background import Background
 from ..ros.conversions import (
     leader_path,
     msg_to_geometry,
@@ -105,14 +105,15 @@ class TrajectoryOptimiser(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)
         params.declare(self, NAME)
-        self._lock = PlanLock(self)
+        # A held plan goes out once mission/state opens the lock.
+        self._lock = PlanLock(self, lambda _phase, _plan_id: self._poll())
         params.on_change(self, NAME, self._check_settings, self._lock.why)  # path_dt: resampled at once
         self.add_post_set_parameters_callback(lambda _p: self._request_solve())
         self._traj_pub = self.create_publisher(PolynomialTrajectory, "mission/leader_trajectory", LATCHED)
         self._path_pub = self.create_publisher(Path, "mission/leader_path", LATCHED)
         self._waypoints: bytes | None = None
         self._geometries: dict[str, MissionGeometry] = {}
-        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="solve")
+        self._worker = Background(self, "solve", self._poll)
         self._running: Future | None = None
         self._queued = False
         self._held: Solved | None = None  # a new plan waiting for the lock to open
@@ -121,7 +122,6 @@ class TrajectoryOptimiser(Node):
         # Waypoints arrive serialised: a large Path is turned into Python objects in the worker.
         self.create_subscription(Path, "mission/waypoints", self._on_waypoints, LATCHED, raw=True)
         self.create_subscription(MissionGeometry, "mission/geometry", self._on_geometry, LATCHED)
-        self.create_timer(0.05, self._poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _check_settings(self, values: dict[str, Any]) -> None:
         trajectory_settings(values)
@@ -191,7 +191,7 @@ class TrajectoryOptimiser(Node):
         self._path_pub.publish(solved.path)
 
     def destroy_node(self) -> None:
-        self._worker.shutdown(wait=False, cancel_futures=True)
+        self._worker.shutdown()
         super().destroy_node()
 
 

@@ -23,16 +23,10 @@ from ..core.mission.envelope import Envelope
 from ..core.mission.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
 from ..core.mission.polygon import polygon_from_flat
 from ..core.trajectory.polynomial import PiecewisePolynomial
-from ..errors import ErrorCode, InvalidPolygon, MissionError
+from ..errors import InvalidPolygon, MalformedMessage
 from ..geo import GeoOrigin
 from . import path_cdr
 from .stamps import FRAME, header, yaw_quaternion
-
-
-class MalformedMessage(MissionError):
-    """A received message whose fields do not fit together (sizes, frame, values)."""
-
-    code = ErrorCode.MALFORMED_MESSAGE
 
 
 def to_points(a: np.ndarray) -> list[Point]:

@@ -4,7 +4,9 @@ back with a clear error for anything that is not a record of ours."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -12,13 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from ..formation.join import Join
-from ..formation.law import Layout
-from ..formation.transition import LayoutTransition, Profile
-from .clock import MissionClock
-from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
+from ...errors import MalformedMessage
+from .fields import from_fields, inspection_extra, to_fields
+from .snapshot import FleetStatus, Snapshot
 
-VERSION = 1
+#: 2: the MissionState fields (``core.execution.fields``) plus the inspection's bookkeeping;
+#: a record of version 1 (hand-written fields) is refused like any other version.
+VERSION = 2
 MAX_BYTES = 1 << 22  # [B] a record of a fleet of hundreds is far smaller: anything larger is not one
 
 
@@ -26,160 +28,47 @@ class StateFileError(ValueError):
     """A state file that cannot be used (missing, unreadable, corrupt, another version)."""
 
 
-def _arr(a: np.ndarray | None) -> list | None:
-    return None if a is None else np.asarray(a, dtype=float).tolist()
-
-
-def _num(x: float) -> float | str:
-    """JSON has no infinity: write it as a string."""
-    return x if np.isfinite(x) else ("inf" if x > 0 else "-inf")
-
-
-def _fl(x: Any) -> float:
-    return float(x)
+def _json_safe(value: Any) -> Any:
+    """JSON has no infinity or NaN: write them as strings, which ``float`` reads back."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
 
 
 def to_record(snap: Snapshot, wall_time: float) -> dict[str, Any]:
-    c = snap.clock
-    out: dict[str, Any] = {
-        "version": VERSION,
-        "wall_time": wall_time,
-        "stamp": snap.stamp,
-        "phase": snap.phase.name,
-        "mode": snap.mode.name,
-        "reason": snap.reason,
-        "plan_id": snap.plan_id,
-        "duration": snap.duration,
-        "lane": snap.lane,
-        "clock": [c.start, c.mission_time, c.rate_from, c.rate_to, c.ramp, _num(c.limit)],
-        "hold": _arr(snap.hold),
-        "join": None,
-        "join_mission_time": snap.join_mission_time,
-        "transition": None,
-        "transition_mode": snap.transition_mode.name,
-        "inspection": None,
-        "inspections": snap.inspections,
-        "revision": snap.revision,
-        "fleet": None,
-    }
-    if snap.fleet is not None:
-        out["fleet"] = {"active": [bool(a) for a in snap.fleet.active], "lost_hold": _arr(snap.fleet.lost_hold)}
-    if snap.join is not None:
-        j = snap.join
-        out["join"] = {
-            "start": _arr(j.start),
-            "goal": _arr(j.goal),
-            "layers": _arr(j.layers),
-            "durations": _arr(j.durations),
-            "via": _arr(j.corners),
+    """The state file's record: the mission state's fields, the inspection's bookkeeping, and
+    the wall time of the write (the restore's age check)."""
+    return _json_safe(
+        {
+            "version": VERSION,
+            "wall_time": wall_time,
+            "state": to_fields(snap),
+            "inspection": inspection_extra(snap.inspection),
         }
-    if snap.transition is not None:
-        tr, p = snap.transition, snap.transition.profile
-        out["transition"] = {
-            "from": _arr(tr.lengths_from),
-            "to": _arr(tr.lengths_to),
-            "assigned": [bool(a) for a in tr.assigned],
-            "side": int(tr.side),
-            "profile": [p.start, p.value, p.rate, p.target, _num(p.max_rate), _num(p.max_accel)],
-        }
-    if snap.inspection is not None:
-        i = snap.inspection
-        out["inspection"] = {
-            "id": i.id,
-            "center": _arr(i.center),
-            "length": i.length,
-            "side": i.side,
-            "offset": i.offset,
-            "assigned_ids": list(i.assigned_ids),
-            "lane": i.lane,
-            "targets": _arr(i.layout.targets),
-            "assigned": [bool(a) for a in i.layout.assigned],
-            "near_time": _num(i.near_time),
-            "far_time": _num(i.far_time),
-            "transition_start": _num(i.transition_start),
-            "transition_end": _num(i.transition_end),
-            "back": [_num(i.back_rate), _num(i.back_accel)],
-        }
-    return out
+    )
 
 
-def _fleet(rec: dict[str, Any] | None) -> FleetStatus | None:
-    """Who was in the line and where the others held (health is measured afresh)."""
-    if rec is None:
+def _measured_afresh(fleet: FleetStatus | None) -> FleetStatus | None:
+    """Who was in the line and where the others held; health is measured afresh."""
+    if fleet is None:
         return None
-    active = np.array(rec["active"], dtype=bool)
-    hold = np.array(rec["lost_hold"], dtype=float).reshape(len(active), 3)
-    return FleetStatus(active, hold, np.zeros(len(active), np.uint8), ("",) * len(active), False)
+    n = len(fleet.active)
+    return FleetStatus(fleet.active, fleet.lost_hold, np.zeros(n, np.uint8), ("",) * n, False)
 
 
 def from_record(rec: dict[str, Any]) -> Snapshot:
     """The Snapshot of a record; raises StateFileError saying what is wrong."""
+    if rec.get("version") != VERSION:
+        raise StateFileError(f"state file version {rec.get('version')!r}, expected {VERSION}")
     try:
-        if rec.get("version") != VERSION:
-            raise StateFileError(f"state file version {rec.get('version')!r}, expected {VERSION}")
-        join = None
-        if rec["join"] is not None:
-            j = rec["join"]
-            via = np.array(j.get("via", []), dtype=float)  # absent in records from before routed joins
-            join = Join(
-                np.array(j["start"]),
-                np.array(j["goal"]),
-                np.array(j["layers"]),
-                np.array(j["durations"]),
-                via.reshape(-1, len(j["start"]), 2) if via.size else None,
-            )
-        transition = None
-        if rec["transition"] is not None:
-            tr = rec["transition"]
-            transition = LayoutTransition(
-                np.array(tr["from"]),
-                np.array(tr["to"]),
-                np.array(tr["assigned"], dtype=bool),
-                int(tr["side"]),
-                Profile(*(_fl(v) for v in tr["profile"])),
-            )
-        inspection = None
-        if rec["inspection"] is not None:
-            i = rec["inspection"]
-            inspection = Inspection(
-                id=int(i["id"]),
-                center=np.array(i["center"]),
-                length=float(i["length"]),
-                side=int(i["side"]),
-                offset=float(i["offset"]),
-                assigned_ids=tuple(int(a) for a in i["assigned_ids"]),
-                lane=int(i["lane"]),
-                layout=Layout(np.array(i["targets"]), np.array(i["assigned"], dtype=bool), int(i["side"])),
-                near_time=_fl(i["near_time"]),
-                far_time=_fl(i["far_time"]),
-                transition_start=_fl(i["transition_start"]),
-                transition_end=_fl(i["transition_end"]),
-                back_rate=_fl(i["back"][0]),
-                back_accel=_fl(i["back"][1]),
-            )
-        return Snapshot(
-            stamp=float(rec["stamp"]),
-            phase=Phase[rec["phase"]],
-            mode=Mode[rec["mode"]],
-            reason=str(rec["reason"]),
-            plan_id=str(rec["plan_id"]),
-            duration=float(rec["duration"]),
-            lane=int(rec["lane"]),
-            clock=MissionClock(*(_fl(v) for v in rec["clock"])),
-            hold=None if rec["hold"] is None else np.array(rec["hold"]),
-            join=join,
-            join_mission_time=float(rec["join_mission_time"]),
-            transition=transition,
-            transition_mode=TransitionMode[rec["transition_mode"]],
-            inspection=inspection,
-            inspections=int(rec["inspections"]),
-            revision=int(rec.get("revision", 0)),
-            fleet=_fleet(rec.get("fleet")),
-        )
-    except StateFileError:
-        raise
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as exc:
+        snap = from_fields(rec["state"], rec["inspection"])
+    except (MalformedMessage, KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as exc:
         raise StateFileError(f"corrupt state record: {type(exc).__name__}: {exc}") from exc
+    return dataclasses.replace(snap, fleet=_measured_afresh(snap.fleet))
 
 
 def write(path: Path, snap: Snapshot, wall_time: float) -> None:
