@@ -27,6 +27,7 @@ class ErrorCode(enum.StrEnum):
     INSPECTION_REJECTED = "INSPECTION_REJECTED"
     COMMAND_REFUSED = "COMMAND_REFUSED"
     MALFORMED_MESSAGE = "MALFORMED_MESSAGE"
+    SORTIE_INFEASIBLE = "SORTIE_INFEASIBLE"
     GAPS_FILE = "GAPS_FILE"
     TRANSITION_ERROR = "TRANSITION_ERROR"
 
@@ -214,3 +215,16 @@ class MalformedMessage(MissionError):
     values)."""
 
     code = ErrorCode.MALFORMED_MESSAGE
+
+
+class SortieInfeasible(MissionError):
+    """A mission no split into sorties can fly: some stretch of the line is beyond a battery's
+    reach from home (SPEC section 12). ``missing`` [J] is what the battery lacks there, ``tau``
+    [s] where."""
+
+    code = ErrorCode.SORTIE_INFEASIBLE
+
+    def __init__(self, message: str, missing: float, tau: float) -> None:
+        super().__init__(message)
+        self.missing = missing
+        self.tau = tau

@@ -15,8 +15,6 @@ import math
 
 import numpy as np
 import shapely
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
@@ -105,6 +103,11 @@ class Router:
         visible[1, 2:] = self.clear_from(q, nodes)
         visible[2:, 0], visible[2:, 1] = visible[0, 2:], visible[1, 2:]
         weight = np.where(visible, np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)), 0.0)
+        # Imported here: scipy.sparse costs a third of the start-up of the nodes that only route
+        # round holes (the supervisor, the distance computer), and most plans have none.
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra
+
         dist, prev = dijkstra(csr_matrix(weight), indices=0, return_predecessors=True)
         if not math.isfinite(dist[1]):
             raise NoRoute("no clear path: the obstacle closes the way or an end lies inside it")

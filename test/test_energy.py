@@ -1,0 +1,163 @@
+"""The energy model and the sortie split (SPEC section 12) against hand-computed cases and a
+brute force over every split of small grids."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from mission_manager.core.mission.energy import WH, EnergyModel
+from mission_manager.core.planning.sorties import MARGIN, SortieCosts, seam_cost, split
+from mission_manager.errors import ErrorCode, SortieInfeasible
+
+MODEL = EnergyModel(battery_wh=100.0, reserve=0.2, hover_power=300.0, drag_power=0.6, climb_power=35.0)
+
+
+def line(t, start, velocity):
+    return np.asarray(start, float) + np.outer(t, velocity)
+
+
+@pytest.mark.parametrize(
+    ("start", "velocity", "power"),
+    [
+        ((0.0, 0.0, 10.0), (0.0, 0.0, 0.0), 300.0),  # hover
+        ((0.0, 0.0, 10.0), (6.0, 8.0, 0.0), 300.0 + 0.6 * 100.0),  # level at 10 m/s
+        ((0.0, 0.0, 1.0), (0.0, 0.0, 2.0), 300.0 + 35.0 * 2.0),  # climb at 2 m/s
+        ((0.0, 0.0, 400.0), (0.0, 0.0, -2.0), 300.0),  # a descent costs the hover power only
+        ((0.0, 0.0, 10.0), (3.0, 4.0, 1.0), 300.0 + 0.6 * 25.0 + 35.0),  # climbing while flying on
+    ],
+)
+def test_the_integral_of_constant_flight_is_power_times_time_at_any_sampling(start, velocity, power):
+    for dt in (0.05, 1.0, 10.0):
+        t = np.arange(0.0, 100.0 + dt / 2, dt)
+        assert MODEL.flight(t, line(t, start, velocity)) == pytest.approx(power * 100.0, rel=1e-12)
+
+
+def test_the_ground_costs_nothing_and_a_take_off_counts_from_its_first_step():
+    t = np.arange(0.0, 61.0)
+    wait = np.zeros((61, 3))
+    assert MODEL.flight(t, wait) == 0.0
+    assert MODEL.flight(t, wait + np.array([0.0, 0.0, 0.2])) == 0.0  # 0.2 m is still on the ground
+    assert MODEL.flight(t, wait, ground=-5.0) == pytest.approx(300.0 * 60.0)  # 5 m above a lower ground
+    # 30 s on the ground, then a climb at 1 m/s for 30 s: only the climb's 30 s count
+    z = np.concatenate([np.zeros(31), np.arange(1.0, 31.0)])
+    track = np.column_stack([np.zeros(61), np.zeros(61), z])
+    assert MODEL.flight(t, track) == pytest.approx((300.0 + 35.0) * 30.0)
+    flown = MODEL.flown(t, track)
+    assert flown[0] == 0.0 and np.all(np.diff(flown) >= 0.0) and flown[30] == 0.0
+
+
+def test_usable_energy_and_the_unlimited_battery():
+    assert MODEL.usable == pytest.approx(100.0 * WH * 0.8)
+    assert EnergyModel().unlimited and EnergyModel().usable == np.inf
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"battery_wh": -1.0},
+        {"reserve": 1.0},
+        {"reserve": -0.1},
+        {"hover_power": 0.0},
+        {"drag_power": float("nan")},
+        {"climb_power": -1.0},
+        {"swap_time": float("inf")},
+    ],
+)
+def test_each_coefficient_out_of_its_range_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        EnergyModel(**bad)
+
+
+def test_bad_samples_are_refused():
+    with pytest.raises(ValueError, match="increase"):
+        MODEL.flight(np.array([0.0, 1.0, 1.0]), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="shape"):
+        MODEL.flight(np.array([0.0, 1.0]), np.zeros((3, 3)))
+
+
+# --- the split --------------------------------------------------------------------------------
+
+
+def brute_force(costs: SortieCosts, usable: float):
+    """(fewest sorties, least seam energy among them) over every subset of interior seams."""
+    n = len(costs.taus)
+    limit = usable * (1.0 - MARGIN)
+    seam = seam_cost(costs)
+    best = None
+    for k in range(n - 1):
+        for inner in itertools.combinations(range(1, n - 1), k):
+            seams = (0, *inner, n - 1)
+            if all(costs.need(a, b)[:, 0].max() <= limit for a, b in itertools.pairwise(seams)):
+                cost = float(sum(seam[j] for j in inner))
+                if best is None or (k + 1, cost) < best:
+                    best = (k + 1, cost)
+        if best is not None:
+            return best
+    return None
+
+
+def random_costs(rng, n, agents):
+    taus = np.cumsum(rng.uniform(5.0, 20.0, n)) - 5.0
+    along = np.concatenate([np.zeros((agents, 1)), np.cumsum(rng.uniform(0.0, 4.0, (agents, n - 1)), axis=1)], axis=1)
+    enter = rng.uniform(0.0, 3.0, (agents, n))
+    leave = rng.uniform(0.0, 3.0, (agents, n))
+    return SortieCosts(taus, along, enter, leave)
+
+
+@pytest.mark.parametrize("seed", range(80))
+def test_the_split_has_the_fewest_sorties_and_the_cheapest_seams_of_a_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    costs = random_costs(rng, int(rng.integers(2, 10)), int(rng.integers(1, 4)))
+    usable = float(rng.uniform(4.0, 14.0))
+    expected = brute_force(costs, usable)
+    if expected is None:
+        with pytest.raises(SortieInfeasible) as info:
+            split(costs, usable)
+        assert info.value.code == ErrorCode.SORTIE_INFEASIBLE and info.value.missing > 0.0
+        return
+    got = split(costs, usable)
+    assert got.count == expected[0]
+    assert float(sum(seam_cost(costs)[j] for j in got.seams[1:-1])) == pytest.approx(expected[1], abs=1e-9)
+    assert got.seams[0] == 0 and got.seams[-1] == len(costs.taus) - 1 and list(got.seams) == sorted(set(got.seams))
+    assert got.energy.shape == (got.count, costs.along.shape[0]) and got.energy.max() <= usable
+
+
+def test_a_late_expensive_join_defeats_the_greedy_split_not_this_one():
+    """Flying as long as possible ends the first sortie where re-joining costs more than a battery:
+    the greedy split cannot go on; stopping one step earlier needs three sorties in all."""
+    costs = SortieCosts(
+        taus=np.arange(5.0),
+        along=np.array([[0.0, 3.0, 6.0, 9.0, 12.0]]),
+        enter=np.array([[0.0, 0.0, 9.0, 0.0, 0.0]]),
+        leave=np.zeros((1, 5)),
+    )
+    assert split(costs, 7.5).seams == (0, 1, 3, 4)
+
+
+def test_a_mission_that_fits_is_one_sortie_and_an_unreachable_stretch_is_refused_with_what_it_lacks():
+    costs = SortieCosts(np.arange(3.0), np.array([[0.0, 1.0, 2.0]]), np.ones((1, 3)), np.ones((1, 3)))
+    assert split(costs, 4.0 / (1.0 - MARGIN) + 1e-6).seams == (0, 2)
+    assert split(costs, np.inf).count == 1
+    far = SortieCosts(np.arange(3.0), np.array([[0.0, 1.0, 2.0]]), np.array([[1.0, 5.0, 1.0]]), np.ones((1, 3)))
+    with pytest.raises(SortieInfeasible) as info:
+        split(far, 4.0)
+    # entering at tau = 1 needs 5 + 1 + 1 = 7 J; the first step 1 + 1 + 1 = 3 J fits
+    assert info.value.tau == 1.0 and info.value.missing == pytest.approx(7.0 - 4.0 * (1.0 - MARGIN))
+    assert info.value.code == ErrorCode.SORTIE_INFEASIBLE
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("along", [[0.0, 2.0, 1.0]], "must not decrease"),
+        ("enter", [[0.0, -1.0, 0.0]], "finite and >= 0"),
+        ("leave", [[0.0, float("nan"), 0.0]], "finite and >= 0"),
+        ("enter", [[0.0, 0.0]], "shapes"),
+    ],
+)
+def test_costs_that_break_one_rule_are_refused(field, value, message):
+    costs = {"along": [[0.0, 1.0, 2.0]], "enter": [[0.0, 0.0, 0.0]], "leave": [[0.0, 0.0, 0.0]]}
+    costs[field] = value
+    with pytest.raises(ValueError, match=message):
+        SortieCosts(np.arange(3.0), *(np.array(costs[k]) for k in ("along", "enter", "leave")))
