@@ -161,3 +161,75 @@ def test_costs_that_break_one_rule_are_refused(field, value, message):
     costs[field] = value
     with pytest.raises(ValueError, match=message):
         SortieCosts(np.arange(3.0), *(np.array(costs[k]) for k in ("along", "enter", "leave")))
+
+
+# --- the costs of a real plan -------------------------------------------------------------------
+
+
+def small_plan_costs(grid_dt: float = 20.0, fine: int = 4):
+    from mission_manager.core.planning.plan import surveillance_tracks
+    from mission_manager.core.planning.sorties import home_spots, plan_costs
+
+    from factories import mission
+
+    plan = mission().flight
+    taus = np.append(np.arange(0.0, plan.duration, grid_dt), plan.duration)
+    n = len(taus)
+    t_fine = np.interp(np.arange(fine * (n - 1) + 1) / fine, np.arange(n), taus)
+    tracks, yaw = surveillance_tracks(plan.geometry, plan, t_fine)
+    home = home_spots(tracks[:, 0, :2].mean(axis=0) + np.array([-50.0, -50.0]), len(tracks), 5.0, float(yaw[0]))
+    return plan, home, plan_costs(plan, tracks, taus, home, MODEL, 5.0, fine)
+
+
+def dense_join(join, model):
+    """The join's energy by the model's own integral over 20 001 samples of its positions."""
+    u = np.linspace(0.0, join.duration, 20_001)
+    pos = join.state(u)[0]
+    return np.array([model.flight(u, pos[:, i]) for i in range(pos.shape[1])])
+
+
+def test_the_closed_form_join_energy_is_the_dense_integral_of_its_setpoints():
+    from mission_manager.core.execution.reference import join_router
+    from mission_manager.core.formation.join import plan_join
+    from mission_manager.core.planning.plan import surveillance_tracks
+    from mission_manager.core.planning.sorties import home_spots, join_energy
+
+    from factories import mission
+
+    plan = mission().flight
+    slots, yaw = surveillance_tracks(plan.geometry, plan, np.array([0.0, 300.0]))
+    home = home_spots(slots[:, 0, :2].mean(axis=0) + np.array([-80.0, 30.0]), len(slots), 5.0, float(yaw[0]))
+    assert np.allclose(np.diff(home[:, :2], axis=0).__abs__().sum(axis=1), 5.0) and np.all(home[:, 2] == 0.0)
+    for start, goal in ((home, slots[:, 0]), (slots[:, 1], home)):
+        join = plan_join(start, goal, plan.geometry.envelope, plan.cruise_speed, 5.0, join_router(plan.geometry))
+        closed = join_energy(join, MODEL)
+        dense = dense_join(join, MODEL)
+        assert np.allclose(closed, dense, rtol=1e-4)
+
+
+def test_a_small_mission_on_a_small_battery_splits_into_sorties_that_each_fit_re_checked_densely():
+    from mission_manager.core.execution.reference import join_router
+    from mission_manager.core.formation.join import plan_join
+    from mission_manager.core.planning.plan import surveillance_tracks
+    from mission_manager.core.planning.sorties import LANDING_TAIL
+
+    plan, home, costs = small_plan_costs()
+    whole = costs.need(0, len(costs.taus) - 1)[:, 0].max()
+    # a battery a little above the dearest grid step (there and back): the joins to the far end
+    # of the field cost most of it, so the whole flight needs several
+    step = max(costs.need(j, j + 1)[:, 0].max() for j in range(len(costs.taus) - 1))
+    battery = EnergyModel(battery_wh=1.2 * step / WH / 0.8)
+    assert whole > battery.usable
+    result = split(costs, battery.usable)
+    assert result.count >= 2 and result.taus[0] == 0.0 and result.taus[-1] == plan.duration
+    router = join_router(plan.geometry)
+    for k, (a, b) in enumerate(itertools.pairwise(result.taus)):
+        t = np.linspace(a, b, int((b - a) / 0.05) + 1)
+        tracks, _ = surveillance_tracks(plan.geometry, plan, t)
+        env, cruise = plan.geometry.envelope, plan.cruise_speed
+        enter = dense_join(plan_join(home, tracks[:, 0], env, cruise, 5.0, router), battery)
+        leave = dense_join(plan_join(tracks[:, -1], home, env, cruise, 5.0, router), battery)
+        line = np.array([battery.flight(t, track) for track in tracks])
+        dense = enter + line + leave + battery.hover_power * LANDING_TAIL
+        assert np.allclose(result.energy[k], dense, rtol=5e-3), (k, result.energy[k], dense)
+        assert dense.max() <= battery.usable * 1.005, k

@@ -59,7 +59,7 @@ class Join:
         """(N, K + 2, 2): every agent's level path, from above its start to above its slot."""
         return np.concatenate([self.start[None, :, :2], self.corners, self.goal[None, :, :2]]).transpose(1, 0, 2)
 
-    def _waypoints(self) -> np.ndarray:
+    def waypoints(self) -> np.ndarray:
         """(K + 4, N, 3): start, on the layer above the start, the corners on the layer, on the
         layer above the goal, goal."""
         up = self.start.copy()
@@ -72,7 +72,7 @@ class Join:
     def state(self, u: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities, accelerations (k, N, 3) at join times u (clamped)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
-        pts = self._waypoints()
+        pts = self.waypoints()
         pos = np.broadcast_to(self.goal, (len(u), *self.goal.shape)).copy()
         vel = np.zeros_like(pos)
         acc = np.zeros_like(pos)

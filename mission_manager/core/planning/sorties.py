@@ -25,9 +25,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import SortieInfeasible
+from ..execution.reference import FlightPlan, join_router
+from ..formation.join import Join, plan_join
+from ..mission.energy import AIRBORNE, EnergyModel
 
 #: a sortie fits when it needs at most usable * (1 - MARGIN): never decided on the last bit
 MARGIN = 1e-6
+#: the integral over [0, 1] of (ds/du)^2 for the minimum-jerk s(u) = 10u^3 - 15u^4 + 6u^5
+#: (900 B(5, 5)): a rest-to-rest leg of length D in time T has the integral of v^2 = (10/7) D^2 / T
+MIN_JERK_SPEED_SQUARED = 10.0 / 7.0
+#: [s] the landing's last metre at 0.5 m/s (SPEC section 12), hovered on top of the join's descent
+LANDING_TAIL = 2.0
 
 
 @dataclass(frozen=True)
@@ -132,3 +140,84 @@ def _refuse(costs: SortieCosts, limit: float) -> None:
         missing=need - limit,
         tau=float(costs.taus[j]),
     )
+
+
+def _min_jerk_inverse(s: np.ndarray) -> np.ndarray:
+    """u in [0, 1] with 10u^3 - 15u^4 + 6u^5 = s (monotone), by bisection to 1e-12."""
+    lo, hi = np.zeros_like(s), np.ones_like(s)
+    for _ in range(42):
+        mid = 0.5 * (lo + hi)
+        below = mid**3 * (10.0 - 15.0 * mid + 6.0 * mid * mid) < s
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def join_energy(join: Join | None, model: EnergyModel, ground: float = 0.0) -> np.ndarray | float:
+    """[J] (N,) of every agent over a join, in closed form: each leg is a rest-to-rest
+    minimum-jerk move along a straight line (the hover power over its time, the drag power
+    over the integral of v^2, the climb power over the height climbed), counted while the
+    agent is airborne (above ``ground`` + 0.2 m: a take-off's first and a landing's last
+    fraction of a leg are not); 0 for no join."""
+    if join is None:
+        return 0.0
+    pts = join.waypoints()  # (legs + 1, N, 3)
+    floor = ground + AIRBORNE
+    total = np.zeros(len(join.start))
+    for leg, d in enumerate(join.durations):
+        if d <= 0.0:
+            continue
+        z0, z1 = pts[leg, :, 2], pts[leg + 1, :, 2]
+        delta = pts[leg + 1] - pts[leg]
+        # the share of the leg's time spent airborne, and the height climbed while airborne
+        crossing = (np.minimum(z0, z1) < floor) & (np.maximum(z0, z1) > floor)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = _min_jerk_inverse(np.where(crossing, (floor - z0) / np.where(crossing, z1 - z0, 1.0), 0.0))
+        share = np.where(crossing, np.where(z1 > z0, 1.0 - u, u), np.where(np.maximum(z0, z1) > floor, 1.0, 0.0))
+        climbed = np.where(crossing & (z1 > z0), z1 - floor, np.maximum(delta[:, 2], 0.0) * (share > 0.0))
+        horizontal = delta[:, 0] ** 2 + delta[:, 1] ** 2
+        total += model.hover_power * d * share
+        total += model.drag_power * MIN_JERK_SPEED_SQUARED * horizontal / d * (share > 0.0)
+        total += model.climb_power * climbed
+    return total
+
+
+def home_spots(home: np.ndarray, count: int, spacing: float, yaw: float) -> np.ndarray:
+    """(N, 3) the UAVs' landing spots on the ground: a row ``spacing`` apart centred on ``home``
+    [x, y], across the direction ``yaw`` (the line's first heading), UAV 1 on the left as in
+    the line."""
+    across = np.array([-np.sin(yaw), np.cos(yaw)])
+    k = np.arange(count) - 0.5 * (count - 1)
+    out = np.zeros((count, 3))
+    out[:, :2] = np.asarray(home, dtype=float)[None, :2] + (-k)[:, None] * spacing * across[None, :]
+    return out
+
+
+def plan_costs(
+    plan: FlightPlan,
+    tracks: np.ndarray,
+    taus: np.ndarray,
+    home: np.ndarray,
+    model: EnergyModel,
+    spacing: float,
+    fine: int = 4,
+) -> SortieCosts:
+    """The sortie energies of a flight plan on the grid ``taus``: ``tracks`` (N, fine * (n - 1)
+    + 1, 3) are the line's camera centres at the grid refined ``fine`` times (the energy along
+    the line is integrated there, so the chords' speeds stay close to the true ones); each
+    grid point's join from ``home`` (N, 3, on the ground) and back as the supervisor plans
+    joins (altitude layers, round the no-fly holes)."""
+    n = len(taus)
+    if tracks.shape[1] != fine * (n - 1) + 1:
+        raise ValueError(f"sorties: {tracks.shape[1]} track samples for {n} grid points refined {fine} times")
+    t_fine = np.interp(np.arange(tracks.shape[1]) / fine, np.arange(n), taus)
+    along = np.stack([model.flown(t_fine, track)[::fine] for track in tracks])
+    env, cruise = plan.geometry.envelope, plan.cruise_speed
+    router = join_router(plan.geometry)
+    slots = tracks[:, ::fine]
+    enter = np.empty((len(tracks), n))
+    leave = np.empty((len(tracks), n))
+    for j in range(n):
+        enter[:, j] = join_energy(plan_join(home, slots[:, j], env, cruise, spacing, router), model)
+        leave[:, j] = join_energy(plan_join(slots[:, j], home, env, cruise, spacing, router), model)
+    leave += model.hover_power * LANDING_TAIL
+    return SortieCosts(np.asarray(taus, dtype=float), along, enter, leave)
