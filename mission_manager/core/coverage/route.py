@@ -35,6 +35,17 @@ def filled(geom):
     return unary_union([Polygon(p.exterior) for p in parts(geom)])
 
 
+def _graph_tools():
+    """scipy's sparse matrix and shortest paths, imported when a router with an obstacle is
+    built (a plan with holes is loaded), not at start-up, where scipy.sparse is half of the
+    supervisor's and the distance computer's import time, and not at the first route either,
+    which the supervisor plans while the setpoint stream runs (a join round a hole)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    return csr_matrix, dijkstra
+
+
 class NoRoute(ValueError):
     """No path between the two points keeps clear of the obstacle (it closes the way, or an end
     lies inside it)."""
@@ -51,6 +62,7 @@ class Router:
         if self._edges_geom is not None:
             shapely.prepare(self._edges_geom)
         self._clearance = clearance
+        self._graph_tools = _graph_tools() if self.geometry is not None else None
         self._nodes: np.ndarray | None = None
         self._visible: np.ndarray | None = None  # (k, k) node-to-node edges that keep clear
 
@@ -103,11 +115,7 @@ class Router:
         visible[1, 2:] = self.clear_from(q, nodes)
         visible[2:, 0], visible[2:, 1] = visible[0, 2:], visible[1, 2:]
         weight = np.where(visible, np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)), 0.0)
-        # Imported here: scipy.sparse costs a third of the start-up of the nodes that only route
-        # round holes (the supervisor, the distance computer), and most plans have none.
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import dijkstra
-
+        csr_matrix, dijkstra = self._graph_tools or _graph_tools()
         dist, prev = dijkstra(csr_matrix(weight), indices=0, return_predecessors=True)
         if not math.isfinite(dist[1]):
             raise NoRoute("no clear path: the obstacle closes the way or an end lies inside it")
