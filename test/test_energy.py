@@ -199,7 +199,7 @@ def test_the_closed_form_join_energy_is_the_dense_integral_of_its_setpoints():
     plan = mission().flight
     slots, yaw = surveillance_tracks(plan.geometry, plan, np.array([0.0, 300.0]))
     home = home_spots(slots[:, 0, :2].mean(axis=0) + np.array([-80.0, 30.0]), len(slots), 5.0, float(yaw[0]))
-    assert np.allclose(np.diff(home[:, :2], axis=0).__abs__().sum(axis=1), 5.0) and np.all(home[:, 2] == 0.0)
+    assert np.allclose(np.linalg.norm(np.diff(home[:, :2], axis=0), axis=1), 5.0) and np.all(home[:, 2] == 0.0)
     for start, goal in ((home, slots[:, 0]), (slots[:, 1], home)):
         join = plan_join(start, goal, plan.geometry.envelope, plan.cruise_speed, 5.0, join_router(plan.geometry))
         closed = join_energy(join, MODEL)
