@@ -115,7 +115,7 @@ class Router:
         visible[1, 2:] = self.clear_from(q, nodes)
         visible[2:, 0], visible[2:, 1] = visible[0, 2:], visible[1, 2:]
         weight = np.where(visible, np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)), 0.0)
-        csr_matrix, dijkstra = self._graph_tools or _graph_tools()
+        csr_matrix, dijkstra = self._graph_tools  # set: a way that is not clear has an obstacle
         dist, prev = dijkstra(csr_matrix(weight), indices=0, return_predecessors=True)
         if not math.isfinite(dist[1]):
             raise NoRoute("no clear path: the obstacle closes the way or an end lies inside it")

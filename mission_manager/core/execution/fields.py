@@ -40,6 +40,25 @@ INSPECTION_IN_MESSAGE = {
 }
 
 
+#: MissionClock field -> message field (the clock's limit is not sent: see ``from_fields``)
+CLOCK_IN_MESSAGE = {
+    "start": "clock_start",
+    "mission_time": "clock_mission_time",
+    "rate_from": "clock_rate_from",
+    "rate_to": "clock_rate_to",
+    "ramp": "clock_ramp_duration",
+}
+#: the layout transition's Profile field -> message field
+PROFILE_IN_MESSAGE = {
+    "start": "transition_start",
+    "value": "transition_lambda",
+    "rate": "transition_rate",
+    "target": "transition_target",
+    "max_rate": "transition_max_rate",
+    "max_accel": "transition_max_accel",
+}
+
+
 def _points(a: np.ndarray | None) -> list[list[float]]:
     return [] if a is None else np.asarray(a, dtype=float).reshape(-1, 3).tolist()
 
@@ -64,7 +83,6 @@ def _size(problem: bool, what: str) -> None:
 
 def to_fields(s: Snapshot) -> dict[str, Any]:
     """Every MissionState field of ``s``, as plain values (see the module docstring)."""
-    c = s.clock
     tau = s.mission_time(s.stamp)
     n = 0 if s.fleet is None else len(s.fleet.active)
     f: dict[str, Any] = {
@@ -79,11 +97,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
         "duration": float(s.duration),
         "progress": min(1.0, tau / s.duration) if s.duration > 0 else 0.0,
         "lane": int(s.lane),
-        "clock_start": float(c.start),
-        "clock_mission_time": float(c.mission_time),
-        "clock_rate_from": float(c.rate_from),
-        "clock_rate_to": float(c.rate_to),
-        "clock_ramp_duration": float(c.ramp),
+        **{message: float(getattr(s.clock, name)) for name, message in CLOCK_IN_MESSAGE.items()},
         "hold_positions": _points(s.hold),
         "joining": s.join is not None,
         "join_from": [],
@@ -96,12 +110,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
         "layout_from": [],
         "layout_to": [],
         "transition_assigned": [],
-        "transition_start": 0.0,
-        "transition_lambda": 0.0,
-        "transition_rate": 0.0,
-        "transition_target": 0.0,
-        "transition_max_rate": 0.0,
-        "transition_max_accel": 0.0,
+        **dict.fromkeys(PROFILE_IN_MESSAGE.values(), 0.0),
         "target_coverage_lengths": [],
         "target_assigned": [],
         "formation_side": 0,
@@ -137,12 +146,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
             layout_from=_floats(tr.lengths_from),
             layout_to=_floats(tr.lengths_to),
             transition_assigned=_bools(tr.assigned),
-            transition_start=float(p.start),
-            transition_lambda=float(p.value),
-            transition_rate=float(p.rate),
-            transition_target=float(p.target),
-            transition_max_rate=float(p.max_rate),
-            transition_max_accel=float(p.max_accel),
+            **{message: float(getattr(p, name)) for name, message in PROFILE_IN_MESSAGE.items()},
             target_coverage_lengths=_floats(tr.target_lengths()),
             target_assigned=_bools(tr.assigned) if p.target > 0.0 else [False] * len(tr.assigned),
             formation_side=int(tr.side),
@@ -213,14 +217,7 @@ def _transition(f: dict[str, Any]) -> LayoutTransition | None:
     n = len(f["layout_from"])
     _size(len(f["layout_to"]) != n, "layout_from and layout_to differ in size")
     _size(len(f["transition_assigned"]) != n, "transition_assigned and layout_from differ in size")
-    profile = Profile(
-        float(f["transition_start"]),
-        float(f["transition_lambda"]),
-        float(f["transition_rate"]),
-        float(f["transition_target"]),
-        float(f["transition_max_rate"]),
-        float(f["transition_max_accel"]),
-    )
+    profile = Profile(**{name: float(f[message]) for name, message in PROFILE_IN_MESSAGE.items()})
     return LayoutTransition(
         _array(f["layout_from"]),
         _array(f["layout_to"]),
@@ -280,14 +277,7 @@ def from_fields(f: dict[str, Any], extra: dict[str, Any] | None = None) -> Snaps
     duration = float(f["duration"])
     # The clock's limit is not sent: the join's length while joining, else the plan's duration.
     limit = join.duration if join is not None else (duration if duration > 0 else math.inf)
-    clock = MissionClock(
-        float(f["clock_start"]),
-        float(f["clock_mission_time"]),
-        float(f["clock_rate_from"]),
-        float(f["clock_rate_to"]),
-        float(f["clock_ramp_duration"]),
-        limit,
-    )
+    clock = MissionClock(**{name: float(f[message]) for name, message in CLOCK_IN_MESSAGE.items()}, limit=limit)
     hold = f["hold_positions"]
     return Snapshot(
         stamp=float(f["header"]),
