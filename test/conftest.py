@@ -136,19 +136,3 @@ def start_mission(probe, graph, tmp_path):
         return mission
 
     return start
-
-
-@pytest.hookimpl(tryfirst=True)
-def pytest_collection_modifyitems(config, items) -> None:
-    """Under ``--dist loadgroup`` (``make test``) every test goes to whichever worker is free,
-    except that the tests sharing a module-scoped fixture (a demo run, a planned mission) form
-    one group on one worker, so the fixture is built once. Runs before xdist reads the groups."""
-    for item in items:
-        info = getattr(item, "_fixtureinfo", None)
-        if info is None:
-            continue
-        for name in item.fixturenames:
-            defs = info.name2fixturedefs.get(name)
-            if defs and defs[-1].scope == "module":
-                item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}.{name}"))
-                break
