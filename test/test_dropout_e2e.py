@@ -55,12 +55,44 @@ def test_the_others_climb_to_the_n_minus_1_altitude(dropout):
     assert data["uav_2"][:, 0].max() < 101.0  # the dropped one went silent
 
 
+def test_the_gap_before_the_refly_is_the_dropped_uavs_strip_while_it_was_missed(dropout):
+    """The gap from the model: UAV 2's strip (one footprint wide, L / N) from the front of its last
+    footprint on. Nobody images it until the others spread: that starts supervisor.clock_lead
+    after LOST, which comes no sooner than fleet.pose_timeout after the last pose; the monitor
+    sweeps each camera between consecutive poses, so a spread shows up to one pose period and
+    one footprint length early. At cruise speed v the strip is at least w (v (timeout + lead -
+    period) - h) long; everything else is imaged (slivers of less than 10 m^2 in all aside)."""
+    out, run = dropout
+    r = run["refly"]
+    gaps = [Polygon(g) for g in r["gaps"]["polygons"]]
+    assert r["accepted"] and gaps
+    values = {p.name: p.default for p in SPECS.values()} | load_parameters(TEST_DIR / "config" / "dropout_short.yaml")
+    timeout, lead = float(values["fleet.pose_timeout"]), float(values["supervisor.clock_lead"])
+    period, v = float(values["sim.period"]), float(values["limits.cruise_speed"])
+    cam, alt = run["camera"], run["altitude_m"]
+    w = run["per_agent_length_m"]
+    h = 2.0 * alt * np.tan(0.5 * cam["vertical_fov"])  # the footprint's along-track length
+    assert w == pytest.approx(2.0 * alt * np.tan(0.5 * cam["horizontal_fov"]))  # footprints abut: no overlap
+    track = np.load(out / "monitor.npz")["uav_2"]
+    last, before = track[-1, 1:3], track[-2, 1:3]
+    along = (last - before) / np.linalg.norm(last - before)
+    assert np.linalg.norm(last - before) == pytest.approx(v * period, rel=1e-3)  # cruising along a lane
+    across = np.array([-along[1], along[0]])
+    strip = max(gaps, key=lambda g: g.area)
+    xy = np.asarray(strip.exterior.coords) - last
+    assert (xy @ along).min() == pytest.approx(0.5 * h, abs=0.5)  # from the front of the last footprint
+    assert np.all(np.abs(xy @ across) <= 0.5 * w + 0.01)  # within the dropped UAV's strip
+    assert strip.area >= w * (v * (timeout + lead - period) - h)
+    assert sum(g.area for g in gaps) - strip.area < 10.0
+    ledger = r["before_ledger"]  # the monitor's own figures, of the polygons it wrote (rings simplified)
+    assert ledger["gap_area_m2"] == pytest.approx(sum(g.area for g in gaps), rel=0.01)
+    assert ledger["imaged_fraction"] == pytest.approx(1.0 - ledger["gap_area_m2"] / ledger["polygon_area_m2"])
+
+
 def test_gaps_after_the_mission_are_closed_by_the_refly(dropout):
     out, run = dropout
     r = run["refly"]
-    gaps = r["gaps"]["polygons"]
-    assert r["accepted"] and gaps and r["before_ledger"]["imaged_fraction"] < 0.999
-    assert sum(Polygon(g).area for g in gaps) > 500.0  # the dropped UAV's strip while it was missed
+    assert r["accepted"] and r["gaps"]["polygons"]
     assert r["coverage_length_m"] < run["coverage_length_m"]  # sized to the gaps, finer
     assert run["monitor"]["imaged_fraction"] >= 0.999  # the independent raster, both flights
     final = json.loads((out / "monitor.gaps.json").read_text())

@@ -11,6 +11,7 @@ from mission_manager.core.execution.restore import (
     adopt_decision,
     fleet_check_due,
     restore_decision,
+    stream_silence,
     watch_stream,
     watchdog_due,
 )
@@ -24,6 +25,26 @@ def test_an_executing_mission_pauses_once_the_stream_is_silent_longer_than_the_t
     assert watch_stream(Phase.EXECUTING, "", TIMEOUT - 0.01, None, 10.0, TIMEOUT, True) == (None, None)
     for phase in (Phase.READY, Phase.PAUSED, Phase.COMPLETE, Phase.ABORTED):  # nothing to pause
         assert watch_stream(phase, "", 10.0, None, 10.0, TIMEOUT, True)[0] is None
+
+
+def test_on_real_time_the_silence_is_the_steady_time_since_the_last_message():
+    assert stream_silence(0.7, None, 0.05) == 0.7
+
+
+@pytest.mark.parametrize(
+    ("wall", "clock", "cadence", "silence"),
+    [
+        (0.7, 0.0, 1.0, 0.0),  # a lock-step clock standing still (waiting for the stream): none
+        (0.7, 1.0, 1.0, 0.0),  # the clock one step of 1 s past the last message: none yet
+        (0.7, 3.0, 1.0, 0.7),  # the clock two steps past it: the steady silence counts
+        (0.7, 1.2, 0.05, 0.7),  # a 20 Hz stream on a clock run 1.2 s past it: the steady silence
+        (0.2, 50.0, 1.0, 0.2),  # a fast clock, the stream's messages queued here 0.2 s: 0.2 s only
+    ],
+)
+def test_on_sim_time_the_silence_must_also_show_on_the_clock_past_the_streams_period(wall, clock, cadence, silence):
+    assert stream_silence(wall, clock, cadence) == pytest.approx(silence)
+    paused = watch_stream(Phase.EXECUTING, "", stream_silence(wall, clock, cadence), None, 10.0, TIMEOUT, True)[0]
+    assert (paused == "pause") is (silence > TIMEOUT)
 
 
 def test_a_late_watchdog_run_does_not_judge_a_silence_that_is_its_own_stall():

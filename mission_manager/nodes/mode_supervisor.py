@@ -7,8 +7,9 @@
   (formation_msgs/srv/RequestInspection, a code per rejection rule), mission/cancel_inspection.
 - mission/state (transient local, at supervisor.rate and on every change): everything a
   consumer needs to compute the formation at any time (see MissionState.msg).
-- The setpoint stream (formation/offsets) silent for supervisor.stream_timeout (steady clock)
-  pauses the mission; it resumes by itself when the stream is back (supervisor.resume_after_fault).
+- The setpoint stream (formation/offsets) silent for supervisor.stream_timeout (steady clock;
+  on use_sim_time also past its period on the simulated clock, which a lock-step simulator
+  stops while it waits) pauses the mission; it resumes by itself when the stream is back (supervisor.resume_after_fault).
 - uav_<i>/pose (i = 1..N, when any arrives): per-UAV health (OK, LAGGING, LOST from the pose age
   and the distance to where the formation law has the UAV; fleet.* parameters) in mission/state;
   a LOST UAV leaves the line and the others re-spread over L (SPEC section 9). No pose at all:
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from itertools import pairwise
 from typing import Any
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -43,6 +45,7 @@ from ..core.execution.health import HealthMonitor
 from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
     record_problem,
+    stream_silence,
     watch_stream,
     watchdog_due,
 )
@@ -66,6 +69,7 @@ STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arriv
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
 WATCH_PERIOD = 0.05  # [s] of steady time between runs of the setpoint-stream watchdog
+CADENCE_SPAN = 4  # latest offsets stamps whose spacing is the stream's period in its clock
 REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 
 
@@ -88,6 +92,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         self._goal: ServerGoalHandle | None = None
         self._goal_done: Future | None = None
         self._stream_wall = -1e9  # steady time of the last offsets of the current plan
+        self._stream_clock = -1e9  # node time of the same (the stream's clock on use_sim_time)
         self._stream_back_since: float | None = None
         self._stream_live_plan = ""  # plan id of the live stream (for a restore decision)
         self._stream_read_wall = -1e9
@@ -138,8 +143,8 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         )
         self._start_ticks()
         params.on_change(self, NAME, locked=self._mission_runs, apply=self._apply)
-        # The stream watchdog runs on the steady clock: under sim time a stalled clock must not
-        # hide a dead stream, nor a fast one fake it.
+        # The stream watchdog runs on the steady clock and judges silence on it; on sim time also
+        # on the simulated clock (``stream_silence``): a clock that stands still is no silence.
         self._watch_wall = time.monotonic()
         self.create_timer(WATCH_PERIOD, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if not self._restoring:
@@ -223,7 +228,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         self.get_logger().info(line)
         if self._autostart and self._sup.phase is Phase.READY:
             self.get_logger().info(f"mission.autostart: {self._sup.execute(now)}")
-            self._stream_wall = time.monotonic()
+            self._stream_heard(time.monotonic())  # grace: the stream follows the new state
         self._publish()
 
     def _on_offsets(self, raw: bytes) -> None:
@@ -235,9 +240,18 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         plan = self._sup.plan
         restoring = self._record is not None or self._no_record is not None
         if (plan is not None and self._stream_live_plan == plan.plan_id) or restoring:
-            self._stream_wall = wall
+            self._stream_heard(wall)
         if self._no_record is not None and self._pending_plan is not None:
             self._try_adopt()  # right on a fresh message: the hold is where the stream is now
+
+    def _stream_heard(self, wall: float) -> None:
+        self._stream_wall = wall
+        self._stream_clock = self._now()
+
+    def _stream_cadence(self) -> float:
+        """The stream's period in its own clock: the widest spacing of its last few stamps."""
+        stamps = [s for s, _ in list(self._recent_offsets)[-CADENCE_SPAN:]]
+        return max((b - a for a, b in pairwise(stamps)), default=0.0)
 
     # --- commands -----------------------------------------------------------------------------
 
@@ -260,7 +274,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         self.get_logger().info(f"ExecuteMission goal accepted at t = {now:.2f} s: {line}")
         self._goal = handle
         self._goal_done = Future()
-        self._stream_wall = time.monotonic()  # grace: the stream follows the new state
+        self._stream_heard(time.monotonic())  # grace: the stream follows the new state
         self._publish()
         result: ExecuteMission.Result = await self._goal_done
         return result
@@ -377,7 +391,9 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
             return
         sup = self._sup
         wall = time.monotonic()
-        silent = wall - self._stream_wall
+        on_sim_time = self.get_clock().ros_time_is_active
+        clock_silent = self._now() - self._stream_clock if on_sim_time else None
+        silent = stream_silence(wall - self._stream_wall, clock_silent, self._stream_cadence())
         late = not watchdog_due(wall - self._watch_wall, WATCH_PERIOD, self._stream_timeout)
         self._watch_wall = wall
         action, self._stream_back_since = watch_stream(

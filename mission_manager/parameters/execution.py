@@ -148,7 +148,8 @@ EXECUTION: tuple[ParamSpec, ...] = (
     _p(
         "supervisor.stream_timeout",
         0.5,
-        "pause the mission when the setpoint stream (formation/offsets) has been silent this long (steady clock)",
+        "pause the mission when the setpoint stream (formation/offsets) has been silent this long "
+        "(steady clock; on use_sim_time also this long past its period on the simulated clock)",
         "s",
         0.05,
         60.0,

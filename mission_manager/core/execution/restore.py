@@ -240,6 +240,21 @@ def restore_decision(
     return False if waited >= restore_wait else None
 
 
+def stream_silence(wall_silent: float, clock_silent: float | None, cadence: float) -> float:
+    """How long the setpoint stream has been silent, as the watchdog judges it (seconds).
+
+    On real time (``clock_silent`` None) it is the steady time since the stream's last message.
+    On simulated time the vehicles live in the simulated clock, so the silence is also bounded by
+    how far that clock ran past the stream's own period in it (``cadence``, the spacing of its
+    latest stamps: 1 / formation.rate, or one clock step when the clock steps coarser): a clock
+    that stands still (a lock-step simulator waiting for the stream) makes no silence, since
+    nothing simulated moves, and a jump of one clock step is none either. The steady bound stays:
+    a fast clock with the stream's messages still queued behind this node does not fake one."""
+    if clock_silent is None:
+        return wall_silent
+    return min(wall_silent, max(0.0, clock_silent - cadence))
+
+
 def watch_stream(
     phase: Phase,
     fault: str,
