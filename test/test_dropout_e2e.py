@@ -28,13 +28,14 @@ def test_the_line_re_forms_with_four_and_the_mission_completes(dropout):
     lost = [e for e in run["events"] if "UAV 2 lost" in e[2]]
     assert lost and "re-forming without UAVs [2]" in lost[0][2]
     t_lost = lost[0][0]
-    # From the model: the simulator's last pose of UAV 2 is stamped within one step after the
-    # fault time (the first step that starts at or after it is silent); in lock-step the
+    # From the model: the simulator's last pose of UAV 2 is stamped at the fault time (its steps
+    # land on whole periods after the mission's start; the first step that starts at or after
+    # the fault is silent); in lock-step the
     # supervisor takes it within one step of its stamp (its clock at the stamp or the step
     # before); LOST is the first check, one per step, at which that pose is older than
     # fleet.pose_timeout.
     values = load_parameters(TEST_DIR / "config" / "dropout_short.yaml")
-    fault = float(values["demo.faults"][0].split()[2])
+    fault = run["mission_start_t"] + float(values["demo.faults"][0].split()[2])  # after the mission's start
     period, timeout = float(values.get("sim.period", SPECS["sim.period"].default)), float(values["fleet.pose_timeout"])
     assert fault + timeout - period < t_lost < fault + timeout + 2.0 * period, t_lost
     assert lost[0][3] == [True, False, True, True, True]
@@ -49,10 +50,14 @@ def test_the_others_climb_to_the_n_minus_1_altitude(dropout):
     alt_4 = alt_5 * 5 / 4  # eqs. 10-13 with N - 1: L / 4 each
     for i in (1, 3, 4, 5):
         tr = data[f"uav_{i}"]
-        first = tr[(tr[:, 0] > 60.0) & (tr[:, 0] < 95.0), 3]
-        later = tr[(tr[:, 0] > 150.0) & (tr[:, 0] < 190.0), 3]
+        tau = tr[:, 0] - run["mission_start_t"]  # the fault at 100 s, the re-spread done by about 130 s
+        first = tr[(tau > 50.0) & (tau < 90.0), 3]
+        later = tr[(tau > 140.0) & (tau < 180.0), 3]
         assert np.allclose(first, alt_5, atol=0.5) and np.allclose(later, alt_4, atol=0.5), i
-    assert data["uav_2"][:, 0].max() < 101.0  # the dropped one went silent
+    # the dropped one went silent: its last pose is the one at the fault time (100 s after the start)
+    values = load_parameters(TEST_DIR / "config" / "dropout_short.yaml")
+    fault = run["mission_start_t"] + float(values["demo.faults"][0].split()[2])
+    assert data["uav_2"][:, 0].max() == pytest.approx(fault, abs=1e-6)
 
 
 def test_the_gap_before_the_refly_is_the_dropped_uavs_strip_while_it_was_missed(dropout):

@@ -4,8 +4,9 @@ refusal per rule, and what drop, freeze and slow do to the simulated fleet."""
 import numpy as np
 import pytest
 
-from mission_manager.sim.faults import Fault, FaultSpecError, fault_state, parse_faults
+from mission_manager.sim.faults import Fault, FaultSpecError, fault_epoch, fault_state, parse_faults
 from mission_manager.sim.fleet import Fleet, TrackingGains
+from mission_manager.sim.lockstep import lockstep_offset
 
 
 def test_entries_parse():
@@ -48,3 +49,26 @@ def test_drop_stops_pose_and_motion_freeze_only_the_pose_slow_the_speed():
     speed = np.linalg.norm(fleet.velocity, axis=1)
     assert fleet.position[0, 0] == 0.0 and speed[0] == 0.0  # dropped: did not move
     assert speed[1] == pytest.approx(20.0) and speed[2] == pytest.approx(5.0)
+
+
+def test_fault_times_count_from_the_first_executing_states_clock_start():
+    assert fault_epoch(1, 12.3) is None  # READY: no mission started yet
+    assert fault_epoch(2, 12.3) == 12.3  # EXECUTING: its clock start
+    assert fault_epoch(5, 12.3) == 12.3  # a simulator started later still counts from it
+
+
+@pytest.mark.parametrize(
+    ("now", "epoch", "period", "first"),
+    [
+        (10.0, 10.3, 1.0, 0.3),  # the start announced 0.3 s ahead: the first step lands on it
+        (10.5, 10.3, 1.0, 0.8),  # started already: the next whole period after it
+        (10.3, 10.3, 1.0, 1.0),  # on the grid: a whole period
+        (10.0, None, 1.0, 1.0),  # no mission: a whole period
+        (7.01, 7.0, 0.25, 0.24),
+    ],
+)
+def test_the_first_lockstep_step_puts_every_later_one_on_whole_periods_after_the_start(now, epoch, period, first):
+    step = lockstep_offset(now, epoch, period)
+    assert step == pytest.approx(first)
+    if epoch is not None:
+        assert ((now + step - epoch) / period) == pytest.approx(round((now + step - epoch) / period))

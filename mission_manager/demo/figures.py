@@ -109,8 +109,10 @@ def _save_map(fig, ax, title: str, path: Path) -> None:
 
 
 def _fault_time(run: dict) -> float | None:
+    """The simulated time of the first fault (demo.faults count from the mission's start)."""
     times = [float(f.split()[2]) for f in run.get("faults", []) if len(f.split()) >= 3]
-    return min(times) if times else None
+    start = run.get("mission_start_t")
+    return min(times) + start if times and start is not None else None
 
 
 def _dropout_figures(out: Path, run: dict, tracks: list[np.ndarray], poly: np.ndarray) -> list[str]:

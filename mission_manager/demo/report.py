@@ -116,6 +116,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "leader": plan.reference.polynomial.evaluate(np.linspace(0.0, plan.duration, 4000))[:, :2].tolist(),
         "monitor": rec.summary,
         "faults": list(settings.get("demo.faults", [])),
+        "mission_start_t": rec.mission_start_t,
         "events": rec.events,
         "coverage_log": rec.coverage_log,
         "goals": rec.goals,

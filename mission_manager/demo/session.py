@@ -28,6 +28,7 @@ from ..core.mission.holes import no_fly_union
 from ..ros.conversions import msg_to_geometry
 from ..ros.qos import LATCHED, POSES
 from ..ros.stamps import from_time
+from ..sim.faults import fault_epoch
 from .recorder import ContinuityRecorder, NoFlyRecorder
 
 PHASES = {0: "idle", 1: "ready", 2: "executing", 3: "pausing", 4: "paused", 5: "complete", 6: "aborted"}
@@ -52,6 +53,7 @@ class Record:
     no_fly: NoFlyRecorder = field(default_factory=NoFlyRecorder)
     start_wall: float = field(default_factory=time.monotonic)
     events: list[tuple[float, float, str, list[bool]]] = field(default_factory=list)  # t, tau, reason, active
+    mission_start_t: float | None = None  # the first mission's clock start: demo.faults count from it
     coverage_log: list[tuple[float, float, float, int]] = field(default_factory=list)  # t, imaged, gap m^2, gaps
     refly: dict = field(default_factory=dict)
     goals: list[dict] = field(default_factory=list)  # every goal's plan and result
@@ -111,6 +113,8 @@ class DemoSession:
 
     def _on_state(self, msg: MissionState) -> None:
         r = self.rec
+        if r.mission_start_t is None:
+            r.mission_start_t = fault_epoch(msg.phase, from_time(msg.clock_start))
         if r.state is None or msg.reason != r.state.reason or list(msg.active) != list(r.state.active):
             r.events.append((from_time(msg.header.stamp), msg.mission_time, msg.reason, [bool(a) for a in msg.active]))
         r.state = msg

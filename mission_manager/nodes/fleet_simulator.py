@@ -31,9 +31,9 @@ from ..parameters import SIMULATOR
 from ..ros import params
 from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, family_subscription
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
-from ..sim.faults import FaultSpecError, fault_state, parse_faults
+from ..sim.faults import FaultSpecError, fault_epoch, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
-from ..sim.lockstep import LockstepGate
+from ..sim.lockstep import LockstepGate, lockstep_offset
 from ._main import run
 
 NAME = SIMULATOR
@@ -66,6 +66,8 @@ class FleetSimulator(Node):
         self._gate = LockstepGate(tuple(str(n) for n in p["sim.lockstep"]), float(p["sim.ack_timeout"]))
         self._published: list[int] = []  # UAVs whose pose went out at the last step (stamped self._time)
         self._locked = False  # lock-step running (the simulation left real time)
+        self._epoch: float | None = None  # the first mission's clock start: faults count from it
+        self._next_step = self._period  # the next lock-step advance (the first aligns the grid)
         self._is_ready = False
         if self._gate.consumers:
             from ..ros.lockstep import ACK_QOS
@@ -112,6 +114,8 @@ class FleetSimulator(Node):
     def _on_state(self, msg: MissionState) -> None:
         if self._offsets_input:
             self._revision_seen = max(self._revision_seen, msg.revision)
+        if self._epoch is None:
+            self._epoch = fault_epoch(msg.phase, from_time(msg.clock_start))
         if msg.phase >= MissionState.PHASE_EXECUTING:
             self._mission_started = True
 
@@ -134,13 +138,20 @@ class FleetSimulator(Node):
 
     def _step_if_due(self) -> None:
         if self._ready() and self._lock() and self._caught_up() and time.monotonic() >= self._due:
-            self._advance(self._period)
+            self._advance(self._take_step())
 
     def _lock(self) -> bool:
-        """Lock-step begins with the first fast step: the consumers' silence counts from then."""
+        """Lock-step begins with the first fast step: the consumers' silence counts from then.
+        The setpoints held now count as the current step's: the streaming node's last ones are
+        stamped at most one of its periods of real-speed time earlier, and its timer, on this
+        clock, fires again only once the clock moves (waiting for a fresher stamp would stand
+        until sim.stall); from the first fast step on, each step waits for its own."""
         if not self._locked:
             self._locked = True
             self._gate.start(time.monotonic())
+            spawned = self._fleet.spawned
+            self._setpoint_stamp[spawned] = np.maximum(self._setpoint_stamp[spawned], self._time)
+            self._next_step = lockstep_offset(self._time, self._epoch, self._period)
         return True
 
     def _ready(self) -> bool:
@@ -186,7 +197,7 @@ class FleetSimulator(Node):
             if self._stalled:
                 self.get_logger().info("setpoints are back: lock-step again")
                 self._stalled = False
-            self._advance(self._period)
+            self._advance(self._take_step())
         elif now - self._last_progress >= self._stall and not self._consumers_late():
             if not self._stalled:
                 late = np.flatnonzero(self._setpoint_stamp < self._time - 1e-6) + 1
@@ -195,16 +206,24 @@ class FleetSimulator(Node):
                     "simulated time runs on without them (they keep their last setpoint)"
                 )
                 self._stalled = True
-            self._advance(self._period)
+            self._advance(self._take_step())
+
+    def _take_step(self) -> float:
+        step, self._next_step = self._next_step, self._period
+        return step
 
     def _advance(self, advance: float) -> None:
         fleet = self._fleet
         now = time.monotonic()
-        faults = fault_state(self._faults, self._n, self._time)
+        since = -np.inf if self._epoch is None else self._time - self._epoch + 1e-9
+        faults = fault_state(self._faults, self._n, since)
         for f in self._faults:
-            if self._time >= f.time and f not in self._announced:
+            if since >= f.time and f not in self._announced:
                 self._announced.add(f)
-                self.get_logger().warning(f"fault injected at t = {self._time:.1f} s: {f.kind} UAV {f.uav}")
+                self.get_logger().warning(
+                    f"fault injected at t = {self._time:.1f} s ({since:.1f} s after the mission's start): "
+                    f"{f.kind} UAV {f.uav}"
+                )
         if advance > 0.0:
             substeps = max(1, round(advance / self._step))
             for _ in range(substeps):

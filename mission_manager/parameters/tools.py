@@ -200,7 +200,8 @@ TOOLS: tuple[ParamSpec, ...] = (
         "demo.faults",
         [],
         "faults the simulator injects, 'KIND UAV TIME [FACTOR]': drop (pose and motion stop), freeze (the pose "
-        "stream stops, the UAV flies on), slow (speed limit x FACTOR) for UAV 1..N from simulated TIME on",
+        "stream stops, the UAV flies on), slow (speed limit x FACTOR) for UAV 1..N from TIME on (simulated "
+        "seconds after the first mission's clock start)",
         nodes=(SIMULATOR, DEMO),
         item="str",
     ),

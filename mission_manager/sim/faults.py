@@ -1,5 +1,5 @@
 """Faults the fleet simulator injects (``demo.faults``, SPEC section 9): per UAV, from a
-simulated time on, ``drop`` (pose and motion stop: a vehicle down or switched off),
+simulated time on, counted from the mission's start (``fault_epoch``), ``drop`` (pose and motion stop: a vehicle down or switched off),
 ``freeze`` (the pose stream stops while the vehicle flies on: a dead telemetry link) or
 ``slow`` (its speed limit times a factor: a weak motor, head wind)."""
 
@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 KINDS = ("drop", "freeze", "slow")
+PHASE_EXECUTING = 2  # formation_msgs/MissionState.PHASE_EXECUTING
 
 
 class FaultSpecError(ValueError):
@@ -20,7 +21,7 @@ class FaultSpecError(ValueError):
 class Fault:
     kind: str
     uav: int  # 1-based
-    time: float  # simulated time it starts [s]
+    time: float  # simulated time it starts, after the mission's start [s]
     factor: float = 1.0  # slow: speed limit multiplier
 
 
@@ -44,6 +45,14 @@ def parse_faults(entries: list[str], fleet_size: int) -> tuple[Fault, ...]:
             raise FaultSpecError(f"demo.faults entry {entry!r}: only slow takes a factor")
         out.append(Fault(words[0], uav, when, factor))
     return tuple(out)
+
+
+def fault_epoch(phase: int, clock_start: float) -> float | None:
+    """The simulated time fault times count from, read from a mission/state: the start of the
+    first mission's clock (its ``clock_start`` once the phase is EXECUTING or later; None
+    before). The supervisor decides it, so every run of the same mission injects its faults at
+    the same mission time, however long the graph took to start."""
+    return clock_start if phase >= PHASE_EXECUTING else None
 
 
 @dataclass(frozen=True)

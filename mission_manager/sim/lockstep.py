@@ -97,3 +97,13 @@ class LockstepGate:
         counted from now."""
         for name in self.consumers:
             self.last_ack.setdefault(name, wall)
+
+
+def lockstep_offset(now: float, epoch: float | None, period: float) -> float:
+    """The first lock-step advance from ``now``: up to the next whole period after ``epoch`` (the
+    mission's clock start), so every later step lands on ``epoch + k period`` and the same
+    mission is simulated at the same mission times on every run; a whole period without one."""
+    if epoch is None:
+        return period
+    rest = (epoch - now) % period
+    return rest if rest > 1e-6 * period else period
