@@ -17,15 +17,24 @@ import sys
 from pathlib import Path
 
 from .core.coverage.cells import CellPlan
-from .core.planning.config import area_notes, load_parameters, mission_config
+from .core.planning.config import area_notes, load_parameters, mission_config, sortie_settings
 from .core.planning.plan import MissionPlan, plan_mission
 from .core.planning.refly import plan_refly, read_gaps
+from .core.planning.sorties import SortiePlan, plan_sorties, sorties_document
 from .errors import MissionError
 from .export import export
 
 
-def plan_to_json(plan: MissionPlan) -> dict:
-    """The JSON document of SPEC section 7."""
+def plan_sorties_of(plan: MissionPlan, values: dict) -> SortiePlan:
+    """The mission's sorties on the configured battery, from the configured home (SPEC section
+    12): as the trajectory optimiser splits it in the graph."""
+    s = sortie_settings(values)
+    home = s.home_for(plan.coverage.waypoints[0])
+    return plan_sorties(plan.flight, s.model, home, s.home_spacing, s.layer_spacing)
+
+
+def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt: float = 1.0) -> dict:
+    """The JSON document of SPEC section 7 (and section 12's sorties, when given)."""
     cov, traj = plan.coverage, plan.trajectory
     return {
         "plan_id": plan.flight.plan_id,
@@ -66,6 +75,7 @@ def plan_to_json(plan: MissionPlan) -> dict:
             }
             for a in plan.agents
         ],
+        **(sorties_document(sorties, plan.flight, sample_dt) if sorties is not None else {}),
     }
 
 
@@ -135,18 +145,33 @@ def main(argv: list[str] | None = None) -> int:
             plan = plan_mission(mission_config(values), args.sample_dt)
         for note in area_notes(values):
             print(f"note: {note}")
+        sorties = plan_sorties_of(plan, values)
         written = export(plan, values, args.export, args.sample_dt, args.firmware) if args.export else []
     except (MissionError, OSError) as exc:
         print(f"mission-plan: {exc} [{getattr(exc, 'code', 'OS_ERROR')}]", file=sys.stderr)
         return 2
     print(summary(plan))
+    print(sorties_summary(sorties))
     for path in written:
         print(f"wrote {path}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(plan_to_json(plan)))
+        args.json.write_text(json.dumps(plan_to_json(plan, sorties, args.sample_dt), allow_nan=False))
         print(f"wrote {args.json}")
     return 0
+
+
+def sorties_summary(sorties: SortiePlan) -> str:
+    """Human-readable lines of the split: the battery, each sortie and the total time."""
+    usable = sorties.usable
+    battery = "unlimited battery" if not math.isfinite(usable) else f"{usable / 1000:.0f} kJ usable per flight"
+    lines = [f"sorties            {len(sorties.sorties)} ({battery}), total {sorties.total_time / 60:.1f} min"]
+    for s in sorties.sorties:
+        lines.append(
+            f"  sortie {s.index:<3}       tau {s.tau_start:.0f}-{s.tau_end:.0f} s, {s.duration / 60:.1f} min, "
+            f"up to {s.energy.max() / 1000:.0f} kJ"
+        )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -224,7 +224,8 @@ class SortieInfeasible(MissionError):
 
     code = ErrorCode.SORTIE_INFEASIBLE
 
-    def __init__(self, message: str, missing: float, tau: float) -> None:
+    def __init__(self, message: str, missing: float, tau: float, missing_m: float | None = None) -> None:
         super().__init__(message)
         self.missing = missing
         self.tau = tau
+        self.missing_m = missing_m  # [m] the same at cruise speed, when known

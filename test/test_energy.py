@@ -209,9 +209,8 @@ def test_the_closed_form_join_energy_is_the_dense_integral_of_its_setpoints():
 
 def test_a_small_mission_on_a_small_battery_splits_into_sorties_that_each_fit_re_checked_densely():
     from mission_manager.core.execution.reference import join_router
-    from mission_manager.core.formation.join import plan_join
     from mission_manager.core.planning.plan import surveillance_tracks
-    from mission_manager.core.planning.sorties import LANDING_TAIL
+    from mission_manager.core.planning.sorties import last_metre, sortie_joins
 
     plan, home, costs = small_plan_costs()
     whole = costs.need(0, len(costs.taus) - 1)[:, 0].max()
@@ -226,10 +225,76 @@ def test_a_small_mission_on_a_small_battery_splits_into_sorties_that_each_fit_re
     for k, (a, b) in enumerate(itertools.pairwise(result.taus)):
         t = np.linspace(a, b, int((b - a) / 0.05) + 1)
         tracks, _ = surveillance_tracks(plan.geometry, plan, t)
-        env, cruise = plan.geometry.envelope, plan.cruise_speed
-        enter = dense_join(plan_join(home, tracks[:, 0], env, cruise, 5.0, router), battery)
-        leave = dense_join(plan_join(tracks[:, -1], home, env, cruise, 5.0, router), battery)
+        take_off, back = sortie_joins(plan, home, tracks[:, 0], tracks[:, -1], 5.0, router)
         line = np.array([battery.flight(t, track) for track in tracks])
-        dense = enter + line + leave + battery.hover_power * LANDING_TAIL
+        landing = dense_join(last_metre(home), battery)
+        dense = dense_join(take_off, battery) + line + dense_join(back, battery) + landing
         assert np.allclose(result.energy[k], dense, rtol=5e-3), (k, result.energy[k], dense)
         assert dense.max() <= battery.usable * 1.005, k
+
+
+def small_sorties(times_the_dearest_step: float):
+    """The small mission's sorties on a battery of that many times the dearest grid step's
+    need (there and back; 0: unlimited), home off its first corner."""
+    from mission_manager.core.planning.sorties import plan_sorties
+
+    plan, spots, costs = small_plan_costs()
+    step = max(costs.need(j, j + 1)[:, 0].max() for j in range(len(costs.taus) - 1))
+    model = EnergyModel(battery_wh=times_the_dearest_step * step / WH / 0.8)
+    return plan, model, plan_sorties(plan, model, spots[:, :2].mean(axis=0), 5.0, 5.0, step=20.0)
+
+
+def sortie_energy_dense(plan, model, sortie):
+    """[J] (N,) the model's integral over the sortie's setpoints sampled every 0.02 s."""
+    samples = sortie.samples(plan, 0.02)
+    return np.array([model.flight(s[:, 0], s[:, 1:4]) for s in samples])
+
+
+@pytest.mark.parametrize("battery", [0.0, 3.0, 1.5, 1.2])
+def test_the_sorties_fly_the_whole_mission_seam_to_seam_each_within_its_usable_energy(battery):
+    plan, model, result = small_sorties(battery)
+    sorties = result.sorties
+    assert sorties[0].tau_start == 0.0 and sorties[-1].tau_end == plan.duration
+    assert all(a.tau_end == b.tau_start for a, b in itertools.pairwise(sorties))  # no gap at a seam
+    whole = sortie_energy_dense(plan, model, sorties[0]) if len(sorties) == 1 else None
+    if battery == 0.0:
+        assert len(sorties) == 1 and result.usable == np.inf
+    elif whole is not None:  # one sortie only when the whole mission fits one
+        assert whole.max() <= result.usable * 1.005
+    for s in sorties:
+        dense = sortie_energy_dense(plan, model, s)
+        assert np.allclose(s.energy, dense, rtol=5e-3), (s.index, s.energy, dense)
+        assert dense.max() <= result.usable * 1.005, s.index
+    assert result.total_time == pytest.approx(sum(s.duration for s in sorties) + model.swap_time * (len(sorties) - 1))
+
+
+def test_a_sorties_setpoints_leave_the_spots_and_come_back_to_them_without_a_jump():
+    plan, _, result = small_sorties(1.2)
+    assert len(result.sorties) >= 2
+    spots = result.spots
+    assert np.all(spots[:, 2] == 0.0)
+    v = plan.geometry.envelope.max_agent_speed
+    for s in result.sorties:
+        samples = s.samples(plan, 0.1)
+        assert np.allclose(samples[:, 0, 1:4], spots) and np.allclose(samples[:, -1, 1:4], spots)
+        assert samples[0, -1, 0] == pytest.approx(s.duration)
+        step = np.linalg.norm(np.diff(samples[:, :, 1:4], axis=1), axis=2)
+        assert step.max() <= v * 0.1 * 1.001, (s.index, step.max())
+        # the landing's last metre at no more than 0.5 m/s
+        low = (samples[:, 1:, 3] < 1.0 - 1e-9) & (samples[:, 1:, 0] > 0.5 * s.duration)
+        assert low.any()
+        assert np.all(step[low] <= 0.5 * 0.1 + 1e-9)
+
+
+def test_a_mission_beyond_a_batterys_reach_is_refused_with_its_code_and_the_distance_missing():
+    plan, home, costs = small_plan_costs()
+    step = max(costs.need(j, j + 1)[:, 0].max() for j in range(len(costs.taus) - 1))
+    from mission_manager.core.planning.sorties import plan_sorties
+
+    enough = step / WH / 0.8 * 1.2
+    plan_sorties(plan, EnergyModel(battery_wh=enough), home[:, :2].mean(axis=0), 5.0, 5.0, step=20.0)
+    with pytest.raises(SortieInfeasible) as err:
+        plan_sorties(plan, EnergyModel(battery_wh=0.3 * enough), home[:, :2].mean(axis=0), 5.0, 5.0, step=20.0)
+    assert err.value.code is ErrorCode.SORTIE_INFEASIBLE and err.value.missing > 0.0 and err.value.missing_m > 0.0
+    per_metre = float(MODEL.power(np.array([plan.cruise_speed, 0.0, 0.0]))) / plan.cruise_speed
+    assert err.value.missing_m == pytest.approx(err.value.missing / per_metre)

@@ -7,10 +7,12 @@ import subprocess
 
 import numpy as np
 import pytest
+import yaml
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.srv import ListParameters
 from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
 from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
@@ -42,16 +44,31 @@ def tiles(off: FormationOffsets) -> bool:
 
 
 def test_plan_equals_mission_plan_for_the_same_yaml(start_mission, tmp_path):
-    m = start_mission()
+    """The graph's plan and its sorties (the small mission on an 80 Wh battery: two) are
+    mission-plan's for the same YAML, computed in another process."""
+    tree = yaml.safe_load(CONFIG.read_text())
+    tree["/**"]["ros__parameters"]["energy"] = {"battery_wh": 80.0}
+    config = tmp_path / "small_on_a_battery.yaml"
+    config.write_text(yaml.safe_dump(tree))
+    m = start_mission(config=config)
     out = tmp_path / "plan.json"
-    subprocess.run([str(executable("mission-plan")), str(CONFIG), "--json", str(out)], check=True, capture_output=True)
+    subprocess.run([str(executable("mission-plan")), str(config), "--json", str(out)], check=True, capture_output=True)
     plan = json.loads(out.read_text())
     # The same plan, computed in another process: the same content hash.
     assert m.trajectory.plan_id == plan["plan_id"] == m.state.plan_id
     got = {}
     m.node.create_subscription(Path, "mission/waypoints", lambda msg: got.__setitem__("wp", msg), LATCHED)
     m.node.create_subscription(Path, "mission/leader_path", lambda msg: got.__setitem__("path", msg), LATCHED)
-    m.spin_until(lambda: len(got) == 2, 20, "waypoints and leader path")
+    m.node.create_subscription(String, "mission/sorties", lambda msg: got.__setitem__("sorties", msg), LATCHED)
+    m.spin_until(lambda: len(got) == 3, 20, "waypoints, leader path and sorties")
+    sorties = json.loads(got["sorties"].data)
+    assert sorties["plan_id"] == plan["plan_id"] and len(sorties["sorties"]) == len(plan["sorties"]) == 2
+    for mine, theirs in zip(sorties["sorties"], plan["sorties"], strict=True):
+        for agent in theirs["agents"]:
+            del agent["samples"]
+        assert mine == theirs
+    assert sorties["total_time_s"] == plan["total_time_s"]
+    assert sorties["usable_energy_j"] == plan["usable_energy_j"] == pytest.approx(80.0 * 3600.0 * 0.8)
     wp = np.array([[p.pose.position.x, p.pose.position.y] for p in got["wp"].poses])
     assert wp == pytest.approx(np.array(plan["waypoints"]), abs=1e-6)
     ref = msg_to_plan(m.trajectory).reference

@@ -1,5 +1,5 @@
-"""trajectory_optimiser: mission/waypoints + mission/geometry -> mission/leader_trajectory and
-mission/leader_path.
+"""trajectory_optimiser: mission/waypoints + mission/geometry -> mission/leader_trajectory,
+mission/leader_path and mission/sorties.
 
 Solves the constrained minimum-jerk trajectory of the virtual leader for the latest waypoints,
 paired with the geometry of the same digest, and publishes it as a timeless plan named by its
@@ -8,10 +8,17 @@ restart republishes the same plan and nothing changes downstream. The solve runs
 thread, so the executor (and, in `bringup`, every other node) keeps its rate. An infeasible
 solve is logged and the previous trajectory stays published; a new plan is held back while a
 mission is executing or paused (the parameter lock) and published once it is not.
+
+It owns the split of the plan into sorties (SPEC section 12: energy.*, fleet.home*): with the
+plan it publishes mission/sorties (std_msgs/String, transient local), the JSON of
+``mission-plan``'s sorties for that plan id without the samples. A plan no sortie can fly (part
+of the line beyond a battery's reach from home) is refused like an infeasible trajectory, with
+its code [SORTIE_INFEASIBLE].
 """
 
 from __future__ import annotations
 
+import json
 from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
@@ -19,11 +26,13 @@ from typing import Any
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
+from std_msgs.msg import String
 
 from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
-from ..core.planning.config import TRAJECTORY, trajectory_settings
+from ..core.planning.config import TRAJECTORY, sortie_settings, trajectory_settings
 from ..core.planning.plan import build_flight_plan, check_envelope, solve_received
+from ..core.planning.sorties import plan_sorties, sorties_document
 from ..errors import MissionError
 from ..ros import params
 from ..ros.background import Background
@@ -60,6 +69,7 @@ class Solved:
     trajectory: bytes = b""
     path: bytes = b""
     line: str = ""
+    sorties: bytes = b""  # mission/sorties, serialised
 
 
 def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[str, Any]) -> Solved:
@@ -89,14 +99,25 @@ def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[
         f"{traj.max_speed:.3f} m/s (limit {settings.max_speed:g}), max acceleration {traj.max_acceleration:.3f} m/s^2 "
         f"(limit {settings.max_acceleration:g})"
     )
+    split = sortie_settings(values)
+    sorties = plan_sorties(
+        plan, split.model, split.home_for(coverage.waypoints[0]), split.home_spacing, split.layer_spacing
+    )
+    line += (
+        f"; {len(sorties.sorties)} sortie(s), {sorties.total_time / 60:.1f} min in all"
+        if split.model.battery_wh > 0.0
+        else ""
+    )
+    document = {"plan_id": plan.plan_id, **sorties_document(sorties, plan)}
+    sorties_raw = serialize_message(String(data=json.dumps(document, allow_nan=False)))
     path = serialize_message(leader_path(plan, float(values[PATH_DT])))
-    return Solved(raw_path, settings_key(values), msg, serialize_message(msg), path, line)
+    return Solved(raw_path, settings_key(values), msg, serialize_message(msg), path, line, sorties_raw)
 
 
 def resample(solved: Solved, values: dict[str, Any]) -> Solved:
     """The same plan with the leader path sampled anew (a trajectory.path_dt change)."""
     path = serialize_message(leader_path(msg_to_plan(solved.msg), float(values[PATH_DT])))
-    return Solved(solved.raw, solved.settings, solved.msg, solved.trajectory, path, "")
+    return Solved(solved.raw, solved.settings, solved.msg, solved.trajectory, path, "", solved.sorties)
 
 
 class TrajectoryOptimiser(Node):
@@ -111,6 +132,7 @@ class TrajectoryOptimiser(Node):
         self.add_post_set_parameters_callback(lambda _p: self._request_solve())
         self._traj_pub = self.create_publisher(PolynomialTrajectory, "mission/leader_trajectory", LATCHED)
         self._path_pub = self.create_publisher(Path, "mission/leader_path", LATCHED)
+        self._sorties_pub = self.create_publisher(String, "mission/sorties", LATCHED)
         self._waypoints: bytes | None = None
         self._geometries: dict[str, MissionGeometry] = {}
         self._worker = Background(self, "solve", self._poll)
@@ -125,6 +147,7 @@ class TrajectoryOptimiser(Node):
 
     def _check_settings(self, values: dict[str, Any]) -> None:
         trajectory_settings(values)
+        sortie_settings(values)
 
     def _on_geometry(self, msg: MissionGeometry) -> None:
         self._geometries[msg.waypoints_digest] = msg
@@ -189,6 +212,7 @@ class TrajectoryOptimiser(Node):
         self._published = solved
         self._traj_pub.publish(solved.trajectory)
         self._path_pub.publish(solved.path)
+        self._sorties_pub.publish(solved.sorties)
 
     def destroy_node(self) -> None:
         self._worker.shutdown()

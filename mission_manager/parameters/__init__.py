@@ -12,6 +12,7 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
+from .energy import ENERGY
 from .execution import EXECUTION
 from .planning import PLANNING
 from .spec import (  # noqa: F401  (the vocabulary, one import for the schema's users)
@@ -38,7 +39,7 @@ from .spec import (  # noqa: F401  (the vocabulary, one import for the schema's 
 )
 from .tools import TOOLS
 
-PARAMETERS: tuple[ParamSpec, ...] = PLANNING + EXECUTION + TOOLS
+PARAMETERS: tuple[ParamSpec, ...] = PLANNING + ENERGY + EXECUTION + TOOLS
 
 SPECS: dict[str, ParamSpec] = {p.name: p for p in PARAMETERS}
 # Names any ROS node may be given besides its own (rclpy's and rcl's).

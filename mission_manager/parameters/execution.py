@@ -10,6 +10,7 @@ from .spec import (
     COVERAGE,
     DISTANCE,
     SUPERVISOR,
+    TRAJECTORY,
     TRANSITIONS,
     ParamSpec,
     _p,
@@ -90,11 +91,12 @@ EXECUTION: tuple[ParamSpec, ...] = (
     _p(
         "mission.join_layer_spacing",
         5.0,
-        "vertical spacing of the altitude layers the UAVs transit on when they join their start slots",
+        "vertical spacing of the altitude layers the UAVs transit on when they join their start slots (and, "
+        "for the sorties, take off and return)",
         "m",
         1.0,
         100.0,
-        nodes=(SUPERVISOR,),
+        nodes=(SUPERVISOR, TRAJECTORY),
         change=AT_ONCE,
     ),
     _p(

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...parameters import SPECS
+
 #: [m] above the ground a UAV counts as airborne (SPEC section 12)
 AIRBORNE = 0.2
 WH = 3600.0  # [J] in one watt-hour
@@ -32,12 +34,13 @@ WH = 3600.0  # [J] in one watt-hour
 class EnergyModel:
     """Power and usable energy of one UAV (every UAV of the fleet flies the same battery)."""
 
-    battery_wh: float = 0.0  # [Wh] 0: unlimited (the paper's behaviour: one flight)
-    reserve: float = 0.2  # share of the battery never planned for
-    hover_power: float = 300.0  # [W]
-    drag_power: float = 0.6  # [W / (m/s)^2]
-    climb_power: float = 35.0  # [W / (m/s)]
-    swap_time: float = 300.0  # [s] on the ground to swap a battery
+    # the defaults are the parameters' (energy.*, the one schema of every default)
+    battery_wh: float = SPECS["energy.battery_wh"].default  # [Wh] 0: unlimited (the paper: one flight)
+    reserve: float = SPECS["energy.reserve"].default  # share of the battery never planned for
+    hover_power: float = SPECS["energy.hover_power"].default  # [W]
+    drag_power: float = SPECS["energy.drag_power"].default  # [W / (m/s)^2]
+    climb_power: float = SPECS["energy.climb_power"].default  # [W / (m/s)]
+    swap_time: float = SPECS["energy.swap_time"].default  # [s] on the ground to swap a battery
 
     def __post_init__(self) -> None:
         checks = {

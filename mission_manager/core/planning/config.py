@@ -42,6 +42,7 @@ from ...parameters.holes import file_hole_kinds
 from ..execution.health import HealthSettings
 from ..execution.state import SupervisorSettings
 from ..mission.camera import Camera, formation_coverage_length
+from ..mission.energy import EnergyModel
 from ..mission.envelope import Envelope
 from ..mission.geometry import MissionGeometry
 from ..mission.holes import Hole, holes_from_flat, validate_holes
@@ -285,3 +286,36 @@ def sweep_choice(values: Mapping[str, Any]) -> tuple[str, np.ndarray | None]:
     v = validate(with_defaults(values, node_parameter_names(COVERAGE)))
     start = list(v["coverage.start"])
     return str(v["coverage.sweep"]), (np.array(start, dtype=float) if start else None)
+
+
+@dataclass(frozen=True)
+class SortieSettings:
+    """What the split into sorties needs besides the plan (SPEC section 12)."""
+
+    model: EnergyModel
+    home: np.ndarray | None  # [x, y] in map; None: the plan's first waypoint
+    home_spacing: float  # [m] between landing spots
+    layer_spacing: float  # [m] of the joins' altitude layers (the supervisor's mission.join_layer_spacing)
+
+    def home_for(self, first_waypoint: np.ndarray) -> np.ndarray:
+        return self.home if self.home is not None else np.asarray(first_waypoint, dtype=float)[:2]
+
+
+def sortie_settings(values: Mapping[str, Any]) -> SortieSettings:
+    """energy.*, fleet.home, fleet.home_spacing and mission.join_layer_spacing (defaults filled)."""
+    v = validate(with_defaults(values, node_parameter_names(TRAJECTORY)))
+    model = EnergyModel(
+        battery_wh=float(v["energy.battery_wh"]),
+        reserve=float(v["energy.reserve"]),
+        hover_power=float(v["energy.hover_power"]),
+        drag_power=float(v["energy.drag_power"]),
+        climb_power=float(v["energy.climb_power"]),
+        swap_time=float(v["energy.swap_time"]),
+    )
+    home = list(v["fleet.home"])
+    return SortieSettings(
+        model,
+        np.array(home, dtype=float) if home else None,
+        float(v["fleet.home_spacing"]),
+        float(v["mission.join_layer_spacing"]),
+    )

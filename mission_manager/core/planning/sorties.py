@@ -20,22 +20,31 @@ split on any machine.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...errors import SortieInfeasible
+from ..coverage.route import Router
 from ..execution.reference import FlightPlan, join_router
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
+from ..trajectory.profile import PEAK_SPEED
+from .plan import surveillance_tracks
 
 #: a sortie fits when it needs at most usable * (1 - MARGIN): never decided on the last bit
 MARGIN = 1e-6
 #: the integral over [0, 1] of (ds/du)^2 for the minimum-jerk s(u) = 10u^3 - 15u^4 + 6u^5
 #: (900 B(5, 5)): a rest-to-rest leg of length D in time T has the integral of v^2 = (10/7) D^2 / T
 MIN_JERK_SPEED_SQUARED = 10.0 / 7.0
-#: [s] the landing's last metre at 0.5 m/s (SPEC section 12), hovered on top of the join's descent
-LANDING_TAIL = 2.0
+#: [m] the landing's last stretch, flown slowly on its own (SPEC section 12: the last metre at 0.5 m/s)
+LAST_METRE = 1.0
+LAST_METRE_SPEED = 0.5  # [m/s], the peak speed of that stretch
+#: [s] the last metre as a rest-to-rest minimum-jerk move peaking at LAST_METRE_SPEED (1.875 D / T)
+LAST_METRE_TIME = PEAK_SPEED * LAST_METRE / LAST_METRE_SPEED
+#: [s] the grid of mission times the seams are chosen on (SortieCosts)
+SEAM_GRID = 10.0
 
 
 @dataclass(frozen=True)
@@ -170,8 +179,9 @@ def join_energy(join: Join | None, model: EnergyModel, ground: float = 0.0) -> n
         delta = pts[leg + 1] - pts[leg]
         # the share of the leg's time spent airborne, and the height climbed while airborne
         crossing = (np.minimum(z0, z1) < floor) & (np.maximum(z0, z1) > floor)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = _min_jerk_inverse(np.where(crossing, (floor - z0) / np.where(crossing, z1 - z0, 1.0), 0.0))
+        u = np.zeros(len(z0))
+        if crossing.any():  # the take-off's and the landing's vertical legs only
+            u[crossing] = _min_jerk_inverse((floor - z0[crossing]) / (z1[crossing] - z0[crossing]))
         share = np.where(crossing, np.where(z1 > z0, 1.0 - u, u), np.where(np.maximum(z0, z1) > floor, 1.0, 0.0))
         climbed = np.where(crossing & (z1 > z0), z1 - floor, np.maximum(delta[:, 2], 0.0) * (share > 0.0))
         horizontal = delta[:, 0] ** 2 + delta[:, 1] ** 2
@@ -211,13 +221,180 @@ def plan_costs(
         raise ValueError(f"sorties: {tracks.shape[1]} track samples for {n} grid points refined {fine} times")
     t_fine = np.interp(np.arange(tracks.shape[1]) / fine, np.arange(n), taus)
     along = np.stack([model.flown(t_fine, track)[::fine] for track in tracks])
-    env, cruise = plan.geometry.envelope, plan.cruise_speed
-    router = join_router(plan.geometry)
     slots = tracks[:, ::fine]
     enter = np.empty((len(tracks), n))
     leave = np.empty((len(tracks), n))
+    landing = join_energy(last_metre(home), model)
+    router = join_router(plan.geometry)
     for j in range(n):
-        enter[:, j] = join_energy(plan_join(home, slots[:, j], env, cruise, spacing, router), model)
-        leave[:, j] = join_energy(plan_join(slots[:, j], home, env, cruise, spacing, router), model)
-    leave += model.hover_power * LANDING_TAIL
+        take_off, back = sortie_joins(plan, home, slots[:, j], slots[:, j], spacing, router)
+        enter[:, j] = join_energy(take_off, model)
+        leave[:, j] = join_energy(back, model) + landing
     return SortieCosts(np.asarray(taus, dtype=float), along, enter, leave)
+
+
+def last_metre(spots: np.ndarray) -> Join:
+    """The landing's final leg: every UAV straight down from LAST_METRE above its spot."""
+    spots = np.asarray(spots, dtype=float)
+    above = spots + np.array([0.0, 0.0, LAST_METRE])
+    return Join(above, spots, above[:, 2].copy(), np.array([0.0, 0.0, LAST_METRE_TIME]))
+
+
+def sortie_joins(
+    plan: FlightPlan, spots: np.ndarray, first: np.ndarray, last: np.ndarray, spacing: float, router: Router | None
+) -> tuple[Join | None, Join | None]:
+    """A sortie's take-off (from the spots on the ground to the slots ``first`` (N, 3)) and its
+    return (from the slots ``last`` to LAST_METRE above the spots), both as the supervisor
+    joins (the section 9 join: altitude layers ``spacing`` apart, round the no-fly holes of
+    ``router``, ``join_router(plan.geometry)``)."""
+    env, cruise = plan.geometry.envelope, plan.cruise_speed
+    above = np.asarray(spots, dtype=float) + np.array([0.0, 0.0, LAST_METRE])
+    return (
+        plan_join(spots, first, env, cruise, spacing, router),
+        plan_join(last, above, env, cruise, spacing, router),
+    )
+
+
+@dataclass(frozen=True)
+class Sortie:
+    """One flight of the fleet: take off from the spots, join the line at ``tau_start``, fly it
+    to ``tau_end``, return on altitude layers, land (the last metre slowly)."""
+
+    index: int  # 1..K
+    tau_start: float  # [s] of mission time
+    tau_end: float
+    take_off: Join | None  # None: every UAV already at its slot (a plan starting on the spots)
+    back: Join | None
+    landing: Join
+    energy: np.ndarray  # (N,) [J] the model's energy of every UAV's whole sortie
+
+    @property
+    def legs(self) -> tuple[float, float, float, float]:
+        """[s] take-off, line, return, last metre."""
+        return (
+            self.take_off.duration if self.take_off is not None else 0.0,
+            self.tau_end - self.tau_start,
+            self.back.duration if self.back is not None else 0.0,
+            self.landing.duration,
+        )
+
+    @property
+    def duration(self) -> float:
+        """[s] from take-off to touch-down."""
+        return float(sum(self.legs))
+
+    def samples(self, plan: FlightPlan, dt: float) -> np.ndarray:
+        """(N, k, 5) every UAV's setpoint [t, x, y, z, yaw] every ``dt`` from take-off (t = 0) to
+        touch-down (the last sample), the line in surveillance between; the yaw during the
+        take-off and the return is the line's at the seam."""
+        t = np.arange(0.0, self.duration + 0.5 * dt, dt)
+        t[-1] = self.duration
+        n = plan.geometry.fleet_size
+        out = np.empty((n, len(t), 5))
+        out[:, :, 0] = t
+        ends = np.cumsum(self.legs)
+        slots, yaw = surveillance_tracks(plan.geometry, plan, np.array([self.tau_start, self.tau_end]))
+        phase = np.searchsorted(ends, t, side="left").clip(0, 3)
+        for k, join, seam in ((0, self.take_off, 0), (2, self.back, 1), (3, self.landing, 1)):
+            sel = phase == k
+            if join is None:  # no move: at the seam's slots
+                out[:, sel, 1:4] = slots[:, [seam]]
+            elif sel.any():
+                out[:, sel, 1:4] = join.state(t[sel] - (ends[k - 1] if k > 0 else 0.0))[0].transpose(1, 0, 2)
+            out[:, sel, 4] = yaw[seam]
+        sel = phase == 1
+        if sel.any():
+            line, line_yaw = surveillance_tracks(plan.geometry, plan, self.tau_start + (t[sel] - ends[0]))
+            out[:, sel, 1:4] = line
+            out[:, sel, 4] = line_yaw
+        return out
+
+
+@dataclass(frozen=True)
+class SortiePlan:
+    """A mission flown as sorties (SPEC section 12), the split owned by whoever planned it."""
+
+    sorties: tuple[Sortie, ...]
+    spots: np.ndarray  # (N, 3) every UAV's landing spot on the ground
+    usable: float  # [J] per flight (inf: unlimited)
+    swap_time: float  # [s] on the ground between sorties
+
+    @property
+    def total_time(self) -> float:
+        """[s] from the first take-off to the last touch-down: flights and swaps."""
+        return sum(s.duration for s in self.sorties) + self.swap_time * (len(self.sorties) - 1)
+
+
+def mission_grid(duration: float, step: float = SEAM_GRID) -> np.ndarray:
+    """The mission times seams may fall on: ``[0, duration]`` in equal steps of at most ``step``."""
+    return np.linspace(0.0, duration, max(1, math.ceil(duration / step - 1e-9)) + 1)
+
+
+def plan_sorties(
+    plan: FlightPlan,
+    model: EnergyModel,
+    home: np.ndarray,
+    home_spacing: float,
+    layer_spacing: float,
+    step: float = SEAM_GRID,
+    fine: int = 4,
+) -> SortiePlan:
+    """The fewest sorties that fly ``plan`` from ``home`` [x, y] (the spots ``home_spacing``
+    apart across the line's first heading), the seams on a grid of ``step`` seconds of mission
+    time where the returns and re-joins cost least; one sortie when the battery is unlimited or
+    the mission fits one. Raises SortieInfeasible (with the distance a battery lacks at cruise
+    speed) when some stretch of the line is beyond a battery's reach from home."""
+    taus = mission_grid(plan.duration, step)
+    t_fine = np.interp(np.arange(fine * (len(taus) - 1) + 1) / fine, np.arange(len(taus)), taus)
+    tracks, yaw = surveillance_tracks(plan.geometry, plan, t_fine)
+    spots = home_spots(np.asarray(home, dtype=float), plan.geometry.fleet_size, home_spacing, float(yaw[0]))
+    costs = plan_costs(plan, tracks, taus, spots, model, layer_spacing, fine)
+    try:
+        result = split(costs, model.usable)
+    except SortieInfeasible as exc:
+        per_metre = float(model.power(np.array([plan.cruise_speed, 0.0, 0.0]))) / plan.cruise_speed
+        raise SortieInfeasible(
+            f"{exc} (about {exc.missing / per_metre:.0f} m of flight at {plan.cruise_speed:g} m/s beyond its reach "
+            "from home)",
+            exc.missing,
+            exc.tau,
+            missing_m=exc.missing / per_metre,
+        ) from None
+    router = join_router(plan.geometry)
+    landing = last_metre(spots)
+    sorties = []
+    for k, (a, b) in enumerate(itertools.pairwise(result.seams)):
+        take_off, back = sortie_joins(plan, spots, tracks[:, fine * a], tracks[:, fine * b], layer_spacing, router)
+        sorties.append(Sortie(k + 1, float(taus[a]), float(taus[b]), take_off, back, landing, result.energy[k].copy()))
+    return SortiePlan(tuple(sorties), spots, model.usable, model.swap_time)
+
+
+def sorties_document(sorties: SortiePlan, plan: FlightPlan, sample_dt: float | None = None) -> dict:
+    """The sorties as SPEC section 12's JSON names them (``sorties``, ``total_time_s``,
+    ``usable_energy_j``, null when unlimited) and the landing spots (``home_spots``), every
+    agent's setpoints from take-off to touch-down every ``sample_dt`` (none without one)."""
+    out = []
+    for s in sorties.sorties:
+        samples = s.samples(plan, sample_dt) if sample_dt else None
+        agents = []
+        for i, energy in enumerate(s.energy):
+            agent = {"id": i + 1, "energy_j": float(energy)}
+            if samples is not None:
+                agent["samples"] = samples[i].round(4).tolist()
+            agents.append(agent)
+        out.append(
+            {
+                "index": s.index,
+                "tau_start": s.tau_start,
+                "tau_end": s.tau_end,
+                "duration_s": s.duration,
+                "agents": agents,
+            }
+        )
+    usable = sorties.usable
+    return {
+        "sorties": out,
+        "total_time_s": sorties.total_time,
+        "usable_energy_j": float(usable) if math.isfinite(usable) else None,
+        "home_spots": sorties.spots.round(4).tolist(),
+    }
