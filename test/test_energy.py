@@ -147,6 +147,15 @@ def test_a_mission_that_fits_is_one_sortie_and_an_unreachable_stretch_is_refused
     assert info.value.code == ErrorCode.SORTIE_INFEASIBLE
 
 
+def test_the_refusal_names_the_stretch_a_battery_misses_by_most():
+    # two stretches out of reach: entering at tau = 1 needs 7 J, at tau = 3 needs 10 J
+    enter = np.array([[1.0, 5.0, 1.0, 8.0, 1.0]])
+    far = SortieCosts(np.arange(5.0), np.array([[0.0, 1.0, 2.0, 3.0, 4.0]]), enter, np.ones((1, 5)))
+    with pytest.raises(SortieInfeasible) as info:
+        split(far, 4.0)
+    assert info.value.tau == 3.0 and info.value.missing == pytest.approx(10.0 - 4.0 * (1.0 - MARGIN))
+
+
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [

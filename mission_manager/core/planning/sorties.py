@@ -137,10 +137,11 @@ def split(costs: SortieCosts, usable: float) -> SortieSplit:
 
 
 def _refuse(costs: SortieCosts, limit: float) -> None:
-    """The first grid step no sortie can fly, and the energy it lacks: there is one, since
-    sorties of one step each would otherwise cover the grid."""
+    """The grid step no sortie can fly by the widest margin (the farthest from home: what a
+    battery must grow by), and the energy it lacks: there is one, since sorties of one step
+    each would otherwise cover the grid."""
     steps = np.stack([costs.need(j, j + 1)[:, 0] for j in range(len(costs.taus) - 1)])  # (n - 1, N)
-    j = int(np.flatnonzero(steps.max(axis=1) > limit)[0])
+    j = int(np.argmax(steps.max(axis=1)))
     i = int(np.argmax(steps[j]))
     need = float(steps[j, i])
     raise SortieInfeasible(
