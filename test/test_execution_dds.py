@@ -24,6 +24,16 @@ EXECUTING, PAUSING, PAUSED, ABORTED, READY = (
 )
 
 
+# A restarted supervisor waits up to mission.restore_wait for the live stream: discovery on a
+# loaded CI machine can take longer than the 3 s default, and these tests are about that path.
+RESTART_WAIT = 10.0
+
+
+def restart_args(m) -> list[str]:
+    """The graph's parameter overrides with the restart's own mission.restore_wait."""
+    return [a for a in m.args if not a.startswith("mission.restore_wait:=")] + [f"mission.restore_wait:={RESTART_WAIT}"]
+
+
 def setpoints_still(m, seconds: float = 2.0) -> bool:
     """Whether every setpoint stamped after the state last received (the phase the test just
     saw) holds still over the next ``seconds``: under load a setpoint stamped before that state
@@ -206,7 +216,7 @@ def test_kill_9_of_each_pipeline_node_in_turn_keeps_tau_and_the_mission(start_mi
     on, untouched), then the streaming node (the mission pauses on the silence and resumes by
     itself once the stream is back). tau stays monotone, the plan the same, and the only step
     beyond the continuity bound is the one across the stream's restart, within its bound."""
-    m = start_mission(**{"mission.restore_wait": 10.0})
+    m = start_mission()
     plan_id = m.state.plan_id
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
@@ -257,9 +267,7 @@ def test_kill_9_of_the_supervisor_mid_inspection_keeps_tau_the_mission_and_the_i
     from mission_manager.core.formation.progress import ahead_of
 
     victim = "mode_supervisor"
-    # a restarted supervisor waits up to restore_wait for the live stream: discovery on a loaded
-    # CI machine can take longer than the 3 s default, and this test is about the live path
-    m = start_mission(**{"mission.restore_wait": 10.0})
+    m = start_mission()
     plan_id = m.state.plan_id
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
@@ -272,7 +280,7 @@ def test_kill_9_of_the_supervisor_mid_inspection_keeps_tau_the_mission_and_the_i
     m.spin_for(1.5)  # state-file writes (10 Hz)
     m.graph.kill(victim)
     m.spin_for(2.0)
-    m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
+    m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-2")
     # The last state before the kill is still the newest one received: wait for the new
     # supervisor's own (it restores once the latched plan reaches it).
     m.spin_until(lambda: "restored" in m.graph.log(f"{victim}-2"), 40, "the restarted supervisor's restore")
@@ -363,17 +371,17 @@ def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_
     """Three restarts of the supervisor in one mission, each over a state file damaged as the
     issue found one after a crash (garbage, a NaN clock, deleted): each time the new
     supervisor holds the live stream PAUSED at its tau, and the resume joins and flies on."""
-    m = start_mission(**{"mission.restore_wait": 10.0})
+    m = start_mission()
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
     for k, how in enumerate(("garbage", "nan clock", "deleted"), start=2):
         name = f"mode_supervisor-{k}"
-        m.spin_for(1.5)  # a state-file write
+        m.spin_for(1.0)  # state-file writes (10 Hz)
         assert m.state_file.exists(), how
         m.graph.kill("mode_supervisor")
         _damage(m.state_file, how)
         m.spin_for(1.0)
-        m.graph.start("mode_supervisor", m.config, m.args, log_name=name)
+        m.graph.start("mode_supervisor", m.config, restart_args(m), log_name=name)
         m.spin_until(
             lambda n=name: "without a usable state file" in m.graph.log(n) and m.state.phase == PAUSED,
             40,

@@ -73,7 +73,8 @@ def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: 
         if name == "coverage_monitor":
             extra.append(f"monitor.output:={out / 'monitor'}")
         if name == "mode_supervisor":
-            extra.append(f"mission.state_file:={out / 'mission_state.json'}")
+            # a demo starts from nothing (no state file, a new graph): no live stream to wait for
+            extra += [f"mission.state_file:={out / 'mission_state.json'}", "mission.restore_wait:=0.0"]
         if name == "coverage_planner":
             extra.append(f"coverage.refly_file:={out / 'refly.json'}")
         group.start(name, config, extra)
