@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         for note in area_notes(values):
             print(f"note: {note}")
         sorties = plan_sorties_of(plan, values)
-        written = export(plan, values, args.export, args.sample_dt, args.firmware) if args.export else []
+        written = export(plan, values, args.export, args.sample_dt, args.firmware, sorties) if args.export else []
     except (MissionError, OSError) as exc:
         print(f"mission-plan: {exc} [{getattr(exc, 'code', 'OS_ERROR')}]", file=sys.stderr)
         return 2

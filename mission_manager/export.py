@@ -10,6 +10,10 @@
   reach past the area, and a fence breach would end the flight). A stock ground station flies it
   as a fallback, each UAV on its own.
 - ``leader.csv``: the leader reference sampled every ``--sample-dt`` seconds, in `map` and WGS84.
+- ``uav_<i>_sortie_<k>.plan`` (SPEC section 12, when ``energy.battery_wh`` is set): one plan per
+  UAV and sortie, home on its landing spot: take off to its transit layer, fly the take-off
+  join's corners, the line's lane ends from the sortie's first to its last mission time, the
+  return's corners, and land on the spot; each within ``export.max_items`` mission items.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from .core.formation.progress import ahead_of, lane_axis, leader_progress
 from .core.mission.camera import footprint_corners
 from .core.planning.config import node_parameter_names, with_defaults
 from .core.planning.plan import MissionPlan, surveillance_tracks
+from .core.planning.sorties import Sortie, SortiePlan
 from .core.trajectory.profile import minimum_jerk
 from .core.trajectory.respace import hold_segments
 from .errors import InvalidParameter
@@ -37,12 +42,14 @@ FIRMWARE = {"px4": 12, "ardupilot": 3}  # MAV_AUTOPILOT_PX4, MAV_AUTOPILOT_ARDUP
 MAV_TYPE_QUADROTOR = 2
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
 FENCE_MARGIN = 20.0  # [m] beyond the formation's flight for the grown inclusion fence
 FOOTPRINT_EVERY = 30.0  # [s] between exported footprints of one agent
+MAX_ITEMS = "export.max_items"
 
 
 def _lonlat(origin: GeoOrigin, xy: np.ndarray, up: np.ndarray | float = 0.0) -> list[list[float]]:
@@ -252,6 +259,76 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
     }
 
 
+def _waypoint(jump: int, lat: float, lon: float, height: float) -> dict:
+    h = round(float(height), 3)
+    return _item(jump, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, h], h)
+
+
+def sortie_points(plan: MissionPlan, sortie: Sortie, agent: int) -> np.ndarray:
+    """(k, 3) agent ``agent``'s (1-based) straight-leg corners over one sortie, in map, heights
+    above its landing spot: over the spot on its layer, the take-off join's corners, its slot
+    at the sortie's start, the lane ends between, its slot at the end, the return's corners on
+    its layer, over the spot (the take-off and the landing are items of their own)."""
+    i = agent - 1
+    times = lane_end_times(plan)
+    inside = times[(times > sortie.tau_start) & (times < sortie.tau_end)]
+    line = agent_positions(plan, np.concatenate([[sortie.tau_start], inside, [sortie.tau_end]]))[i]
+    legs = []
+    for join in (sortie.take_off, sortie.back):
+        if join is None:
+            legs.append(np.zeros((0, 3)))
+            continue
+        pts = join.waypoints()[1:-1, i]  # on the layer: above the start, the corners, above the goal
+        legs.append(pts)
+    return np.concatenate([legs[0], line, legs[1]])
+
+
+def sortie_plan(
+    plan: MissionPlan, sorties: SortiePlan, sortie: Sortie, agent: int, origin: GeoOrigin, firmware: str, limit: int
+) -> dict:
+    """The QGroundControl plan of agent ``agent`` for one sortie (the module docstring); raises
+    InvalidParameter when it needs more than ``limit`` mission items."""
+    spot = sorties.spots[agent - 1]
+    home = origin.to_geodetic(spot[None, :])[0]
+    pts = sortie_points(plan, sortie, agent)
+    lla = origin.to_geodetic(np.column_stack([pts[:, :2], np.zeros(len(pts))]))
+    cruise = float(plan.config.trajectory.cruise_speed)
+    first = round(float(pts[0, 2] - spot[2]), 3)
+    items = [
+        _item(1, MAV_CMD_NAV_TAKEOFF, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, home[0], home[1], first], first),
+        _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
+    ]
+    for (lat, lon), z in zip(_lat_lon(lla), pts[:, 2] - spot[2], strict=True):
+        items.append(_waypoint(len(items) + 1, lat, lon, z))
+    items.append(
+        _item(
+            len(items) + 1, MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, home[0], home[1], 0], 0.0
+        )
+    )
+    if len(items) > limit:
+        raise InvalidParameter(
+            f"UAV {agent}'s sortie {sortie.index} needs {len(items)} mission items, more than export.max_items = "
+            f"{limit}: raise it if the autopilot stores more, or split the area"
+        )
+    return {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "mission_manager",
+        "mission": {
+            "version": 2,
+            "firmwareType": FIRMWARE[firmware],
+            "vehicleType": MAV_TYPE_QUADROTOR,
+            "cruiseSpeed": cruise,
+            "hoverSpeed": cruise,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": [float(home[0]), float(home[1]), float(home[2])],
+            "items": items,
+        },
+        "geoFence": {"version": 2, "circles": [], "polygons": []},
+        "rallyPoints": {"version": 2, "points": []},
+    }
+
+
 def leader_csv(plan: MissionPlan, origin: GeoOrigin, path: Path, sample_dt: float) -> None:
     traj = plan.trajectory
     t = np.append(np.arange(0.0, traj.duration, sample_dt), traj.duration)
@@ -298,8 +375,17 @@ def configured_inspection(plan: MissionPlan, values: dict) -> dict | None:
     return {"square": square, "props": props}
 
 
-def export(plan: MissionPlan, values: dict, out: Path, sample_dt: float = 1.0, firmware: str = "px4") -> list[Path]:
-    """Write plan.geojson, uav_<i>.plan and leader.csv into ``out``; the written paths."""
+def export(
+    plan: MissionPlan,
+    values: dict,
+    out: Path,
+    sample_dt: float = 1.0,
+    firmware: str = "px4",
+    sorties: SortiePlan | None = None,
+) -> list[Path]:
+    """Write plan.geojson, uav_<i>.plan, leader.csv and, with a battery (``sorties`` of a
+    limited one), uav_<i>_sortie_<k>.plan into ``out``; the written paths. Every file is
+    checked before any is written."""
     origin = plan.config.geometry.origin
     if origin is None:
         raise InvalidParameter(
@@ -307,6 +393,14 @@ def export(plan: MissionPlan, values: dict, out: Path, sample_dt: float = 1.0, f
         )
     if firmware not in FIRMWARE:
         raise InvalidParameter(f"--firmware {firmware!r}: one of {', '.join(FIRMWARE)}")
+    limit = int(with_defaults(values, (MAX_ITEMS,))[MAX_ITEMS])
+    per_sortie = {}
+    if sorties is not None and math.isfinite(sorties.usable):
+        for s in sorties.sorties:
+            for a in plan.agents:
+                per_sortie[f"uav_{a.id}_sortie_{s.index}.plan"] = sortie_plan(
+                    plan, sorties, s, a.id, origin, firmware, limit
+                )
     out.mkdir(parents=True, exist_ok=True)
     written = []
     doc = geojson(plan, origin, configured_inspection(plan, values), sample_dt)
@@ -319,4 +413,7 @@ def export(plan: MissionPlan, values: dict, out: Path, sample_dt: float = 1.0, f
         written.append(path)
     leader_csv(plan, origin, out / "leader.csv", sample_dt)
     written.append(out / "leader.csv")
+    for name, doc in per_sortie.items():
+        (out / name).write_text(json.dumps(doc, indent=1))
+        written.append(out / name)
     return written

@@ -246,3 +246,52 @@ def test_exported_plans_of_a_corridor_fly_the_narrower_line_lower_and_keep_clear
         change = np.abs(np.diff(alts)) > 1e-3
         step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
         assert change.any() and step[change].max() <= 0.5 * geo.swath + 1e-6
+
+
+def test_a_battery_exports_one_plan_per_uav_and_sortie_from_take_off_to_landing_on_its_spot(tmp_path):
+    """With energy.battery_wh set (100 Wh: two sorties of the field), every UAV gets a plan per
+    sortie: take off on its landing spot, waypoints on the path the sortie's setpoints fly (each
+    within 0.5 m of them, sampled every 0.1 s), land on the spot; at most export.max_items items.
+    A limit below what a sortie needs refuses the export with its code and writes nothing."""
+    from shapely.geometry import LineString
+    from shapely.geometry import Point as ShapelyPoint
+
+    from mission_manager.cli import plan_sorties_of
+    from mission_manager.errors import ErrorCode, InvalidParameter
+
+    values = {
+        **load_parameters(CONFIG),
+        "area.file": str(ROOT / "config" / "field.geojson"),
+        "energy.battery_wh": 100.0,
+    }
+    plan = plan_mission(mission_config(values))
+    sorties = plan_sorties_of(plan, values)
+    assert len(sorties.sorties) == 2
+    out = tmp_path / "export"
+    written = {p.name for p in export(plan, values, out, sorties=sorties)}
+    origin = plan.config.geometry.origin
+    for s in sorties.sorties:
+        samples = s.samples(plan.flight, 0.1)
+        for a in plan.agents:
+            name = f"uav_{a.id}_sortie_{s.index}.plan"
+            assert name in written
+            items = json.loads((out / name).read_text())["mission"]["items"]
+            assert len(items) <= 500
+            assert [items[0]["command"], items[1]["command"], items[-1]["command"]] == [22, 178, 21]
+            spot = sorties.spots[a.id - 1]
+            for item in (items[0], items[-1]):
+                lat, lon = item["params"][4:6]
+                assert np.allclose(origin.to_enu(lat, lon, origin.altitude)[0, :2], spot[:2], atol=1e-3)
+            track = samples[a.id - 1]
+            path = LineString(track[:, 1:4])
+            for item in items[2:-1]:
+                lat, lon, h = item["params"][4:7]
+                x, y = origin.to_enu(lat, lon, origin.altitude)[0, :2]
+                assert path.distance(ShapelyPoint(x, y, h + spot[2])) < 0.5, (name, x, y, h)
+                # shapely's distance is planar: check the height at the nearest sample too
+                k = int(np.argmin(np.hypot(track[:, 1] - x, track[:, 2] - y) + np.abs(track[:, 3] - h)))
+                assert abs(track[k, 3] - h) < 0.5 and np.hypot(track[k, 1] - x, track[k, 2] - y) < 0.5
+    with pytest.raises(InvalidParameter) as err:
+        export(plan, {**values, "export.max_items": 10}, tmp_path / "refused", sorties=sorties)
+    assert err.value.code is ErrorCode.INVALID_PARAMETER and "export.max_items = 10" in str(err.value)
+    assert not (tmp_path / "refused").exists()

@@ -26,6 +26,7 @@ from .spec import (  # noqa: F401  (the vocabulary, one import for the schema's 
     DISTANCE,
     FORMATION_FRAMES,
     MONITOR,
+    PLAN_TOOL,
     PRODUCT,
     REPLANS,
     SIMULATOR,

@@ -19,6 +19,7 @@ COVERAGE, TRAJECTORY, DISTANCE, SUPERVISOR = (
 PRODUCT = (COVERAGE, TRAJECTORY, DISTANCE, SUPERVISOR)
 SIMULATOR, MONITOR, DEMO = "fleet_simulator", "coverage_monitor", "mission_demo"
 BRIDGE = "mavlink_bridge"
+PLAN_TOOL = "mission_plan"  # the offline planner (mission-plan), for what only it reads (--export)
 TRANSITIONS = ("smooth", "paper")
 
 

@@ -8,6 +8,7 @@ from .spec import (
     BRIDGE,
     DEMO,
     MONITOR,
+    PLAN_TOOL,
     SIMULATOR,
     SUPERVISOR,
     ParamSpec,
@@ -195,6 +196,15 @@ TOOLS: tuple[ParamSpec, ...] = (
         0.0,
         1.0e6,
         nodes=(DEMO,),
+    ),
+    _p(
+        "export.max_items",
+        500,
+        "most mission items one exported sortie .plan may hold (PX4's limit on common boards); more refuses the export",
+        "",
+        10,
+        100000,
+        nodes=(PLAN_TOOL,),
     ),
     _p(
         "demo.faults",
