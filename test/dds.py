@@ -34,6 +34,7 @@ ROOT = TEST_DIR.parent
 NODES = ("coverage_planner", "trajectory_optimiser", "distance_computer", "mode_supervisor")
 
 __all__ = [
+    "LEAD_WALL",
     "NODES",
     "ROOT",
     "TEST_DIR",
@@ -113,15 +114,20 @@ def demo_fixture(tmp_path_factory, name: str, timeout: float) -> tuple[Path, dic
 
 
 TICK = 0.0125  # [s] of wall time between the /clock ticks of ``start_on_sim_time``
+#: [s] of wall time a change is announced ahead on the probe's clock (supervisor.clock_lead =
+#: LEAD_WALL x speed): the probe's clock does not wait for the nodes, so the lead must cover the
+#: state's way to the distance computer on a loaded machine, not only on an idle one (0.3 s, the
+#: default's, was once overrun under load: a climb step of 4.4 m/s)
+LEAD_WALL = 0.8
 
 
 def start_on_sim_time(probe: Node, start_mission, speed: float, **params) -> Mission:
     """The graph of ``start_mission(**params)`` on simulated time that this test's probe drives
     (/clock every TICK of wall time, ``speed`` times real time, while the test spins the probe):
     minutes of mission time in seconds, with no simulator in the loop. supervisor.clock_lead is
-    the default's wall time in simulated seconds (0.3 s x ``speed``): the nodes' clocks differ by
-    the delivery of /clock, and every change must reach the stream before it takes effect."""
-    params.setdefault("supervisor.clock_lead", 0.3 * speed)
+    LEAD_WALL of wall time in simulated seconds: the nodes' clocks differ by the delivery of
+    /clock, and every change must reach the stream before it takes effect."""
+    params.setdefault("supervisor.clock_lead", LEAD_WALL * speed)
     sim = {"t": 100.0}
     pub = probe.create_publisher(Clock, "/clock", 10)
 

@@ -15,7 +15,7 @@ from formation_msgs.srv import RequestInspection
 from mission_manager.core.formation.progress import ahead_of
 from mission_manager.ros.stamps import from_time
 
-from dds import ROOT, TEST_DIR, start_on_sim_time
+from dds import LEAD_WALL, ROOT, TEST_DIR, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 SPEED = 20.0  # simulated seconds per wall second (the probe drives /clock)
@@ -96,6 +96,6 @@ def test_requests_across_the_lane_keep_the_envelope(probe, start_mission, tmp_pa
     for offset, length, count in REQUESTS:
         m.spin_until(lambda: m.state.mode == MissionState.MODE_SURVEILLANCE, 60, "surveillance")
         # as far ahead as the leader flies while the request is announced (supervisor.clock_lead)
-        answer, first = fly_inspection(m, 300.0 + m.trajectory.speed_limit * 0.3 * SPEED, offset, length, count)
+        answer, first = fly_inspection(m, 300.0 + m.trajectory.speed_limit * LEAD_WALL * SPEED, offset, length, count)
         assert answer.accepted and answer.code == RequestInspection.Response.CODE_ACCEPTED, answer.message
         assert check_window(m, first, env) > 10, (offset, length, count, answer.message)

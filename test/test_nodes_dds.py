@@ -22,7 +22,7 @@ from mission_manager.ros.conversions import msg_to_plan
 from mission_manager.ros.qos import LATCHED
 from mission_manager.ros.stamps import from_time
 
-from dds import NODES, TEST_DIR, call, executable, set_param, spin_for, spin_until, start_on_sim_time
+from dds import LEAD_WALL, NODES, TEST_DIR, call, executable, set_param, spin_for, spin_until, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 CONFIG = TEST_DIR / "config" / "small.yaml"
@@ -133,7 +133,7 @@ def test_inspection_descends_spreads_tiles_and_returns(probe, start_mission):
     geo = m.trajectory.geometry
     L, n = geo.coverage_length, geo.fleet_size
     length = 60.0
-    lead = m.trajectory.speed_limit * 0.3 * 8.0  # flown while the request is announced (clock_lead)
+    lead = m.trajectory.speed_limit * LEAD_WALL * 8.0  # flown while the request is announced (clock_lead)
     answer = m.ask(center=ahead(m, 260.0 + lead, L / 2 - length / 2 + 10.0), length=length, count=3)
     assert answer.accepted and answer.code == Code.CODE_ACCEPTED, answer.message
     assert list(answer.assigned_ids) == [3, 4, 5]

@@ -163,10 +163,11 @@ EXECUTION: tuple[ParamSpec, ...] = (
         0.3,
         "a change of the mission clock or of the layout (start, pause, resume, abort, join, inspection, "
         "re-spread) takes effect this long after it is decided, so the setpoint stream has it before "
-        "(node clock: more than the worst delivery of mission/state to distance_computer)",
+        "(node clock: more than the worst delivery of mission/state to distance_computer; on a simulated clock "
+        "running k times real time, k times that)",
         "s",
         0.0,
-        10.0,
+        60.0,
         nodes=(SUPERVISOR,),
         change=AT_ONCE,
     ),
