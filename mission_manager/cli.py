@@ -29,7 +29,7 @@ def plan_sorties_of(plan: MissionPlan, values: dict) -> SortiePlan:
     """The mission's sorties on the configured battery, from the configured home (SPEC section
     12): as the trajectory optimiser splits it in the graph."""
     s = sortie_settings(values)
-    home = s.home_for(plan.coverage.waypoints[0])
+    home = s.home_for(plan.coverage.waypoints[0], plan.config.geometry.origin)
     return plan_sorties(plan.flight, s.model, home, s.home_spacing, s.layer_spacing)
 
 

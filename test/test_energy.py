@@ -307,3 +307,46 @@ def test_a_mission_beyond_a_batterys_reach_is_refused_with_its_code_and_the_dist
     assert err.value.code is ErrorCode.SORTIE_INFEASIBLE and err.value.missing > 0.0 and err.value.missing_m > 0.0
     per_metre = float(MODEL.power(np.array([plan.cruise_speed, 0.0, 0.0]))) / plan.cruise_speed
     assert err.value.missing_m == pytest.approx(err.value.missing / per_metre)
+
+
+def field_values(**extra):
+    from mission_manager.core.planning.config import load_parameters
+
+    from dds import ROOT
+
+    values = load_parameters(ROOT / "config" / "field_wgs84.yaml")
+    return {**values, "area.file": str(ROOT / "config" / "field.geojson"), **extra}
+
+
+def test_home_given_in_wgs84_is_placed_by_the_plans_map_origin():
+    import pymap3d
+
+    from mission_manager.core.planning.config import mission_config, sortie_settings
+
+    lat, lon = 47.3985, 8.5462
+    values = field_values(**{"fleet.home_lla": [lat, lon]})
+    origin = mission_config(values).geometry.origin
+    home = sortie_settings(values).home_for(np.zeros(2), origin)
+    e, n, _ = pymap3d.geodetic2enu(lat, lon, origin.altitude, origin.latitude, origin.longitude, origin.altitude)
+    assert home == pytest.approx([e, n], abs=1e-6)
+    assert sortie_settings(field_values(**{"fleet.home": [3.0, 4.0]})).home_for(np.zeros(2), origin).tolist() == [3, 4]
+    assert sortie_settings(field_values()).home_for(np.array([7.0, 8.0, 9.0]), origin).tolist() == [7, 8]
+
+
+@pytest.mark.parametrize(
+    ("extra", "origin", "message"),
+    [
+        ({"fleet.home": [1.0, 2.0], "fleet.home_lla": [47.4, 8.5]}, True, "not both"),
+        ({"fleet.home_lla": [147.4, 8.5]}, True, "latitude 147.4 is outside"),
+        ({"fleet.home_lla": [47.4, 8.5]}, False, "needs the map frame's WGS84 origin"),
+    ],
+)
+def test_a_home_that_cannot_be_placed_is_refused_with_its_code(extra, origin, message):
+    from mission_manager.core.planning.config import mission_config, sortie_settings
+    from mission_manager.errors import InvalidParameter
+
+    values = field_values(**extra)
+    geo_origin = mission_config(values).geometry.origin if origin else None
+    with pytest.raises(InvalidParameter) as err:
+        sortie_settings(values).home_for(np.zeros(2), geo_origin)
+    assert err.value.code is ErrorCode.INVALID_PARAMETER and message in str(err.value)

@@ -101,7 +101,11 @@ def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[
     )
     split = sortie_settings(values)
     sorties = plan_sorties(
-        plan, split.model, split.home_for(coverage.waypoints[0]), split.home_spacing, split.layer_spacing
+        plan,
+        split.model,
+        split.home_for(coverage.waypoints[0], geometry.origin),
+        split.home_spacing,
+        split.layer_spacing,
     )
     line += (
         f"; {len(sorties.sorties)} sortie(s), {sorties.total_time / 60:.1f} min in all"

@@ -70,6 +70,15 @@ ENERGY: tuple[ParamSpec, ...] = (
         nodes=(TRAJECTORY,),
     ),
     _p(
+        "fleet.home_lla",
+        [],
+        "[lat, lon] degrees WGS84 of home instead of fleet.home, placed by the map frame's origin (area.origin or "
+        "area.file); empty = fleet.home",
+        "deg",
+        group=(0, 2),
+        nodes=(TRAJECTORY,),
+    ),
+    _p(
         "fleet.home_spacing",
         5.0,
         "distance between neighbouring landing spots, in a row across the line's first heading",

@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from ...errors import AreaFileError, AreaProblem, InvalidParameter, InvalidPolygon
-from ...geo import GeoOrigin, area_in_map, read_area
+from ...geo import GeoOrigin, area_in_map, check_lat_lon, read_area
 from ...parameters import (  # noqa: F401  (the schema's names, re-exported for the core's users)
     COVERAGE,
     DEMO,
@@ -293,12 +293,24 @@ class SortieSettings:
     """What the split into sorties needs besides the plan (SPEC section 12)."""
 
     model: EnergyModel
-    home: np.ndarray | None  # [x, y] in map; None: the plan's first waypoint
+    home: np.ndarray | None  # [x, y] in map; None: home_lla, else the plan's first waypoint
     home_spacing: float  # [m] between landing spots
     layer_spacing: float  # [m] of the joins' altitude layers (the supervisor's mission.join_layer_spacing)
+    home_lla: np.ndarray | None = None  # [lat, lon] [deg], placed by the plan's map origin
 
-    def home_for(self, first_waypoint: np.ndarray) -> np.ndarray:
-        return self.home if self.home is not None else np.asarray(first_waypoint, dtype=float)[:2]
+    def home_for(self, first_waypoint: np.ndarray, origin: GeoOrigin | None) -> np.ndarray:
+        """[x, y] in map of home: fleet.home, fleet.home_lla about the map frame's WGS84
+        ``origin`` (the plan's; InvalidParameter without one), or the plan's first waypoint."""
+        if self.home is not None:
+            return self.home
+        if self.home_lla is not None:
+            if origin is None:
+                raise InvalidParameter(
+                    "fleet.home_lla needs the map frame's WGS84 origin: give area.origin [lat, lon, alt], or the "
+                    "area as area.file (or give fleet.home in map metres)"
+                )
+            return origin.to_enu(self.home_lla[0], self.home_lla[1], origin.altitude)[0, :2]
+        return np.asarray(first_waypoint, dtype=float)[:2]
 
 
 def sortie_settings(values: Mapping[str, Any]) -> SortieSettings:
@@ -312,10 +324,18 @@ def sortie_settings(values: Mapping[str, Any]) -> SortieSettings:
         climb_power=float(v["energy.climb_power"]),
         swap_time=float(v["energy.swap_time"]),
     )
-    home = list(v["fleet.home"])
+    home, lla = list(v["fleet.home"]), list(v["fleet.home_lla"])
+    if home and lla:
+        raise InvalidParameter(f"fleet.home = {home} and fleet.home_lla = {lla}: give home one way, not both")
+    if lla:
+        try:
+            check_lat_lon(float(lla[0]), float(lla[1]), "fleet.home_lla")
+        except AreaFileError as exc:
+            raise InvalidParameter(str(exc)) from None
     return SortieSettings(
         model,
         np.array(home, dtype=float) if home else None,
         float(v["fleet.home_spacing"]),
         float(v["mission.join_layer_spacing"]),
+        np.array(lla, dtype=float) if lla else None,
     )
