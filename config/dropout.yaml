@@ -1,5 +1,5 @@
 # Dropout and re-fly (SPEC section 9): 5 UAVs, L = 300 m over a 3.0 km x 1.2 km field. The
-# simulator drops UAV 3 (the middle of the line) at t = 900 s, mid-lane: its pose and motion
+# simulator drops UAV 3 (the middle of the line) 900 s after the mission starts, mid-lane: its pose and motion
 # stop. The supervisor declares it LOST, the other four re-spread over L (75 m each, 98 m up,
 # within the 120 m bound) through a tiling transition; the product's coverage_monitor keeps the
 # ledger, the demo calls mission/plan_refly over its gaps and flies the re-fly with a second
@@ -38,7 +38,7 @@
       speed_up: 50.0         # fleet.pose_timeout 5 s simulated = 0.1 s of wall time
       timeout: 900.0
       min_imaged: 0.999
-      faults: ["drop 3 900"]   # simulated time (fast only once the mission executes): mid-lane 2
+      faults: ["drop 3 900"]   # simulated seconds after the mission's clock start: mid-lane 2
       refly: true
       pause:
         time: 0.0
