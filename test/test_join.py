@@ -93,3 +93,52 @@ def test_a_join_never_flies_faster_than_the_continuity_bound_v_i():
         positions.append(sup.positions(float(t)))
     speed = np.linalg.norm(np.diff(np.array(positions), axis=0), axis=2) / dt
     assert (speed.max(axis=0) <= f.agent_max_speeds * (1 + 1e-9)).all(), speed.max(axis=0)
+
+
+@pytest.mark.parametrize("rho", [0.05, 0.2, 0.5])
+def test_the_cruise_shape_is_smooth_from_rest_to_rest_with_its_stated_peaks_and_integral(rho):
+    from mission_manager.core.trajectory.profile import PEAK_SPEED, cruise_shape, cruise_speed_squared
+
+    u = np.linspace(0.0, 1.0, 400_001)
+    s, ds, dds = cruise_shape(u, rho)
+    du = u[1] - u[0]
+    assert s[0] == 0.0 and s[-1] == pytest.approx(1.0, abs=1e-15)
+    assert ds[0] == 0.0 and ds[-1] == 0.0 and dds[0] == 0.0 and abs(dds[-1]) < 1e-12  # rest, no jolt
+    # each derivative is the dense slope of the one before (trapezoids), so nothing jumps
+    assert np.allclose(np.diff(s) / du, 0.5 * (ds[1:] + ds[:-1]), atol=1e-8)
+    assert np.allclose(np.diff(ds) / du, 0.5 * (dds[1:] + dds[:-1]), atol=1e-5)
+    assert ds.max() == pytest.approx(1.0 / (1.0 - rho))
+    assert np.abs(dds).max() == pytest.approx(PEAK_SPEED / (rho * (1.0 - rho)), rel=1e-6)
+    assert np.trapezoid(ds**2, u) == pytest.approx(cruise_speed_squared(rho), rel=1e-8)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_a_cruise_join_keeps_every_bound_and_beats_the_rest_to_rest_one_on_a_long_transit(seed):
+    rng = np.random.default_rng(seed)
+    n = 5
+    start = np.column_stack([rng.uniform(-30, 30, n), rng.uniform(-30, 30, n), np.zeros(n)])
+    goal = np.column_stack([np.full(n, 3000.0) + np.arange(n) * 40.0, np.full(n, 1500.0), np.full(n, 60.0)])
+    cruise, slow = (plan_join(start, goal, ENV, 10.0, SPACING, cruise=c) for c in (True, False))
+    assert cruise.ramps is not None and cruise.ramps[1] > 0.0
+    d = np.linalg.norm(goal[:, :2] - start[:, :2], axis=1).max()
+    a = ENV.max_agent_acceleration
+    # the level leg: D / v + 1.875 v / a, against 1.875 D / v rest to rest
+    assert cruise.durations[1] == pytest.approx(d / 10.0 + 1.875 * 10.0 / a)
+    assert slow.durations[1] == pytest.approx(1.875 * d / 10.0)
+    u = np.linspace(0.0, cruise.duration, 200_001)
+    pos, vel, acc = cruise.state(u)
+    assert np.allclose(pos[0], start) and np.allclose(pos[-1], goal)
+    assert np.abs(vel[0]).max() == 0.0 and np.abs(vel[-1]).max() < 1e-9
+    assert np.linalg.norm(vel[:, :, :2], axis=2).max() <= 10.0 * (1 + 1e-9)
+    assert np.linalg.norm(acc, axis=2).max() <= a * (1 + 1e-9)
+    step = np.linalg.norm(np.diff(pos, axis=0), axis=2).max()
+    assert step <= 10.0 * (u[1] - u[0]) * (1 + 1e-6)  # no jump
+    # at the cruise the longest agent flies at the cruise speed
+    assert np.linalg.norm(vel[:, :, :2], axis=2).max() == pytest.approx(10.0, rel=1e-6)
+
+
+def test_a_short_leg_stays_rest_to_rest_with_or_without_cruise():
+    start = np.array([[0.0, 0.0, 50.0], [10.0, 0.0, 50.0]])
+    goal = np.array([[40.0, 0.0, 50.0], [50.0, 0.0, 50.0]])  # 40 m: below 1.875 v^2 / a = 75 m
+    a, b = (plan_join(start, goal, ENV, 10.0, SPACING, cruise=c) for c in (True, False))
+    assert a.ramps is None and np.array_equal(a.durations, b.durations)

@@ -28,7 +28,7 @@ import numpy as np
 from ...errors import InvalidLimits
 from ..coverage.route import NoRoute, Router
 from ..mission.envelope import Envelope
-from ..trajectory.profile import PEAK_ACCEL, PEAK_SPEED, minimum_jerk
+from ..trajectory.profile import PEAK_ACCEL, PEAK_SPEED, cruise_shape, minimum_jerk
 
 MIN_MOVE = 0.5  # [m]: closer than this to its slot, an agent needs no join
 
@@ -43,6 +43,9 @@ class Join:
     layers: np.ndarray
     durations: np.ndarray  # (K + 3,): climb, K + 1 level sub-legs, descend [s]
     via: np.ndarray | None = None  # (K, N, 2); None or K = 0: one straight level leg
+    # (K + 3,) per leg the share of its time each speed ramp takes (``profile.cruise_shape``),
+    # 0 for a minimum-jerk leg; None: every leg minimum-jerk (the section 9 join)
+    ramps: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -84,13 +87,18 @@ class Join:
                 continue
             sel = (u > t0) & (u <= t0 + d)
             if sel.any():
-                s, ds, dds = minimum_jerk((u[sel] - t0) / d)
+                s, ds, dds = self.shape(leg, (u[sel] - t0) / d)
                 delta = pts[leg + 1] - pts[leg]
                 pos[sel] = pts[leg] + s[:, None, None] * delta
                 vel[sel] = ds[:, None, None] * delta / d
                 acc[sel] = dds[:, None, None] * delta / (d * d)
             t0 += d
         return pos, vel, acc
+
+    def shape(self, leg: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg ``leg``'s normalised shape and its derivatives at normalised times ``u``."""
+        rho = 0.0 if self.ramps is None else float(self.ramps[leg])
+        return cruise_shape(u, rho) if rho > 0.0 else minimum_jerk(u)
 
     def positions(self, u: float) -> np.ndarray:
         return self.state(u)[0][0]
@@ -154,10 +162,13 @@ def plan_join(
     cruise_speed: float,
     spacing: float = 5.0,
     router: Router | None = None,
+    cruise: bool = False,
 ) -> Join | None:
     """The join from ``start`` to ``goal`` (N, 3), or None when every agent is already within
     ``MIN_MOVE`` of its slot; with ``router``, level paths round its obstacle (raises NoRoute
-    when an agent has none)."""
+    when an agent has none). With ``cruise``, a level leg long enough to gain by it ramps up to
+    the cruise speed, holds it and ramps down (``profile.cruise_shape``) instead of the
+    rest-to-rest minimum-jerk move (the long transits of a sortie's take-off and return)."""
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     if float(np.linalg.norm(goal - start, axis=1).max()) < MIN_MOVE:
@@ -176,8 +187,19 @@ def plan_join(
         need = np.maximum(PEAK_SPEED * d / cruise_speed, np.sqrt(PEAK_ACCEL * d / a_h))
         return float(need.max()) if d.max() > 1e-9 else 0.0
 
+    def cruising(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+        """(duration, ramp share) of the level leg a -> b, the faster of the two shapes."""
+        rest = level(a, b)
+        d = float(np.linalg.norm(b - a, axis=1).max())
+        ramp = PEAK_SPEED * cruise_speed / a_h  # the speed ramp that reaches the cruise at a_h
+        if not cruise or d < cruise_speed * ramp or d / cruise_speed + ramp >= rest:
+            return rest, 0.0
+        t = d / cruise_speed + ramp
+        return t, ramp / t
+
     corners = level_corners(start, goal, router)
     path = np.concatenate([start[None, :, :2], corners, goal[None, :, :2]])
-    legs = [level(a, b) for a, b in itertools.pairwise(path)]
-    durations = np.array([vertical(layers - start[:, 2]), *legs, vertical(goal[:, 2] - layers)])
-    return Join(start, goal, layers, durations, corners if len(corners) else None)
+    legs = [cruising(a, b) for a, b in itertools.pairwise(path)]
+    durations = np.array([vertical(layers - start[:, 2]), *(t for t, _ in legs), vertical(goal[:, 2] - layers)])
+    ramps = np.array([0.0, *(r for _, r in legs), 0.0])
+    return Join(start, goal, layers, durations, corners if len(corners) else None, ramps if ramps.any() else None)

@@ -30,14 +30,11 @@ from ..coverage.route import Router
 from ..execution.reference import FlightPlan, join_router
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
-from ..trajectory.profile import PEAK_SPEED
+from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, PEAK_SPEED, cruise_speed_squared
 from .plan import surveillance_tracks
 
 #: a sortie fits when it needs at most usable * (1 - MARGIN): never decided on the last bit
 MARGIN = 1e-6
-#: the integral over [0, 1] of (ds/du)^2 for the minimum-jerk s(u) = 10u^3 - 15u^4 + 6u^5
-#: (900 B(5, 5)): a rest-to-rest leg of length D in time T has the integral of v^2 = (10/7) D^2 / T
-MIN_JERK_SPEED_SQUARED = 10.0 / 7.0
 #: [m] the landing's last stretch, flown slowly on its own (SPEC section 12: the last metre at 0.5 m/s)
 LAST_METRE = 1.0
 LAST_METRE_SPEED = 0.5  # [m/s], the peak speed of that stretch
@@ -163,11 +160,11 @@ def _min_jerk_inverse(s: np.ndarray) -> np.ndarray:
 
 
 def join_energy(join: Join | None, model: EnergyModel, ground: float = 0.0) -> np.ndarray | float:
-    """[J] (N,) of every agent over a join, in closed form: each leg is a rest-to-rest
-    minimum-jerk move along a straight line (the hover power over its time, the drag power
-    over the integral of v^2, the climb power over the height climbed), counted while the
-    agent is airborne (above ``ground`` + 0.2 m: a take-off's first and a landing's last
-    fraction of a leg are not); 0 for no join."""
+    """[J] (N,) of every agent over a join, in closed form: each leg is a rest-to-rest move
+    along a straight line, minimum-jerk or with a cruise (the hover power over its time, the
+    drag power over the integral of v^2, the climb power over the height climbed), counted
+    while the agent is airborne (above ``ground`` + 0.2 m: a take-off's first and a landing's
+    last fraction of a leg are not; those vertical legs are minimum-jerk); 0 for no join."""
     if join is None:
         return 0.0
     pts = join.waypoints()  # (legs + 1, N, 3)
@@ -187,7 +184,9 @@ def join_energy(join: Join | None, model: EnergyModel, ground: float = 0.0) -> n
         climbed = np.where(crossing & (z1 > z0), z1 - floor, np.maximum(delta[:, 2], 0.0) * (share > 0.0))
         horizontal = delta[:, 0] ** 2 + delta[:, 1] ** 2
         total += model.hover_power * d * share
-        total += model.drag_power * MIN_JERK_SPEED_SQUARED * horizontal / d * (share > 0.0)
+        rho = 0.0 if join.ramps is None else float(join.ramps[leg])
+        squared = cruise_speed_squared(rho) if rho > 0.0 else MIN_JERK_SPEED_SQUARED
+        total += model.drag_power * squared * horizontal / d * (share > 0.0)
         total += model.climb_power * climbed
     return total
 
@@ -245,14 +244,14 @@ def sortie_joins(
     plan: FlightPlan, spots: np.ndarray, first: np.ndarray, last: np.ndarray, spacing: float, router: Router | None
 ) -> tuple[Join | None, Join | None]:
     """A sortie's take-off (from the spots on the ground to the slots ``first`` (N, 3)) and its
-    return (from the slots ``last`` to LAST_METRE above the spots), both as the supervisor
-    joins (the section 9 join: altitude layers ``spacing`` apart, round the no-fly holes of
-    ``router``, ``join_router(plan.geometry)``)."""
+    return (from the slots ``last`` to LAST_METRE above the spots): the section 9 join
+    (altitude layers ``spacing`` apart, round the no-fly holes of ``router``,
+    ``join_router(plan.geometry)``) with its long level legs flown at the cruise speed."""
     env, cruise = plan.geometry.envelope, plan.cruise_speed
     above = np.asarray(spots, dtype=float) + np.array([0.0, 0.0, LAST_METRE])
     return (
-        plan_join(spots, first, env, cruise, spacing, router),
-        plan_join(last, above, env, cruise, spacing, router),
+        plan_join(spots, first, env, cruise, spacing, router, cruise=True),
+        plan_join(last, above, env, cruise, spacing, router, cruise=True),
     )
 
 
