@@ -230,3 +230,24 @@ def test_every_camera_and_envelope_field_names_the_plan_and_crosses_the_geometry
             assert plan_digest(f.reference, other, *args) != f.plan_id, field.name
             back = cv.msg_to_geometry(cv.geometry_to_msg(other))
             assert getattr(getattr(back, part), field.name) == getattr(getattr(other, part), field.name)
+
+
+def test_a_cruising_join_survives_the_round_trip_and_a_bad_ramp_is_refused():
+    from mission_manager.errors import MalformedMessage
+
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0, start_time=400.0)  # a start far down the line: a long transit cruises
+    snap = sup.snapshot(15.0)
+    assert snap.join is not None and snap.join.ramps is not None and snap.join.ramps.max() > 0.0
+    msg = ms.snapshot_to_msg(snap)
+    back = ms.msg_to_snapshot(msg)
+    assert np.array_equal(back.join.ramps, snap.join.ramps)
+    for t in (15.0, 15.0 + 0.5 * snap.join.duration, 12.0 + snap.join.duration):
+        a = formation_at(plan.flight, snap, t).offsets.positions
+        b = formation_at(plan.flight, back, t).offsets.positions
+        assert np.abs(a - b).max() < 1e-6
+    for bad in (list(msg.join_ramps)[:-1], [0.7] * len(msg.join_ramps)):  # a size, a share > 1/2
+        msg.join_ramps = bad
+        with pytest.raises(MalformedMessage):
+            ms.msg_to_snapshot(msg)

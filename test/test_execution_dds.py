@@ -10,6 +10,7 @@ from rclpy.parameter import Parameter
 
 from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import MissionState
+from mission_manager.core.execution.persistence import VERSION
 from mission_manager.ros.stamps import from_time
 
 from dds import NODES, set_param
@@ -340,7 +341,7 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     m.spin_until(lambda: m.offsets[-1].mission_time > tau + 2.0, 30, "tau running after resume")
 
 
-@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": 2})])
+@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": VERSION})])
 def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_mission, content):
     m = start_mission(wait_ready=False, nodes=())  # only the harness; write the file first
     if content is not None:

@@ -63,8 +63,12 @@ def test_a_failed_write_leaves_the_previous_record(tmp_path, monkeypatch):
         ("{not json", "is not JSON"),
         ("[1, 2]", "does not hold a state record"),
         (json.dumps({"version": 99}), "version 99"),
-        (json.dumps({"version": 1, "phase": "EXECUTING"}), "version 1, expected 2"),
-        (json.dumps({"version": 2, "state": {"phase": 2}, "inspection": None}), "corrupt state record"),
+        (json.dumps({"version": 1, "phase": "EXECUTING"}), f"version 1, expected {persistence.VERSION}"),
+        (json.dumps({"version": 2, "state": {}, "inspection": None}), f"version 2, expected {persistence.VERSION}"),
+        (
+            json.dumps({"version": persistence.VERSION, "state": {"phase": 2}, "inspection": None}),
+            "corrupt state record",
+        ),
     ],
 )
 def test_bad_files_give_a_clear_error(tmp_path, content, message):

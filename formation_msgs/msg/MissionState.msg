@@ -53,18 +53,23 @@ geometry_msgs/Point[] hold_positions
 
 # Join: before the mission clock starts, every agent flies from join_from[i] to its slot
 # join_to[i] on its own altitude layer join_altitudes[i]: climb or descend to the layer, fly
-# level to above the slot, climb or descend to it, each leg a rest-to-rest minimum-jerk move of
+# level to above the slot, climb or descend to it, each leg a rest-to-rest move of
 # the durations join_durations (shared by all agents). The level flight passes the K corners
 # join_via round the no-fly holes (SPEC section 11; z unused): K + 1 level sub-legs, so
 # join_durations has K + 3 entries (climb, K + 1 level, descend) and join_via K * N points,
 # corner-major (corner k of agent i at k * N + i - 1). The clock above drives the join time in
-# [0, sum of join_durations]; the mission then starts at join_mission_time.
+# [0, sum of join_durations]; the mission then starts at join_mission_time. join_ramps (empty:
+# every leg minimum-jerk; else one entry per leg) is, for a long level leg, the share rho of its
+# time each speed ramp takes: the leg ramps up to its peak speed along the minimum-jerk curve
+# over the first rho of its time, holds it and ramps down over the last rho (0 for a
+# minimum-jerk leg; mission_manager.core.trajectory.profile.cruise_shape).
 bool joining
 geometry_msgs/Point[] join_from
 geometry_msgs/Point[] join_to
 float64[] join_altitudes
 float64[] join_durations
 geometry_msgs/Point[] join_via
+float64[] join_ramps
 float64 join_mission_time
 
 # Layout transition in mission time (SPEC section 8 "Physical envelope"): every agent's

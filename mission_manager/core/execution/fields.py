@@ -105,6 +105,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
         "join_altitudes": [],
         "join_durations": [],
         "join_via": [],
+        "join_ramps": [],
         "join_mission_time": float(s.join_mission_time),
         "transition_mode": int(s.transition_mode),
         "layout_from": [],
@@ -138,6 +139,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
             join_altitudes=_floats(j.layers),
             join_durations=_floats(j.durations),
             join_via=np.column_stack([corners, np.zeros(len(corners))]).tolist(),
+            join_ramps=_floats(j.ramps) if j.ramps is not None else [],
         )
     tr = s.transition
     if tr is not None:
@@ -197,17 +199,25 @@ def _join(f: dict[str, Any]) -> Join | None:
     if not f["joining"]:
         return None
     n, k = len(f["join_from"]), len(f["join_durations"]) - 3
+    ramps = f["join_ramps"]
     _size(
-        not (n == len(f["join_to"]) == len(f["join_altitudes"])) or k < 0 or len(f["join_via"]) != k * n,
+        not (n == len(f["join_to"]) == len(f["join_altitudes"]))
+        or k < 0
+        or len(f["join_via"]) != k * n
+        or len(ramps) not in (0, k + 3),
         "join fields of different sizes",
     )
     via = _array(f["join_via"], (k * n, 3))[:, :2].reshape(k, n, 2) if k else None
+    shares = _array(ramps) if len(ramps) else None
+    if shares is not None and not np.all((shares >= 0.0) & (shares <= 0.5)):
+        raise MalformedMessage("join_ramps must be shares of a leg's time in [0, 0.5]")
     return Join(
         _array(f["join_from"], (n, 3)),
         _array(f["join_to"], (n, 3)),
         _array(f["join_altitudes"]),
         _array(f["join_durations"]),
         via,
+        shares,
     )
 
 

@@ -89,9 +89,10 @@ def join_to(d: Draft, s: SupervisorSettings, here: np.ndarray, tau: float) -> Jo
     geo = d.plan.geometry
     try:
         # no faster than the plan's continuity bound v_i of any agent (agent_max_speeds): a join is
-        # part of the setpoint stream that bound promises to downstream controllers
+        # part of the setpoint stream that bound promises to downstream controllers; a long level
+        # leg cruises at that speed (0.53 of the time of a rest-to-rest move on a long transit)
         speed = min(d.plan.cruise_speed, float(np.min(d.plan.agent_max_speeds)))
-        join = plan_join(here, slots, geo.envelope, speed, s.join_layer_spacing, d.frames.join_router)
+        join = plan_join(here, slots, geo.envelope, speed, s.join_layer_spacing, d.frames.join_router, cruise=True)
     except NoRoute as exc:
         raise CommandRefused(
             f"{exc} (area.hole_margin = {geo.hole_margin:g} m): fly it clear of the hole first", Refusal.NO_FLY
