@@ -265,22 +265,19 @@ def _waypoint(jump: int, lat: float, lon: float, height: float) -> dict:
 
 
 def sortie_points(plan: MissionPlan, sortie: Sortie, agent: int) -> np.ndarray:
-    """(k, 3) agent ``agent``'s (1-based) straight-leg corners over one sortie, in map, heights
-    above its landing spot: over the spot on its layer, the take-off join's corners, its slot
-    at the sortie's start, the lane ends between, its slot at the end, the return's corners on
-    its layer, over the spot (the take-off and the landing are items of their own)."""
+    """(k, 3) agent ``agent``'s (1-based) straight-leg corners over one sortie, in map: the
+    take-off join's corners on its layer, above its slot, the slot at the sortie's start, the
+    lane ends between, its slot at the end, the return's corners on its layer, over the spot
+    (the take-off to above the spot and the landing are items of their own)."""
     i = agent - 1
     times = lane_end_times(plan)
     inside = times[(times > sortie.tau_start) & (times < sortie.tau_end)]
     line = agent_positions(plan, np.concatenate([[sortie.tau_start], inside, [sortie.tau_end]]))[i]
-    legs = []
-    for join in (sortie.take_off, sortie.back):
-        if join is None:
-            legs.append(np.zeros((0, 3)))
-            continue
-        pts = join.waypoints()[1:-1, i]  # on the layer: above the start, the corners, above the goal
-        legs.append(pts)
-    return np.concatenate([legs[0], line, legs[1]])
+    # on the layer: (above the start,) the corners, above the goal; the take-off item itself
+    # climbs to above the spot
+    up = sortie.take_off.waypoints()[2:-1, i] if sortie.take_off is not None else np.zeros((0, 3))
+    back = sortie.back.waypoints()[1:-1, i] if sortie.back is not None else np.zeros((0, 3))
+    return np.concatenate([up, line, back])
 
 
 def sortie_plan(

@@ -21,7 +21,7 @@ from ..formation.progress import formation_yaw
 from ..formation.transition import LayoutTransition, Pace, Profile, pace
 from .health import FleetHealth, Health
 from .ramps import begin_stop
-from .reference import join_breaches, surveillance_slots
+from .reference import FlightPlan, join_breaches, surveillance_slots
 from .snapshot import Phase
 from .state import Draft, SupervisorSettings
 from .view import positions
@@ -81,6 +81,13 @@ def new_line(d: Draft) -> list[int]:
     return back
 
 
+def join_speed(plan: FlightPlan) -> float:
+    """[m/s] the speed every join flies at most: the cruise speed, and no faster than the plan's
+    continuity bound v_i of any agent (agent_max_speeds), since a join is part of the setpoint
+    stream that bound promises to downstream controllers; a long level leg cruises at it."""
+    return min(plan.cruise_speed, float(np.min(plan.agent_max_speeds)))
+
+
 def join_to(d: Draft, s: SupervisorSettings, here: np.ndarray, tau: float) -> Join | None:
     """The join from ``here`` to the surveillance slots of the active UAVs at tau (an inactive UAV
     stays where it holds); CommandRefused (NO_FLY) when a UAV has no clear path."""
@@ -88,11 +95,9 @@ def join_to(d: Draft, s: SupervisorSettings, here: np.ndarray, tau: float) -> Jo
     slots[~d.active] = here[~d.active]
     geo = d.plan.geometry
     try:
-        # no faster than the plan's continuity bound v_i of any agent (agent_max_speeds): a join is
-        # part of the setpoint stream that bound promises to downstream controllers; a long level
-        # leg cruises at that speed (0.53 of the time of a rest-to-rest move on a long transit)
-        speed = min(d.plan.cruise_speed, float(np.min(d.plan.agent_max_speeds)))
-        join = plan_join(here, slots, geo.envelope, speed, s.join_layer_spacing, d.frames.join_router, cruise=True)
+        join = plan_join(
+            here, slots, geo.envelope, join_speed(d.plan), s.join_layer_spacing, d.frames.join_router, cruise=True
+        )
     except NoRoute as exc:
         raise CommandRefused(
             f"{exc} (area.hole_margin = {geo.hole_margin:g} m): fly it clear of the hole first", Refusal.NO_FLY

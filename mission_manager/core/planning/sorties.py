@@ -27,6 +27,7 @@ import numpy as np
 
 from ...errors import SortieInfeasible
 from ..coverage.route import Router
+from ..execution.line import join_speed
 from ..execution.reference import FlightPlan, join_router
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
@@ -246,12 +247,12 @@ def sortie_joins(
     """A sortie's take-off (from the spots on the ground to the slots ``first`` (N, 3)) and its
     return (from the slots ``last`` to LAST_METRE above the spots): the section 9 join
     (altitude layers ``spacing`` apart, round the no-fly holes of ``router``,
-    ``join_router(plan.geometry)``) with its long level legs flown at the cruise speed."""
-    env, cruise = plan.geometry.envelope, plan.cruise_speed
+    ``join_router(plan.geometry)``) at the supervisor's join speed, its long level legs cruising."""
+    env, speed = plan.geometry.envelope, join_speed(plan)
     above = np.asarray(spots, dtype=float) + np.array([0.0, 0.0, LAST_METRE])
     return (
-        plan_join(spots, first, env, cruise, spacing, router, cruise=True),
-        plan_join(last, above, env, cruise, spacing, router, cruise=True),
+        plan_join(spots, first, env, speed, spacing, router, cruise=True),
+        plan_join(last, above, env, speed, spacing, router, cruise=True),
     )
 
 
