@@ -25,7 +25,9 @@ def test_entries_parse():
         ("drop one 10", "invalid literal"),
         ("drop 4 10", "outside 1..3"),
         ("slow 1 10 1.5", "(0, 1]"),
-        ("drop 1 10 0.5", "only slow"),
+        ("drop 1 10 0.5", "only slow and battery"),
+        ("battery 1 10", "needs a drain factor"),
+        ("battery 1 10 0.5", "needs a drain factor in [1, 100]"),
     ],
 )
 def test_each_bad_entry_is_refused_with_its_rule(entry, words):
@@ -72,3 +74,43 @@ def test_the_first_lockstep_step_puts_every_later_one_on_whole_periods_after_the
     assert step == pytest.approx(first)
     if epoch is not None:
         assert ((now + step - epoch) / period) == pytest.approx(round((now + step - epoch) / period))
+
+
+def test_a_battery_fault_multiplies_the_drain_from_its_time_on():
+    faults = parse_faults(["battery 2 10 3.0", "battery 2 20 2.0"], 3)
+    assert fault_state(faults, 3, 9.9).drain_factor.tolist() == [1.0, 1.0, 1.0]
+    assert fault_state(faults, 3, 25.0).drain_factor.tolist() == [1.0, 3.0, 1.0]  # the worst holds
+
+
+@pytest.mark.parametrize(
+    ("z", "velocity", "running", "factor", "power"),
+    [
+        (10.0, (0.0, 0.0, 0.0), True, 1.0, 300.0),  # hover
+        (10.0, (6.0, 8.0, 0.0), True, 1.0, 300.0 + 0.6 * 100.0),  # level at 10 m/s
+        (10.0, (0.0, 0.0, 2.0), True, 1.0, 300.0 + 35.0 * 2.0),  # climbing
+        (10.0, (0.0, 0.0, 0.0), True, 3.0, 900.0),  # a battery fault: three times the drain
+        (0.1, (0.0, 0.0, 0.0), True, 1.0, 0.0),  # on the ground
+        (10.0, (0.0, 0.0, 0.0), False, 1.0, 0.0),  # dropped: motors off
+    ],
+)
+def test_a_simulated_battery_drains_by_the_energy_model(z, velocity, running, factor, power):
+    from mission_manager.core.mission.energy import EnergyModel
+    from mission_manager.sim.battery import NOMINAL_VOLTAGE, Batteries
+
+    b = Batteries(EnergyModel(battery_wh=10.0), 1)
+    for _ in range(100):
+        b.drain(np.array([[0.0, 0.0, z]]), np.array([velocity]), 0.05, np.array([running]), np.array([factor]))
+    assert 36_000.0 - b.energy[0] == pytest.approx(power * 5.0)
+    assert b.percentage[0] == pytest.approx(1.0 - power * 5.0 / 36_000.0)
+    assert b.capacity_ah == pytest.approx(10.0 / NOMINAL_VOLTAGE)
+
+
+def test_an_empty_battery_stays_empty_and_an_unlimited_one_is_not_simulated():
+    from mission_manager.core.mission.energy import EnergyModel
+    from mission_manager.sim.battery import Batteries
+
+    b = Batteries(EnergyModel(battery_wh=0.01), 1)  # 36 J: 0.12 s of hover
+    b.drain(np.array([[0.0, 0.0, 10.0]]), np.zeros((1, 3)), 1.0, np.array([True]), np.ones(1))
+    assert b.energy[0] == 0.0 and b.percentage[0] == 0.0
+    with pytest.raises(ValueError):
+        Batteries(EnergyModel(), 1)

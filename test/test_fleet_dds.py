@@ -136,3 +136,50 @@ def test_plan_refly_is_refused_without_gaps_and_while_flying_and_plans_over_the_
     m.spin_until(cancel.done, 10, "the cancel answer")
     m.spin_until(lambda: m.state.phase == MissionState.PHASE_ABORTED, 30, "the re-fly aborted")
     m.spin_until(lambda: not record.exists(), 10, "the re-fly record dropped")
+
+
+def test_the_simulator_reports_batteries_that_drain_by_the_energy_model(probe, graph):
+    """fleet_simulator with energy.battery_wh: UAV 1 hovers at 10 m, UAV 2 stands on the ground,
+    UAV 3 never spawns. uav_<i>/battery (sensor_msgs/BatteryState): UAV 1 loses the hover power
+    times the simulated time between two reports, UAV 2 nothing, UAV 3 reports nothing."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import BatteryState
+
+    from mission_manager.ros.qos import STREAM
+    from mission_manager.ros.stamps import from_time, to_time
+
+    from dds import spin_until
+
+    wh, hover = 2.0, 300.0
+    graph.start("fleet_simulator", TEST_DIR / "config" / "small.yaml", ["fleet.size:=3", f"energy.battery_wh:={wh}"])
+    got: dict[int, list[tuple[float, float]]] = {1: [], 2: [], 3: []}
+    for i in (1, 2, 3):
+        probe.create_subscription(
+            BatteryState,
+            f"uav_{i}/battery",
+            lambda m, i=i: got[i].append((from_time(m.header.stamp), m.percentage, m.present)),
+            STREAM,
+        )
+    pubs = {i: probe.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM) for i in (1, 2)}
+
+    def send() -> None:
+        for i, z in ((1, 10.0), (2, 0.0)):
+            msg = PoseStamped()
+            msg.header.stamp = to_time(time.time())
+            msg.header.frame_id = "map"
+            msg.pose.position.x, msg.pose.position.z = 5.0 * i, z
+            pubs[i].publish(msg)
+
+    probe.create_timer(0.05, send)
+    spin_until(
+        probe,
+        lambda: len(got[1]) > 5 and got[1][-1][0] - got[1][5][0] > 1.0 and len(got[2]) > 5,
+        60,
+        "a second of battery reports of UAVs 1 and 2",
+    )
+    full = wh * 3600.0
+    (t0, p0, _), (t1, p1, present) = got[1][5], got[1][-1]
+    assert present and t1 - t0 > 1.0
+    assert (p0 - p1) * full == pytest.approx(hover * (t1 - t0), rel=1e-6)  # at rest on its setpoint: hover
+    assert {p for _, p, _ in got[2]} == {1.0}
+    assert not got[3]

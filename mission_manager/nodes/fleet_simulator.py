@@ -23,14 +23,17 @@ from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import BatteryState
 
 from formation_msgs.msg import FormationOffsets, MissionState, PoseAck
 
+from ..core.planning.config import energy_model
 from ..errors import InvalidParameter
 from ..parameters import SIMULATOR
 from ..ros import params
 from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, family_subscription
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
+from ..sim.battery import Batteries
 from ..sim.faults import FaultSpecError, fault_epoch, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
 from ..sim.lockstep import LockstepGate, lockstep_offset
@@ -54,6 +57,8 @@ class FleetSimulator(Node):
             float(p["sim.omega"]), float(p["sim.zeta"]), float(p["sim.max_speed"]), float(p["sim.max_acceleration"])
         )
         self._fleet = Fleet(self._n, gains)
+        model = energy_model(p)
+        self._batteries = None if model.unlimited else Batteries(model, self._n)
         try:
             self._faults = parse_faults(list(p["demo.faults"]), self._n)
         except FaultSpecError as exc:
@@ -78,6 +83,11 @@ class FleetSimulator(Node):
             self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES, event_callbacks=family_publisher(i - 1))
             for i in range(1, self._n + 1)
         ]
+        self._battery_pubs = (
+            [self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM) for i in range(1, self._n + 1)]
+            if self._batteries is not None
+            else []
+        )
         # With formation/offsets as input, lock-step also waits until the offsets reflect the
         # latest mission/state revision (a command): at a high speed-up, simulated time must not
         # outrun the state's way to the distance computer.
@@ -226,8 +236,13 @@ class FleetSimulator(Node):
                 )
         if advance > 0.0:
             substeps = max(1, round(advance / self._step))
+            running = fleet.spawned & ~faults.stopped
             for _ in range(substeps):
                 fleet.step(advance / substeps, faults.stopped, faults.speed_factor)
+                if self._batteries is not None:
+                    self._batteries.drain(
+                        fleet.position, fleet.velocity, advance / substeps, running, faults.drain_factor
+                    )
             self._time += advance
         self._last_wall = now
         self._last_progress = now
@@ -243,6 +258,30 @@ class FleetSimulator(Node):
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), float(z)
             msg.pose.orientation = yaw_quaternion(float(fleet.yaw[i]))
             pub.publish(msg)
+            if self._batteries is not None:
+                self._battery_pubs[i].publish(self._battery(i))
+
+    def _battery(self, i: int) -> BatteryState:
+        """UAV i's battery (0-based) at this step: the remaining share, the charge at the pack's
+        nominal voltage; what a simulator does not measure (voltage, current, cells) is NaN."""
+        b = self._batteries
+        share = float(b.percentage[i])
+        nan = float("nan")
+        return BatteryState(
+            header=header(self._time),
+            voltage=nan,
+            temperature=nan,
+            current=nan,
+            charge=b.capacity_ah * share,
+            capacity=b.capacity_ah,
+            design_capacity=b.capacity_ah,
+            percentage=share,
+            power_supply_status=BatteryState.POWER_SUPPLY_STATUS_DISCHARGING,
+            power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_GOOD,
+            power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_LIPO,
+            present=True,
+            location=f"uav_{i + 1}",
+        )
 
 
 def main(args: list[str] | None = None) -> None:

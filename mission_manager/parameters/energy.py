@@ -4,7 +4,9 @@ has the timed plan); ``mission-plan`` reads the same values."""
 
 from __future__ import annotations
 
-from .spec import TRAJECTORY, ParamSpec, _p
+from .spec import SIMULATOR, TRAJECTORY, ParamSpec, _p
+
+_MODEL_READERS = (TRAJECTORY, SIMULATOR)  # the simulator drains its batteries by the same model
 
 ENERGY: tuple[ParamSpec, ...] = (
     _p(
@@ -14,7 +16,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "Wh",
         0.0,
         1.0e5,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "energy.reserve",
@@ -23,7 +25,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "",
         0.0,
         0.9,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "energy.hover_power",
@@ -32,7 +34,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "W",
         1.0,
         1.0e5,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "energy.drag_power",
@@ -41,7 +43,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "W/(m/s)^2",
         0.0,
         1.0e4,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "energy.climb_power",
@@ -50,7 +52,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "W/(m/s)",
         0.0,
         1.0e5,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "energy.swap_time",
@@ -59,7 +61,7 @@ ENERGY: tuple[ParamSpec, ...] = (
         "s",
         0.0,
         86400.0,
-        nodes=(TRAJECTORY,),
+        nodes=_MODEL_READERS,
     ),
     _p(
         "fleet.home",

@@ -1,7 +1,8 @@
 """Faults the fleet simulator injects (``demo.faults``, SPEC section 9): per UAV, from a
 simulated time on, counted from the mission's start (``fault_epoch``), ``drop`` (pose and motion stop: a vehicle down or switched off),
-``freeze`` (the pose stream stops while the vehicle flies on: a dead telemetry link) or
-``slow`` (its speed limit times a factor: a weak motor, head wind)."""
+``freeze`` (the pose stream stops while the vehicle flies on: a dead telemetry link),
+``slow`` (its speed limit times a factor: a weak motor, head wind) or ``battery`` (its battery
+drains a factor faster than the energy model says: an aged pack, cold, a heavy payload)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KINDS = ("drop", "freeze", "slow")
+KINDS = ("drop", "freeze", "slow", "battery")
+FACTORED = ("slow", "battery")  # the kinds that take a factor
 PHASE_EXECUTING = 2  # formation_msgs/MissionState.PHASE_EXECUTING
 
 
@@ -22,7 +24,7 @@ class Fault:
     kind: str
     uav: int  # 1-based
     time: float  # simulated time it starts, after the mission's start [s]
-    factor: float = 1.0  # slow: speed limit multiplier
+    factor: float = 1.0  # slow: speed limit multiplier; battery: drain multiplier
 
 
 def parse_faults(entries: list[str], fleet_size: int) -> tuple[Fault, ...]:
@@ -41,8 +43,10 @@ def parse_faults(entries: list[str], fleet_size: int) -> tuple[Fault, ...]:
             raise FaultSpecError(f"demo.faults entry {entry!r}: UAV {uav} outside 1..{fleet_size}")
         if words[0] == "slow" and not 0.0 < factor <= 1.0:
             raise FaultSpecError(f"demo.faults entry {entry!r}: a slow factor must be in (0, 1]")
-        if words[0] != "slow" and len(words) == 4:
-            raise FaultSpecError(f"demo.faults entry {entry!r}: only slow takes a factor")
+        if words[0] == "battery" and not (len(words) == 4 and 1.0 <= factor <= 100.0):
+            raise FaultSpecError(f"demo.faults entry {entry!r}: a battery fault needs a drain factor in [1, 100]")
+        if words[0] not in FACTORED and len(words) == 4:
+            raise FaultSpecError(f"demo.faults entry {entry!r}: only slow and battery take a factor")
         out.append(Fault(words[0], uav, when, factor))
     return tuple(out)
 
@@ -62,12 +66,14 @@ class FaultState:
     silent: np.ndarray  # no pose published
     stopped: np.ndarray  # no motion
     speed_factor: np.ndarray
+    drain_factor: np.ndarray
 
 
 def fault_state(faults: tuple[Fault, ...], size: int, time: float) -> FaultState:
     silent = np.zeros(size, dtype=bool)
     stopped = np.zeros(size, dtype=bool)
     factor = np.ones(size)
+    drain = np.ones(size)
     for f in faults:
         if time < f.time:
             continue
@@ -78,4 +84,6 @@ def fault_state(faults: tuple[Fault, ...], size: int, time: float) -> FaultState
             stopped[i] = True
         if f.kind == "slow":
             factor[i] = min(factor[i], f.factor)
-    return FaultState(silent, stopped, factor)
+        if f.kind == "battery":
+            drain[i] = max(drain[i], f.factor)
+    return FaultState(silent, stopped, factor, drain)

@@ -9,6 +9,7 @@ a default.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -313,17 +314,17 @@ class SortieSettings:
         return np.asarray(first_waypoint, dtype=float)[:2]
 
 
+def energy_model(values: Mapping[str, Any]) -> EnergyModel:
+    """The energy model of energy.* (defaults filled): the optimiser's and the simulator's."""
+    names = tuple(f.name for f in dataclasses.fields(EnergyModel))
+    v = validate(with_defaults(values, tuple(f"energy.{n}" for n in names)))
+    return EnergyModel(**{n: float(v[f"energy.{n}"]) for n in names})
+
+
 def sortie_settings(values: Mapping[str, Any]) -> SortieSettings:
     """energy.*, fleet.home, fleet.home_spacing and mission.join_layer_spacing (defaults filled)."""
     v = validate(with_defaults(values, node_parameter_names(TRAJECTORY)))
-    model = EnergyModel(
-        battery_wh=float(v["energy.battery_wh"]),
-        reserve=float(v["energy.reserve"]),
-        hover_power=float(v["energy.hover_power"]),
-        drag_power=float(v["energy.drag_power"]),
-        climb_power=float(v["energy.climb_power"]),
-        swap_time=float(v["energy.swap_time"]),
-    )
+    model = energy_model(v)
     home, lla = list(v["fleet.home"]), list(v["fleet.home_lla"])
     if home and lla:
         raise InvalidParameter(f"fleet.home = {home} and fleet.home_lla = {lla}: give home one way, not both")
