@@ -29,7 +29,7 @@ MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
 #: messages the bridge reads; everything else is drained and dropped (a list: pymavlink's
 #: recv_match takes a list or set of names, a tuple would be one name)
-WANTED = ["HEARTBEAT", "LOCAL_POSITION_NED", "ATTITUDE", "COMMAND_ACK", "STATUSTEXT"]
+WANTED = ["HEARTBEAT", "LOCAL_POSITION_NED", "ATTITUDE", "COMMAND_ACK", "STATUSTEXT", "BATTERY_STATUS", "SYS_STATUS"]
 
 
 REOPEN_EVERY = 2.0  # [s] between attempts to open a connection that could not be opened

@@ -281,3 +281,41 @@ def test_a_vehicle_not_up_yet_is_waited_for_over_tcp(probe, graph):
     m = next(m for m in got if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED")
     assert (m.x, m.y, m.z) == pytest.approx((2.0, 1.0, -3.0))
     vehicle.close()
+
+
+def test_battery_reports_become_battery_states_sys_status_only_until_battery_status_comes(probe, bridge):
+    from sensor_msgs.msg import BatteryState
+
+    from mission_manager.ros.qos import STREAM
+
+    v1 = FakeVehicle(1)
+    spin = bridge([v1])
+    got: list[BatteryState] = []
+    probe.create_subscription(BatteryState, "uav_1/battery", got.append, STREAM)
+    wait(spin, lambda: v1.of_type("HEARTBEAT"), 30, "the bridge's heartbeat")
+    sent = {"battery_status": False}
+
+    def telemetry():
+        v1.heartbeat()
+        # SYS_STATUS: 22.2 V, 10.5 A, 80 % (sensors fields 0; load, drop rates and errors unused)
+        v1.conn.mav.sys_status_send(0, 0, 0, 0, 22200, 1050, 80, 0, 0, 0, 0, 0, 0)
+        if sent["battery_status"]:
+            cells = [3700] * 6 + [65535] * 4
+            v1.conn.mav.battery_status_send(0, 0, 0, 2100, cells, 1500, -1, -1, 55)
+
+    probe.create_timer(0.1, telemetry)
+    wait(spin, lambda: len(got) > 2, 30, "battery states from SYS_STATUS")
+    b = got[-1]
+    assert (b.voltage, b.current, b.percentage) == pytest.approx((22.2, -10.5, 0.8)) and b.present
+    assert math.isnan(b.temperature) and not b.cell_voltage  # SYS_STATUS has neither
+    sent["battery_status"] = True
+    wait(spin, lambda: got[-1].percentage == pytest.approx(0.55), 30, "battery states from BATTERY_STATUS")
+    n = len(got)
+    spin(1.0)  # SYS_STATUS keeps coming: ignored now
+    later = got[n:]
+    assert later and all(m.percentage == pytest.approx(0.55) for m in later)
+    b = later[-1]
+    assert (
+        b.voltage == pytest.approx(22.2) and b.current == pytest.approx(-15.0) and b.temperature == pytest.approx(21.0)
+    )
+    assert list(b.cell_voltage) == pytest.approx([3.7] * 6)

@@ -4,7 +4,9 @@ Per UAV one pymavlink connection (``mavlink.urls[i-1]``, system id ``mavlink.sys
 At ``mavlink.rate`` it sends each vehicle the last uav_<i>/setpoint as SET_POSITION_TARGET_LOCAL_NED
 (ENU -> NED, yaw from north, minus the vehicle's local origin ``mavlink.origin_offsets``) with a
 velocity feed-forward (``mavlink.velocity_feedforward``), and a GCS HEARTBEAT at 1 Hz. Each
-LOCAL_POSITION_NED it receives is published as uav_<i>/pose (map frame, yaw from ATTITUDE).
+LOCAL_POSITION_NED it receives is published as uav_<i>/pose (map frame, yaw from ATTITUDE),
+each BATTERY_STATUS (battery 0; SYS_STATUS while none comes) as uav_<i>/battery
+(sensor_msgs/BatteryState, ``core.vehicle.battery``).
 Link health goes to /diagnostics every second, and a lost vehicle (no HEARTBEAT for
 ``mavlink.heartbeat_timeout``) is logged. It arms or changes modes only with
 ``mavlink.auto_offboard`` (see core.vehicle for the rules, including never taking a vehicle
@@ -22,9 +24,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from sensor_msgs.msg import BatteryState
 
 from formation_msgs.msg import FormationOffsets
 
+from ..core.vehicle.battery import BatteryReading, from_battery_status, from_sys_status
 from ..core.vehicle.ned import pose_in_map, position_target, yaw_ned_to_enu
 from ..core.vehicle.offboard import Link, VehicleState, vehicle_table
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
@@ -77,6 +81,10 @@ class MavlinkBridge(Node):
             self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES, event_callbacks=family_publisher(i - 1))
             for i in range(1, len(self._vehicles) + 1)
         ]
+        self._battery_pubs = [
+            self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM) for i in range(1, len(self._vehicles) + 1)
+        ]
+        self._battery_status = [False] * len(self._vehicles)  # BATTERY_STATUS heard: SYS_STATUS ignored
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         for i in range(len(self._vehicles)):
             self.create_subscription(
@@ -151,10 +159,38 @@ class MavlinkBridge(Node):
                 self._yaw[i] = yaw_ned_to_enu(msg.yaw)
             elif kind == "LOCAL_POSITION_NED":
                 self._publish_pose(i, pose_in_map(np.array([msg.x, msg.y, msg.z]), offset))
+            elif kind == "BATTERY_STATUS" and msg.id == 0:
+                self._battery_status[i] = True
+                reading = from_battery_status(
+                    list(msg.voltages), msg.current_battery, msg.temperature, msg.battery_remaining
+                )
+                self._battery_pubs[i].publish(self._battery_msg(i, reading))
+            elif kind == "SYS_STATUS" and not self._battery_status[i]:
+                reading = from_sys_status(msg.voltage_battery, msg.current_battery, msg.battery_remaining)
+                self._battery_pubs[i].publish(self._battery_msg(i, reading))
             elif kind == "STATUSTEXT":
                 self.get_logger().info(f"uav_{i + 1} says: {msg.text}")
             elif kind == "COMMAND_ACK":
                 self.get_logger().info(f"uav_{i + 1}: command {msg.command} acknowledged with result {msg.result}")
+
+    def _battery_msg(self, i: int, r: BatteryReading) -> BatteryState:
+        nan = float("nan")
+        return BatteryState(
+            header=header(self.get_clock().now().nanoseconds * 1e-9),
+            voltage=r.voltage,
+            temperature=r.temperature,
+            current=r.current,
+            charge=nan,
+            capacity=nan,
+            design_capacity=nan,
+            percentage=r.percentage,
+            power_supply_status=BatteryState.POWER_SUPPLY_STATUS_UNKNOWN,
+            power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
+            power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN,
+            present=True,
+            cell_voltage=list(r.cells),
+            location=f"uav_{i + 1}",
+        )
 
     def _publish_pose(self, i: int, position: np.ndarray) -> None:
         msg = PoseStamped(header=header(self.get_clock().now().nanoseconds * 1e-9))

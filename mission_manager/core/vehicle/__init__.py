@@ -2,5 +2,5 @@
 
 In: setpoints and telemetry in ENU / NED. Out: the frame conversions (``ned``) and the bridge's
 per-vehicle rules — when a link is up, when to ask for offboard mode and arming
-(``offboard``).
+(``offboard``) — and its battery reports in sensor_msgs/BatteryState's units (``battery``).
 """
