@@ -6,7 +6,9 @@ then climbs or descends to it. The legs are shared by all agents (they start and
 together) and each is a rest-to-rest minimum-jerk move s(u) = 10u^3 - 15u^4 + 6u^5, whose peak
 speed is 1.875 D/T and peak acceleration 5.7735 D/T^2: the durations are the shortest that keep
 every agent within the cruise speed (level legs), its climb or descent rate (vertical legs) and
-its acceleration bound. Since every agent is on a different layer while any agent moves
+its acceleration bound. A level leg so long that it gains by it (from 2.14 v^2/a on) instead
+ramps up to the cruise speed, holds it and ramps down (``profile.cruise_shape``, its ramp share
+in ``Join.ramps``): D/v + 1.875 v/a instead of 1.875 D/v. Since every agent is on a different layer while any agent moves
 horizontally, and nobody moves horizontally during the vertical legs, no two transit paths
 come closer than the layer spacing at one height.
 
@@ -168,7 +170,7 @@ def plan_join(
     ``MIN_MOVE`` of its slot; with ``router``, level paths round its obstacle (raises NoRoute
     when an agent has none). With ``cruise``, a level leg long enough to gain by it ramps up to
     the cruise speed, holds it and ramps down (``profile.cruise_shape``) instead of the
-    rest-to-rest minimum-jerk move (the long transits of a sortie's take-off and return)."""
+    rest-to-rest minimum-jerk move (the supervisor's joins, a sortie's take-off and return)."""
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     if float(np.linalg.norm(goal - start, axis=1).max()) < MIN_MOVE:

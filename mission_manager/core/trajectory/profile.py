@@ -1,7 +1,8 @@
 """The one-dimensional minimum-jerk move from rest to rest, s(u) = 10u^3 - 15u^4 + 6u^5 on
-u in [0, 1] (the smoothstep of degree 5): the shape of every join leg, re-spacing and turning
-hold, and of the export's altitude chords. A move of D in T peaks at PEAK_SPEED D / T and
-PEAK_ACCEL D / T^2 (exact: ``hermite.rest_to_rest_peaks(2)``, 15/8 and 10/sqrt(3))."""
+u in [0, 1] (the smoothstep of degree 5): the shape of every short join leg, re-spacing and
+turning hold, and of the export's altitude chords. A move of D in T peaks at PEAK_SPEED D / T
+and PEAK_ACCEL D / T^2 (exact: ``hermite.rest_to_rest_peaks(2)``, 15/8 and 10/sqrt(3)).
+``cruise_shape``, the shape of a long join leg, uses s as its speed ramps."""
 
 from __future__ import annotations
 
