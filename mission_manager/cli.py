@@ -20,7 +20,7 @@ from .core.coverage.cells import CellPlan
 from .core.planning.config import area_notes, load_parameters, mission_config, sortie_settings
 from .core.planning.plan import MissionPlan, plan_mission
 from .core.planning.refly import plan_refly, read_gaps
-from .core.planning.sorties import SortiePlan, plan_sorties, sorties_document
+from .core.planning.sorties import SortiePlan, sorties_document, split_plan
 from .errors import MissionError
 from .export import export
 
@@ -28,9 +28,7 @@ from .export import export
 def plan_sorties_of(plan: MissionPlan, values: dict) -> SortiePlan:
     """The mission's sorties on the configured battery, from the configured home (SPEC section
     12): as the trajectory optimiser splits it in the graph."""
-    s = sortie_settings(values)
-    home = s.home_for(plan.coverage.waypoints[0], plan.config.geometry.origin)
-    return plan_sorties(plan.flight, s.model, home, s.home_spacing, s.layer_spacing)
+    return split_plan(plan.flight, plan.coverage.waypoints[0], sortie_settings(values))
 
 
 def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt: float = 1.0) -> dict:

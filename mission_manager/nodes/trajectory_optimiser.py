@@ -23,6 +23,7 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -32,7 +33,7 @@ from formation_msgs.msg import MissionGeometry, PolynomialTrajectory
 
 from ..core.planning.config import TRAJECTORY, sortie_settings, trajectory_settings
 from ..core.planning.plan import build_flight_plan, check_envelope, solve_received
-from ..core.planning.sorties import plan_sorties, sorties_document
+from ..core.planning.sorties import sorties_document, split_plan
 from ..errors import MissionError
 from ..ros import params
 from ..ros.background import Background
@@ -99,19 +100,9 @@ def solve(raw_path: bytes, geometries: dict[str, MissionGeometry], values: dict[
         f"{traj.max_speed:.3f} m/s (limit {settings.max_speed:g}), max acceleration {traj.max_acceleration:.3f} m/s^2 "
         f"(limit {settings.max_acceleration:g})"
     )
-    split = sortie_settings(values)
-    sorties = plan_sorties(
-        plan,
-        split.model,
-        split.home_for(coverage.waypoints[0], geometry.origin),
-        split.home_spacing,
-        split.layer_spacing,
-    )
-    line += (
-        f"; {len(sorties.sorties)} sortie(s), {sorties.total_time / 60:.1f} min in all"
-        if split.model.battery_wh > 0.0
-        else ""
-    )
+    sorties = split_plan(plan, coverage.waypoints[0], sortie_settings(values))
+    if np.isfinite(sorties.usable):
+        line += f"; {len(sorties.sorties)} sortie(s), {sorties.total_time / 60:.1f} min in all"
     document = {"plan_id": plan.plan_id, **sorties_document(sorties, plan)}
     sorties_raw = serialize_message(String(data=json.dumps(document, allow_nan=False)))
     path = serialize_message(leader_path(plan, float(values[PATH_DT])))

@@ -32,6 +32,7 @@ from ..execution.reference import FlightPlan, join_router
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
 from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, PEAK_SPEED, cruise_speed_squared
+from .config import SortieSettings
 from .plan import surveillance_tracks
 
 #: a sortie fits when it needs at most usable * (1 - MARGIN): never decided on the last bit
@@ -399,3 +400,11 @@ def sorties_document(sorties: SortiePlan, plan: FlightPlan, sample_dt: float | N
         "usable_energy_j": float(usable) if math.isfinite(usable) else None,
         "home_spots": sorties.spots.round(4).tolist(),
     }
+
+
+def split_plan(plan: FlightPlan, first_waypoint: np.ndarray, settings: SortieSettings) -> SortiePlan:
+    """The sorties of ``plan`` as its owner (the trajectory optimiser; ``mission-plan`` the
+    same) splits it: home from the settings (fleet.home, fleet.home_lla about the plan's map
+    origin, or the plan's ``first_waypoint``), the spots, the model and the join layers."""
+    home = settings.home_for(first_waypoint, plan.geometry.origin)
+    return plan_sorties(plan, settings.model, home, settings.home_spacing, settings.layer_spacing)
