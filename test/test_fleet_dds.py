@@ -180,6 +180,7 @@ def test_the_simulator_reports_batteries_that_drain_by_the_energy_model(probe, g
     full = wh * 3600.0
     (t0, p0, _), (t1, p1, present) = got[1][5], got[1][-1]
     assert present and t1 - t0 > 1.0
-    assert (p0 - p1) * full == pytest.approx(hover * (t1 - t0), rel=1e-6)  # at rest on its setpoint: hover
+    # at rest on its setpoint: the hover power (percentage is a float32: 6e-8 of the battery each)
+    assert (p0 - p1) * full == pytest.approx(hover * (t1 - t0), rel=1e-4)
     assert {p for _, p, _ in got[2]} == {1.0}
     assert not got[3]
