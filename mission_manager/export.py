@@ -222,12 +222,24 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
     for (lat, lon), z in zip(_lat_lon(lla), pos[:, 2], strict=True):
-        h = round(float(z), 3)
-        items.append(
-            _item(len(items) + 1, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, h], h)
-        )
+        items.append(_waypoint(len(items) + 1, lat, lon, z))
     items.append(_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
     grown = np.asarray(fence.exterior.coords)[:-1]
+    fences = [
+        {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(cfg.polygon)), "version": 1},
+        {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(grown)), "version": 1},
+        *(
+            {"inclusion": False, "polygon": _lat_lon(origin.to_geodetic(h.ring)), "version": 1}
+            for h in cfg.geometry.holes
+            if h.no_fly
+        ),
+    ]
+    return _plan_file(firmware, cruise, [origin.latitude, origin.longitude, origin.altitude], items, fences)
+
+
+def _plan_file(firmware: str, cruise: float, home: list[float], items: list[dict], fences: list[dict]) -> dict:
+    """A QGroundControl ``.plan`` document (``fileType: Plan``) of one vehicle: its mission items
+    from planned ``home`` [lat, lon, alt], and its geofence polygons."""
     return {
         "fileType": "Plan",
         "version": 1,
@@ -239,22 +251,10 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
             "cruiseSpeed": cruise,
             "hoverSpeed": cruise,
             "globalPlanAltitudeMode": 1,
-            "plannedHomePosition": [origin.latitude, origin.longitude, origin.altitude],
+            "plannedHomePosition": home,
             "items": items,
         },
-        "geoFence": {
-            "version": 2,
-            "circles": [],
-            "polygons": [
-                {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(cfg.polygon)), "version": 1},
-                {"inclusion": True, "polygon": _lat_lon(origin.to_geodetic(grown)), "version": 1},
-                *(
-                    {"inclusion": False, "polygon": _lat_lon(origin.to_geodetic(h.ring)), "version": 1}
-                    for h in cfg.geometry.holes
-                    if h.no_fly
-                ),
-            ],
-        },
+        "geoFence": {"version": 2, "circles": [], "polygons": fences},
         "rallyPoints": {"version": 2, "points": []},
     }
 
@@ -307,23 +307,7 @@ def sortie_plan(
             f"UAV {agent}'s sortie {sortie.index} needs {len(items)} mission items, more than export.max_items = "
             f"{limit}: raise it if the autopilot stores more, or split the area"
         )
-    return {
-        "fileType": "Plan",
-        "version": 1,
-        "groundStation": "mission_manager",
-        "mission": {
-            "version": 2,
-            "firmwareType": FIRMWARE[firmware],
-            "vehicleType": MAV_TYPE_QUADROTOR,
-            "cruiseSpeed": cruise,
-            "hoverSpeed": cruise,
-            "globalPlanAltitudeMode": 1,
-            "plannedHomePosition": [float(home[0]), float(home[1]), float(home[2])],
-            "items": items,
-        },
-        "geoFence": {"version": 2, "circles": [], "polygons": []},
-        "rallyPoints": {"version": 2, "points": []},
-    }
+    return _plan_file(firmware, cruise, [float(home[0]), float(home[1]), float(home[2])], items, [])
 
 
 def leader_csv(plan: MissionPlan, origin: GeoOrigin, path: Path, sample_dt: float) -> None:
