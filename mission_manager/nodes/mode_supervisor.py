@@ -71,6 +71,7 @@ STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and 
 WATCH_PERIOD = 0.05  # [s] of steady time between runs of the setpoint-stream watchdog
 CADENCE_SPAN = 4  # latest offsets stamps whose spacing is the stream's period in its clock
 REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
+REFLY_RESEND = 1.0  # [s] between repeats of the re-fly request while no answer has come
 
 
 class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
@@ -143,8 +144,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         )
         self._start_ticks()
         params.on_change(self, NAME, locked=self._mission_runs, apply=self._apply)
-        # The stream watchdog runs on the steady clock and judges silence on it; on sim time also
-        # on the simulated clock (``stream_silence``): a clock that stands still is no silence.
+        # The stream watchdog runs on the steady clock (on sim time see ``stream_silence``).
         self._watch_wall = time.monotonic()
         self.create_timer(WATCH_PERIOD, self._watch_stream, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if not self._restoring:
@@ -347,20 +347,31 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         return response
 
     async def _ask_planner(self) -> Trigger.Response | None:
-        """coverage_planner/plan_refly's answer, or None after REFLY_WAIT (steady) without one."""
+        """coverage_planner/plan_refly's answer, or None after REFLY_WAIT (steady); sent again every
+        REFLY_RESEND (a request before discovery is lost silently; a repeat plans the same plan)."""
         done = Future()
-        if not self._refly_client.service_is_ready():
-            return None
-        call = self._refly_client.call_async(Trigger.Request())
-        call.add_done_callback(lambda f: done.done() or done.set_result(f.result()))
-        timer = self.create_timer(
-            REFLY_WAIT, lambda: done.done() or done.set_result(None), clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        calls = []
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        def send() -> None:
+            if done.done() or not self._refly_client.service_is_ready():
+                return
+            call = self._refly_client.call_async(Trigger.Request())
+            call.add_done_callback(lambda f: done.done() or done.set_result(f.result()))
+            calls.append(call)
+
+        deadline = self.create_timer(REFLY_WAIT, lambda: done.done() or done.set_result(None), clock=steady)
+        resend = self.create_timer(REFLY_RESEND, send, clock=steady)
+        send()
         try:
             return await done
         finally:
-            timer.cancel()
-            self.destroy_timer(timer)
+            for timer in (deadline, resend):
+                timer.cancel()
+                self.destroy_timer(timer)
+            for call in calls:
+                if not call.done():
+                    self._refly_client.remove_pending_request(call)
 
     def _on_cancel_inspection(self, _req: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         return self._trigger(response, self._sup.cancel)
