@@ -13,6 +13,7 @@ from hypothesis import settings
 from mission_manager.core.coverage.lanes import plan_coverage
 from mission_manager.core.mission.camera import Camera
 from mission_manager.core.trajectory.optimiser import TrajectorySettings
+from mission_manager.demo.processes import TRANSPORTS
 
 # Hypothesis profiles. The default draws the same cases on every run and every machine
 # (derandomised: a fresh CI never meets a case the last one did not); `random` draws new ones
@@ -66,8 +67,11 @@ def camera() -> Camera:
 def pytest_configure(config) -> None:
     """Keep DDS on this machine and on a domain of this run's own, before rclpy starts: with
     pytest-xdist every worker gets a domain of its own (the run's, shifted), so two workers'
-    graphs never see each other."""
+    graphs never see each other. Fast DDS talks over UDP on loopback only (``TRANSPORTS``): its
+    shared-memory transport leaves locked segments behind a ``kill -9``, and a participant restarted
+    onto them may never hear the others (eProsima/Fast-DDS#5053, #5469) - the fault tests kill."""
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", TRANSPORTS)
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     if worker.startswith("gw"):

@@ -1,6 +1,7 @@
 """Start the project's executables the way `ros2 run` does and stop them (SIGINT, then SIGKILL
 of the process group): shared by mission-demo, the DDS tests and the benchmarks. Every process
-gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the caller's ROS_DOMAIN_ID."""
+gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the caller's ROS_DOMAIN_ID and, unless the caller
+chose otherwise, Fast DDS on UDP alone (``TRANSPORTS``)."""
 
 from __future__ import annotations
 
@@ -12,11 +13,18 @@ import time
 from collections.abc import Iterable
 from pathlib import Path
 
+#: Fast DDS's builtin transports for every process started here (FASTDDS_BUILTIN_TRANSPORTS):
+#: UDP on loopback, no shared memory. A ``kill -9`` leaves Fast DDS's shared-memory ports locked,
+#: and a participant restarted onto them may never hear the others (eProsima/Fast-DDS#5053,
+#: #5469); the fault tests and the demo's faults kill processes on purpose.
+TRANSPORTS = "UDPv4"
+
 
 def environment(log_dir: Path | None = None, domain: int | None = None) -> dict[str, str]:
     """The environment of a run: localhost-only discovery, a domain of its own, logs here."""
     env = os.environ.copy()
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", TRANSPORTS)
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
     env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 99)))
