@@ -187,6 +187,7 @@ class Refusal(IntEnum):
     NOT_APPLICABLE = 6  # pause / resume / abort in a phase where they mean nothing
     NO_FLEET = 7  # the active UAVs cannot cover the swath within the envelope, or none is active
     NO_FLY = 8  # no join path keeps a UAV out of the margin of the no-fly holes (SPEC section 11)
+    BATTERY_LOW = 9  # a battery does not cover the sortie, the way home and the reserve (SPEC section 12)
 
 
 class InspectionRejected(MissionError):

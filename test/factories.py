@@ -7,6 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from mission_manager.core.execution.schedule import SortieSchedule
 from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 from mission_manager.core.mission.camera import Camera
 from mission_manager.core.planning.config import mission_config
@@ -42,11 +43,22 @@ def paper_mission(**overrides) -> MissionPlan:
     return _plan(tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in values.items())))
 
 
-def supervisor(plan: MissionPlan | None = None, now: float = 10.0, **settings) -> MissionSupervisor:
-    """A supervisor with ``plan`` loaded (READY) at node time ``now``."""
+def supervisor(
+    plan: MissionPlan | None = None, now: float = 10.0, schedule: SortieSchedule | None = None, **settings
+) -> MissionSupervisor:
+    """A supervisor with ``plan`` loaded (READY) at node time ``now`` and its split into sorties
+    (``schedule``; None: an unlimited battery, one flight) in."""
     sup = MissionSupervisor(SupervisorSettings(**settings), now - 1.0)
-    sup.load((plan or mission()).flight, now)
+    load(sup, (plan or mission()).flight, now, schedule)
     return sup
+
+
+def load(sup: MissionSupervisor, flight, now: float, schedule: SortieSchedule | None = None) -> str:
+    """``flight`` arrives (READY) with its split (``schedule``; None: one flight), as the
+    trajectory optimiser publishes both."""
+    line = sup.load(flight, now)
+    sup.sorties(now, schedule, flight.plan_id)
+    return line
 
 
 def run(sup: MissionSupervisor, t0: float, t1: float, dt: float = 0.05) -> float:

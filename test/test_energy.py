@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mission_manager.core.mission.energy import WH, EnergyModel
-from mission_manager.core.planning.sorties import MARGIN, SortieCosts, seam_cost, split
+from mission_manager.core.planning.sorties import MARGIN, SortieCosts, ramp_allowance, seam_cost, split
 from mission_manager.errors import ErrorCode, SortieInfeasible
 
 MODEL = EnergyModel(battery_wh=100.0, reserve=0.2, hover_power=300.0, drag_power=0.6, climb_power=35.0)
@@ -271,7 +271,8 @@ def test_the_sorties_fly_the_whole_mission_seam_to_seam_each_within_its_usable_e
     elif whole is not None:  # one sortie only when the whole mission fits one
         assert whole.max() <= result.usable * 1.005
     for s in sorties:
-        dense = sortie_energy_dense(plan, model, s)
+        # the setpoints' integral, and the hover time the mission clock's ramps add at its ends
+        dense = sortie_energy_dense(plan, model, s) + ramp_allowance(plan, model, (s.tau_start, s.tau_end))[0]
         assert np.allclose(s.energy, dense, rtol=5e-3), (s.index, s.energy, dense)
         assert dense.max() <= result.usable * 1.005, s.index
     assert result.total_time == pytest.approx(sum(s.duration for s in sorties) + model.swap_time * (len(sorties) - 1))

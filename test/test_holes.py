@@ -38,7 +38,7 @@ from mission_manager.errors import (
     Rejection,
 )
 
-from factories import SMALL, run
+from factories import SMALL, load, run
 
 MARGIN = 10.0
 
@@ -327,7 +327,7 @@ def test_an_inspection_whose_layout_enters_a_no_fly_margin_is_refused_with_its_c
     for name, holes in (("hole", [hole]), ("free", [])):
         plan = plan_mission(mission_config(values(holes, **common)))
         sup = MissionSupervisor(SupervisorSettings(), 9.0)
-        sup.load(plan.flight, 10.0)
+        load(sup, plan.flight, 10.0)
         sup.execute(11.0)
         run(sup, 11.0, 20.0)
         f = sup.positions(20.0).mean(axis=0)
@@ -490,7 +490,7 @@ def _join_case():
     xy = ref.evaluate(taus)[:, :2]
     beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 1400.0, xy[:, 1] - 500.0))])
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
-    sup.load(plan.flight, 10.0)
+    load(sup, plan.flight, 10.0)
     return hole, plan, sup, beyond
 
 
@@ -626,7 +626,7 @@ def _flown_through_hold(plan, j: int, holes) -> tuple[np.ndarray, MissionSupervi
     t1 = t0 + float(ref.polynomial.durations[j])
     assert np.ptp(ref.polynomial.evaluate(np.linspace(t0, t1, 50))[:, :3], axis=0).max() < 1e-9  # at rest
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
-    sup.load(flight, 10.0)
+    load(sup, flight, 10.0)
     sup.execute(11.0, start_time=max(0.0, t0 - 5.0))
     t, track, zone = 11.0, [], unary_union([Polygon(r) for r in holes])
     end = 11.0 + sup.join.duration + (t1 - t0) + 15.0
@@ -715,7 +715,7 @@ def _inspection_outcome(plan, tau: float, settle: float, centre, lane: int | Non
     ``settle`` s after the mission (joined) reaches ``tau`` (None: accepted); a refusal changes
     nothing. With ``lane``, the leader is asserted to be on it."""
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
-    sup.load(plan.flight, 10.0)
+    load(sup, plan.flight, 10.0)
     sup.execute(11.0, start_time=tau)
     t = run(sup, 11.0, 11.0 + (sup.join.duration if sup.join is not None else 0.0) + settle)
     if lane is not None:
@@ -739,7 +739,7 @@ def _paused_mid_hold(plan, j: int) -> tuple[np.ndarray, MissionSupervisor, float
     ref = flight.reference
     t0, d = float(ref.polynomial.starts[j]), float(ref.polynomial.durations[j])
     sup = MissionSupervisor(SupervisorSettings(), 9.0)
-    sup.load(flight, 10.0)
+    load(sup, flight, 10.0)
     sup.execute(11.0, start_time=t0 - 2.0)
     dt, t, track, paused, resume_at = 0.02, 11.0, [], False, None
     joining = sup.join.duration if sup.join is not None else 0.0

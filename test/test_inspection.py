@@ -18,7 +18,7 @@ from mission_manager.core.mission.envelope import Envelope
 from mission_manager.errors import InspectionRejected, Rejection
 
 from conftest import PAPER_CAMERA, rectangle
-from factories import mission, run, supervisor
+from factories import load, mission, run, supervisor
 
 L = 500.0
 # Lane 0 flies +x along y = 250; F's +x (right of travel) is -y.
@@ -151,7 +151,7 @@ def test_supervisor_rules_no_mission_busy_and_too_close():
     with pytest.raises(InspectionRejected) as info:
         sup.request(InspectionRequest((100, 30), 60, count=3), 1.0)
     assert info.value.rule is Rejection.NO_MISSION
-    sup.load(mission().flight, 1.0)
+    load(sup, mission().flight, 1.0)
     sup.execute(2.0)
     run(sup, 2.0, 20.0)
     f = sup.positions(20.0).mean(axis=0)

@@ -13,6 +13,7 @@ from mission_manager.core.planning.plan import plan_mission
 from mission_manager.errors import InspectionRejected, Rejection
 
 from dds import ROOT
+from factories import load
 
 AT = 307.0  # [s] node time: the leader on lane 1, heading for the hole's side of the field
 
@@ -21,7 +22,7 @@ AT = 307.0  # [s] node time: the leader on lane 1, heading for the hole's side o
 def sup():
     plan = plan_mission(mission_config(load_parameters(ROOT / "config" / "nofly.yaml")))
     s = MissionSupervisor(SupervisorSettings(), 0.0)
-    s.load(plan.flight, 1.0)
+    load(s, plan.flight, 1.0)
     s.execute(1.0)
     for t in np.arange(1.05, AT + 1e-9, 2.0):
         s.update(float(t))

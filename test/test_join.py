@@ -75,6 +75,7 @@ def test_a_join_never_flies_faster_than_the_continuity_bound_v_i():
     from mission_manager.core.planning.plan import plan_mission
 
     from dds import TEST_DIR
+    from factories import load
 
     f = plan_mission(mission_config(load_parameters(TEST_DIR / "config" / "nofly_join.yaml"))).flight
     assert f.cruise_speed > f.agent_max_speeds.max()  # the case that broke the bound
@@ -82,7 +83,7 @@ def test_a_join_never_flies_faster_than_the_continuity_bound_v_i():
     xy = f.reference.polynomial.evaluate(taus)[:, :2]
     beyond = float(taus[np.argmin(np.hypot(xy[:, 0] - 150.0, xy[:, 1] - 50.0))])
     sup = MissionSupervisor(SupervisorSettings(), 0.0)
-    sup.load(f, 100.0)
+    load(sup, f, 100.0)
     sup.execute(100.5, f.plan_id, beyond)
     assert sup.join is not None
     dt = 0.01

@@ -16,7 +16,7 @@ from mission_manager.core.execution.supervisor import MissionSupervisor, Supervi
 from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.errors import CommandRefused, InspectionRejected, Refusal
 
-from factories import mission, run, supervisor
+from factories import load, mission, run, supervisor
 
 
 def refused(code: int, command, *args):
@@ -40,7 +40,7 @@ def test_nothing_moves_before_the_goal_then_tau_runs():
 def test_every_command_that_does_not_apply_is_refused_with_its_code():
     sup = MissionSupervisor(SupervisorSettings(), 0.0)
     refused(Refusal.NO_PLAN, sup.execute, 1.0)
-    sup.load(mission().flight, 1.0)
+    load(sup, mission().flight, 1.0)
     refused(Refusal.UNKNOWN_PLAN, sup.execute, 1.0, "f" * 64)
     refused(Refusal.BAD_START_TIME, sup.execute, 1.0, "", -1.0)
     refused(Refusal.BAD_START_TIME, sup.execute, 1.0, "", 1e9)
@@ -237,7 +237,7 @@ def test_a_new_plan_is_refused_while_the_mission_runs_and_taken_after_it():
     run(sup, 20.0, 30.0)
     assert sup.phase is Phase.ABORTED
     held = sup.positions(30.0)
-    sup.load(other, 30.0)
+    load(sup, other, 30.0)
     assert sup.phase is Phase.READY and sup.plan.plan_id == other.plan_id
     assert np.array_equal(sup.positions(31.0), held)  # READY holds where the fleet stopped
     sup.execute(31.0)
@@ -472,6 +472,7 @@ def test_a_restart_without_a_record_of_a_ready_or_other_plan_stream_is_ready_hel
     again = MissionSupervisor(SupervisorSettings(), 41.0)
     again.adopt(plan.flight, 41.0, live, "no state file")
     assert again.phase is Phase.READY and np.array_equal(again.positions(41.0), live.positions)
+    again.sorties(41.0, None, plan.flight.plan_id)  # its split arrives
     again.execute(50.0)  # a goal joins from there
     assert again.join is not None and np.allclose(again.positions(50.0), live.positions)
 
@@ -563,7 +564,7 @@ def test_a_goal_and_a_refly_are_never_both_accepted():
     run(sup, 13.0, 30.0)
     sup.begin_refly(30.0)
     other = mission(**{"quality.coverage_length": 150.0}).flight
-    sup.load(other, 31.0)  # the re-fly's plan: goals start it
+    load(sup, other, 31.0)  # the re-fly's plan: goals start it
     sup.execute(31.5)
     assert sup.phase is Phase.EXECUTING and sup.plan.plan_id == other.plan_id
 

@@ -13,6 +13,8 @@ uint8 PHASE_PAUSING=3     # the mission clock decelerates to a stop (pause or ab
 uint8 PHASE_PAUSED=4      # stopped; mission/resume continues
 uint8 PHASE_COMPLETE=5    # the end of the plan was reached; the formation holds
 uint8 PHASE_ABORTED=6     # stopped for good; a new ExecuteMission goal may start again
+uint8 PHASE_RETURNING=7   # flying home and landing (SPEC section 12): the end of a sortie, of the mission, an abort
+uint8 PHASE_LANDED=8      # on the ground between sorties; mission/resume (or mission.auto_swap) takes off
 
 # Formation mode (SPEC section 5).
 uint8 MODE_IDLE=0          # no plan
@@ -121,3 +123,11 @@ string[] health_reasons  # why, per agent ("" when OK)
 # at lost_positions[i] and the active ones cover L between them.
 bool[] active
 geometry_msgs/Point[] lost_positions
+# Sorties (SPEC section 12; all 0 / empty when the battery is unlimited, energy.battery_wh 0).
+uint32 sortie               # the sortie flying, returning or just landed (1-based; 0 before the first take-off)
+uint32 sortie_count         # sorties in all as it now stands (one more for every early return)
+uint8 landing_phase         # what RETURNING ends in: PHASE_LANDED, PHASE_COMPLETE or PHASE_ABORTED
+bool leaving                # PAUSING: the line stops to return home (a seam, a low battery, an abort)
+float64[] energy_used       # [J] per agent, by the energy model over its setpoints since its last take-off
+float64[] energy_remaining  # [J] per agent left in its battery (the reserve included)
+bool[] energy_measured      # per agent: energy_remaining from uav_<i>/battery (false: the model's prediction)

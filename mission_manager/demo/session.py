@@ -23,6 +23,7 @@ from formation_msgs.action import ExecuteMission
 from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
+from ..core.execution.snapshot import Phase
 from ..core.formation.progress import ahead_of
 from ..core.mission.holes import no_fly_union
 from ..ros.conversions import msg_to_geometry
@@ -31,7 +32,7 @@ from ..ros.stamps import from_time
 from ..sim.faults import fault_epoch
 from .recorder import ContinuityRecorder, NoFlyRecorder
 
-PHASES = {0: "idle", 1: "ready", 2: "executing", 3: "pausing", 4: "paused", 5: "complete", 6: "aborted"}
+PHASES = {p.value: p.name.lower() for p in Phase}  # MissionState.PHASE_*
 MODES = {0: "idle", 1: "surveillance", 2: "inspection", 3: "complete"}
 
 

@@ -14,6 +14,8 @@
   and the distance to where the formation law has the UAV; fleet.* parameters) in mission/state;
   a LOST UAV leaves the line and the others re-spread over L (SPEC section 9). No pose at all:
   open loop, as the paper, and mission/state says so (closed_loop false).
+- Sorties (SPEC section 12): the split from mission/sorties, uav_<i>/battery, the energy in
+  mission/state; RETURNING and LANDED between sorties, mission/resume or mission.auto_swap.
 - The execution state is written atomically to mission.state_file on every change and at 10 Hz.
   After a restart the recorded mission goes on if the setpoint stream is still live (only this
   node restarted), else it comes back PAUSED at the recorded tau; mission/resume continues.
@@ -25,7 +27,6 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from itertools import pairwise
 from typing import Any
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -45,6 +46,7 @@ from ..core.execution.health import HealthMonitor
 from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
     record_problem,
+    stream_cadence,
     stream_silence,
     watch_stream,
     watchdog_due,
@@ -63,18 +65,18 @@ from ..ros.qos import LATCHED, QUIET_SUBSCRIPTION, STREAM
 from ._main import run
 from .supervisor_fleet import SupervisorFleet
 from .supervisor_restart import FILE_PERIOD, SupervisorRestart
+from .supervisor_sorties import SupervisorSorties
 
 NAME = SUPERVISOR
 STREAM_READ_PERIOD = 0.2  # [s] between reads of the stream's plan id (its arrivals count every time)
 RECENT_OFFSETS = 64  # offsets messages kept (serialised) to match poses with
 STATE_PERIOD = 0.5  # [s] of steady time between republished mission/state (and feedback) when nothing changes
 WATCH_PERIOD = 0.05  # [s] of steady time between runs of the setpoint-stream watchdog
-CADENCE_SPAN = 4  # latest offsets stamps whose spacing is the stream's period in its clock
 REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 REFLY_RESEND = 1.0  # [s] between repeats of the re-fly request while no answer has come
 
 
-class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
+class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, Node):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:
@@ -110,6 +112,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         self._file = mission_file(str(v["mission.state_file"]), "mission_state.json")
         self._writer: LatestWriter | None = None
         self._load_record()
+        self._listen_to_sorties()
         self._state_pub = self.create_publisher(MissionState, "mission/state", LATCHED)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         # The stream watchdog needs the arrival of every offsets message but the content of only a
@@ -225,10 +228,8 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         except CommandRefused as exc:
             self.get_logger().error(str(exc))
             return
-        self.get_logger().info(line)
-        if self._autostart and self._sup.phase is Phase.READY:
-            self.get_logger().info(f"mission.autostart: {self._sup.execute(now)}")
-            self._stream_heard(time.monotonic())  # grace: the stream follows the new state
+        self.get_logger().info(line)  # mission.autostart once its split is in too: _sorties_tick
+        self._attach_split(now)
         self._publish()
 
     def _on_offsets(self, raw: bytes) -> None:
@@ -247,11 +248,6 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
     def _stream_heard(self, wall: float) -> None:
         self._stream_wall = wall
         self._stream_clock = self._now()
-
-    def _stream_cadence(self) -> float:
-        """The stream's period in its own clock: the widest spacing of its last few stamps."""
-        stamps = [s for s, _ in list(self._recent_offsets)[-CADENCE_SPAN:]]
-        return max((b - a for a, b in pairwise(stamps)), default=0.0)
 
     # --- commands -----------------------------------------------------------------------------
 
@@ -404,7 +400,9 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         wall = time.monotonic()
         on_sim_time = self.get_clock().ros_time_is_active
         clock_silent = self._now() - self._stream_clock if on_sim_time else None
-        silent = stream_silence(wall - self._stream_wall, clock_silent, self._stream_cadence())
+        silent = stream_silence(
+            wall - self._stream_wall, clock_silent, stream_cadence([s for s, _ in self._recent_offsets])
+        )
         late = not watchdog_due(wall - self._watch_wall, WATCH_PERIOD, self._stream_timeout)
         self._watch_wall = wall
         action, self._stream_back_since = watch_stream(
@@ -439,15 +437,15 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, Node):
         now = self._now()
         try:
             self._watch_fleet(now)
+            self._sorties_tick(now)
             for line in self._sup.update(now):
                 self.get_logger().info(line)
         except MissionError as exc:  # a defect refused by the phase table: the state is kept, the stream goes on
             self.get_logger().error(str(exc))
         if self._goal is not None:
             handle = self._goal
-            if handle.is_cancel_requested and self._sup.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
-                if self._sup.stop_target is not Phase.ABORTED or self._sup.phase is not Phase.PAUSING:
-                    self.get_logger().info(self._sup.abort(now, "aborted: ExecuteMission goal cancelled"))
+            if handle.is_cancel_requested:
+                self._cancel_requested(now)
             # mission/state says it before the goal's result does (a client that reads the state
             # on the result sees the phase the result names)
             self._publish(periodic=True)

@@ -205,9 +205,9 @@ class TrajectoryOptimiser(Node):
 
     def _publish(self, solved: Solved) -> None:
         self._published = solved
+        self._sorties_pub.publish(solved.sorties)  # first: the supervisor has the split when the plan comes
         self._traj_pub.publish(solved.trajectory)
         self._path_pub.publish(solved.path)
-        self._sorties_pub.publish(solved.sorties)
 
     def destroy_node(self) -> None:
         self._worker.shutdown()

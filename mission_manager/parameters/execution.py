@@ -81,6 +81,14 @@ EXECUTION: tuple[ParamSpec, ...] = (
         change=AT_ONCE,
     ),
     _p(
+        "mission.auto_swap",
+        False,
+        "between sorties (LANDED): take off for the next one by itself energy.swap_time after the landing; false = "
+        "wait for mission/resume once the batteries are swapped",
+        nodes=(SUPERVISOR,),
+        change=AT_ONCE,
+    ),
+    _p(
         "mission.state_file",
         "",
         "execution state written atomically on every transition and at 10 Hz (in a thread of its own), read back at start-up; "

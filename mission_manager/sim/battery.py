@@ -1,7 +1,9 @@
 """The simulated fleet's batteries (SPEC section 12): each drains by the energy model while its
 UAV is airborne (``core.mission.energy``: the power of its velocity), times the drain factor of
 a ``battery`` fault; a dropped UAV (motors off) drains nothing. The simulator publishes them as
-``uav_<i>/battery`` (sensor_msgs/BatteryState) at the pack's nominal voltage."""
+``uav_<i>/battery`` (sensor_msgs/BatteryState) at the pack's nominal voltage. A UAV that has
+flown and stands on the ground again gets a full battery at once: the crew's swap, whose time
+the supervisor waits for (energy.swap_time) before the next take-off."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import numpy as np
 from ..core.mission.energy import AIRBORNE, WH, EnergyModel
 
 NOMINAL_VOLTAGE = 22.2  # [V] a 6S lithium pack, the kind the model's 2-3 kg airframes fly
+LANDED_SPEED = 0.05  # [m/s] at most, on the ground: landed (the swap follows)
 
 
 class Batteries:
@@ -21,6 +24,7 @@ class Batteries:
         self.model = model
         self.full = model.battery_wh * WH
         self.energy = np.full(size, self.full)
+        self.flown = np.zeros(size, dtype=bool)  # airborne since its last swap
 
     def drain(
         self, position: np.ndarray, velocity: np.ndarray, dt: float, running: np.ndarray, factor: np.ndarray
@@ -30,6 +34,9 @@ class Batteries:
         airborne = running & (position[:, 2] > AIRBORNE)
         used = np.where(airborne, self.model.power(velocity) * dt * factor, 0.0)
         self.energy = np.maximum(self.energy - used, 0.0)
+        landed = self.flown & running & ~airborne & (np.linalg.norm(velocity, axis=1) < LANDED_SPEED)
+        self.energy = np.where(landed, self.full, self.energy)
+        self.flown = (self.flown | airborne) & ~landed
 
     @property
     def percentage(self) -> np.ndarray:

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ...errors import CommandRefused, Refusal
+from . import sorties
 from .clock import MissionClock
 from .line import check_line, deactivate, join_to, late, line_fits, new_line, respread, surveillance
 from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
@@ -31,6 +32,7 @@ def load(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan) -> str:
         d.active, d.lost_hold = np.ones(n, dtype=bool), np.zeros((n, 3))
         held = None if held is None or len(held) != n else held
     d.plan, d.frames = plan, PlanFrames.of(plan)
+    d.schedule, d.split_known = None, False  # the new plan's split comes with it (mission/sorties)
     d.respread_pending = not bool(d.active.all())
     d.waiting_since = None
     d.posed_hold = np.zeros(n, dtype=bool)
@@ -69,6 +71,14 @@ def start(
         raise CommandRefused(
             f"start_time = {start_time} s is outside the plan [0, {d.plan.duration:.1f}) s", Refusal.BAD_START_TIME
         )
+    if not d.split_known:
+        raise CommandRefused(
+            f"the split of plan {d.plan.plan_id[:12]} into sorties (mission/sorties) has not arrived from the "
+            "trajectory optimiser yet",
+            Refusal.NO_PLAN,
+        )
+    if d.schedule is not None:
+        sorties.check_energy(d, now, start_time)
     here = positions(d, s, now)
     before = d.active
     back = new_line(d)
@@ -77,6 +87,8 @@ def start(
     except CommandRefused:
         d.active = before
         raise
+    if d.schedule is not None:
+        sorties.begin_sortie(d)
     d.respread_pending = False
     d.waiting_since = None
     d.hold = None
@@ -133,6 +145,8 @@ def pause(d: Draft, s: SupervisorSettings, now: float, reason: str, fault: bool)
 def resume(d: Draft, s: SupervisorSettings, now: float) -> str:
     if d.phase is Phase.PAUSING and d.stop_target is Phase.ABORTED:
         raise CommandRefused("the mission is aborting: it cannot be resumed", Refusal.NOT_APPLICABLE)
+    if d.phase is Phase.PAUSING and d.stop_target is Phase.RETURNING:
+        raise CommandRefused(f"{d.stop_reason}: the fleet returns home to land", Refusal.NOT_APPLICABLE)
     if d.phase is Phase.PAUSED and d.join is None:
         rejoin = _rejoin(d, s, now)  # re-admits the recovered, refuses a line that cannot cover L
         if rejoin:
@@ -188,6 +202,9 @@ def _rejoin(d: Draft, s: SupervisorSettings, now: float) -> str:
 
 
 def abort(d: Draft, s: SupervisorSettings, now: float, reason: str) -> str:
+    """Stop for good: hold where the line stops, or, flying sorties, return home and land."""
+    if d.schedule is not None and d.sortie > 0:
+        return sorties.abort(d, s, now, reason)
     d.changed = True
     return begin_stop(d, now, reason, Phase.ABORTED, s.clock_lead)
 
@@ -248,21 +265,28 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
         if lam_rate == 0.0 and (profile.is_step or tau >= profile.end) and line_fits(d):
             events.append(respread(d, s, now))
     if d.phase is Phase.PAUSING and now >= d.clock.ramp_end:
-        d.phase = d.stop_target
-        d.reason = d.stop_reason
-        events.append(f"{d.phase.name.lower()} at tau = {d.tau(now):.1f} s")
+        if d.stop_target is Phase.RETURNING:
+            events.append(sorties.after_stop(d, s, now))
+        else:
+            d.phase = d.stop_target
+            d.reason = d.stop_reason
+            events.append(f"{d.phase.name.lower()} at tau = {d.tau(now):.1f} s")
     if d.join is None and d.phase is Phase.EXECUTING and d.clock.tau(now) >= d.plan.duration:
         end = d.clock.time_of(d.plan.duration)
         d.clock = MissionClock.hold(min(end, now), d.plan.duration, d.plan.duration)
-        d.phase = Phase.COMPLETE
-        d.reason = "the end of the plan was reached"
-        events.append("mission complete")
+        if d.schedule is not None and d.sortie > 0:
+            events.append(sorties.plan_end(d, s, now))
+        else:
+            d.phase = Phase.COMPLETE
+            d.reason = "the end of the plan was reached"
+            events.append("mission complete")
     insp = d.inspection
     if insp is not None and (d.tau(now) >= insp.far_time or d.phase is Phase.COMPLETE):
         begin = min(insp.far_time, d.tau(now))
         d.transition = d.transition.toward(begin, 0.0, *s.limits(insp.back_rate, insp.back_accel))
         d.inspection = None
         events.append(f"inspection {insp.id} covered at tau = {begin:.1f} s: back to surveillance")
+    sorties.tick(d, s, now, events)
     d.changed = bool(events)
     return events
 

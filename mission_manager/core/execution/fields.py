@@ -27,7 +27,7 @@ from ..formation.join import Join
 from ..formation.law import Layout
 from ..formation.transition import LayoutTransition, Profile
 from .clock import MissionClock
-from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, TransitionMode
+from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, SortieStatus, TransitionMode
 
 #: Inspection fields carried by MissionState (Inspection field -> message field); the others
 #: are the supervisor's bookkeeping (``inspection_extra``).
@@ -129,7 +129,25 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
         "health_reasons": [],
         "active": [],
         "lost_positions": [],
+        "sortie": 0,
+        "sortie_count": 0,
+        "landing_phase": 0,
+        "leaving": False,
+        "energy_used": [],
+        "energy_remaining": [],
+        "energy_measured": [],
     }
+    so = s.sorties
+    if so is not None:
+        f.update(
+            sortie=int(so.sortie),
+            sortie_count=int(so.count),
+            landing_phase=int(so.landing_phase),
+            leaving=bool(so.leaving),
+            energy_used=_floats(so.used),
+            energy_remaining=_floats(so.remaining),
+            energy_measured=_bools(so.measured),
+        )
     if s.join is not None:
         j = s.join
         corners = j.corners.reshape(-1, 2)
@@ -279,6 +297,26 @@ def _inspection(f: dict[str, Any], extra: dict[str, Any] | None) -> Inspection |
     )
 
 
+def _sorties(f: dict[str, Any]) -> SortieStatus | None:
+    if int(f["sortie_count"]) == 0:
+        return None
+    used = _array(f["energy_used"])
+    _size(
+        len(f["energy_remaining"]) != len(used) or len(f["energy_measured"]) != len(used),
+        f"energy_used, energy_remaining and energy_measured have {len(used)}, {len(f['energy_remaining'])} and "
+        f"{len(f['energy_measured'])} entries",
+    )
+    return SortieStatus(
+        int(f["sortie"]),
+        int(f["sortie_count"]),
+        Phase(f["landing_phase"]),
+        bool(f["leaving"]),
+        used,
+        _array(f["energy_remaining"]),
+        np.asarray(f["energy_measured"], dtype=bool),
+    )
+
+
 def from_fields(f: dict[str, Any], extra: dict[str, Any] | None = None) -> Snapshot:
     """The Snapshot of MissionState's fields (with ``extra``, the inspection's bookkeeping;
     without it a consumer's view: no inspection). Raises MalformedMessage for fields that do not
@@ -309,4 +347,5 @@ def from_fields(f: dict[str, Any], extra: dict[str, Any] | None = None) -> Snaps
         last_rejection_code=int(f["last_rejection_code"]),
         revision=int(f["revision"]),
         fleet=_fleet(f),
+        sorties=_sorties(f),
     )

@@ -6,6 +6,10 @@ event may lead to and the action that carries it out, or a refusal with its code
                                         |  '-- join ends (tau starts)
                                         '-- tau = T --> COMPLETE
 
+    with sorties (SPEC section 12): EXECUTING --seam, battery, abort--> PAUSING --> RETURNING
+    --landed--> LANDED --resume, auto_swap--> EXECUTING (the next take-off); the plan's end and an
+    abort land too: RETURNING --> COMPLETE, ABORTED.
+
 ``step`` looks the pair up, runs the action on a ``Draft`` of the state, checks that the phase
 it ends in is one the table allows, bumps the revision when the action changed what the
 snapshot describes, and returns the new (immutable) state. A refusal — from the table or from
@@ -21,7 +25,7 @@ from enum import Enum
 from typing import Any
 
 from ...errors import CommandRefused, ErrorCode, InspectionRejected, MissionError, Refusal, Rejection
-from . import actions, inspections, line, restore
+from . import actions, inspections, line, restore, sorties
 from .snapshot import LOCKED, Phase
 from .state import Draft, SupervisorSettings, SupervisorState
 
@@ -40,6 +44,8 @@ class Event(Enum):
     ADOPT = "adopt"  # a restart without a usable record: hold where the live setpoints are
     REFLY = "refly"  # mission/plan_refly asks the planner for a re-fly plan
     REFLY_ENDED = "refly_ended"  # ... which will not come (refused, no answer)
+    SORTIES = "sorties"  # the optimiser's split of a plan into sorties (mission/sorties)
+    METER = "meter"  # the energy used over the setpoints, the batteries' reports
 
 
 Action = Callable[..., Any]
@@ -109,6 +115,8 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
         t[phase, Event.RESTORE] = Refuse("a recorded state is taken only at start-up (phase {phase})", Refusal.BUSY)
         t[phase, Event.ADOPT] = Refuse("the live setpoints are adopted only at start-up (phase {phase})", Refusal.BUSY)
         t[phase, Event.REFLY_ENDED] = Go(same, actions.end_refly)
+        t[phase, Event.SORTIES] = Go(same, sorties.attach)
+        t[phase, Event.METER] = Go(same, sorties.meter)
         if phase in LOCKED:
             t[phase, Event.REFLY] = Refuse(
                 "the mission is {phase}: a re-fly is planned once it has completed or been aborted", Refusal.BUSY
@@ -132,20 +140,36 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
     # Executing: pause, abort, end; a goal takes over a mission that lost its goal.
     t[P.EXECUTING, Event.EXECUTE] = Go(frozenset({P.EXECUTING}), actions.take_over)
     t[P.EXECUTING, Event.PAUSE] = Go(frozenset({P.PAUSING}), actions.pause)
-    t[P.EXECUTING, Event.ABORT] = Go(frozenset({P.PAUSING, P.ABORTED}), actions.abort)
-    t[P.EXECUTING, Event.TICK] = Go(frozenset({P.EXECUTING, P.PAUSING, P.COMPLETE}), actions.tick)
+    t[P.EXECUTING, Event.ABORT] = Go(frozenset({P.PAUSING, P.ABORTED, P.RETURNING}), actions.abort)
+    t[P.EXECUTING, Event.TICK] = Go(frozenset({P.EXECUTING, P.PAUSING, P.COMPLETE, P.RETURNING}), actions.tick)
     t[P.EXECUTING, Event.OBSERVE] = Go(frozenset({P.EXECUTING, P.PAUSING}), line.observe)
     # Pausing (to PAUSED, or to ABORTED when aborting): resumed, aborted, or at rest.
     t[P.PAUSING, Event.EXECUTE] = Go(frozenset({P.PAUSING}), actions.take_over)
     t[P.PAUSING, Event.PAUSE] = Refuse(_pausing, Refusal.NOT_APPLICABLE)
     t[P.PAUSING, Event.RESUME] = Go(frozenset({P.EXECUTING}), actions.resume)
-    t[P.PAUSING, Event.ABORT] = Go(frozenset({P.PAUSING, P.ABORTED}), actions.abort)
-    t[P.PAUSING, Event.TICK] = Go(frozenset({P.PAUSING, P.PAUSED, P.ABORTED}), actions.tick)
+    t[P.PAUSING, Event.ABORT] = Go(frozenset({P.PAUSING, P.ABORTED, P.RETURNING}), actions.abort)
+    t[P.PAUSING, Event.TICK] = Go(frozenset({P.PAUSING, P.PAUSED, P.ABORTED, P.RETURNING}), actions.tick)
     # Paused: resumed (also by a goal that takes it over) or aborted.
     t[P.PAUSED, Event.EXECUTE] = Go(frozenset({P.EXECUTING}), actions.take_over)
     t[P.PAUSED, Event.PAUSE] = Refuse("the mission is already paused", Refusal.NOT_APPLICABLE)
     t[P.PAUSED, Event.RESUME] = Go(frozenset({P.EXECUTING}), actions.resume)
-    t[P.PAUSED, Event.ABORT] = Go(frozenset({P.ABORTED}), actions.abort)
+    t[P.PAUSED, Event.ABORT] = Go(frozenset({P.ABORTED, P.RETURNING}), actions.abort)
+    t[P.PAUSED, Event.TICK] = Go(frozenset({P.PAUSED, P.RETURNING}), actions.tick)  # a battery: home
+    # Sorties (SPEC section 12): home and land, then on the ground until the next take-off.
+    between = "the fleet is {phase} between sorties: an inspection waits for the next sortie's line"
+    for phase in (P.RETURNING, P.LANDED):
+        t[phase, Event.EXECUTE] = Go(frozenset({phase}), actions.take_over)
+        t[phase, Event.INSPECT] = Refuse(between, Rejection.NO_MISSION, InspectionRejected)
+    t[P.RETURNING, Event.TICK] = Go(frozenset({P.RETURNING, P.LANDED, P.COMPLETE, P.ABORTED}), actions.tick)
+    t[P.RETURNING, Event.PAUSE] = Refuse(
+        "the fleet is flying home to land (returning): it waits on the ground, LANDED", Refusal.NOT_APPLICABLE
+    )
+    t[P.RETURNING, Event.RESUME] = Go(frozenset({P.RETURNING}), sorties.resume_return)
+    t[P.RETURNING, Event.ABORT] = Go(frozenset({P.RETURNING}), sorties.abort)
+    t[P.LANDED, Event.TICK] = Go(frozenset({P.LANDED, P.EXECUTING}), actions.tick)  # mission.auto_swap
+    t[P.LANDED, Event.PAUSE] = Refuse("the fleet is on the ground between sorties (landed)", Refusal.NOT_APPLICABLE)
+    t[P.LANDED, Event.RESUME] = Go(frozenset({P.EXECUTING}), sorties.resume)
+    t[P.LANDED, Event.ABORT] = Go(frozenset({P.ABORTED}), sorties.abort)
     return t
 
 

@@ -19,9 +19,9 @@ from .fields import from_fields, inspection_extra, to_fields
 from .snapshot import FleetStatus, Snapshot
 
 #: 2: the MissionState fields (``core.execution.fields``) plus the inspection's bookkeeping;
-#: 3: with join_ramps. A record of another version (1: hand-written fields; 2: no join_ramps)
-#: is refused like any other unusable record.
-VERSION = 3
+#: 3: with join_ramps; 4: with the sorties (SPEC section 12). A record of another version (1:
+#: hand-written fields; 2: no join_ramps; 3: no sorties) is refused like any other unusable record.
+VERSION = 4
 MAX_BYTES = 1 << 22  # [B] a record of a fleet of hundreds is far smaller: anything larger is not one
 
 

@@ -8,11 +8,13 @@ exactly; otherwise an executing one comes back PAUSED at the recorded mission ti
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import sorties
 from .clock import MissionClock
 from .line import surveillance
 from .ramps import begin_stop
@@ -21,6 +23,7 @@ from .snapshot import Phase, Snapshot
 from .state import Draft, PlanFrames, SupervisorSettings
 from .view import positions
 
+CADENCE_SPAN = 4  # latest stream stamps whose spacing is the stream's period in its clock
 RESUME_DELAY = 1.0  # [s] of a healthy stream before resuming after a stream fault
 MOVING = (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED)  # a stream of these phases: a mission under way
 CONTINUE_TOLERANCE = 1e-3  # [m] a rebuilt clock reproduces the stream within this, or the line holds
@@ -71,9 +74,13 @@ def restore(
     d.stop_target = Phase.PAUSED
     d.revision = record.revision
     d.changed = True
-    if record.phase in (Phase.EXECUTING, Phase.PAUSING) and live:
+    sorties.restored(d, now, record.sorties)
+    if record.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.RETURNING) and live:
         d.clock = record.clock
-        d.reason = f"restored after a restart, mission goes on at tau = {d.tau(now):.1f} s"
+        if record.phase is Phase.PAUSING and record.sorties is not None and record.sorties.leaving:
+            d.stop_target = Phase.RETURNING  # the line stops to go home: the return follows
+        what = "the return goes on" if record.phase is Phase.RETURNING else "mission goes on"
+        d.reason = f"restored after a restart, {what} at tau = {d.tau(now):.1f} s"
         return d.reason
     recorded = float(record.clock.tau(min(record.stamp + max(ahead, 0.0), max(now, record.stamp))))
     limit = record.join.duration if record.join is not None else plan.duration
@@ -83,6 +90,11 @@ def restore(
         d.reason = (
             f"restored after a restart of the graph: paused at the recorded "
             f"{'join time' if record.join is not None else 'tau'} = {recorded:.1f} s; mission/resume continues"
+        )
+    elif record.phase is Phase.RETURNING:
+        d.reason = (
+            f"restored after a restart of the graph: the return home holds at join time {recorded:.1f} s; "
+            "mission/resume flies it on"
         )
     else:
         d.reason = f"restored after a restart: {record.phase.name.lower()}"
@@ -299,3 +311,10 @@ def watchdog_due(since_last: float, period: float, timeout: float) -> bool:
     silence: not after a stall of its own node longer than three periods or half the timeout
     (what it would call silence is the node's own delay, with the messages still queued)."""
     return since_last <= max(3.0 * period, 0.5 * timeout)
+
+
+def stream_cadence(stamps: list[float]) -> float:
+    """The setpoint stream's period in its own clock: the widest spacing of its latest
+    ``CADENCE_SPAN`` stamps (0 with fewer than two)."""
+    last = list(stamps)[-CADENCE_SPAN:]
+    return max((b - a for a, b in itertools.pairwise(last)), default=0.0)

@@ -29,10 +29,12 @@ class Phase(IntEnum):
     PAUSED = 4
     COMPLETE = 5
     ABORTED = 6
+    RETURNING = 7
+    LANDED = 8
 
 
 #: Phases in which the plan must not change (the parameter lock, SPEC section 8).
-LOCKED = (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED)
+LOCKED = (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED, Phase.RETURNING, Phase.LANDED)
 
 
 class Mode(IntEnum):
@@ -87,6 +89,19 @@ class FleetStatus:
 
 
 @dataclass(frozen=True)
+class SortieStatus:
+    """Where the mission stands in its sorties and every agent's energy (SPEC section 12)."""
+
+    sortie: int  # 1-based; 0 before the first take-off
+    count: int  # sorties in all as it now stands
+    landing_phase: Phase  # what RETURNING ends in
+    leaving: bool  # PAUSING stops the line to return home
+    used: np.ndarray  # (N,) [J] since the last take-off
+    remaining: np.ndarray  # (N,) [J] left in the battery
+    measured: np.ndarray  # (N,) bool: remaining from a battery report, else the model's prediction
+
+
+@dataclass(frozen=True)
 class Snapshot:
     """The supervisor's state at ``stamp`` (node clock)."""
 
@@ -109,6 +124,7 @@ class Snapshot:
     last_rejection_code: int = 0
     revision: int = 0
     fleet: FleetStatus | None = None  # None: open loop, every agent active
+    sorties: SortieStatus | None = None  # None: an unlimited battery, one flight
 
     @property
     def joining(self) -> bool:

@@ -26,6 +26,7 @@ from ..formation.transition import LayoutTransition
 from .clock import MissionClock
 from .health import FleetHealth
 from .reference import FlightPlan, join_router
+from .schedule import SortieSchedule
 from .snapshot import Inspection, Phase
 
 
@@ -42,6 +43,7 @@ class SupervisorSettings:
         "fleet.join_timeout"
     )  # wait this long for the slots, then go without the late ones [s]
     clock_lead: float = default("supervisor.clock_lead")  # a change takes effect this long after it is decided [s]
+    auto_swap: bool = default("mission.auto_swap")  # LANDED: the next sortie takes off after energy.swap_time
 
     @property
     def paper(self) -> bool:
@@ -100,6 +102,16 @@ class SupervisorState:
     loss_note: str = ""  # the last loss, said again in the reason of the re-spread it causes
     # mission/plan_refly was accepted and its plan has not arrived yet: no goal starts the old one
     replanning: bool = False
+    # Sorties (SPEC section 12, ``sorties``): the optimiser's split of the plan (None: one flight)
+    schedule: SortieSchedule | None = None
+    split_known: bool = False  # the split of this plan has arrived (a goal waits for it)
+    sortie: int = 0  # 1-based sortie flying or last flown; 0 before the first take-off
+    landing_phase: Phase = Phase.LANDED  # what RETURNING ends in
+    tau_reached: float = 0.0  # mission time at which the last sortie left the line
+    landed_since: float | None = None  # node time of the touch-down (energy.swap_time counts from it)
+    energy_used: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N,) [J] since the take-off
+    battery: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N,) [J] reported left (NaN: none)
+    metered: tuple[float, np.ndarray] | None = None  # (node time, setpoints) the energy was last integrated to
 
     def tau(self, now: float) -> float:
         """Mission time at node time ``now`` (the join's target while joining)."""

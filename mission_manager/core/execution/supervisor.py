@@ -23,6 +23,7 @@ from .inspections import Acceptance
 from .machine import Event, step
 from .reference import FlightPlan
 from .restore import LiveSetpoints
+from .schedule import SortieSchedule
 from .snapshot import Mode, Snapshot
 from .state import SupervisorSettings, SupervisorState
 
@@ -123,6 +124,15 @@ class MissionSupervisor:
         """mission/plan_refly was asked for: refused while a mission runs; until the re-fly plan
         arrives (``load``) or ``end_refly``, no goal starts the plan in hand."""
         return self._step(Event.REFLY, now)
+
+    def sorties(self, now: float, schedule: SortieSchedule | None, plan_id: str) -> str:
+        """The optimiser's split of plan ``plan_id`` (None: an unlimited battery, one flight)."""
+        return self._step(Event.SORTIES, now, schedule, plan_id)
+
+    def meter(self, now: float, setpoints: np.ndarray | None, battery: np.ndarray) -> None:
+        """Integrate the energy over the setpoints up to ``now`` and take the batteries' reports
+        ((N,) [J] left, NaN where none is fresh); changes no revision."""
+        self._step(Event.METER, now, setpoints, battery)
 
     def end_refly(self, now: float, why: str) -> str:
         return self._step(Event.REFLY_ENDED, now, why)

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..formation.progress import LeaderProgress, lane_at, leader_progress
 from .reference import formation_at
-from .snapshot import FleetStatus, Mode, Phase, Snapshot, TransitionMode
+from .snapshot import FleetStatus, Mode, Phase, Snapshot, SortieStatus, TransitionMode
 from .state import Draft, SupervisorSettings, SupervisorState
 
 State = SupervisorState | Draft
@@ -53,6 +53,7 @@ def snapshot(state: State, settings: SupervisorSettings, now: float) -> Snapshot
         last_rejection_code=state.last_rejection_code,
         revision=state.revision,
         fleet=fleet_status(state),
+        sorties=sortie_status(state, now),
     )
 
 
@@ -67,3 +68,23 @@ def positions(state: State, settings: SupervisorSettings, now: float) -> np.ndar
     if state.plan is None:
         return None
     return formation_at(state.plan, snapshot(state, settings, now), now).offsets.positions
+
+
+def sortie_status(d: State, now: float) -> SortieStatus | None:
+    """The sortie flying (or last flown), the sorties in all as it now stands (those flown and
+    flying, and the planned ones after the mission time reached) and every battery."""
+    sch = d.schedule
+    if sch is None:
+        return None
+    n = len(sch.spots)
+    used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
+    measured = d.battery if len(d.battery) == n else np.full(n, np.nan)
+    left = np.where(np.isfinite(measured), measured, sch.capacity - used)
+    if d.phase in (Phase.IDLE, Phase.READY) or d.sortie == 0:
+        count = sch.left_after(d.tau(now))
+    elif d.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
+        count = d.sortie + sch.left_after(d.tau(now)) - 1
+    else:  # RETURNING, LANDED, COMPLETE, ABORTED: from the mission time reached
+        count = d.sortie + sch.left_after(d.tau_reached)
+    leaving = d.phase is Phase.PAUSING and d.stop_target is Phase.RETURNING
+    return SortieStatus(d.sortie, max(count, d.sortie), d.landing_phase, leaving, used, left, np.isfinite(measured))

@@ -231,6 +231,7 @@ def supervisor_settings(values: Mapping[str, Any]) -> tuple[SupervisorSettings, 
         slot_tolerance=float(v["fleet.slot_tolerance"]),
         join_timeout=float(v["fleet.join_timeout"]),
         clock_lead=float(v["supervisor.clock_lead"]),
+        auto_swap=bool(v["mission.auto_swap"]),
     )
     health = HealthSettings(
         float(v["fleet.pose_timeout"]), float(v["fleet.max_tracking_error"]), float(v["fleet.error_timeout"])

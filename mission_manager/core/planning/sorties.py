@@ -21,29 +21,31 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ...errors import SortieInfeasible
 from ..coverage.route import Router
+from ..execution.clock import plan_ramp
 from ..execution.line import join_speed
 from ..execution.reference import FlightPlan, join_router
+from ..execution.schedule import LAST_METRE, last_metre
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
-from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, PEAK_SPEED, cruise_speed_squared
+from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, cruise_speed_squared
 from .config import SortieSettings
 from .plan import surveillance_tracks
 
 #: a sortie fits when it needs at most usable * (1 - MARGIN): never decided on the last bit
 MARGIN = 1e-6
-#: [m] the landing's last stretch, flown slowly on its own (SPEC section 12: the last metre at 0.5 m/s)
-LAST_METRE = 1.0
-LAST_METRE_SPEED = 0.5  # [m/s], the peak speed of that stretch
-#: [s] the last metre as a rest-to-rest minimum-jerk move peaking at LAST_METRE_SPEED (1.875 D / T)
-LAST_METRE_TIME = PEAK_SPEED * LAST_METRE / LAST_METRE_SPEED
 #: [s] the grid of mission times the seams are chosen on (SortieCosts)
 SEAM_GRID = 10.0
+#: [s] of hover per sortie for the supervisor's announced changes (supervisor.clock_lead, up to
+#: 1 s each: the take-off's join, the clock's start after it, the return's join)
+LEAD_ALLOWANCE = 3.0
+#: splits tried at most while the clock's ramps push a sortie past the battery (ramp_allowance)
+RAMP_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -235,13 +237,6 @@ def plan_costs(
     return SortieCosts(np.asarray(taus, dtype=float), along, enter, leave)
 
 
-def last_metre(spots: np.ndarray) -> Join:
-    """The landing's final leg: every UAV straight down from LAST_METRE above its spot."""
-    spots = np.asarray(spots, dtype=float)
-    above = spots + np.array([0.0, 0.0, LAST_METRE])
-    return Join(above, spots, above[:, 2].copy(), np.array([0.0, 0.0, LAST_METRE_TIME]))
-
-
 def sortie_joins(
     plan: FlightPlan, spots: np.ndarray, first: np.ndarray, last: np.ndarray, spacing: float, router: Router | None
 ) -> tuple[Join | None, Join | None]:
@@ -320,6 +315,8 @@ class SortiePlan:
     spots: np.ndarray  # (N, 3) every UAV's landing spot on the ground
     usable: float  # [J] per flight (inf: unlimited)
     swap_time: float  # [s] on the ground between sorties
+    model: EnergyModel | None = None  # the model the split was planned with
+    costs: SortieCosts | None = None  # its energies on the grid of mission times
 
     @property
     def total_time(self) -> float:
@@ -352,7 +349,7 @@ def plan_sorties(
     spots = home_spots(np.asarray(home, dtype=float), plan.geometry.fleet_size, home_spacing, float(yaw[0]))
     costs = plan_costs(plan, tracks, taus, spots, model, layer_spacing, fine)
     try:
-        result = split(costs, model.usable)
+        result = split_with_ramps(plan, model, costs)
     except SortieInfeasible as exc:
         per_metre = float(model.power(np.array([plan.cruise_speed, 0.0, 0.0]))) / plan.cruise_speed
         raise SortieInfeasible(
@@ -368,37 +365,94 @@ def plan_sorties(
     for k, (a, b) in enumerate(itertools.pairwise(result.seams)):
         take_off, back = sortie_joins(plan, spots, tracks[:, fine * a], tracks[:, fine * b], layer_spacing, router)
         sorties.append(Sortie(k + 1, float(taus[a]), float(taus[b]), take_off, back, landing, result.energy[k].copy()))
-    return SortiePlan(tuple(sorties), spots, model.usable, model.swap_time)
+    return SortiePlan(tuple(sorties), spots, model.usable, model.swap_time, model, costs)
+
+
+def ramp_allowance(plan: FlightPlan, model: EnergyModel, seams: tuple[float, ...]) -> np.ndarray:
+    """[J] (K,) per sortie between the ``seams``' mission times: the hover energy of the time the
+    supervisor's mission clock adds to the line — its ramp from rest after the take-off and its
+    ramp to rest at the seam (a linear ramp of D seconds covers D / 2 of mission time: D / 2 more
+    seconds aloft; the plan's own end needs none) — and ``LEAD_ALLOWANCE`` for its announcements."""
+    derivatives = plan.leader_derivatives()
+    a_max, end = plan.acceleration_limit, plan.duration
+    out = []
+    for a, b in itertools.pairwise(seams):
+        up = plan_ramp(derivatives, a, 0.0, 1.0, a_max, end, steady=False)[1]
+        down, begin = 0.0, b
+        if b < end - 1e-9:
+            for _ in range(2):  # the stop ending at b starts D / 2 before it
+                down = plan_ramp(derivatives, begin, 1.0, 0.0, a_max, end, steady=False)[1]
+                begin = max(b - down / 2.0, a)
+        out.append(model.hover_power * ((up + down) / 2.0 + LEAD_ALLOWANCE))
+    return np.asarray(out)
+
+
+def split_with_ramps(plan: FlightPlan, model: EnergyModel, costs: SortieCosts) -> SortieSplit:
+    """The split whose sorties fit their usable energy with the clock's ramps counted
+    (``ramp_allowance``, added to every sortie's energy): split, count the ramps at its seams,
+    and split again for a battery smaller by the largest allowance until every sortie fits."""
+    usable = model.usable
+    for _ in range(RAMP_ROUNDS):
+        result = split(costs, usable)
+        allowance = ramp_allowance(plan, model, result.taus)
+        energy = result.energy + allowance[:, None]
+        if not np.isfinite(model.usable) or energy.max() <= model.usable * (1.0 - MARGIN):
+            return SortieSplit(result.seams, result.taus, energy)
+        usable = min(usable, model.usable - float(allowance.max()))
+    raise SortieInfeasible(
+        f"no split keeps every sortie within {model.usable:.0f} J with the mission clock's ramps counted "
+        f"after {RAMP_ROUNDS} rounds",
+        float(energy.max() - model.usable),
+        float(result.taus[int(np.argmax(energy.max(axis=1)))]),
+    )
 
 
 def sorties_document(sorties: SortiePlan, plan: FlightPlan, sample_dt: float | None = None) -> dict:
     """The sorties as SPEC section 12's JSON names them (``sorties``, ``total_time_s``,
     ``usable_energy_j``, null when unlimited) and the landing spots (``home_spots``), every
-    agent's setpoints from take-off to touch-down every ``sample_dt`` (none without one)."""
+    agent's setpoints from take-off to touch-down every ``sample_dt`` (none without one).
+
+    For the supervisor, which flies them (``core.execution.sorties``): the model's coefficients
+    (``energy_model``) and, per sortie, the grid of mission times in it (``grid_tau``) with every
+    agent's energy to take off and join the line there (``enter_j``) and to fly on from there to
+    the sortie's end, return and land (``need_j``) — what its early-return rule compares a
+    battery with."""
     out = []
+    costs = sorties.costs
     for s in sorties.sorties:
         samples = s.samples(plan, sample_dt) if sample_dt else None
+        grid = None
+        if costs is not None:
+            grid = np.flatnonzero((costs.taus >= s.tau_start - 1e-9) & (costs.taus <= s.tau_end + 1e-9))
+            end = grid[-1]
+            need = costs.along[:, [end]] - costs.along[:, grid] + costs.leave[:, [end]]
         agents = []
         for i, energy in enumerate(s.energy):
             agent = {"id": i + 1, "energy_j": float(energy)}
+            if grid is not None:
+                agent["enter_j"] = costs.enter[i, grid].round(3).tolist()
+                agent["need_j"] = need[i].round(3).tolist()
             if samples is not None:
                 agent["samples"] = samples[i].round(4).tolist()
             agents.append(agent)
-        out.append(
-            {
-                "index": s.index,
-                "tau_start": s.tau_start,
-                "tau_end": s.tau_end,
-                "duration_s": s.duration,
-                "agents": agents,
-            }
-        )
+        entry = {
+            "index": s.index,
+            "tau_start": s.tau_start,
+            "tau_end": s.tau_end,
+            "duration_s": s.duration,
+            "agents": agents,
+        }
+        if grid is not None:
+            entry["grid_tau"] = costs.taus[grid].tolist()
+        out.append(entry)
     usable = sorties.usable
+    model = sorties.model
     return {
         "sorties": out,
         "total_time_s": sorties.total_time,
         "usable_energy_j": float(usable) if math.isfinite(usable) else None,
         "home_spots": sorties.spots.round(4).tolist(),
+        "energy_model": None if model is None else {f.name: getattr(model, f.name) for f in fields(model)},
     }
 
 

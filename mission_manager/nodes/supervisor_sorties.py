@@ -1,0 +1,118 @@
+"""The supervisor node's sortie half (SPEC section 12): the trajectory optimiser's split of the
+plan (mission/sorties, paired with the plan by its id), the batteries' reports
+(uav_<i>/battery), the energy metered over the setpoints every tick, and mission.autostart once
+the plan and its split are both in. The rules live in ``core.execution.sorties``. A part of
+``ModeSupervisor``, which holds the state these methods read and set."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+from sensor_msgs.msg import BatteryState
+from std_msgs.msg import String
+
+from ..core.execution.schedule import SortieSchedule, schedule_from_document
+from ..core.execution.snapshot import Phase
+from ..errors import CommandRefused
+from ..ros.qos import LATCHED, LATEST_POSE, family_subscription
+
+#: [s] of node time a battery report counts (the model's prediction after)
+BATTERY_FRESH = 10.0
+
+
+class SupervisorSorties:
+    """The sortie half of ``ModeSupervisor`` (a mixin: it uses the node's fields)."""
+
+    def _listen_to_sorties(self) -> None:
+        self._split: tuple[str, SortieSchedule | None] | None = None  # (plan id, its schedule)
+        self._battery_subs: list = []
+        self._battery_reports: dict[int, tuple[float, float]] = {}  # agent -> (node time, share left)
+        self._autostarted = ""
+        self.create_subscription(String, "mission/sorties", self._on_sorties, LATCHED)
+
+    def _on_sorties(self, msg: String) -> None:
+        try:
+            doc = json.loads(msg.data)
+            plan = self._sup.plan if self._sup.plan is not None else self._pending_plan
+            size = plan.geometry.fleet_size if plan is not None else len(doc.get("home_spots") or [])
+            self._split = (doc["plan_id"], schedule_from_document(doc, size))
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            self.get_logger().error(f"ignored mission/sorties: {exc}")
+            return
+        self._attach_split(self._now())
+
+    def _attach_split(self, now: float) -> None:
+        """The split in hand, to the plan in hand when they belong together (once per plan)."""
+        sup = self._sup
+        if sup.plan is None or self._split is None or self._split[0] != sup.plan.plan_id or sup.split_known:
+            return
+        if now <= 0.0:
+            return  # use_sim_time before the first /clock: the tick attaches it
+        try:
+            self.get_logger().info(sup.sorties(now, self._split[1], self._split[0]))
+        except CommandRefused as exc:
+            self.get_logger().error(str(exc))
+            return
+        self._publish()
+
+    def _listen_to_batteries(self, size: int) -> None:
+        for i in range(len(self._battery_subs), size):
+            self._battery_subs.append(
+                self.create_subscription(
+                    BatteryState,
+                    f"uav_{i + 1}/battery",
+                    lambda m, i=i: self._on_battery(i, m),
+                    LATEST_POSE,
+                    event_callbacks=family_subscription(i),
+                )
+            )
+
+    def _on_battery(self, agent: int, msg: BatteryState) -> None:
+        share = float(msg.percentage)
+        if math.isfinite(share) and 0.0 <= share <= 1.0:
+            self._battery_reports[agent] = (self._now(), share)
+
+    def _batteries(self, now: float, capacity: float, size: int) -> np.ndarray:
+        """(N,) [J] left per the fresh reports (NaN where none is fresh)."""
+        out = np.full(size, np.nan)
+        for agent, (stamp, share) in self._battery_reports.items():
+            if agent < size and 0.0 <= now - stamp <= BATTERY_FRESH:
+                out[agent] = share * capacity
+        return out
+
+    def _sorties_tick(self, now: float) -> None:
+        """Pair the split with the plan in hand, meter the energy, autostart when both are in."""
+        sup = self._sup
+        if sup.plan is None:
+            return
+        self._listen_to_batteries(sup.plan.geometry.fleet_size)
+        self._attach_split(now)  # a restore or an adoption loaded the plan
+        schedule = sup.schedule
+        if schedule is not None:
+            n = sup.plan.geometry.fleet_size
+            sup.meter(now, sup.positions(now), self._batteries(now, schedule.capacity, n))
+        if self._autostart and sup.phase is Phase.READY and sup.split_known and self._autostarted != sup.plan.plan_id:
+            self._autostarted = sup.plan.plan_id
+            try:
+                self.get_logger().info(f"mission.autostart: {sup.execute(now)}")
+            except CommandRefused as exc:
+                self.get_logger().error(f"mission.autostart refused: {exc}")
+            self._stream_heard(time.monotonic())  # grace: the stream follows the new state
+            self._publish()
+
+    def _cancel_requested(self, now: float) -> None:
+        """The goal was cancelled: abort (once) whatever is under way."""
+        sup = self._sup
+        if sup.phase in (Phase.EXECUTING, Phase.PAUSED, Phase.LANDED):
+            self.get_logger().info(sup.abort(now, "aborted: ExecuteMission goal cancelled"))
+        elif (
+            sup.phase is Phase.PAUSING
+            and sup.stop_target is not Phase.ABORTED
+            and sup.landing_phase is not Phase.ABORTED
+        ):
+            self.get_logger().info(sup.abort(now, "aborted: ExecuteMission goal cancelled"))
+        elif sup.phase is Phase.RETURNING and sup.landing_phase is not Phase.ABORTED:
+            self.get_logger().info(sup.abort(now, "aborted: ExecuteMission goal cancelled"))

@@ -1,0 +1,38 @@
+# CI's sortie scenario (SPEC section 12): the short mission of demo_short.yaml (about 8
+# simulated minutes of line) on a 60 Wh battery: two sorties from a home beside the area, the
+# fleet returns, lands, swaps (mission.auto_swap after energy.swap_time) and flies on from the
+# seam; the monitor checks the area imaged across the seam.
+/**:
+  ros__parameters:
+    area:
+      polygon: [0.0, 0.0, 1500.0, 0.0, 1500.0, 600.0, 0.0, 600.0]
+    fleet:
+      size: 5
+      pose_timeout: 5.0        # [s] the simulator reports once per simulated second (sim.period)
+      home: [-40.0, 300.0]
+    energy:
+      battery_wh: 60.0
+      swap_time: 30.0
+    mission:
+      auto_swap: true
+    quality:
+      coverage_length: 200.0
+      gsd: 0.0
+    limits:
+      cruise_speed: 10.0
+      max_speed: 12.0
+      max_acceleration: 2.5
+    formation:
+      rate: 20.0
+    supervisor:
+      rate: 20.0
+    monitor:
+      summary_period: 20.0
+    demo:
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
+      timeout: 300.0
+      min_imaged: 0.999
+      pause:
+        time: 0.0
+      inspection:
+        time: 0.0

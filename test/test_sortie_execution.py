@@ -1,0 +1,195 @@
+"""Flying a mission in sorties through the phase machine (SPEC section 12): take-off, the line,
+the stop at the seam, the return, the landing, the swap, the next take-off where the last one
+stopped; the early return on a battery report; abort and the refusals of the new phases."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from mission_manager.core.execution.schedule import schedule_from_document
+from mission_manager.core.execution.snapshot import Phase
+from mission_manager.core.mission.energy import WH, EnergyModel
+from mission_manager.core.planning.sorties import plan_sorties, sorties_document
+from mission_manager.errors import CommandRefused, InspectionRejected, Refusal, Rejection
+
+from factories import mission, supervisor
+
+DT = 0.2  # [s] between ticks (supervisor.rate 5 Hz)
+BATTERY_WH = 62.0  # two sorties of the small mission (the clock's ramps counted)
+SPEED = 12.0  # [m/s] no setpoint moves faster (the line's and the joins' bounds of the small mission)
+
+
+@lru_cache(maxsize=2)
+def split(battery_wh: float = BATTERY_WH):
+    """The small mission's split, through its JSON document as the optimiser publishes it."""
+    m = mission()
+    model = EnergyModel(battery_wh=battery_wh, swap_time=20.0)
+    home = np.array([-50.0, 60.0])
+    plan = plan_sorties(m.flight, model, home, 5.0, 5.0)
+    doc = json.loads(json.dumps({"plan_id": m.flight.plan_id, **sorties_document(plan, m.flight)}))
+    return m, plan, schedule_from_document(doc, m.flight.geometry.fleet_size)
+
+
+def fly(sup, t: float, until, battery=None, limit: float = 4000.0):
+    """Tick (and meter) from t until ``until(sup)`` or ``limit`` seconds; returns the time, the
+    setpoints' largest step per tick and the phases passed."""
+    last = sup.positions(t)
+    step, phases = 0.0, [sup.phase]
+    end = t + limit
+    n = len(last)
+    while t < end and not until(sup, t):
+        t += DT
+        sup.update(t)
+        sup.meter(t, sup.positions(t), np.full(n, np.nan) if battery is None else battery(sup, t))
+        p = sup.positions(t)
+        step = max(step, float(np.linalg.norm(p - last, axis=1).max()))
+        last = p
+        if phases[-1] is not sup.phase:
+            phases.append(sup.phase)
+    return t, step, phases
+
+
+def test_one_goal_flies_every_sortie_seam_to_seam_and_lands_on_the_spots():
+    m, plan, schedule = split()
+    assert len(plan.sorties) == 2
+    sup = supervisor(m, 10.0, schedule, auto_swap=True)
+    assert sup.phase is Phase.READY and np.allclose(sup.positions(10.0), schedule.spots)  # waiting on the spots
+    sup.execute(10.0)
+    assert sup.snapshot(10.0).sorties.sortie == 1
+    used, starts, reached = [], [], []
+    t = 10.0
+    for k in range(2):
+        starts.append(sup.join_mission_time)
+        t, step, phases = fly(sup, t, lambda s, t: s.phase in (Phase.LANDED, Phase.COMPLETE))
+        used.append(sup.snapshot(t).sorties.used.copy())
+        reached.append(sup.tau_reached)
+        assert step <= SPEED * DT  # continuous: never faster than the joins' and the line's speeds
+        assert Phase.RETURNING in phases
+        assert np.allclose(sup.positions(t), schedule.spots)  # landed on its own spot
+        if k < 1:
+            assert sup.phase is Phase.LANDED and sup.snapshot(t).sorties.count == 2
+            t, _, _ = fly(sup, t, lambda s, t: s.phase is Phase.EXECUTING)  # mission.auto_swap
+    assert sup.phase is Phase.COMPLETE and reached[-1] == pytest.approx(m.flight.duration)
+    # the next sortie starts where the last one stopped: no gap, nothing flown twice
+    assert starts[1:] == pytest.approx(reached[:-1], abs=1e-9)
+    for k, s in enumerate(plan.sorties):
+        assert reached[k] == pytest.approx(s.tau_end, abs=0.5)  # the stop ends at the seam
+        # every sortie within the usable energy, as the plan said (the model over the setpoints)
+        assert used[k].max() <= schedule.model.usable
+        assert np.allclose(used[k], s.energy, rtol=0.02)
+
+
+def test_the_swap_waits_for_the_operator_without_auto_swap_and_a_low_battery_refuses_the_take_off():
+    m, _plan, schedule = split()
+    sup = supervisor(m, 10.0, schedule)
+    sup.execute(10.0)
+    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.LANDED)
+    t2, _, _ = fly(sup, t, lambda s, t: s.phase is not Phase.LANDED, limit=60.0)
+    assert sup.phase is Phase.LANDED  # nothing takes off by itself
+    with pytest.raises(CommandRefused) as exc:
+        sup.pause(t2)
+    assert exc.value.reason_code == Refusal.NOT_APPLICABLE
+    with pytest.raises(InspectionRejected) as rej:
+        from mission_manager.core.formation.inspection import InspectionRequest
+
+        sup.request(InspectionRequest(np.zeros(2), 10.0), t2)
+    assert rej.value.rule == Rejection.NO_MISSION
+    # a battery report that does not cover the next sortie: the take-off is refused
+    n = m.flight.geometry.fleet_size
+    low = np.full(n, schedule.capacity)
+    low[2] = schedule.reserve
+    sup.meter(t2 + DT, sup.positions(t2), low)
+    with pytest.raises(CommandRefused) as exc:
+        sup.resume(t2 + DT)
+    assert exc.value.reason_code == Refusal.BATTERY_LOW and "[3]" in str(exc.value)
+    sup.meter(t2 + 2 * DT, sup.positions(t2), np.full(n, schedule.capacity))  # swapped
+    sup.resume(t2 + 2 * DT)
+    assert sup.phase is Phase.EXECUTING and sup.snapshot(t2).sorties.sortie == 2
+
+
+def test_a_battery_draining_faster_ends_the_sortie_early_and_the_next_one_flies_on_from_there():
+    m, plan, schedule = split()
+    sup = supervisor(m, 10.0, schedule, auto_swap=True)
+    sup.execute(10.0)
+
+    def battery(s, t):  # UAV 2's battery drains at twice the model's rate
+        used = s.snapshot(t).sorties.used
+        left = schedule.capacity - used
+        left[1] = schedule.capacity - 2.0 * used[1]
+        return left
+
+    t, _, _phases = fly(sup, 10.0, lambda s, t: s.phase is Phase.LANDED, battery=battery)
+    assert "early return" in sup.reason or "landed" in sup.reason
+    early = sup.tau_reached
+    planned_end = plan.sorties[0].tau_end
+    assert early < planned_end - 10.0
+    snap = sup.snapshot(t)
+    assert snap.sorties.count == 3  # one sortie more
+    assert snap.sorties.measured.all()
+    # the report was honoured: the UAV lands with its reserve
+    assert battery(sup, t)[1] >= schedule.reserve * 0.99
+    t, _, _ = fly(sup, t, lambda s, t: s.phase is Phase.EXECUTING)
+    assert sup.join_mission_time == pytest.approx(early)
+
+
+def test_an_abort_in_a_sortie_returns_home_and_lands_then_ends():
+    m, _plan, schedule = split()
+    sup = supervisor(m, 10.0, schedule)
+    sup.execute(10.0)
+    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.EXECUTING and s.join is None and s.tau(t) > 100.0)
+    sup.abort(t, "aborted by the operator")
+    t, step, phases = fly(sup, t, lambda s, t: s.phase is Phase.ABORTED)
+    assert phases[-2:] == [Phase.RETURNING, Phase.ABORTED] and step <= SPEED * DT
+    assert np.allclose(sup.positions(t), schedule.spots)
+
+
+def test_an_unlimited_battery_is_one_flight_as_the_paper():
+    m = mission()
+    model = EnergyModel(battery_wh=0.0)
+    plan = plan_sorties(m.flight, model, np.zeros(2), 5.0, 5.0)
+    doc = json.loads(json.dumps({"plan_id": m.flight.plan_id, **sorties_document(plan, m.flight)}))
+    assert schedule_from_document(doc, m.flight.geometry.fleet_size) is None
+    sup = supervisor(m, 10.0, None)
+    assert sup.snapshot(10.0).sorties is None
+
+
+def test_a_goal_waits_for_the_split_of_its_plan():
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    m = mission()
+    sup = MissionSupervisor(SupervisorSettings(), 9.0)
+    sup.load(m.flight, 10.0)
+    with pytest.raises(CommandRefused) as exc:
+        sup.execute(10.0)
+    assert exc.value.reason_code == Refusal.NO_PLAN
+    sup.sorties(10.0, None, "another plan")  # not this plan's split
+    with pytest.raises(CommandRefused):
+        sup.execute(10.0)
+    sup.sorties(10.0, None, m.flight.plan_id)
+    sup.execute(10.0)
+    assert sup.phase is Phase.EXECUTING
+
+
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("home_spots", [[0.0, 0.0, 0.0]], "home_spots of shape"),
+        ("energy_model", None, "lacks"),
+        ("plan_id", None, "no plan_id"),
+    ],
+)
+def test_a_sorties_document_that_breaks_one_rule_is_refused(key, value, message):
+    m, plan, _ = split()
+    doc = json.loads(json.dumps({"plan_id": m.flight.plan_id, **sorties_document(plan, m.flight)}))
+    doc[key] = value
+    with pytest.raises(ValueError, match=message):
+        schedule_from_document(doc, m.flight.geometry.fleet_size)
+
+
+def test_usable_energy_is_what_the_schedule_reserves():
+    _, _, schedule = split()
+    assert schedule.capacity == BATTERY_WH * WH and schedule.reserve == pytest.approx(0.2 * BATTERY_WH * WH)
