@@ -14,6 +14,7 @@
     fleet:
       size: 7
       pose_timeout: 5.0        # [s] simulated: the lock-step simulator reports once a simulated second (sim.period)
+      home: [3100.0, 3100.0]   # take-off, landing and swaps near the area's centre (the corners are out of reach)
     quality:
       coverage_length: 500.0   # L [m]; 0 to use quality.gsd
       gsd: 0.0                 # [m/px]; 0 to use quality.coverage_length
@@ -46,6 +47,11 @@
       lead_distance: 50.0     # reach the inspection layout 50 m (5 s) before the area: the vehicles settle
     mission:
       autostart: false         # the demo starts the mission with an ExecuteMission goal
+      auto_swap: true          # between sorties: take off again energy.swap_time after the landing
+    energy:                    # SPEC section 12: a 2-3 kg survey quadcopter (core/mission/energy.py)
+      battery_wh: 180.0        # about 25 min aloft at cruise with energy.reserve 0.2 left on landing
+      reserve: 0.2
+      swap_time: 300.0         # [s] on the ground to swap the batteries
     supervisor:
       rate: 10.0
       stream_timeout: 0.5
@@ -59,7 +65,7 @@
         time: 600.0
         duration: 60.0
       inspection:               # requested by a real call of mission/request_inspection
-        time: 300.0            # mission time of the request [s]
+        time: 1100.0           # mission time of the request [s] (sortie 3: an inspection lives within its sortie)
         ahead: 1500.0          # area centre this far ahead of the leader on its lane [m]; the
                                # transition is timed by the climb and descent limits
         offset: 202.5         # ... and this far right of the lane centre line [m]

@@ -19,7 +19,7 @@ from mission_manager.errors import CommandRefused, InspectionRejected, Refusal, 
 from factories import mission, supervisor
 
 DT = 0.2  # [s] between ticks (supervisor.rate 5 Hz)
-BATTERY_WH = 62.0  # two sorties of the small mission (the clock's ramps counted)
+BATTERY_WH = 65.0  # two sorties of the small mission (the clock's ramps counted)
 SPEED = 12.0  # [m/s] no setpoint moves faster (the line's and the joins' bounds of the small mission)
 
 

@@ -120,6 +120,9 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "events": rec.events,
         "coverage_log": rec.coverage_log,
         "goals": rec.goals,
+        "sorties": rec.sorties,
+        "battery_j": settings["battery_j"],
+        "usable_j": settings["usable_j"],
         "refly": _refly_figures(rec.refly, out),
         **_holes_figures(cfg, wp),
     }
@@ -342,6 +345,43 @@ def _no_fly_rows(run: dict) -> list[str]:
 # --- figures ------------------------------------------------------------------------------------
 
 
+def _sorties(run: dict) -> str:
+    """Every sortie: where it left the line, the energy every UAV used against the battery, the
+    swap on the ground, and the mission's total time (SPEC section 12)."""
+    sorties = run.get("sorties") or []
+    if not sorties:
+        return ""
+    cap, usable = run["battery_j"], run["usable_j"]
+    rows = [
+        "## Sorties",
+        "",
+        f"Battery {cap / 3600:.0f} Wh ({cap / 1000:.0f} kJ, {usable / 1000:.0f} kJ usable above the reserve); the energy "
+        "is `mission/state`'s: the model over every UAV's setpoints since its take-off, and what its battery report "
+        "says is left.",
+        "",
+        "| sortie | left the line at τ (s) | why | landed (s) | energy used per UAV, most (kJ) | of the usable "
+        "| left, least (kJ) | from | on the ground (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in sorties:
+        used, left = max(s["energy_used_j"]), min(s["energy_remaining_j"])
+        ground = s["took_off_again_t"] - s["landed_t"] if "took_off_again_t" in s else math.nan
+        source = "battery reports" if all(s["measured"]) else "the model"
+        rows.append(
+            f"| {s['sortie']} | {s['tau']:.1f} | {s['reason'].split(':')[0]} "
+            f"| {s['landed_t']:.0f} | {used / 1000:.1f} | {100 * used / usable:.1f} % "
+            f"| {left / 1000:.1f} | {source} | {'' if math.isnan(ground) else f'{ground:.0f}'} |"
+        )
+    start = run.get("mission_start_t") or 0.0
+    rows += [
+        "",
+        f"{len(sorties)} sorties, {(sorties[-1]['landed_t'] - start) / 3600:.2f} h from the first take-off to the last "
+        "landing, swaps included.",
+        "",
+    ]
+    return "\n".join(rows)
+
+
 def _dropout(run: dict) -> str:
     """Faults, what the supervisor did about them, the gaps and the re-fly."""
     if not run.get("faults") and not run.get("refly"):
@@ -383,6 +423,7 @@ def write(out: Path, run: dict) -> Path:
         _tables(run),
         _execution(run),
         _coverage(run),
+        _sorties(run),
         _dropout(run),
         "## Figures",
         "",

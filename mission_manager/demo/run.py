@@ -21,12 +21,14 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
+import math
 import os
 import sys
 import time
 from pathlib import Path
 
-from ..core.planning.config import DEMO, load_parameters, mission_config, specs_for
+from ..core.mission.energy import WH
+from ..core.planning.config import DEMO, energy_model, load_parameters, mission_config, specs_for
 from ..errors import MissionError
 from . import verdict
 from .processes import ProcessGroup, environment
@@ -38,8 +40,13 @@ LOCKSTEP = ("mode_supervisor", "coverage_monitor")
 
 
 def demo_settings(values: dict) -> dict:
-    """The demo's own parameters with their schema defaults."""
-    return {spec.name: values.get(spec.name, spec.default) for spec in specs_for(DEMO)}
+    """The demo's own parameters with their schema defaults, and the battery the report
+    compares the sorties with (``battery_j``, ``usable_j``; 0 and inf when unlimited)."""
+    model = energy_model(values)
+    out = {spec.name: values.get(spec.name, spec.default) for spec in specs_for(DEMO)}
+    out["battery_j"] = model.battery_wh * WH
+    out["usable_j"] = model.usable if math.isfinite(model.usable) else None
+    return out
 
 
 def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: int, period: float) -> None:

@@ -58,6 +58,7 @@ class Record:
     coverage_log: list[tuple[float, float, float, int]] = field(default_factory=list)  # t, imaged, gap m^2, gaps
     refly: dict = field(default_factory=dict)
     goals: list[dict] = field(default_factory=list)  # every goal's plan and result
+    sorties: list[dict] = field(default_factory=list)  # every landing of a sortie (SPEC section 12)
 
 
 class DemoSession:
@@ -66,6 +67,7 @@ class DemoSession:
     def __init__(self, node: Node, settings: dict[str, Any], fleet_size: int) -> None:
         self.node, self.s, self.n = node, settings, fleet_size
         self.rec = Record()
+        self._why_home = ""  # the reason the last return home began with
         self.out: Path | None = None  # the output folder (the first mission's gaps are kept there)
         r = self.rec
         node.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
@@ -118,7 +120,32 @@ class DemoSession:
             r.mission_start_t = fault_epoch(msg.phase, from_time(msg.clock_start))
         if r.state is None or msg.reason != r.state.reason or list(msg.active) != list(r.state.active):
             r.events.append((from_time(msg.header.stamp), msg.mission_time, msg.reason, [bool(a) for a in msg.active]))
+        self._sortie_step(msg)
         r.state = msg
+
+    def _sortie_step(self, msg: MissionState) -> None:
+        """A sortie's landing (its energy, the mission time reached) and the take-off after it."""
+        r, before = self.rec, self.rec.state
+        if msg.sortie_count == 0 or before is None or before.phase == msg.phase:
+            return
+        t = from_time(msg.header.stamp)
+        landed = (MissionState.PHASE_LANDED, MissionState.PHASE_COMPLETE, MissionState.PHASE_ABORTED)
+        if msg.phase in landed and before.phase == MissionState.PHASE_RETURNING:
+            r.sorties.append(
+                {
+                    "sortie": int(msg.sortie),
+                    "landed_t": t,
+                    "tau": float(msg.mission_time),
+                    "reason": self._why_home,
+                    "energy_used_j": list(msg.energy_used),
+                    "energy_remaining_j": list(msg.energy_remaining),
+                    "measured": [bool(m) for m in msg.energy_measured],
+                }
+            )
+        elif msg.phase == MissionState.PHASE_EXECUTING and before.phase == MissionState.PHASE_LANDED and r.sorties:
+            r.sorties[-1]["took_off_again_t"] = t
+        elif msg.phase == MissionState.PHASE_RETURNING:
+            self._why_home = msg.reason  # why the sortie ended: its seam, a battery, the plan's end, an abort
 
     def _on_offsets(self, msg: FormationOffsets) -> None:
         r = self.rec

@@ -59,6 +59,7 @@ class FleetSimulator(Node):
         self._fleet = Fleet(self._n, gains)
         model = energy_model(p)
         self._batteries = None if model.unlimited else Batteries(model, self._n)
+        self._fresh_pack = np.zeros(self._n, dtype=bool)  # swapped after its battery fault began
         try:
             self._faults = parse_faults(list(p["demo.faults"]), self._n)
         except FaultSpecError as exc:
@@ -240,9 +241,16 @@ class FleetSimulator(Node):
             for _ in range(substeps):
                 fleet.step(advance / substeps, faults.stopped, faults.speed_factor)
                 if self._batteries is not None:
-                    self._batteries.drain(
-                        fleet.position, fleet.velocity, advance / substeps, running, faults.drain_factor
-                    )
+                    # a battery fault is the pack's: the one swapped in after it drains normally
+                    factor = np.where(self._fresh_pack, 1.0, faults.drain_factor)
+                    for i, left in self._batteries.drain(
+                        fleet.position, fleet.velocity, advance / substeps, running, factor
+                    ):
+                        self._fresh_pack[i] |= faults.drain_factor[i] != 1.0
+                        self.get_logger().info(
+                            f"UAV {i + 1} landed with {left / 1000:.1f} kJ left "
+                            f"({100 * left / self._batteries.full:.1f} %): battery swapped"
+                        )
             self._time += advance
         self._last_wall = now
         self._last_progress = now

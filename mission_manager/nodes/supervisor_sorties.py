@@ -18,6 +18,7 @@ from ..core.execution.schedule import SortieSchedule, schedule_from_document
 from ..core.execution.snapshot import Phase
 from ..errors import CommandRefused
 from ..ros.qos import LATCHED, LATEST_POSE, family_subscription
+from ..ros.stamps import from_time
 
 #: [s] of node time a battery report counts (the model's prediction after)
 BATTERY_FRESH = 10.0
@@ -29,7 +30,8 @@ class SupervisorSorties:
     def _listen_to_sorties(self) -> None:
         self._split: tuple[str, SortieSchedule | None] | None = None  # (plan id, its schedule)
         self._battery_subs: list = []
-        self._battery_reports: dict[int, tuple[float, float]] = {}  # agent -> (node time, share left)
+        self._battery_reports: dict[int, tuple[float, float]] = {}  # agent -> (stamp, share left)
+        self._stale_batteries: set[int] = set()  # agents whose report was said to be stale
         self._autostarted = ""
         self.create_subscription(String, "mission/sorties", self._on_sorties, LATCHED)
 
@@ -72,15 +74,24 @@ class SupervisorSorties:
 
     def _on_battery(self, agent: int, msg: BatteryState) -> None:
         share = float(msg.percentage)
-        if math.isfinite(share) and 0.0 <= share <= 1.0:
-            self._battery_reports[agent] = (self._now(), share)
+        stamp = from_time(msg.header.stamp)
+        last = self._battery_reports.get(agent)
+        if math.isfinite(share) and 0.0 <= share <= 1.0 and (last is None or stamp >= last[0]):
+            self._battery_reports[agent] = (stamp, share)
 
     def _batteries(self, now: float, capacity: float, size: int) -> np.ndarray:
-        """(N,) [J] left per the fresh reports (NaN where none is fresh)."""
+        """(N,) [J] left per the reports stamped at most BATTERY_FRESH ago (NaN where none is)."""
         out = np.full(size, np.nan)
         for agent, (stamp, share) in self._battery_reports.items():
-            if agent < size and 0.0 <= now - stamp <= BATTERY_FRESH:
+            age = now - stamp
+            if agent < size and -BATTERY_FRESH <= age <= BATTERY_FRESH:
                 out[agent] = share * capacity
+            elif agent < size and agent not in self._stale_batteries:
+                self._stale_batteries.add(agent)
+                self.get_logger().warning(
+                    f"uav_{agent + 1}/battery: the last report is {age:.1f} s old: the model's prediction is used"
+                )
+        self._stale_batteries -= {a for a in range(size) if np.isfinite(out[a])}
         return out
 
     def _sorties_tick(self, now: float) -> None:

@@ -28,15 +28,18 @@ class Batteries:
 
     def drain(
         self, position: np.ndarray, velocity: np.ndarray, dt: float, running: np.ndarray, factor: np.ndarray
-    ) -> None:
+    ) -> list[tuple[int, float]]:
         """Over ``dt`` at the UAVs' positions and velocities (N, 3): the model's power where a
-        UAV is ``running`` (spawned, motors on) and airborne, times ``factor`` (N,)."""
+        UAV is ``running`` (spawned, motors on) and airborne, times ``factor`` (N,). Returns the
+        UAVs (0-based) swapped now, each with the energy [J] it landed with."""
         airborne = running & (position[:, 2] > AIRBORNE)
         used = np.where(airborne, self.model.power(velocity) * dt * factor, 0.0)
         self.energy = np.maximum(self.energy - used, 0.0)
         landed = self.flown & running & ~airborne & (np.linalg.norm(velocity, axis=1) < LANDED_SPEED)
+        swapped = [(int(i), float(self.energy[i])) for i in np.flatnonzero(landed)]
         self.energy = np.where(landed, self.full, self.energy)
         self.flown = (self.flown | airborne) & ~landed
+        return swapped
 
     @property
     def percentage(self) -> np.ndarray:

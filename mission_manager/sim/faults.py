@@ -2,7 +2,8 @@
 simulated time on, counted from the mission's start (``fault_epoch``), ``drop`` (pose and motion stop: a vehicle down or switched off),
 ``freeze`` (the pose stream stops while the vehicle flies on: a dead telemetry link),
 ``slow`` (its speed limit times a factor: a weak motor, head wind) or ``battery`` (its battery
-drains a factor faster than the energy model says: an aged pack, cold, a heavy payload)."""
+drains a factor faster than the energy model says: an aged pack, cold; the pack's fault, so the
+battery swapped in at its next landing drains normally)."""
 
 from __future__ import annotations
 

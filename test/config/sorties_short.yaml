@@ -1,7 +1,9 @@
 # CI's sortie scenario (SPEC section 12): the short mission of demo_short.yaml (about 8
-# simulated minutes of line) on a 60 Wh battery: two sorties from a home beside the area, the
-# fleet returns, lands, swaps (mission.auto_swap after energy.swap_time) and flies on from the
-# seam; the monitor checks the area imaged across the seam.
+# simulated minutes of line) on a 63 Wh battery, planned as two sorties from a home beside the
+# area. UAV 3's battery drains 1.5 times the model from 150 s after the start: its report ends
+# the first sortie early, the second flies on from there to the planned seam, the third to the
+# end; every time the fleet returns, lands, swaps (mission.auto_swap after energy.swap_time) and
+# takes off again; the monitor checks the area imaged across the seams.
 /**:
   ros__parameters:
     area:
@@ -11,7 +13,7 @@
       pose_timeout: 5.0        # [s] the simulator reports once per simulated second (sim.period)
       home: [-40.0, 300.0]
     energy:
-      battery_wh: 60.0
+      battery_wh: 63.0
       swap_time: 30.0
     mission:
       auto_swap: true
@@ -32,6 +34,7 @@
       speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 300.0
       min_imaged: 0.999
+      faults: ["battery 3 150 1.5"]
       pause:
         time: 0.0
       inspection:

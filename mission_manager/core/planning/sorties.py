@@ -41,9 +41,13 @@ from .plan import surveillance_tracks
 MARGIN = 1e-6
 #: [s] the grid of mission times the seams are chosen on (SortieCosts)
 SEAM_GRID = 10.0
-#: [s] of hover per sortie for the supervisor's announced changes (supervisor.clock_lead, up to
-#: 1 s each: the take-off's join, the clock's start after it, the return's join)
-LEAD_ALLOWANCE = 3.0
+#: [s] of hover per sortie beyond the setpoints' own time: the supervisor's announced changes
+#: (supervisor.clock_lead, 0.3 s each: the take-off's join, the clock's start after it, the
+#: return's join), the wait for the UAVs in their slots after the take-off (a tracking lag of
+#: a second or two) and a stop at the seam announced a tick late (measured in the simulator: the
+#: UAVs landed from a sortie planned to the usable energy with 0.1-0.9 % of the battery above
+#: the reserve at 3 s)
+LEAD_ALLOWANCE = 10.0
 #: splits tried at most while the clock's ramps push a sortie past the battery (ramp_allowance)
 RAMP_ROUNDS = 4
 

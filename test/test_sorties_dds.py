@@ -1,0 +1,69 @@
+"""Sorties over DDS with real faults (SPEC section 12): the small mission on a battery two
+sorties long, on simulated time the test drives; ``kill -9`` of the supervisor while the fleet
+flies home and again while it stands on the ground between the sorties, then the operator's
+mission/resume after the swap. The setpoint stream is recorded throughout: it never jumps."""
+
+import numpy as np
+import pytest
+
+from formation_msgs.action import ExecuteMission
+from formation_msgs.msg import MissionState
+
+from dds import start_on_sim_time
+
+pytestmark = pytest.mark.dds
+
+SPEED = 16.0  # simulated seconds per wall second: the mission's 14 min in about a minute
+RETURNING, LANDED, COMPLETE = MissionState.PHASE_RETURNING, MissionState.PHASE_LANDED, MissionState.PHASE_COMPLETE
+EXECUTING = MissionState.PHASE_EXECUTING
+
+
+def test_kill_9_of_the_supervisor_returning_and_landed_keeps_the_sortie_and_the_stream(probe, start_mission):
+    from test_execution_dds import restart_args
+
+    m = start_on_sim_time(
+        probe,
+        start_mission,
+        SPEED,
+        **{
+            "energy.battery_wh": 55.0,  # two sorties (mission-plan: tau 0-277 s, 277-425 s)
+            "energy.swap_time": 10.0,
+            "fleet.home": "[-40.0, 300.0]",
+            "mission.auto_swap": "false",
+        },
+    )
+    assert m.state.phase == MissionState.PHASE_READY and m.state.sortie_count == 2
+    _, result = m.execute()
+    m.spin_until(lambda: m.state.phase == RETURNING, 90, "the end of sortie 1: the return")
+    assert "sortie 1 ends" in m.state.reason
+    m.spin_for(1.0)
+    victim = "mode_supervisor"
+    m.graph.kill(victim)
+    m.state = None
+    m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-2")
+    m.spin_until(lambda: m.state is not None and "restored" in m.state.reason, 60, "the supervisor back")
+    assert m.state.phase == RETURNING and "the return goes on" in m.state.reason  # the stream was live
+    m.spin_until(lambda: m.state.phase == LANDED, 90, "sortie 1 landed")
+    assert m.state.sortie == 1 and m.state.sortie_count == 2
+    landed_tau = m.state.mission_time
+    spots = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
+    assert np.abs(spots[:, 2]).max() < 1e-6  # on the ground
+    # kill -9 on the ground: back LANDED, where it was, nothing takes off by itself
+    m.graph.kill(victim)
+    m.state = None
+    m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-3")
+    m.spin_until(lambda: m.state is not None and "restored" in m.state.reason, 60, "the supervisor back")
+    m.spin_for(2.0)
+    assert m.state.phase == LANDED and m.state.mission_time == pytest.approx(landed_tau)
+    held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
+    assert np.abs(held - spots).max() < 1e-6
+    # the goal was lost with the first restart: a new one takes the landed mission over
+    _, result = m.execute(start_time=0.0)
+    r = m.trigger(m.resume_client)  # the operator swapped the batteries
+    assert r.success, r.message
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.state.sortie == 2, 30, "sortie 2 taking off")
+    assert m.state.join_mission_time == pytest.approx(landed_tau)  # on from where sortie 1 stopped
+    m.spin_until(lambda: m.state.phase == COMPLETE, 120, "the mission complete, landed")
+    assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_COMPLETED
+    assert m.state.landing_phase == COMPLETE and m.state.sortie == 2
+    assert not m.recorder.violations, m.recorder.violations[:3]
