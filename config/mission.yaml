@@ -62,10 +62,11 @@
       timeout: 1800.0
       min_imaged: 0.999      # exit non-zero below this imaged fraction
       pause:                 # mission/pause at this mission time, mission/resume after the duration
-        time: 600.0
+        time: 150.0            # in sortie 1 (its 64 kJ to spare cover the minute of hover; in a sortie
+                               # planned to the last kJ a pause would end it early: the battery rule)
         duration: 60.0
       inspection:               # requested by a real call of mission/request_inspection
-        time: 1100.0           # mission time of the request [s] (sortie 3: an inspection lives within its sortie)
+        time: 60.0             # mission time of the request [s] (in sortie 1, which has the energy to spare)
         ahead: 1500.0          # area centre this far ahead of the leader on its lane [m]; the
                                # transition is timed by the climb and descent limits
         offset: 202.5         # ... and this far right of the lane centre line [m]

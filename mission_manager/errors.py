@@ -172,6 +172,7 @@ class Rejection(IntEnum):
     NARROWED = 22
     IN_HOLE = 23
     EMPTY_WINDOW = 24
+    BEYOND_SORTIE = 25
 
 
 class Refusal(IntEnum):

@@ -13,7 +13,7 @@ import math
 import sys
 from pathlib import Path
 
-SCENARIOS = ("scenario1_low", "scenario1_high", "mission", "scenario2_large")
+SCENARIOS = ("scenario1_low", "scenario1_high", "scenario2", "scenario2_large")
 
 
 def r2(x: float) -> str:
@@ -29,7 +29,7 @@ def row(name: str, run: dict) -> str:
     assigned = [g for i, g in enumerate(gsd, start=1) if i in ids]
     unassigned = [g for i, g in enumerate(gsd, start=1) if i not in ids]
     m = run["monitor"]
-    label = "scenario2 (= mission)" if name == "mission" else name
+    label = name
     return (
         f"| {label} | {run['coverage_length_m']:.0f} | {r2(run['per_agent_length_m'])} | {r2(run['gsd_m'] * 1000)} | "
         f"{r2(run['altitude_m'])} | {run['path_length_m'] / 1000:.2f} | {run['trajectory_length_m'] / 1000:.2f} | "

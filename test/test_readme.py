@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FILES = {
     "scenario1_low": "scenario1_low",
     "scenario1_high": "scenario1_high",
-    "scenario2 (= mission)": "mission",
+    "scenario2": "scenario2",
     "scenario2_large": "scenario2_large",
 }
 

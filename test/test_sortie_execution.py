@@ -193,3 +193,28 @@ def test_a_sorties_document_that_breaks_one_rule_is_refused(key, value, message)
 def test_usable_energy_is_what_the_schedule_reserves():
     _, _, schedule = split()
     assert schedule.capacity == BATTERY_WH * WH and schedule.reserve == pytest.approx(0.2 * BATTERY_WH * WH)
+
+
+def test_an_inspection_flown_over_after_the_sorties_end_is_refused_and_only_then():
+    """The same request at the same time: accepted in a sortie that flies the area, refused
+    (BEYOND_SORTIE) when the sortie ends before the area's far edge."""
+    from dataclasses import replace
+
+    from mission_manager.core.formation.inspection import InspectionRequest
+    from mission_manager.core.formation.progress import ahead_of
+
+    m, _, schedule = split()
+    answers = []
+    for ends in (schedule.ends, (120.0, schedule.ends[-1])):
+        sup = supervisor(m, 10.0, replace(schedule, ends=ends))
+        sup.execute(10.0)
+        t, _, _ = fly(sup, 10.0, lambda s, t: s.join is None and s.phase is Phase.EXECUTING and s.tau(t) >= 60.0)
+        f = sup.positions(t).mean(axis=0)
+        p = sup.progress(t)
+        request = InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, 800.0, 60.0), 60.0, count=2)
+        try:
+            answers.append(sup.request(request, t).inspection.far_time)
+        except InspectionRejected as exc:
+            answers.append(exc.rule)
+    assert 120.0 < answers[0] < schedule.ends[0]  # accepted: flown over before sortie 1 ends
+    assert answers[1] == Rejection.BEYOND_SORTIE

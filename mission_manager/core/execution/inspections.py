@@ -29,6 +29,7 @@ from ..formation.progress import along_crossing, formation_yaw, lane_frame, lane
 from ..formation.transition import LayoutTransition, Pace, Profile
 from .line import pace_over
 from .reference import no_fly_breach
+from .schedule import EPS_TAU
 from .snapshot import Inspection
 from .state import Draft, SupervisorSettings
 from .view import progress
@@ -101,6 +102,12 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
             f"lane {area.lane} ends at the area's near edge (tau {near_time:.1f} s): the square is never flown over "
             "(a no-fly margin or the area's edge stops the lane there)",
             Rejection.EMPTY_WINDOW,
+        )
+    if d.schedule is not None and d.sortie > 0 and far_time > d.schedule.end_after(tau) + EPS_TAU:
+        raise InspectionRejected(
+            f"the area is flown over until tau = {far_time:.1f} s, after sortie {d.sortie} ends at tau = "
+            f"{d.schedule.end_after(tau):.1f} s (the fleet returns home first): ask again in the sortie that flies it",
+            Rejection.BEYOND_SORTIE,
         )
     if s.paper:
         start, end = _paper_start(d, s, area, tau, near_time), None

@@ -24,7 +24,7 @@ from ...errors import CommandRefused, Refusal
 from ..formation.join import NoRoute, plan_join
 from ..mission.energy import AIRBORNE
 from .clock import MissionClock, plan_ramp
-from .line import join_speed, join_to
+from .line import join_speed, join_to, new_line, surveillance
 from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
 from .schedule import EPS_TAU, LAST_METRE, LAST_METRE_TIME, SortieSchedule, last_metre
 from .snapshot import Phase, SortieStatus
@@ -85,7 +85,10 @@ def begin_return(d: Draft, s: SupervisorSettings, now: float, why: str, then: Ph
         join = plan_join(here, above, geo.envelope, join_speed(d.plan), s.join_layer_spacing, None, cruise=True)
     d.phase = Phase.RETURNING
     d.hold = None
-    d.inspection = None
+    if d.inspection is not None:  # the next sortie's line starts in surveillance: ask again then
+        why += f"; inspection {d.inspection.id} ends with the sortie"
+        d.inspection = None
+    d.transition = surveillance(d)  # the next sortie's line starts in surveillance
     if join is None:
         return _touch_down(d, s, now, why)
     d.join = join
@@ -156,8 +159,17 @@ def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") 
     # battery report, where one is fresh, says otherwise
     d.energy_used = np.zeros(len(d.schedule.spots))
     check_energy(d, now, tau)
-    join = join_to(d, s, positions(d, s, now), tau)
+    here = positions(d, s, now)
+    before = d.active
+    back = new_line(d)  # the UAVs recovered meanwhile fly again
+    try:
+        join = join_to(d, s, here, tau)
+    except CommandRefused:
+        d.active = before
+        raise
     begin_sortie(d)
+    d.transition = surveillance(d)
+    d.respread_pending = False
     d.hold = None
     d.phase = Phase.EXECUTING
     d.fault = ""
@@ -169,6 +181,8 @@ def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") 
         d.join = join
         d.clock = join_clock(now, join.duration, s.clock_lead)
     d.reason = f"{why}: sortie {d.sortie} takes off to fly tau = {tau:.1f}-{d.schedule.end_after(tau):.1f} s"
+    if back:
+        d.reason += f"; UAVs {back} re-admitted"
     d.changed = True
     return d.reason
 
