@@ -58,7 +58,7 @@ def fly_inspection(m, distance, offset, length, count):
 def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mission):
     from mission_manager.core.planning.config import load_parameters, mission_config
 
-    config = ROOT / "config" / "mission.yaml"
+    config = ROOT / "config" / "scenario2.yaml"  # the paper's Scenario 2 in one flight (mission.yaml: sorties)
     env = mission_config(load_parameters(config)).geometry.envelope
     m = start_on_sim_time(probe, start_mission, SPEED, config=config, fleet_size=7)
     m.execute()

@@ -4,6 +4,7 @@ stopped; the early return on a battery report; abort and the refusals of the new
 
 from __future__ import annotations
 
+import copy
 import json
 from functools import lru_cache
 
@@ -32,6 +33,22 @@ def split(battery_wh: float = BATTERY_WH):
     plan = plan_sorties(m.flight, model, home, 5.0, 5.0)
     doc = json.loads(json.dumps({"plan_id": m.flight.plan_id, **sorties_document(plan, m.flight)}))
     return m, plan, schedule_from_document(doc, m.flight.geometry.fleet_size)
+
+
+@lru_cache(maxsize=1)
+def _landed():
+    m, _, schedule = split()
+    sup = supervisor(m, 10.0, schedule)
+    sup.execute(10.0)
+    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.LANDED)
+    return sup, t
+
+
+def landed():
+    """A supervisor (without mission.auto_swap) just landed after sortie 1, and the time: a copy
+    of one flight (the state is immutable, so a shallow copy is the supervisor as it was)."""
+    sup, t = _landed()
+    return copy.copy(sup), t
 
 
 def fly(sup, t: float, until, battery=None, limit: float = 4000.0):
@@ -84,10 +101,8 @@ def test_one_goal_flies_every_sortie_seam_to_seam_and_lands_on_the_spots():
 
 
 def test_the_swap_waits_for_the_operator_without_auto_swap_and_a_low_battery_refuses_the_take_off():
-    m, _plan, schedule = split()
-    sup = supervisor(m, 10.0, schedule)
-    sup.execute(10.0)
-    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.LANDED)
+    m, _, schedule = split()
+    sup, t = landed()
     t2, _, _ = fly(sup, t, lambda s, t: s.phase is not Phase.LANDED, limit=60.0)
     assert sup.phase is Phase.LANDED  # nothing takes off by itself
     with pytest.raises(CommandRefused) as exc:
@@ -218,3 +233,42 @@ def test_an_inspection_flown_over_after_the_sorties_end_is_refused_and_only_then
             answers.append(exc.rule)
     assert 120.0 < answers[0] < schedule.ends[0]  # accepted: flown over before sortie 1 ends
     assert answers[1] == Rejection.BEYOND_SORTIE
+
+
+def test_a_restart_in_landed_comes_back_landed_and_takes_off_only_with_the_split_again():
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    m, _, schedule = split()
+    sup, t = landed()
+    record = sup.snapshot(t)
+    again = MissionSupervisor(SupervisorSettings(), t + 1.0)
+    again.restore(record, m.flight, t + 2.0, live=False)
+    assert again.phase is Phase.LANDED and again.sortie == 1
+    assert np.allclose(again.positions(t + 2.0), schedule.spots)
+    with pytest.raises(CommandRefused) as exc:
+        again.resume(t + 3.0)
+    assert exc.value.reason_code == Refusal.NO_PLAN
+    again.sorties(t + 3.0, schedule, m.flight.plan_id)
+    again.resume(t + 3.0)
+    assert again.phase is Phase.EXECUTING and again.sortie == 2 and again.join_mission_time == sup.tau_reached
+
+
+def test_the_battery_estimate_takes_the_packs_own_drain_from_its_reports():
+    from mission_manager.core.execution.schedule import BATTERY_FRESH, BatteryReports
+
+    cap = 100.0
+    none = BatteryReports.none(3)
+    left, ratio, measured = none.estimate(cap, np.array([0.0, 10.0, 50.0]), 0.0)
+    assert left.tolist() == [100.0, 90.0, 50.0] and ratio.tolist() == [1.0] * 3 and not measured.any()
+    # UAV 1's pack spent 20 while the model counted 10 (twice the drain); UAV 2's as the model;
+    # UAV 3's report came before the model had used RATIO_AFTER of the pack: not judged yet
+    r = none.taken(np.array([80.0, 90.0, 99.0]), np.array([10.0, 10.0, 1.0]), 5.0)
+    left, ratio, measured = r.estimate(cap, np.array([30.0, 30.0, 3.0]), 5.0 + BATTERY_FRESH)
+    assert ratio.tolist() == [2.0, 1.0, 1.0]
+    assert left == pytest.approx([80.0 - 20.0 * 2.0, 90.0 - 20.0, 99.0 - 2.0])
+    assert measured.all()
+    assert not r.estimate(cap, np.zeros(3), 5.0 + BATTERY_FRESH + 0.1)[2].any()  # stale: said so
+    # never below the model's drain, never above RATIO_MAX
+    r = none.taken(np.array([95.0, 0.0, np.nan]), np.array([10.0, 6.0, 0.0]), 0.0)
+    _, ratio, _ = r.estimate(cap, np.array([10.0, 6.0, 0.0]), 0.0)
+    assert ratio.tolist() == [1.0, 10.0, 1.0]

@@ -12,7 +12,7 @@ import pytest
 
 from mission_manager.core.execution.snapshot import Phase
 
-from dds import TEST_DIR, run_demo
+from dds import ROOT, run_demo
 
 pytestmark = pytest.mark.dds
 GROUND = 0.2  # [m] a UAV this low stands on the ground (SPEC section 12's airborne bound)
@@ -21,7 +21,7 @@ GROUND = 0.2  # [m] a UAV this low stands on the ground (SPEC section 12's airbo
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
     out = tmp_path_factory.mktemp("sorties")
-    done = run_demo(TEST_DIR / "config" / "sorties_short.yaml", out, 300)
+    done = run_demo(ROOT / "config" / "battery.yaml", out, 300)
     state = json.loads((out / "mission_state.json").read_text())["state"]
     return out, done.stdout, json.loads((out / "run.json").read_text()), state
 

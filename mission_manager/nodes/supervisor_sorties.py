@@ -14,14 +14,11 @@ import numpy as np
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import String
 
-from ..core.execution.schedule import SortieSchedule, schedule_from_document
+from ..core.execution.schedule import BATTERY_FRESH, SortieSchedule, schedule_from_document
 from ..core.execution.snapshot import Phase
 from ..errors import CommandRefused
 from ..ros.qos import LATCHED, LATEST_POSE, family_subscription
 from ..ros.stamps import from_time
-
-#: [s] of node time a battery report counts (the model's prediction after)
-BATTERY_FRESH = 10.0
 
 
 class SupervisorSorties:
@@ -31,7 +28,7 @@ class SupervisorSorties:
         self._split: tuple[str, SortieSchedule | None] | None = None  # (plan id, its schedule)
         self._battery_subs: list = []
         self._battery_reports: dict[int, tuple[float, float]] = {}  # agent -> (stamp, share left)
-        self._stale_batteries: set[int] = set()  # agents whose report was said to be stale
+        self._battery_new: set[int] = set()  # agents with a report the core has not taken yet
         self._autostarted = ""
         self.create_subscription(String, "mission/sorties", self._on_sorties, LATCHED)
 
@@ -76,22 +73,27 @@ class SupervisorSorties:
         share = float(msg.percentage)
         stamp = from_time(msg.header.stamp)
         last = self._battery_reports.get(agent)
-        if math.isfinite(share) and 0.0 <= share <= 1.0 and (last is None or stamp >= last[0]):
+        if math.isfinite(share) and 0.0 <= share <= 1.0 and (last is None or stamp > last[0]):
             self._battery_reports[agent] = (stamp, share)
+            self._battery_new.add(agent)
 
     def _batteries(self, now: float, capacity: float, size: int) -> np.ndarray:
-        """(N,) [J] left per the reports stamped at most BATTERY_FRESH ago (NaN where none is)."""
+        """(N,) [J] left per the reports that came since the last call (NaN where none came);
+        one stamped more than BATTERY_FRESH before now is said and left out."""
         out = np.full(size, np.nan)
-        for agent, (stamp, share) in self._battery_reports.items():
-            age = now - stamp
-            if agent < size and -BATTERY_FRESH <= age <= BATTERY_FRESH:
+        for agent in sorted(self._battery_new):
+            stamp, share = self._battery_reports[agent]
+            if agent >= size:
+                continue
+            if now - stamp <= BATTERY_FRESH:
                 out[agent] = share * capacity
-            elif agent < size and agent not in self._stale_batteries:
-                self._stale_batteries.add(agent)
+            else:
                 self.get_logger().warning(
-                    f"uav_{agent + 1}/battery: the last report is {age:.1f} s old: the model's prediction is used"
+                    f"uav_{agent + 1}/battery: a report {now - stamp:.1f} s old is left out (the model's "
+                    "prediction counts on)",
+                    throttle_duration_sec=10.0,
                 )
-        self._stale_batteries -= {a for a in range(size) if np.isfinite(out[a])}
+        self._battery_new.clear()
         return out
 
     def _sorties_tick(self, now: float) -> None:

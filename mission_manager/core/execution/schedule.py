@@ -18,6 +18,12 @@ from ..trajectory.profile import PEAK_SPEED
 
 #: [s] of mission time within which a planned end counts as reached
 EPS_TAU = 1e-6
+#: [s] of node time a battery report counts as measured (the model's prediction after)
+BATTERY_FRESH = 10.0
+#: a pack's drain against the model is judged once the model has used this share of it
+RATIO_AFTER = 0.05
+#: the most a pack's drain is taken to exceed the model by (and never below it: conservative)
+RATIO_MAX = 10.0
 #: [m] the landing's last stretch, flown slowly on its own (SPEC section 12: the last metre at 0.5 m/s)
 LAST_METRE = 1.0
 LAST_METRE_SPEED = 0.5  # [m/s], the peak speed of that stretch
@@ -105,3 +111,40 @@ def schedule_from_document(doc: dict[str, Any], fleet_size: int) -> SortieSchedu
         if len(g) < 1 or e.shape != (fleet_size, len(g)) or n.shape != e.shape or not np.isfinite(e).all():
             raise ValueError(f"the sorties document's energy tables of sortie {k + 1} do not fit its grid")
     return SortieSchedule(doc["plan_id"], ends, spots, model, grids, enter, need)
+
+
+@dataclass(frozen=True)
+class BatteryReports:
+    """The latest battery report of every UAV since its take-off: [J] left (NaN: none yet), the
+    model's energy used since the take-off when it came, and the node time it came."""
+
+    left: np.ndarray  # (N,)
+    used_then: np.ndarray  # (N,)
+    time: np.ndarray  # (N,)
+
+    @classmethod
+    def none(cls, n: int) -> BatteryReports:
+        return cls(np.full(n, np.nan), np.zeros(n), np.full(n, -np.inf))
+
+    def taken(self, reports: np.ndarray, used: np.ndarray, now: float) -> BatteryReports:
+        """With the new reports (NaN where none came) at node time ``now``."""
+        new = np.isfinite(reports)
+        if not new.any():
+            return self
+        return BatteryReports(
+            np.where(new, reports, self.left), np.where(new, used, self.used_then), np.where(new, now, self.time)
+        )
+
+    def estimate(self, capacity: float, used: np.ndarray, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every battery now: (J left, the drain ratio, measured). The ratio is the pack's drain
+        against the model's (what its report says it used over what the model counts, once the
+        model has used RATIO_AFTER of it; in [1, RATIO_MAX], 1 before): an aged or cold pack
+        drains that much faster over the rest of the sortie too. Left is the latest report less
+        the model's use since it times the ratio (a report that arrives late is still exact up
+        to its lag), or, without a report, the capacity less the model's use."""
+        seen = np.isfinite(self.left)
+        judged = seen & (self.used_then >= RATIO_AFTER * capacity)
+        spent = capacity - np.where(seen, self.left, capacity)
+        ratio = np.where(judged, np.clip(spent / np.maximum(self.used_then, 1e-9), 1.0, RATIO_MAX), 1.0)
+        left = np.where(seen, self.left - (used - self.used_then) * ratio, capacity - used)
+        return left, ratio, seen & (now - self.time <= BATTERY_FRESH)

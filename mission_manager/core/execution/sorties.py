@@ -26,33 +26,36 @@ from ..mission.energy import AIRBORNE
 from .clock import MissionClock, plan_ramp
 from .line import join_speed, join_to, new_line, surveillance
 from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
-from .schedule import EPS_TAU, LAST_METRE, LAST_METRE_TIME, SortieSchedule, last_metre
+from .schedule import EPS_TAU, LAST_METRE, LAST_METRE_TIME, BatteryReports, SortieSchedule, last_metre
 from .snapshot import Phase, SortieStatus
 from .state import Draft, SupervisorSettings
-from .view import positions, sortie_status
+from .view import positions
 
 # --- energy -----------------------------------------------------------------------------------
 
 
-def meter(d: Draft, s: SupervisorSettings, now: float, positions: np.ndarray, battery: np.ndarray) -> list[str]:
+def meter(d: Draft, s: SupervisorSettings, now: float, positions: np.ndarray, reports: np.ndarray) -> list[str]:
     """Integrate the model over every agent's setpoints since the last call (the velocity of
-    the chord, while airborne at either end) and take the battery reports (NaN: none fresh)."""
+    the chord, while airborne at either end) and take the battery reports that came since (J
+    left; NaN where none came)."""
     sch = d.schedule
     if sch is None or positions is None:
         return []
     n = len(sch.spots)
     if len(d.energy_used) != n:
         d.energy_used = np.zeros(n)
-    d.battery = np.asarray(battery, dtype=float) if len(battery) == n else np.full(n, np.nan)
     last = d.metered
     d.metered = (now, np.asarray(positions, dtype=float).copy())
-    if last is None or not now > last[0]:
-        return []
-    dt = now - last[0]
-    v = (d.metered[1] - last[1]) / dt
-    ground = sch.spots[:, 2]
-    up = (last[1][:, 2] - ground > AIRBORNE) | (d.metered[1][:, 2] - ground > AIRBORNE)
-    d.energy_used = d.energy_used + np.where(up, sch.model.power(v) * dt, 0.0)
+    if last is not None and now > last[0]:
+        dt = now - last[0]
+        v = (d.metered[1] - last[1]) / dt
+        ground = sch.spots[:, 2]
+        up = (last[1][:, 2] - ground > AIRBORNE) | (d.metered[1][:, 2] - ground > AIRBORNE)
+        d.energy_used = d.energy_used + np.where(up, sch.model.power(v) * dt, 0.0)
+    if d.batteries is None or len(d.batteries.left) != n:
+        d.batteries = BatteryReports.none(n)
+    if len(reports) == n:
+        d.batteries = d.batteries.taken(np.asarray(reports, dtype=float), d.energy_used, now)
     return []
 
 
@@ -60,8 +63,12 @@ def short(d: Draft, now: float, tau: float, joining: bool) -> list[int]:
     """1-based ids of the active UAVs whose energy left does not cover what they need from
     ``tau`` (the take-off and join first when ``joining``) with the reserve."""
     sch = d.schedule
-    need = sch.need_at(tau) + (sch.enter_at(tau) if joining else 0.0) + sch.reserve
-    left = sortie_status(d, now).remaining
+    n = len(sch.spots)
+    reports = d.batteries if d.batteries is not None and len(d.batteries.left) == n else BatteryReports.none(n)
+    used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
+    left, ratio, _ = reports.estimate(sch.capacity, used, now)
+    # at the pack's own drain: one that drains faster than the model needs that much more
+    need = (sch.need_at(tau) + (sch.enter_at(tau) if joining else 0.0)) * ratio + sch.reserve
     return [int(i) + 1 for i in np.flatnonzero(d.active & (left < need))]
 
 
@@ -83,6 +90,7 @@ def begin_return(d: Draft, s: SupervisorSettings, now: float, why: str, then: Ph
         )
     except NoRoute:  # a UAV inside a hole's margin: straight home on its layer (flying home comes first)
         join = plan_join(here, above, geo.envelope, join_speed(d.plan), s.join_layer_spacing, None, cruise=True)
+        why += " (straight home: no path round the no-fly holes)"
     d.phase = Phase.RETURNING
     d.hold = None
     if d.inspection is not None:  # the next sortie's line starts in surveillance: ask again then
@@ -147,6 +155,7 @@ def begin_sortie(d: Draft) -> None:
     d.sortie += 1
     d.energy_used = np.zeros(len(d.schedule.spots))
     d.metered = None
+    d.batteries = None  # a fresh pack: its reports and its drain start afresh
     d.landed_since = None
     d.landing_phase = Phase.LANDED
 
@@ -154,10 +163,17 @@ def begin_sortie(d: Draft) -> None:
 def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") -> str:
     """LANDED -> EXECUTING: the next sortie takes off and joins the line where the last one
     stopped; refused (BATTERY_LOW) while a battery does not cover it with the reserve."""
+    if d.schedule is None:  # restored LANDED before the split has come again with the plan
+        raise CommandRefused(
+            "the split of the plan into sorties (mission/sorties) has not arrived yet", Refusal.NO_PLAN
+        )
     tau = d.tau_reached
     # a fresh battery is assumed (the swap mission/resume and mission.auto_swap stand for); a
     # battery report, where one is fresh, says otherwise
     d.energy_used = np.zeros(len(d.schedule.spots))
+    if d.batteries is not None:  # a report since the landing is the pack the UAV takes off with
+        b = d.batteries
+        d.batteries = BatteryReports(b.left, np.zeros_like(b.used_then), b.time)
     check_energy(d, now, tau)
     here = positions(d, s, now)
     before = d.active

@@ -26,7 +26,7 @@ from ..formation.transition import LayoutTransition
 from .clock import MissionClock
 from .health import FleetHealth
 from .reference import FlightPlan, join_router
-from .schedule import SortieSchedule
+from .schedule import BatteryReports, SortieSchedule
 from .snapshot import Inspection, Phase
 
 
@@ -110,7 +110,7 @@ class SupervisorState:
     tau_reached: float = 0.0  # mission time at which the last sortie left the line
     landed_since: float | None = None  # node time of the touch-down (energy.swap_time counts from it)
     energy_used: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N,) [J] since the take-off
-    battery: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N,) [J] reported left (NaN: none)
+    batteries: BatteryReports | None = None  # the latest reports since the take-off
     metered: tuple[float, np.ndarray] | None = None  # (node time, setpoints) the energy was last integrated to
 
     def tau(self, now: float) -> float:

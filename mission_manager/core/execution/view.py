@@ -7,6 +7,7 @@ import numpy as np
 
 from ..formation.progress import LeaderProgress, lane_at, leader_progress
 from .reference import formation_at
+from .schedule import BatteryReports
 from .snapshot import FleetStatus, Mode, Phase, Snapshot, SortieStatus, TransitionMode
 from .state import Draft, SupervisorSettings, SupervisorState
 
@@ -78,8 +79,8 @@ def sortie_status(d: State, now: float) -> SortieStatus | None:
         return None
     n = len(sch.spots)
     used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
-    measured = d.battery if len(d.battery) == n else np.full(n, np.nan)
-    left = np.where(np.isfinite(measured), measured, sch.capacity - used)
+    reports = d.batteries if d.batteries is not None and len(d.batteries.left) == n else BatteryReports.none(n)
+    left, _, measured = reports.estimate(sch.capacity, used, now)
     if d.phase in (Phase.IDLE, Phase.READY) or d.sortie == 0:
         count = sch.left_after(d.tau(now))
     elif d.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
@@ -87,4 +88,4 @@ def sortie_status(d: State, now: float) -> SortieStatus | None:
     else:  # RETURNING, LANDED, COMPLETE, ABORTED: from the mission time reached
         count = d.sortie + sch.left_after(d.tau_reached)
     leaving = d.phase is Phase.PAUSING and d.stop_target is Phase.RETURNING
-    return SortieStatus(d.sortie, max(count, d.sortie), d.landing_phase, leaving, used, left, np.isfinite(measured))
+    return SortieStatus(d.sortie, max(count, d.sortie), d.landing_phase, leaving, used, left, measured)

@@ -1,9 +1,9 @@
-# CI's sortie scenario (SPEC section 12): the short mission of demo_short.yaml (about 8
-# simulated minutes of line) on a 63 Wh battery, planned as two sorties from a home beside the
-# area. UAV 3's battery drains 1.5 times the model from 150 s after the start: its report ends
-# the first sortie early, the second flies on from there to the planned seam, the third to the
-# end; every time the fleet returns, lands, swaps (mission.auto_swap after energy.swap_time) and
-# takes off again; the monitor checks the area imaged across the seams.
+# A battery fault ends a sortie early (SPEC section 12): `make demo SCENARIO=battery`. The short
+# 1.5 km x 0.6 km mission (5 UAVs, L = 200 m, 8.6 min of line) on a 63 Wh battery, planned as two
+# sorties from a home beside the area. UAV 3's pack drains 1.5 times the model from 150 s after
+# the start: its battery reports end sortie 1 early (the reason names UAV 3), the fleet lands and
+# swaps, sortie 2 flies on from where sortie 1 stopped to the planned seam, sortie 3 to the end;
+# the monitor finds the area imaged across both seams. CI flies this file (test_sorties_e2e.py).
 /**:
   ros__parameters:
     area:
