@@ -46,8 +46,9 @@ def test_kill_9_of_the_supervisor_returning_and_landed_keeps_the_sortie_and_the_
     m.spin_until(lambda: m.state.phase == LANDED, 90, "sortie 1 landed")
     assert m.state.sortie == 1 and m.state.sortie_count == 2
     landed_tau = m.state.mission_time
+    # the stream's messages stamped before the landing may still be on their way: then on the ground
+    m.spin_until(lambda: max(abs(p.z) for p in m.offsets[-1].positions) < 1e-6, 10, "the setpoints on the ground")
     spots = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
-    assert np.abs(spots[:, 2]).max() < 1e-6  # on the ground
     # kill -9 on the ground: back LANDED, where it was, nothing takes off by itself
     m.graph.kill(victim)
     m.state = None

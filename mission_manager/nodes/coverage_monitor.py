@@ -38,7 +38,7 @@ from ..parameters.holes import file_hole_kinds, hole_rings
 from ..ros import params
 from ..ros.files import mission_home
 from ..ros.lockstep import PoseAcknowledger
-from ..ros.qos import LATCHED, POSES, family_subscription
+from ..ros.qos import LATCHED, POSES, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
 
@@ -130,14 +130,7 @@ class CoverageMonitor(Node):
         self._all_since: float | None = None  # stamp from which every camera reports
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
         self._ack = PoseAcknowledger(self, self._n, bool(p["sim.ack"]))
-        for i in range(self._n):
-            self.create_subscription(
-                PoseStamped,
-                f"uav_{i + 1}/pose",
-                lambda m, i=i: self._on_pose(i, m),
-                POSES,
-                event_callbacks=family_subscription(i),
-            )
+        uav_subscriptions(self, PoseStamped, "pose", self._on_pose, POSES, range(self._n))
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         # Summaries follow the poses' own stamps (simulated or real time alike): this node needs
         # no clock of the mission's.

@@ -31,7 +31,7 @@ from ..core.planning.config import energy_model
 from ..errors import InvalidParameter
 from ..parameters import SIMULATOR
 from ..ros import params
-from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, family_subscription
+from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.battery import Batteries
 from ..sim.faults import FaultSpecError, fault_epoch, fault_state, parse_faults
@@ -101,14 +101,7 @@ class FleetSimulator(Node):
         if p["sim.input"] == "offsets":
             self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         else:
-            for i in range(self._n):
-                self.create_subscription(
-                    PoseStamped,
-                    f"uav_{i + 1}/setpoint",
-                    lambda m, i=i: self._on_setpoint(i, m),
-                    STREAM,
-                    event_callbacks=family_subscription(i),
-                )
+            uav_subscriptions(self, PoseStamped, "setpoint", self._on_setpoint, STREAM, range(self._n))
         self._wall_period = self._period / float(p["sim.speed_up"])
         self._due = time.monotonic()  # wall time the next lock-step tick may run
         self._last_wall = time.monotonic()

@@ -34,7 +34,7 @@ from ..core.vehicle.offboard import Link, VehicleState, vehicle_table
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params
-from ..ros.qos import POSES, STREAM, family_publisher, family_subscription
+from ..ros.qos import POSES, STREAM, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, yaw_quaternion
 from ._main import run
 
@@ -86,14 +86,7 @@ class MavlinkBridge(Node):
         ]
         self._battery_status = [False] * len(self._vehicles)  # BATTERY_STATUS heard: SYS_STATUS ignored
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        for i in range(len(self._vehicles)):
-            self.create_subscription(
-                PoseStamped,
-                f"uav_{i + 1}/setpoint",
-                lambda m, i=i: self._on_setpoint(i, m),
-                STREAM,
-                event_callbacks=family_subscription(i),
-            )
+        uav_subscriptions(self, PoseStamped, "setpoint", self._on_setpoint, STREAM, range(len(self._vehicles)))
         self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(p["mavlink.rate"]), self._tick, clock=steady)

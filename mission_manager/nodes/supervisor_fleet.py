@@ -13,7 +13,7 @@ from formation_msgs.msg import FormationOffsets
 
 from ..core.execution.health import HealthMonitor
 from ..core.execution.restore import fleet_check_due
-from ..ros.qos import LATEST_POSE, family_subscription
+from ..ros.qos import LATEST_POSE, uav_subscriptions
 from ..ros.stamps import from_time
 
 SETPOINT_MATCH = 0.5  # [s] a pose is compared with the setpoint published at most this long before it
@@ -26,16 +26,9 @@ class SupervisorFleet:
         """uav_<i>/pose for i = 1..N (more subscriptions when a bigger fleet's plan arrives)."""
         if self._health is None or self._health.size != size:
             self._health = HealthMonitor(size, self._health_settings)
-        for i in range(len(self._pose_subs), size):
-            self._pose_subs.append(
-                self.create_subscription(
-                    PoseStamped,
-                    f"uav_{i + 1}/pose",
-                    lambda m, i=i: self._on_pose(i, m),
-                    LATEST_POSE,
-                    event_callbacks=family_subscription(i),
-                )
-            )
+        self._pose_subs += uav_subscriptions(
+            self, PoseStamped, "pose", self._on_pose, LATEST_POSE, range(len(self._pose_subs), size)
+        )
 
     def _on_pose(self, agent: int, msg: PoseStamped) -> None:
         if self._health is not None:

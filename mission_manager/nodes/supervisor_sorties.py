@@ -17,7 +17,7 @@ from std_msgs.msg import String
 from ..core.execution.schedule import BATTERY_FRESH, SortieSchedule, schedule_from_document
 from ..core.execution.snapshot import Phase
 from ..errors import CommandRefused
-from ..ros.qos import LATCHED, LATEST_POSE, family_subscription
+from ..ros.qos import LATCHED, LATEST_POSE, uav_subscriptions
 from ..ros.stamps import from_time
 
 
@@ -58,16 +58,9 @@ class SupervisorSorties:
         self._publish()
 
     def _listen_to_batteries(self, size: int) -> None:
-        for i in range(len(self._battery_subs), size):
-            self._battery_subs.append(
-                self.create_subscription(
-                    BatteryState,
-                    f"uav_{i + 1}/battery",
-                    lambda m, i=i: self._on_battery(i, m),
-                    LATEST_POSE,
-                    event_callbacks=family_subscription(i),
-                )
-            )
+        self._battery_subs += uav_subscriptions(
+            self, BatteryState, "battery", self._on_battery, LATEST_POSE, range(len(self._battery_subs), size)
+        )
 
     def _on_battery(self, agent: int, msg: BatteryState) -> None:
         share = float(msg.percentage)

@@ -54,3 +54,15 @@ def family_subscription(index: int) -> SubscriptionEventCallbacks | None:
 def family_publisher(index: int) -> PublisherEventCallbacks | None:
     """Event callbacks of the publisher of UAV ``index`` (0-based) of a per-UAV family."""
     return None if index == 0 else QUIET_PUBLISHER
+
+
+def uav_subscriptions(node, msg_type, topic: str, callback, qos: QoSProfile, indices: range) -> list:
+    """Subscriptions to ``uav_<i>/<topic>`` for the 0-based ``indices`` of a per-UAV family,
+    ``callback(index, msg)``; the first reports QoS events, the others quietly
+    (``family_subscription``)."""
+    return [
+        node.create_subscription(
+            msg_type, f"uav_{i + 1}/{topic}", lambda m, i=i: callback(i, m), qos, event_callbacks=family_subscription(i)
+        )
+        for i in indices
+    ]
