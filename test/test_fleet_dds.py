@@ -99,18 +99,27 @@ def test_plan_refly_is_refused_without_gaps_and_while_flying_and_plans_over_the_
     refly = m.node.create_client(Trigger, "mission/plan_refly")
     answer = call(m.node, refly, Trigger.Request())
     assert not answer.success and "no coverage/gaps received yet" in answer.message
+
+    def ask_until_heard(old: str):
+        """mission/plan_refly until the planner has heard the gaps just published (an answer
+        that no longer says ``old``; a loaded machine may take more than a second to deliver)."""
+        for _ in range(20):
+            answer = call(m.node, refly, Trigger.Request())
+            if old not in answer.message:
+                return answer
+            m.spin_for(0.5)
+        return answer
+
     pub = m.node.create_publisher(CoverageGaps, "coverage/gaps", LATCHED)
     pub.publish(CoverageGaps())
-    m.spin_for(1.0)
-    answer = call(m.node, refly, Trigger.Request())
+    answer = ask_until_heard("no coverage/gaps received yet")
     assert not answer.success and "lists no gap" in answer.message
     gap = Polygon(
         points=[Point32(x=x, y=y) for x, y in ((300.0, 100.0), (700.0, 100.0), (700.0, 140.0), (300.0, 140.0))]
     )
     pub.publish(CoverageGaps(polygons=[gap], areas=[16000.0], total_area=16000.0))
-    m.spin_for(1.0)
     first = m.trajectory.plan_id
-    answer = call(m.node, refly, Trigger.Request())
+    answer = ask_until_heard("lists no gap")
     assert answer.success and "1 lanes at L = 40.0 m" in answer.message, answer.message
     m.spin_until(
         lambda: m.trajectory.plan_id != first and m.state.plan_id == m.trajectory.plan_id, 30, "the re-fly plan"

@@ -19,7 +19,7 @@ from mission_manager.errors import CommandRefused, InspectionRejected, Refusal, 
 
 from factories import mission, supervisor
 
-DT = 0.2  # [s] between ticks (supervisor.rate 5 Hz)
+DT = 0.4  # [s] between ticks (supervisor.rate 2.5 Hz: the phases do not need more)
 BATTERY_WH = 65.0  # two sorties of the small mission (the clock's ramps counted)
 SPEED = 12.0  # [m/s] no setpoint moves faster (the line's and the joins' bounds of the small mission)
 
@@ -272,3 +272,26 @@ def test_the_battery_estimate_takes_the_packs_own_drain_from_its_reports():
     r = none.taken(np.array([95.0, 0.0, np.nan]), np.array([10.0, 6.0, 0.0]), 0.0)
     _, ratio, _ = r.estimate(cap, np.array([10.0, 6.0, 0.0]), 0.0)
     assert ratio.tolist() == [1.0, 10.0, 1.0]
+
+
+def test_the_split_moves_only_a_fresh_ready_to_the_spots():
+    """Held at the first slots (nothing said where the UAVs are): to the spots. Held where the
+    UAVs reported (closed loop) or where an adopted stream was: it stays, the take-off starts
+    there."""
+    m, _, schedule = split()
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    fresh = MissionSupervisor(SupervisorSettings(), 9.0)
+    fresh.load(m.flight, 10.0)
+    fresh.sorties(10.0, schedule, m.flight.plan_id)
+    assert np.allclose(fresh.positions(10.0), schedule.spots)
+    held = MissionSupervisor(SupervisorSettings(), 9.0)
+    held.load(m.flight, 10.0)
+    from dataclasses import replace
+
+    elsewhere = schedule.spots + np.array([30.0, 0.0, 0.0])
+    held.state = replace(held.state, hold=elsewhere)  # as the closed loop holds them where they report
+    held.sorties(10.0, schedule, m.flight.plan_id)
+    assert np.allclose(held.positions(10.0), elsewhere)
+    held.execute(10.0)
+    assert np.allclose(held.join.start, elsewhere)  # the take-off starts where they are

@@ -1,7 +1,8 @@
 """Sorties over DDS with real faults (SPEC section 12): the small mission on a battery two
 sorties long, on simulated time the test drives; ``kill -9`` of the supervisor while the fleet
-flies home and again while it stands on the ground between the sorties, then the operator's
-mission/resume after the swap. The setpoint stream is recorded throughout: it never jumps."""
+flies home and again while it stands on the ground between the sorties, of the streaming node on
+the ground, of the trajectory optimiser in the second sortie; the operator's mission/resume
+after the swap. The setpoint stream is recorded throughout: it never jumps."""
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ RETURNING, LANDED, COMPLETE = MissionState.PHASE_RETURNING, MissionState.PHASE_L
 EXECUTING = MissionState.PHASE_EXECUTING
 
 
-def test_kill_9_of_the_supervisor_returning_and_landed_keeps_the_sortie_and_the_stream(probe, start_mission):
+def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_stream(probe, start_mission):
     from test_execution_dds import restart_args
 
     m = start_on_sim_time(
@@ -58,13 +59,29 @@ def test_kill_9_of_the_supervisor_returning_and_landed_keeps_the_sortie_and_the_
     assert m.state.phase == LANDED and m.state.mission_time == pytest.approx(landed_tau)
     held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
     assert np.abs(held - spots).max() < 1e-6
+    # kill -9 of the streaming node on the ground: its successor streams the same hold
+    m.graph.kill("distance_computer")
+    m.spin_for(2.0)
+    count = len(m.offsets)
+    m.graph.start("distance_computer", m.config, m.args, log_name="distance_computer-2")
+    m.spin_until(lambda: len(m.offsets) > count + 5, 40, "the restarted stream")
+    held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
+    assert m.state.phase == LANDED and np.abs(held - spots).max() < 1e-6
     # the goal was lost with the first restart: a new one takes the landed mission over
     _, result = m.execute(start_time=0.0)
     r = m.trigger(m.resume_client)  # the operator swapped the batteries
     assert r.success, r.message
     m.spin_until(lambda: m.state.phase == EXECUTING and m.state.sortie == 2, 30, "sortie 2 taking off")
     assert m.state.join_mission_time == pytest.approx(landed_tau)  # on from where sortie 1 stopped
+    # kill -9 of the plan's owner in sortie 2: its successor sends the same plan and split; the
+    # sortie flies on untouched
+    plan_id = m.state.plan_id
+    m.spin_until(lambda: m.state.phase == EXECUTING and not m.state.joining, 60, "sortie 2 on the line")
+    m.graph.kill("trajectory_optimiser")
+    m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-2")
+    m.spin_until(lambda: "[INFO]" in m.graph.log("trajectory_optimiser-2"), 40, "the restarted optimiser")
     m.spin_until(lambda: m.state.phase == COMPLETE, 120, "the mission complete, landed")
+    assert m.state.plan_id == plan_id
     assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_COMPLETED
     assert m.state.landing_phase == COMPLETE and m.state.sortie == 2
     assert not m.recorder.violations, m.recorder.violations[:3]

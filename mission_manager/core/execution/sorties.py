@@ -336,13 +336,16 @@ def restored(d: Draft, now: float, sortie: SortieStatus | None) -> None:
 
 
 def attach(d: Draft, s: SupervisorSettings, now: float, schedule: SortieSchedule | None, plan_id: str) -> str:
-    """The split of plan ``plan_id`` arrived (None: an unlimited battery); in READY the fleet
-    then waits on its spots."""
+    """The split of plan ``plan_id`` arrived (None: an unlimited battery); a fresh READY then
+    waits on the spots."""
     if d.plan is None or plan_id != d.plan.plan_id:
         return f"sorties of plan {plan_id[:12]} kept for when it arrives"
     d.schedule = schedule
     d.split_known = True
-    if schedule is not None and d.phase is Phase.READY:
+    if schedule is not None and d.phase is Phase.READY and d.hold is None:
+        # a fresh READY (held at the plan's first slots) waits on the spots instead; a hold of
+        # its own (the UAVs' reported poses, an adopted stream, the last landing) stays: the
+        # take-off starts from it, and a held setpoint never jumps
         d.hold = schedule.spots.copy()
         d.changed = True
     return (
