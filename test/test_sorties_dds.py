@@ -42,8 +42,8 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     m.graph.kill(victim)
     m.state = None
     m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-2")
-    m.spin_until(lambda: m.state is not None and "restored" in m.state.reason, 60, "the supervisor back")
-    assert m.state.phase == RETURNING and "the return goes on" in m.state.reason  # the stream was live
+    restored = restored_state(m, len(m.states))
+    assert restored.phase == RETURNING and "the return goes on" in restored.reason  # the stream was live
     m.spin_until(lambda: m.state.phase == LANDED, 90, "sortie 1 landed")
     assert m.state.sortie == 1 and m.state.sortie_count == 2
     landed_tau = m.state.mission_time
@@ -54,7 +54,11 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     m.graph.kill(victim)
     m.state = None
     m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-3")
-    m.spin_until(lambda: m.state is not None and "restored" in m.state.reason, 60, "the supervisor back")
+    restored = restored_state(m, len(m.states))
+    # the record says LANDED; one the disk had not caught up with yet (an fsync that took seconds
+    # on a loaded machine, seen once) says the last metre, which the live stream has flown: it
+    # goes on and ends at once, on the ground
+    assert restored.phase == LANDED or (restored.phase == RETURNING and "the return goes on" in restored.reason)
     m.spin_for(2.0)
     assert m.state.phase == LANDED and m.state.mission_time == pytest.approx(landed_tau)
     held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
@@ -85,3 +89,10 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_COMPLETED
     assert m.state.landing_phase == COMPLETE and m.state.sortie == 2
     assert not m.recorder.violations, m.recorder.violations[:3]
+
+
+def restored_state(m, since: int) -> MissionState:
+    """The first state the restarted supervisor said it restored (its successors may follow in
+    the same spin: the latest alone can be past it)."""
+    m.spin_until(lambda: any("restored" in s.reason for s in m.states[since:]), 60, "the supervisor back")
+    return next(s for s in m.states[since:] if "restored" in s.reason)
