@@ -168,7 +168,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
     t[P.RETURNING, Event.ABORT] = Go(frozenset({P.RETURNING}), sorties.abort)
     t[P.LANDED, Event.TICK] = Go(frozenset({P.LANDED, P.EXECUTING}), actions.tick)  # mission.auto_swap
     t[P.LANDED, Event.PAUSE] = Refuse("the fleet is on the ground between sorties (landed)", Refusal.NOT_APPLICABLE)
-    t[P.LANDED, Event.RESUME] = Go(frozenset({P.EXECUTING}), sorties.resume)
+    t[P.LANDED, Event.RESUME] = Go(frozenset({P.EXECUTING}), sorties.take_off)  # after the swap
     t[P.LANDED, Event.ABORT] = Go(frozenset({P.ABORTED}), sorties.abort)
     return t
 

@@ -29,7 +29,7 @@ from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
 from .schedule import EPS_TAU, LAST_METRE, LAST_METRE_TIME, BatteryReports, SortieSchedule, last_metre
 from .snapshot import Phase, SortieStatus
 from .state import Draft, SupervisorSettings
-from .view import positions
+from .view import batteries_now, positions
 
 # --- energy -----------------------------------------------------------------------------------
 
@@ -63,10 +63,7 @@ def short(d: Draft, now: float, tau: float, joining: bool) -> list[int]:
     """1-based ids of the active UAVs whose energy left does not cover what they need from
     ``tau`` (the take-off and join first when ``joining``) with the reserve."""
     sch = d.schedule
-    n = len(sch.spots)
-    reports = d.batteries if d.batteries is not None and len(d.batteries.left) == n else BatteryReports.none(n)
-    used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
-    left, ratio, _ = reports.estimate(sch.capacity, used, now)
+    _, left, ratio, _ = batteries_now(d, now)
     # at the pack's own drain: one that drains faster than the model needs that much more
     need = (sch.need_at(tau) + (sch.enter_at(tau) if joining else 0.0)) * ratio + sch.reserve
     return [int(i) + 1 for i in np.flatnonzero(d.active & (left < need))]
@@ -201,11 +198,6 @@ def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") 
         d.reason += f"; UAVs {back} re-admitted"
     d.changed = True
     return d.reason
-
-
-def resume(d: Draft, s: SupervisorSettings, now: float) -> str:
-    """mission/resume in LANDED: the next sortie (after the swap)."""
-    return take_off(d, s, now)
 
 
 def resume_return(d: Draft, s: SupervisorSettings, now: float) -> str:

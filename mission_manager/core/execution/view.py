@@ -71,16 +71,23 @@ def positions(state: State, settings: SupervisorSettings, now: float) -> np.ndar
     return formation_at(state.plan, snapshot(state, settings, now), now).offsets.positions
 
 
+def batteries_now(d: State, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every UAV's battery now (a schedule in hand): the model's energy used since the take-off,
+    the energy left, the pack's drain ratio and whether a fresh report measured it
+    (``BatteryReports.estimate``)."""
+    n = len(d.schedule.spots)
+    used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
+    reports = d.batteries if d.batteries is not None and len(d.batteries.left) == n else BatteryReports.none(n)
+    return (used, *reports.estimate(d.schedule.capacity, used, now))
+
+
 def sortie_status(d: State, now: float) -> SortieStatus | None:
     """The sortie flying (or last flown), the sorties in all as it now stands (those flown and
     flying, and the planned ones after the mission time reached) and every battery."""
     sch = d.schedule
     if sch is None:
         return None
-    n = len(sch.spots)
-    used = d.energy_used if len(d.energy_used) == n else np.zeros(n)
-    reports = d.batteries if d.batteries is not None and len(d.batteries.left) == n else BatteryReports.none(n)
-    left, _, measured = reports.estimate(sch.capacity, used, now)
+    used, left, _, measured = batteries_now(d, now)
     if d.phase in (Phase.IDLE, Phase.READY) or d.sortie == 0:
         count = sch.left_after(d.tau(now))
     elif d.phase in (Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED):
