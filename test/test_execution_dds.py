@@ -120,12 +120,12 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
     plan_id = m.state.plan_id
     handle, result = m.execute()
     m.wait_phase(EXECUTING)
-    # mission/state reaches each node on a path of its own: the planner's lock is as current as
-    # the last state it heard (CI once asked it within milliseconds of the goal, before that
-    # state had reached it). A republish later (STATE_PERIOD) every reader has it.
-    from mission_manager.nodes.mode_supervisor import STATE_PERIOD
-
-    m.spin_for(STATE_PERIOD)
+    # mission/state reaches each node on a path of its own: a plan owner's lock is as current as
+    # the last state it heard (CI asked the planner once within milliseconds of the goal, and once
+    # half a second after it on a loaded machine). Each says when it takes the lock; the
+    # supervisor refuses a new plan while locked whatever the owners have heard.
+    for owner in ("coverage_planner", "trajectory_optimiser"):
+        m.spin_until(lambda o=owner: "the plan is locked" in m.graph.log(o), 30, f"{owner}'s lock")
     r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.DOUBLE, 150.0))
     assert not r.successful and "cannot change until it completes or is aborted" in r.reason
     r = set_param(m, "trajectory_optimiser", Parameter("limits.cruise_speed", Parameter.Type.DOUBLE, 8.0))
@@ -164,7 +164,9 @@ def test_the_parameter_lock_refuses_then_accepts(start_mission):
     m.wait_phase(ABORTED)
     r = set_param(m, "mode_supervisor", Parameter("formation.transition", Parameter.Type.STRING, "paper"))
     assert r.successful, r.reason  # between missions
-    # An integer where a float is expected is taken as that number.
+    # An integer where a float is expected is taken as that number (once the planner has heard
+    # the abort).
+    m.spin_until(lambda: "the plan is unlocked" in m.graph.log("coverage_planner"), 30, "the planner's unlock")
     r = set_param(m, "coverage_planner", Parameter("quality.coverage_length", Parameter.Type.INTEGER, 150))
     assert r.successful, r.reason
     m.spin_until(lambda: m.state.plan_id != plan_id and m.state.phase == READY, 30, "the new plan in READY")
