@@ -36,12 +36,27 @@ def split(battery_wh: float = BATTERY_WH):
 
 
 @lru_cache(maxsize=1)
-def _landed():
+def _returning():
     m, _, schedule = split()
     sup = supervisor(m, 10.0, schedule)
     sup.execute(10.0)
-    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.LANDED)
+    t, _, _ = fly(sup, 10.0, lambda s, t: s.phase is Phase.RETURNING and s.clock.tau(t) > 5.0)
     return sup, t
+
+
+@lru_cache(maxsize=1)
+def _landed():
+    sup, t = _returning()
+    sup = copy.copy(sup)
+    t, _, _ = fly(sup, t, lambda s, t: s.phase is Phase.LANDED)
+    return sup, t
+
+
+def returning():
+    """A supervisor (without mission.auto_swap) flying home after sortie 1, 5 s into the return,
+    and the time (a copy, as ``landed``)."""
+    sup, t = _returning()
+    return copy.copy(sup), t
 
 
 def landed():
@@ -295,3 +310,59 @@ def test_the_split_moves_only_a_fresh_ready_to_the_spots():
     assert np.allclose(held.positions(10.0), elsewhere)
     held.execute(10.0)
     assert np.allclose(held.join.start, elsewhere)  # the take-off starts where they are
+
+
+def _stream(sup, t):
+    """What the stream of ``sup`` said at t (the distance computer's last formation/offsets)."""
+    from mission_manager.core.execution.restore import LiveSetpoints
+
+    snap = sup.snapshot(t)
+    return LiveSetpoints(sup.positions(t), snap.plan_id, snap.phase, snap.mission_time(t), None, t, snap.time_rate(t))
+
+
+def test_a_restart_without_a_record_on_the_way_home_holds_then_returns_and_lands_once_the_split_is_in():
+    """No state file, the stream RETURNING: held where it was (no jump), the return planned
+    again from the hold when the split comes, landing on the spots at the tau reached; the next
+    sortie takes off from there. A resume before the split is refused (NO_PLAN)."""
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    m, _, schedule = split()
+    sup, t = returning()
+    live = _stream(sup, t)
+    reached = sup.tau_reached
+    assert live.mission_time == pytest.approx(reached)  # a return's stream says the tau reached
+    again = MissionSupervisor(SupervisorSettings(), t + 0.5)
+    again.adopt(m.flight, t + 0.5, live, "no state file")
+    assert again.phase is Phase.RETURNING and "no state file" in again.reason
+    assert np.array_equal(again.positions(t + 1.0), live.positions)
+    with pytest.raises(CommandRefused) as exc:
+        again.resume(t + 1.0)
+    assert exc.value.reason_code == Refusal.NO_PLAN
+    again.sorties(t + 1.5, schedule, m.flight.plan_id)
+    assert again.phase is Phase.RETURNING and again.join is not None and again.sortie == 1
+    assert np.array_equal(again.join.start, live.positions)  # from the hold: no jump
+    t, step, _ = fly(again, t + 1.5, lambda s, t: s.phase is Phase.LANDED)
+    assert step <= SPEED * DT
+    assert np.allclose(again.positions(t), schedule.spots) and again.tau_reached == pytest.approx(reached)
+    again.resume(t + 1.0)
+    assert again.phase is Phase.EXECUTING and again.sortie == 2 and again.join_mission_time == pytest.approx(reached)
+
+
+def test_a_restart_without_a_record_on_the_ground_stays_landed_at_the_sortie_the_split_says():
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    m, _, schedule = split()
+    sup, t = landed()
+    live = _stream(sup, t)
+    again = MissionSupervisor(SupervisorSettings(), t + 0.5)
+    again.adopt(m.flight, t + 0.5, live, "no state file")
+    assert again.phase is Phase.LANDED and np.array_equal(again.positions(t + 1.0), live.positions)
+    again.update(t + 30.0)  # nothing takes off by itself (no mission.auto_swap)
+    again.sorties(t + 30.0, schedule, m.flight.plan_id)
+    assert again.phase is Phase.LANDED and again.sortie == 1 and "adopted" in again.reason
+    again.resume(t + 31.0)
+    assert (
+        again.phase is Phase.EXECUTING
+        and again.sortie == 2
+        and again.join_mission_time == pytest.approx(sup.tau_reached)
+    )

@@ -1,8 +1,9 @@
 """Sorties over DDS with real faults (SPEC section 12): the small mission on a battery two
-sorties long, on simulated time the test drives; ``kill -9`` of the supervisor while the fleet
-flies home and again while it stands on the ground between the sorties, of the streaming node on
-the ground, of the trajectory optimiser in the second sortie; the operator's mission/resume
-after the swap. The setpoint stream is recorded throughout: it never jumps."""
+sorties long, on simulated time the test drives; ``kill -9`` of the coverage planner in the
+first sortie, of the supervisor while the fleet flies home and again while it stands on the
+ground between the sorties, of the streaming node and of both plan owners on the ground, of the
+trajectory optimiser in the second sortie (the streaming node in flight: test_execution_dds);
+the operator's mission/resume after the swap. The setpoint stream is recorded throughout: it never jumps."""
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ RETURNING, LANDED, COMPLETE = MissionState.PHASE_RETURNING, MissionState.PHASE_L
 EXECUTING = MissionState.PHASE_EXECUTING
 
 
-def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_stream(probe, start_mission):
+def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_stream(probe, start_mission):
     from test_execution_dds import restart_args
 
     m = start_on_sim_time(
@@ -35,6 +36,12 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     )
     assert m.state.phase == MissionState.PHASE_READY and m.state.sortie_count == 2
     _, result = m.execute()
+    plan_id = m.state.plan_id
+    # kill -9 of the area's planner in sortie 1: its successor plans the same area, the sortie
+    # flies on (the supervisor refuses any other plan while the mission runs)
+    m.spin_until(lambda: m.state.phase == EXECUTING, 30, "sortie 1 taking off")
+    m.graph.kill("coverage_planner")
+    m.graph.start("coverage_planner", m.config, m.args, log_name="coverage_planner-2")
     m.spin_until(lambda: m.state.phase == RETURNING, 90, "the end of sortie 1: the return")
     assert "sortie 1 ends" in m.state.reason
     m.spin_for(1.0)
@@ -71,6 +78,20 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     m.spin_until(lambda: len(m.offsets) > count + 5, 40, "the restarted stream")
     held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
     assert m.state.phase == LANDED and np.abs(held - spots).max() < 1e-6
+    # kill -9 of both plan owners on the ground: their successors publish the same plan (and
+    # split); the mission stays LANDED where it was
+    assert "[INFO]" in m.graph.log("coverage_planner-2")  # up since sortie 1
+    m.trajectory = None
+    for owner in ("coverage_planner", "trajectory_optimiser"):
+        m.graph.kill(owner)
+    m.graph.start("coverage_planner", m.config, m.args, log_name="coverage_planner-3")
+    m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-2")
+    m.spin_until(lambda: m.trajectory is not None, 60, "the restarted owners' plan")
+    assert m.trajectory.plan_id == plan_id
+    m.spin_for(1.0)
+    held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
+    assert m.state.phase == LANDED and m.state.plan_id == plan_id and m.state.sortie == 1
+    assert np.abs(held - spots).max() < 1e-6
     # the goal was lost with the first restart: a new one takes the landed mission over
     _, result = m.execute(start_time=0.0)
     r = m.trigger(m.resume_client)  # the operator swapped the batteries
@@ -79,11 +100,10 @@ def test_kill_9_returning_landed_and_in_a_sortie_keeps_the_sorties_and_the_strea
     assert m.state.join_mission_time == pytest.approx(landed_tau)  # on from where sortie 1 stopped
     # kill -9 of the plan's owner in sortie 2: its successor sends the same plan and split; the
     # sortie flies on untouched
-    plan_id = m.state.plan_id
     m.spin_until(lambda: m.state.phase == EXECUTING and not m.state.joining, 60, "sortie 2 on the line")
     m.graph.kill("trajectory_optimiser")
-    m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-2")
-    m.spin_until(lambda: "[INFO]" in m.graph.log("trajectory_optimiser-2"), 40, "the restarted optimiser")
+    m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-3")
+    m.spin_until(lambda: "[INFO]" in m.graph.log("trajectory_optimiser-3"), 40, "the restarted optimiser")
     m.spin_until(lambda: m.state.phase == COMPLETE, 120, "the mission complete, landed")
     assert m.state.plan_id == plan_id
     assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_COMPLETED

@@ -121,6 +121,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "coverage_log": rec.coverage_log,
         "goals": rec.goals,
         "sorties": rec.sorties,
+        "split": rec.split,
         "battery_j": settings["battery_j"],
         "usable_j": settings["usable_j"],
         "refly": _refly_figures(rec.refly, out),

@@ -59,6 +59,7 @@ class Record:
     refly: dict = field(default_factory=dict)
     goals: list[dict] = field(default_factory=list)  # every goal's plan and result
     sorties: list[dict] = field(default_factory=list)  # every landing of a sortie (SPEC section 12)
+    split: dict = field(default_factory=dict)  # the plan's sorties as its owner published them (mission/sorties)
 
 
 class DemoSession:
@@ -82,6 +83,7 @@ class DemoSession:
         node.create_subscription(CoverageSummary, "coverage/summary", self._on_coverage, LATCHED)
         self.refly_client = node.create_client(Trigger, "mission/plan_refly")
         node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
+        node.create_subscription(String, "mission/sorties", self._on_split, LATCHED)
         self.action = ActionClient(node, ExecuteMission, "mission/execute")
         self.inspect = node.create_client(RequestInspection, "mission/request_inspection")
         self.pause_client = node.create_client(Trigger, "mission/pause")
@@ -102,6 +104,18 @@ class DemoSession:
         self.rec.continuity.set_speeds(list(msg.agent_max_speeds))
         geometry = msg_to_geometry(msg.geometry)
         self.rec.no_fly.set_holes(no_fly_union(geometry.holes), geometry.hole_margin)
+
+    def _on_split(self, msg: String) -> None:
+        """The first mission's split (the report's sorties map and its planned energies)."""
+        if self.rec.refly.get("requested"):
+            return
+        doc = json.loads(msg.data)
+        self.rec.split = {
+            "home_spots": doc.get("home_spots", []),
+            "planned": [
+                {"tau_end": s["tau_end"], "energy_j": [a["energy_j"] for a in s["agents"]]} for s in doc["sorties"]
+            ],
+        }
 
     def _on_waypoints(self, msg: PathMsg) -> None:
         if self.rec.refly.get("requested"):

@@ -132,7 +132,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
     t[P.IDLE, Event.EXECUTE] = Refuse("no plan has been received yet", Refusal.NO_PLAN)
     t[P.IDLE, Event.INSPECT] = Refuse(idle, Rejection.NO_MISSION, InspectionRejected)
     t[P.IDLE, Event.RESTORE] = Go(ALL - {P.IDLE}, restore.restore)
-    t[P.IDLE, Event.ADOPT] = Go(frozenset({P.READY, P.PAUSING, P.PAUSED}), restore.adopt)
+    t[P.IDLE, Event.ADOPT] = Go(frozenset({P.READY, P.PAUSING, P.PAUSED, P.RETURNING, P.LANDED}), restore.adopt)
     for phase in ENDED:
         t[phase, Event.INSPECT] = Refuse(
             "the mission has ended ({phase}): nothing left to inspect", Rejection.NO_MISSION, InspectionRejected

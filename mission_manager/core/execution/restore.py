@@ -177,7 +177,10 @@ def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: L
     d.changed = True
     source = "the setpoint stream" if live.phase is not None else "the UAVs' poses"
     tau = float(live.mission_time)
-    ours = live.plan_id == plan.plan_id and live.phase in MOVING and math.isfinite(tau) and 0.0 <= tau <= plan.duration
+    in_plan = live.plan_id == plan.plan_id and math.isfinite(tau) and 0.0 <= tau <= plan.duration
+    if in_plan and live.phase in (Phase.RETURNING, Phase.LANDED):
+        return _adopt_home(d, now, plan, live, why)
+    ours = in_plan and live.phase in MOVING
     if ours and _continues(d, s, live):
         return begin_stop(
             d,
@@ -203,6 +206,30 @@ def adopt(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan, live: L
         f"restarted without a usable state file ({why}): plan {plan.plan_id[:12]} ready, every UAV held where "
         f"{source} had it; an ExecuteMission goal joins from there"
     )
+    return d.reason
+
+
+def _adopt_home(d: Draft, now: float, plan: FlightPlan, live: LiveSetpoints, why: str) -> str:
+    """The stream of a fleet flying home (RETURNING) or on the ground between sorties (LANDED):
+    held where it is, at the mission time reached (the stream's tau then). The split
+    (``sorties.attach``) says which sortie that was and plans the return again from the hold;
+    the energy of that sortie is counted from here (the record that had it is lost)."""
+    tau = float(live.mission_time)
+    d.hold = np.asarray(live.positions, dtype=float).copy()
+    d.clock = MissionClock.hold(now, tau, plan.duration)
+    d.phase, d.stop_target, d.landing_phase = live.phase, Phase.PAUSED, Phase.LANDED
+    d.tau_reached = d.join_mission_time = tau
+    d.sortie = 0  # not known until the split is in
+    d.metered, d.batteries = None, None
+    d.landed_since = now if live.phase is Phase.LANDED else None
+    head = f"restarted without a usable state file ({why}) at tau = {tau:.1f} s reached"
+    if live.phase is Phase.LANDED:
+        d.reason = f"{head}: on the ground between sorties where the setpoint stream held the fleet"
+    else:
+        d.reason = (
+            f"{head}: the fleet was flying home; held where the setpoint stream had it until the split "
+            "(mission/sorties) is in, then it returns and lands"
+        )
     return d.reason
 
 

@@ -65,6 +65,11 @@ class SortieSchedule:
         k = int(np.searchsorted(np.asarray(self.ends), tau + EPS_TAU, side="right"))
         return min(k, len(self.ends) - 1)
 
+    def reached_in(self, tau: float) -> int:
+        """1-based number of the planned sortie that reached mission time ``tau`` (the one that
+        ended at it, when it is a seam)."""
+        return 1 + sum(1 for e in self.ends if e < tau - EPS_TAU)
+
     def end_after(self, tau: float) -> float:
         return self.ends[self.planned(tau)]
 

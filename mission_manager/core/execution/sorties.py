@@ -202,6 +202,10 @@ def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") 
 
 def resume_return(d: Draft, s: SupervisorSettings, now: float) -> str:
     """mission/resume in RETURNING held after a restart of the graph: the return goes on."""
+    if d.join is None:  # adopted on the way home: the return is planned when the split is in
+        raise CommandRefused(
+            "the return home is planned again once the split (mission/sorties) has arrived", Refusal.NO_PLAN
+        )
     if d.clock.rate(now) > 0.0 or d.clock.rate_to > 0.0:
         raise CommandRefused("the fleet is already returning home", Refusal.NOT_APPLICABLE)
     d.clock = ramp(d, now, 1.0, s.clock_lead)
@@ -327,6 +331,25 @@ def restored(d: Draft, now: float, sortie: SortieStatus | None) -> None:
     d.tau_reached = d.join_mission_time
 
 
+def _adopted_home(d: Draft, s: SupervisorSettings, now: float, schedule: SortieSchedule | None) -> str:
+    """The split for a fleet adopted flying home or on the ground (``restore.adopt``): the
+    sortie is the planned one that reached the mission time reached; a held return flies home
+    from the hold and lands."""
+    if schedule is None:
+        d.reason = "the split says one flight (an unlimited battery), the stream said sorties: held; abort to end"
+        d.changed = True
+        return d.reason
+    d.sortie = schedule.reached_in(d.tau_reached)
+    d.changed = True
+    if d.phase is Phase.RETURNING and d.join is None:
+        return begin_return(d, s, now, f"sortie {d.sortie} (adopted on the way home)", d.landing_phase)
+    d.reason = (
+        f"on the ground after sortie {d.sortie} at tau = {d.tau_reached:.1f} s (adopted): swap the batteries, then "
+        "mission/resume" + (" (or wait for mission.auto_swap)" if s.auto_swap else "")
+    )
+    return d.reason
+
+
 def attach(d: Draft, s: SupervisorSettings, now: float, schedule: SortieSchedule | None, plan_id: str) -> str:
     """The split of plan ``plan_id`` arrived (None: an unlimited battery); a fresh READY then
     waits on the spots."""
@@ -334,6 +357,8 @@ def attach(d: Draft, s: SupervisorSettings, now: float, schedule: SortieSchedule
         return f"sorties of plan {plan_id[:12]} kept for when it arrives"
     d.schedule = schedule
     d.split_known = True
+    if d.phase in (Phase.RETURNING, Phase.LANDED) and d.sortie == 0:
+        return _adopted_home(d, s, now, schedule)
     if schedule is not None and d.phase is Phase.READY and d.hold is None:
         # a fresh READY (held at the plan's first slots) waits on the spots instead; a hold of
         # its own (the UAVs' reported poses, an adopted stream, the last landing) stays: the
