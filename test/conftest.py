@@ -13,7 +13,7 @@ from hypothesis import settings
 from mission_manager.core.coverage.lanes import plan_coverage
 from mission_manager.core.mission.camera import Camera
 from mission_manager.core.trajectory.optimiser import TrajectorySettings
-from mission_manager.demo.processes import TRANSPORTS
+from mission_manager.demo.processes import dds_profile
 
 # Hypothesis profiles. The default draws the same cases on every run and every machine
 # (derandomised: a fresh CI never meets a case the last one did not); `random` draws new ones
@@ -67,11 +67,12 @@ def camera() -> Camera:
 def pytest_configure(config) -> None:
     """Keep DDS on this machine and on a domain of this run's own, before rclpy starts: with
     pytest-xdist every worker gets a domain of its own (the run's, shifted), so two workers'
-    graphs never see each other. Fast DDS talks over UDP on loopback only (``TRANSPORTS``): its
-    shared-memory transport leaves locked segments behind a ``kill -9``, and a participant restarted
-    onto them may never hear the others (eProsima/Fast-DDS#5053, #5469) - the fault tests kill."""
+    graphs never see each other. Fast DDS's data goes over UDP on loopback only
+    (``processes.PROFILE``): its shared-memory ports outlive a ``kill -9``, and a participant
+    restarted onto its predecessor's port may never hear the others (eProsima/Fast-DDS#5053,
+    #4728) - the fault tests kill."""
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", TRANSPORTS)
+    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     if worker.startswith("gw"):

@@ -1,7 +1,7 @@
 """Start the project's executables the way `ros2 run` does and stop them (SIGINT, then SIGKILL
 of the process group): shared by mission-demo, the DDS tests and the benchmarks. Every process
 gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the caller's ROS_DOMAIN_ID and, unless the caller
-chose otherwise, Fast DDS on UDP alone (``TRANSPORTS``)."""
+chose otherwise, Fast DDS's data on UDP over loopback, no shared memory (``PROFILE``)."""
 
 from __future__ import annotations
 
@@ -13,18 +13,27 @@ import time
 from collections.abc import Iterable
 from pathlib import Path
 
-#: Fast DDS's builtin transports for every process started here (FASTDDS_BUILTIN_TRANSPORTS):
-#: UDP on loopback, no shared memory. A ``kill -9`` leaves Fast DDS's shared-memory ports locked,
-#: and a participant restarted onto them may never hear the others (eProsima/Fast-DDS#5053,
-#: #5469); the fault tests and the demo's faults kill processes on purpose.
-TRANSPORTS = "UDPv4"
+#: The Fast DDS profile of every process started here (FASTRTPS_DEFAULT_PROFILES_FILE): user
+#: data on UDP over loopback, no shared memory. ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST makes
+#: rmw_fastrtps replace the builtin transports by a shared-memory and a UDP one (so
+#: FASTDDS_BUILTIN_TRANSPORTS does not reach them), and a ``kill -9`` leaves the shared-memory
+#: ports behind: a participant restarted onto its predecessor's port may never hear the others
+#: (eProsima/Fast-DDS#5053, #4728). The fault tests and the demo's faults kill on purpose.
+PROFILE = "fastdds_udp_localhost.xml"
+
+
+def dds_profile() -> Path:
+    """The installed profile (share/mission_manager/config)."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("mission_manager")) / "config" / PROFILE
 
 
 def environment(log_dir: Path | None = None, domain: int | None = None) -> dict[str, str]:
     """The environment of a run: localhost-only discovery, a domain of its own, logs here."""
     env = os.environ.copy()
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", TRANSPORTS)
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
     env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 99)))

@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     settings = demo_settings(values)
     env = environment(out)
-    keys = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTDDS_BUILTIN_TRANSPORTS", "ROS_DOMAIN_ID", "ROS_HOME")
+    keys = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_DOMAIN_ID", "ROS_HOME")
     os.environ.update({k: env[k] for k in keys})
     (out / "mission_state.json").unlink(missing_ok=True)  # a demo starts from nothing
     (out / "refly.json").unlink(missing_ok=True)
