@@ -11,13 +11,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 from mission_manager.core.mission.energy import EnergyModel
-from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.config import load_parameters, mission_config, sortie_settings
 from mission_manager.core.planning.plan import plan_mission, surveillance_tracks
 from mission_manager.core.planning.sorties import (
     home_spots,
@@ -41,28 +42,32 @@ def best(fn, repeat: int = 3) -> float:
 
 
 def scenario_2() -> None:
-    plan = plan_mission(mission_config(load_parameters(ROOT / "config" / "mission.yaml")), 10.0)
-    flight, home = plan.flight, plan.coverage.waypoints[0, :2]
+    values = load_parameters(ROOT / "config" / "mission.yaml")
+    plan = plan_mission(mission_config(values), 10.0)
+    settings = sortie_settings(values)  # the demo's home, spacing and layers
+    flight = plan.flight
+    home = settings.home_for(plan.coverage.waypoints[0, :2], flight.geometry.origin)
     taus = mission_grid(flight.duration)
     t_fine = np.interp(np.arange(4 * (len(taus) - 1) + 1) / 4, np.arange(len(taus)), taus)
     tracks_time = best(lambda: surveillance_tracks(flight.geometry, flight, t_fine))
     tracks, yaw = surveillance_tracks(flight.geometry, flight, t_fine)
-    spots = home_spots(home, flight.geometry.fleet_size, 5.0, float(yaw[0]))
-    costs_time = best(lambda: plan_costs(flight, tracks, taus, spots, EnergyModel(), 5.0))
-    costs = plan_costs(flight, tracks, taus, spots, EnergyModel(), 5.0)
-    print(f"Scenario 2: {flight.duration:.0f} s of mission, {len(taus)} grid points, 7 UAVs")
+    spots = home_spots(home, flight.geometry.fleet_size, settings.home_spacing, float(yaw[0]))
+    model = settings.model
+    costs_time = best(lambda: plan_costs(flight, tracks, taus, spots, model, settings.layer_spacing))
+    costs = plan_costs(flight, tracks, taus, spots, model, settings.layer_spacing)
+    print(f"Scenario 2: {flight.duration:.0f} s of mission, {len(taus)} grid points, 7 UAVs, home {home.tolist()}")
     print(f"  line tracks              {tracks_time * 1000:8.1f} ms")
     print(f"  energies (line + joins)  {costs_time * 1000:8.1f} ms")
     print(f"{'battery Wh':>11} {'sorties':>8} {'split ms':>9} {'plan_sorties ms':>16} {'total h':>8}")
-    for wh in (0.0, 1000.0, 600.0, 400.0, 300.0, 200.0):
-        model = EnergyModel(battery_wh=wh)
+    for wh in (0.0, 1000.0, 600.0, 400.0, 300.0, 200.0, 180.0):  # 180 Wh: config/mission.yaml's, the demo's
+        battery = dataclasses.replace(model, battery_wh=wh)
         try:
-            result = plan_sorties(flight, model, home, 5.0, 5.0)
+            result = plan_sorties(flight, battery, home, settings.home_spacing, settings.layer_spacing)
         except SortieInfeasible as exc:
             print(f"{wh:11.0f}  refused: about {exc.missing_m:.0f} m beyond a battery's reach")
             continue
-        dp = best(lambda m=model: split(costs, m.usable))
-        whole = best(lambda m=model: plan_sorties(flight, m, home, 5.0, 5.0), repeat=1)
+        dp = best(lambda m=battery: split(costs, m.usable))
+        whole = best(lambda m=battery: plan_sorties(flight, m, home, settings.home_spacing, settings.layer_spacing))
         print(
             f"{wh:11.0f} {len(result.sorties):8d} {dp * 1000:9.1f} {whole * 1000:16.1f} {result.total_time / 3600:8.2f}"
         )

@@ -143,3 +143,19 @@ def test_a_short_leg_stays_rest_to_rest_with_or_without_cruise():
     goal = np.array([[40.0, 0.0, 50.0], [50.0, 0.0, 50.0]])  # 40 m: below 1.875 v^2 / a = 75 m
     a, b = (plan_join(start, goal, ENV, 10.0, SPACING, cruise=c) for c in (True, False))
     assert a.ramps is None and np.array_equal(a.durations, b.durations)
+
+
+@pytest.mark.parametrize("s", [0.0, 1e-300, 1e-12, 0.004, 0.2, 0.5, 0.5 + 1e-12, 0.73, 1.0 - 1e-9, 1.0])
+def test_the_minimum_jerk_inverse_is_the_root_of_the_shape_and_a_bisections(s):
+    """Newton's u against a 60-step bisection of the shape (the reference), and s(u) = s."""
+    from mission_manager.core.trajectory.profile import minimum_jerk, minimum_jerk_inverse
+
+    u = float(minimum_jerk_inverse(np.array([s]))[0])
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if float(minimum_jerk(np.array([mid]))[0][0]) < s else (lo, mid)
+    assert 0.0 <= u <= 1.0
+    assert abs(float(minimum_jerk(np.array([u]))[0][0]) - s) <= 1e-15  # a few units of the last place
+    if 1e-6 <= s <= 1.0 - 1e-6:  # near 0 and 1 many u give the same s in floating point
+        assert u == pytest.approx(0.5 * (lo + hi), abs=1e-9)

@@ -33,7 +33,7 @@ from ..execution.reference import FlightPlan, join_router
 from ..execution.schedule import LAST_METRE, last_metre
 from ..formation.join import Join, plan_join
 from ..mission.energy import AIRBORNE, EnergyModel
-from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, cruise_speed_squared
+from ..trajectory.profile import MIN_JERK_SPEED_SQUARED, cruise_speed_squared, minimum_jerk_inverse
 from .config import SortieSettings
 from .plan import surveillance_tracks
 
@@ -111,11 +111,12 @@ def split(costs: SortieCosts, usable: float) -> SortieSplit:
     start = np.full(n, -1, dtype=np.int64)
     count[0], energy[0] = 0, 0.0
     base = costs.enter - costs.along  # the sortie entering at a needs base[:, a] + (along + leave)[:, b]
+    # every energy is >= 0: no sortie ending at b entering before firsts[b] flies less line than a battery
+    firsts = np.zeros(n, dtype=np.int64)
+    if np.isfinite(limit):
+        firsts = np.max([np.searchsorted(row, row - limit, side="left") for row in costs.along], axis=0)
     for b in range(1, n):
-        # every energy is >= 0: no sortie entering before ``first`` flies less line than a battery
-        first = 0
-        if np.isfinite(limit):
-            first = max(int(np.searchsorted(row, row[b] - limit, side="left")) for row in costs.along)
+        first = int(firsts[b])
         if first >= b:
             continue
         a = np.arange(first, b)
@@ -157,46 +158,52 @@ def _refuse(costs: SortieCosts, limit: float) -> None:
     )
 
 
-def _min_jerk_inverse(s: np.ndarray) -> np.ndarray:
-    """u in [0, 1] with 10u^3 - 15u^4 + 6u^5 = s (monotone), by bisection to 1e-12."""
-    lo, hi = np.zeros_like(s), np.ones_like(s)
-    for _ in range(42):
-        mid = 0.5 * (lo + hi)
-        below = mid**3 * (10.0 - 15.0 * mid + 6.0 * mid * mid) < s
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
-
-
 def join_energy(join: Join | None, model: EnergyModel, ground: float = 0.0) -> np.ndarray | float:
-    """[J] (N,) of every agent over a join, in closed form: each leg is a rest-to-rest move
-    along a straight line, minimum-jerk or with a cruise (the hover power over its time, the
-    drag power over the integral of v^2, the climb power over the height climbed), counted
-    while the agent is airborne (above ``ground`` + 0.2 m: a take-off's first and a landing's
-    last fraction of a leg are not; those vertical legs are minimum-jerk); 0 for no join."""
+    """[J] (N,) of every agent over a join, in closed form (``joins_energy``); 0 for no join."""
     if join is None:
         return 0.0
-    pts = join.waypoints()  # (legs + 1, N, 3)
+    return joins_energy([join], model, ground)[0]
+
+
+def joins_energy(joins: list[Join], model: EnergyModel, ground: float = 0.0) -> np.ndarray:
+    """[J] (len(joins), N) of every agent over each join, in closed form: each leg is a
+    rest-to-rest move along a straight line, minimum-jerk or with a cruise (the hover power over
+    its time, the drag power over the integral of v^2, the climb power over the height climbed),
+    counted while the agent is airborne (above ``ground`` + 0.2 m: a take-off's first and a
+    landing's last fraction of a leg are not; those vertical legs are minimum-jerk). Joins of as
+    many legs are computed together (one numpy pass for the grid's joins, not one per join)."""
+    out = np.zeros((len(joins), len(joins[0].start) if joins else 0))
+    groups: dict[int, list[int]] = {}
+    for k, join in enumerate(joins):
+        groups.setdefault(len(join.durations), []).append(k)
     floor = ground + AIRBORNE
-    total = np.zeros(len(join.start))
-    for leg, d in enumerate(join.durations):
-        if d <= 0.0:
-            continue
-        z0, z1 = pts[leg, :, 2], pts[leg + 1, :, 2]
-        delta = pts[leg + 1] - pts[leg]
-        # the share of the leg's time spent airborne, and the height climbed while airborne
-        crossing = (np.minimum(z0, z1) < floor) & (np.maximum(z0, z1) > floor)
-        u = np.zeros(len(z0))
-        if crossing.any():  # the take-off's and the landing's vertical legs only
-            u[crossing] = _min_jerk_inverse((floor - z0[crossing]) / (z1[crossing] - z0[crossing]))
-        share = np.where(crossing, np.where(z1 > z0, 1.0 - u, u), np.where(np.maximum(z0, z1) > floor, 1.0, 0.0))
-        climbed = np.where(crossing & (z1 > z0), z1 - floor, np.maximum(delta[:, 2], 0.0) * (share > 0.0))
-        horizontal = delta[:, 0] ** 2 + delta[:, 1] ** 2
-        total += model.hover_power * d * share
-        rho = 0.0 if join.ramps is None else float(join.ramps[leg])
-        squared = cruise_speed_squared(rho) if rho > 0.0 else MIN_JERK_SPEED_SQUARED
-        total += model.drag_power * squared * horizontal / d * (share > 0.0)
-        total += model.climb_power * climbed
-    return total
+    for legs, members in groups.items():
+        batch = [joins[k] for k in members]
+        pts = np.stack([j.waypoints() for j in batch])  # (G, legs + 1, N, 3)
+        durations = np.stack([np.asarray(j.durations, dtype=float) for j in batch])  # (G, legs)
+        ramps = np.stack([np.zeros(legs) if j.ramps is None else np.asarray(j.ramps, dtype=float) for j in batch])
+        total = np.zeros(pts.shape[0:1] + pts.shape[2:3])  # (G, N)
+        for leg in range(legs):
+            d = durations[:, leg][:, None]  # (G, 1)
+            moving = d > 0.0
+            z0, z1 = pts[:, leg, :, 2], pts[:, leg + 1, :, 2]
+            delta = pts[:, leg + 1] - pts[:, leg]
+            # the share of the leg's time spent airborne, and the height climbed while airborne
+            crossing = (np.minimum(z0, z1) < floor) & (np.maximum(z0, z1) > floor) & moving
+            u = np.zeros_like(z0)
+            if crossing.any():  # the take-off's and the landing's vertical legs only
+                u[crossing] = minimum_jerk_inverse((floor - z0[crossing]) / (z1[crossing] - z0[crossing]))
+            up = np.maximum(z0, z1) > floor
+            share = np.where(crossing, np.where(z1 > z0, 1.0 - u, u), np.where(up, 1.0, 0.0)) * moving
+            climbed = np.where(crossing & (z1 > z0), z1 - floor, np.maximum(delta[..., 2], 0.0) * (share > 0.0))
+            horizontal = delta[..., 0] ** 2 + delta[..., 1] ** 2
+            rho = ramps[:, leg][:, None]
+            squared = np.where(rho > 0.0, cruise_speed_squared(rho), MIN_JERK_SPEED_SQUARED)  # rho in [0, 1/2]
+            total += model.hover_power * d * share
+            total += model.drag_power * squared * horizontal / np.where(moving, d, 1.0) * (share > 0.0)
+            total += model.climb_power * climbed * moving
+        out[members] = total
+    return out
 
 
 def home_spots(home: np.ndarray, count: int, spacing: float, yaw: float) -> np.ndarray:
@@ -234,10 +241,13 @@ def plan_costs(
     leave = np.empty((len(tracks), n))
     landing = join_energy(last_metre(home), model)
     router = join_router(plan.geometry)
-    for j in range(n):
-        take_off, back = sortie_joins(plan, home, slots[:, j], slots[:, j], spacing, router)
-        enter[:, j] = join_energy(take_off, model)
-        leave[:, j] = join_energy(back, model) + landing
+    joins = [sortie_joins(plan, home, slots[:, j], slots[:, j], spacing, router) for j in range(n)]
+    for column, legs in ((enter, [t for t, _ in joins]), (leave, [b for _, b in joins])):
+        flown = [j for j, join in enumerate(legs) if join is not None]
+        column[:] = 0.0
+        if flown:
+            column[:, flown] = joins_energy([legs[j] for j in flown], model).T
+    leave += landing[:, None]
     return SortieCosts(np.asarray(taus, dtype=float), along, enter, leave)
 
 

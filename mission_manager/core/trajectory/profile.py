@@ -20,6 +20,25 @@ def minimum_jerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return u2 * u * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - u) ** 2, 60 * u * (1 - u) * (1 - 2 * u)
 
 
+def minimum_jerk_inverse(s: np.ndarray) -> np.ndarray:
+    """u in [0, 1] with s(u) = ``s`` for the minimum-jerk s (monotone): Newton's method on the
+    lower half, the upper half by the symmetry s(1 - u) = 1 - s(u). On [0, 1/2] s is convex and
+    s(u) <= 10u^3, so the start (s / 10)^(1/3) is at or below the root, every iterate after the
+    first at or above it, and the iterates fall to it quadratically: 8 steps reach the last bit
+    from any s in [0, 1/2] (a bisection needs 42 of numpy's calls for 1e-12)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    upper = s > 0.5
+    t = np.where(upper, 1.0 - s, s)
+    u = np.cbrt(t / 10.0)
+    for _ in range(8):
+        u2 = u * u
+        f = u2 * u * (10.0 - 15.0 * u + 6.0 * u2) - t
+        slope = 30.0 * u2 * (1.0 - u) ** 2
+        u = np.where(slope > 0.0, u - f / np.where(slope > 0.0, slope, 1.0), u)
+        u = np.clip(u, 0.0, 0.5)
+    return np.where(upper, 1.0 - u, u)
+
+
 #: the integral over [0, 1] of s'(u)^2 for the minimum-jerk s: a move of D in T has the integral
 #: of v^2 = MIN_JERK_SPEED_SQUARED D^2 / T
 MIN_JERK_SPEED_SQUARED = 10.0 / 7.0
@@ -51,7 +70,7 @@ def cruise_shape(u: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray, np.
     return s, ds, dds
 
 
-def cruise_speed_squared(rho: float) -> float:
-    """The integral over [0, 1] of S'(u)^2 for ``cruise_shape(., rho)``: a move of D in T has the
-    integral of v^2 = this D^2 / T."""
+def cruise_speed_squared(rho: float | np.ndarray) -> float | np.ndarray:
+    """The integral over [0, 1] of S'(u)^2 for ``cruise_shape(., rho)`` (elementwise for an
+    array of shares): a move of D in T has the integral of v^2 = this D^2 / T."""
     return ((1.0 - 2.0 * rho) + 2.0 * rho * RAMP_SQUARED) / (1.0 - rho) ** 2
