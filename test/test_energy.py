@@ -209,11 +209,23 @@ def test_the_closed_form_join_energy_is_the_dense_integral_of_its_setpoints():
     slots, yaw = surveillance_tracks(plan.geometry, plan, np.array([0.0, 300.0]))
     home = home_spots(slots[:, 0, :2].mean(axis=0) + np.array([-80.0, 30.0]), len(slots), 5.0, float(yaw[0]))
     assert np.allclose(np.linalg.norm(np.diff(home[:, :2], axis=0), axis=1), 5.0) and np.all(home[:, 2] == 0.0)
-    for start, goal in ((home, slots[:, 0]), (slots[:, 1], home)):
-        join = plan_join(start, goal, plan.geometry.envelope, plan.cruise_speed, 5.0, join_router(plan.geometry))
+    joins = []
+    for start, goal, cruise in ((home, slots[:, 0], False), (slots[:, 1], home, False), (home, slots[:, 1], True)):
+        join = plan_join(
+            start, goal, plan.geometry.envelope, plan.cruise_speed, 5.0, join_router(plan.geometry), cruise
+        )
         closed = join_energy(join, MODEL)
         dense = dense_join(join, MODEL)
         assert np.allclose(closed, dense, rtol=1e-4)
+        joins.append(join)
+    assert joins[2].ramps is not None  # the cruising shape is checked too
+    # the grid's batch (joins of as many legs together) is each join's own energy
+    from mission_manager.core.planning.sorties import joins_energy, last_metre
+
+    joins += [last_metre(home)]
+    batch = joins_energy(joins, MODEL)
+    for k, join in enumerate(joins):
+        np.testing.assert_allclose(batch[k], join_energy(join, MODEL), rtol=1e-13)
 
 
 def test_a_small_mission_on_a_small_battery_splits_into_sorties_that_each_fit_re_checked_densely():
