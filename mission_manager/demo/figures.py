@@ -180,7 +180,7 @@ def _sortie_figures(out: Path, run: dict, poly: np.ndarray, leader: np.ndarray) 
     """The sorties on the map (the leader's path cut at every seam, where a sortie left the
     line) and the energy every UAV used in every sortie against the battery (SPEC section 12)."""
     sorties = run["sorties"]
-    colours = [plt.cm.tab10(k % 10) for k in range(len(sorties))]
+    colours = [plt.cm.tab20(k % 20) for k in range(len(sorties))]  # distinct up to 20 sorties
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
     taus = np.linspace(0.0, run["trajectory_duration_s"], len(leader))

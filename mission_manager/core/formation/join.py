@@ -180,19 +180,20 @@ def plan_join(
     a_h = envelope.max_agent_acceleration
 
     def vertical(dz: np.ndarray) -> float:
+        size = np.abs(dz)
+        if size.max() <= 1e-9:
+            return 0.0
         climb = np.where(dz > 0, dz / envelope.max_climb_rate, -dz / envelope.max_descent_rate)
-        need = np.maximum(PEAK_SPEED * climb, np.sqrt(PEAK_ACCEL * np.abs(dz) / a_v))
-        return float(need.max()) if np.abs(dz).max() > 1e-9 else 0.0
-
-    def level(a: np.ndarray, b: np.ndarray) -> float:
-        d = np.linalg.norm(b - a, axis=1)
-        need = np.maximum(PEAK_SPEED * d / cruise_speed, np.sqrt(PEAK_ACCEL * d / a_h))
-        return float(need.max()) if d.max() > 1e-9 else 0.0
+        return float(np.maximum(PEAK_SPEED * climb, np.sqrt(PEAK_ACCEL * size / a_v)).max())
 
     def cruising(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-        """(duration, ramp share) of the level leg a -> b, the faster of the two shapes."""
-        rest = level(a, b)
-        d = float(np.linalg.norm(b - a, axis=1).max())
+        """(duration, ramp share) of the level leg a -> b, the faster of the two shapes (the
+        rest-to-rest minimum-jerk move, or a cruise with its speed ramps)."""
+        lengths = np.linalg.norm(b - a, axis=1)
+        d = float(lengths.max())
+        if d <= 1e-9:
+            return 0.0, 0.0
+        rest = float(np.maximum(PEAK_SPEED * lengths / cruise_speed, np.sqrt(PEAK_ACCEL * lengths / a_h)).max())
         ramp = PEAK_SPEED * cruise_speed / a_h  # the speed ramp that reaches the cruise at a_h
         if not cruise or d < cruise_speed * ramp or d / cruise_speed + ramp >= rest:
             return rest, 0.0
