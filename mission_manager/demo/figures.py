@@ -177,13 +177,19 @@ def _dropout_figures(out: Path, run: dict, tracks: list[np.ndarray], poly: np.nd
 
 
 def _sortie_figures(out: Path, run: dict, poly: np.ndarray, leader: np.ndarray) -> list[str]:
-    """The sorties on the map (the leader's path cut at every seam, where a sortie left the
-    line) and the energy every UAV used in every sortie against the battery (SPEC section 12)."""
-    sorties = run["sorties"]
+    """The sorties on the map and the energy per UAV and sortie (SPEC section 12)."""
+    split = run.get("split") or {}
+    _sorties_map(out / "sorties.png", run["sorties"], run["trajectory_duration_s"], poly, leader, split)
+    _energy_bars(out / "energy.png", run, split.get("planned") or [])
+    return ["sorties.png", "energy.png"]
+
+
+def _sorties_map(path: Path, sorties: list[dict], duration: float, poly, leader, split: dict) -> None:
+    """The leader's path cut at every seam (where a sortie left the line), the landing spots."""
     colours = [plt.cm.tab20(k % 20) for k in range(len(sorties))]  # distinct up to 20 sorties
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
-    taus = np.linspace(0.0, run["trajectory_duration_s"], len(leader))
+    taus = np.linspace(0.0, duration, len(leader))
     start = 0.0
     for k, s in enumerate(sorties):
         sel = (taus >= start) & (taus <= s["tau"])
@@ -192,27 +198,27 @@ def _sortie_figures(out: Path, run: dict, poly: np.ndarray, leader: np.ndarray) 
             x, y = leader[sel][-1]
             ax.plot(x / 1000, y / 1000, "o", ms=5, mfc="w", mec=colours[k])
         start = s["tau"]
-    split = run.get("split") or {}
     spots = np.asarray(split.get("home_spots") or np.zeros((0, 2)), dtype=float)
     if len(spots):
         ax.plot(spots[:, 0] / 1000, spots[:, 1] / 1000, "k^", ms=5, label="landing spots")
-    _save_map(fig, ax, "Sorties: the leader's path by sortie, each seam circled", out / "sorties.png")
+    _save_map(fig, ax, "Sorties: the leader's path by sortie, each seam circled", path)
 
-    # What each battery gave: the capacity less what mission/state says is left on landing (the
-    # reports' estimate where a UAV reports, so a pack that drains fast shows; else the model's).
+
+def _energy_bars(path: Path, run: dict, planned: list[dict]) -> None:
+    """What each battery gave per sortie: the capacity less what mission/state says is left on
+    landing (the reports' estimate where a UAV reports, so a pack that drains fast shows; else
+    the model's), the plan's figure where the sorties flown are the planned ones."""
+    sorties = run["sorties"]
     left = np.array([s["energy_remaining_j"] for s in sorties], dtype=float)
     used = (run["battery_j"] - left) / 1000.0  # [sortie, uav] kJ
     n_sorties, n_uavs = used.shape
+    plan = np.array([p["energy_j"] for p in planned], dtype=float) / 1000.0 if len(planned) == n_sorties else None
     fig, ax = plt.subplots(figsize=(8, 3.6))
     width = 0.8 / n_uavs
     for i in range(n_uavs):
         x = np.arange(n_sorties) + (i - (n_uavs - 1) / 2) * width
         ax.bar(x, used[:, i], width, color=plt.cm.viridis(i / max(n_uavs - 1, 1)), label=f"uav {i + 1}")
-    planned = split.get("planned") or []
-    if len(planned) == n_sorties:  # the plan's own figure for each bar (not after an early return)
-        plan = np.array([p["energy_j"] for p in planned], dtype=float) / 1000.0
-        for i in range(n_uavs):
-            x = np.arange(n_sorties) + (i - (n_uavs - 1) / 2) * width
+        if plan is not None:  # not after an early return: its sorties are not the planned ones
             ax.plot(x, plan[:, i], "_", color="k", ms=6, label="planned" if i == 0 else None)
     ax.axhline(run["battery_j"] / 1000, color="k", lw=1, label="battery")
     ax.axhline(run["usable_j"] / 1000, color="tab:red", lw=1, ls="--", label="usable (above the reserve)")
@@ -223,9 +229,8 @@ def _sortie_figures(out: Path, run: dict, poly: np.ndarray, leader: np.ndarray) 
     ax.set_ylim(0.0, 1.45 * run["battery_j"] / 1000)  # room above the battery's line for the legend
     ax.legend(fontsize=7, ncol=5, loc="upper center")
     fig.tight_layout()
-    fig.savefig(out / "energy.png", dpi=130)
+    fig.savefig(path, dpi=130)
     plt.close(fig)
-    return ["sorties.png", "energy.png"]
 
 
 def _speed_plot(path: Path, run: dict) -> None:

@@ -237,14 +237,13 @@ def plan_costs(
     t_fine = np.interp(np.arange(tracks.shape[1]) / fine, np.arange(n), taus)
     along = np.stack([model.flown(t_fine, track)[::fine] for track in tracks])
     slots = tracks[:, ::fine]
-    enter = np.empty((len(tracks), n))
-    leave = np.empty((len(tracks), n))
+    enter = np.zeros((len(tracks), n))  # 0 where a UAV is already at its slot (no join)
+    leave = np.zeros((len(tracks), n))
     landing = join_energy(last_metre(home), model)
     router = join_router(plan.geometry)
     joins = [sortie_joins(plan, home, slots[:, j], slots[:, j], spacing, router) for j in range(n)]
     for column, legs in ((enter, [t for t, _ in joins]), (leave, [b for _, b in joins])):
         flown = [j for j, join in enumerate(legs) if join is not None]
-        column[:] = 0.0
         if flown:
             column[:, flown] = joins_energy([legs[j] for j in flown], model).T
     leave += landing[:, None]
