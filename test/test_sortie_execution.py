@@ -366,3 +366,25 @@ def test_a_restart_without_a_record_on_the_ground_stays_landed_at_the_sortie_the
         and again.sortie == 2
         and again.join_mission_time == pytest.approx(sup.tau_reached)
     )
+
+
+def test_a_silent_stream_holds_the_return_home_without_a_jump_and_it_flies_on_after():
+    """The watchdog's pause in RETURNING (a fault only: the operator's is refused) ramps the
+    return's clock to rest; however long the silence, the setpoints stay where they stopped;
+    the resume flies the return on and the fleet lands on its spots."""
+    _, _, schedule = split()
+    sup, t = returning()
+    with pytest.raises(CommandRefused) as exc:
+        sup.pause(t, "paused by the operator")
+    assert exc.value.reason_code == Refusal.NOT_APPLICABLE
+    sup.pause(t, "setpoint stream silent for 1.10 s", fault=True)
+    assert sup.phase is Phase.RETURNING and sup.fault
+    t, step, _ = fly(sup, t, lambda s, t: s.clock.rate(t) == 0.0 and s.clock.rate_to == 0.0, limit=60.0)
+    assert step <= SPEED * DT
+    held = sup.positions(t)
+    t, _, _ = fly(sup, t, lambda s, t: False, limit=120.0)  # two minutes of silence: nothing moves
+    assert np.array_equal(sup.positions(t), held) and sup.phase is Phase.RETURNING
+    sup.resume(t)
+    assert not sup.fault
+    t, step, _ = fly(sup, t, lambda s, t: s.phase is Phase.LANDED)
+    assert step <= SPEED * DT and np.allclose(sup.positions(t), schedule.spots)

@@ -23,8 +23,18 @@ TIMEOUT, PERIOD = 0.5, 0.05
 def test_an_executing_mission_pauses_once_the_stream_is_silent_longer_than_the_timeout():
     assert watch_stream(Phase.EXECUTING, "", TIMEOUT + 0.01, None, 10.0, TIMEOUT, True) == ("pause", None)
     assert watch_stream(Phase.EXECUTING, "", TIMEOUT - 0.01, None, 10.0, TIMEOUT, True) == (None, None)
-    for phase in (Phase.READY, Phase.PAUSED, Phase.COMPLETE, Phase.ABORTED):  # nothing to pause
+    for phase in (Phase.READY, Phase.PAUSED, Phase.LANDED, Phase.COMPLETE, Phase.ABORTED):  # nothing to pause
         assert watch_stream(phase, "", 10.0, None, 10.0, TIMEOUT, True)[0] is None
+
+
+def test_a_return_home_holds_on_a_silent_stream_once_and_flies_on_when_it_is_back():
+    fault = "setpoint stream silent for 0.60 s"
+    assert watch_stream(Phase.RETURNING, "", TIMEOUT + 0.01, None, 10.0, TIMEOUT, True) == ("pause", None)
+    assert watch_stream(Phase.RETURNING, "", TIMEOUT - 0.01, None, 10.0, TIMEOUT, True) == (None, None)
+    assert watch_stream(Phase.RETURNING, fault, TIMEOUT + 5.0, None, 10.0, TIMEOUT, True) == (None, None)  # held
+    assert watch_stream(Phase.RETURNING, fault, 0.01, None, 20.0, TIMEOUT, True) == (None, 20.0)
+    assert watch_stream(Phase.RETURNING, fault, 0.01, 20.0, 20.0 + RESUME_DELAY, TIMEOUT, True) == ("resume", None)
+    assert watch_stream(Phase.RETURNING, fault, 0.01, 20.0, 30.0, TIMEOUT, False)[0] is None  # the operator's resume
 
 
 def test_on_real_time_the_silence_is_the_steady_time_since_the_last_message():

@@ -161,9 +161,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
         t[phase, Event.EXECUTE] = Go(frozenset({phase}), actions.take_over)
         t[phase, Event.INSPECT] = Refuse(between, Rejection.NO_MISSION, InspectionRejected)
     t[P.RETURNING, Event.TICK] = Go(frozenset({P.RETURNING, P.LANDED, P.COMPLETE, P.ABORTED}), actions.tick)
-    t[P.RETURNING, Event.PAUSE] = Refuse(
-        "the fleet is flying home to land (returning): it waits on the ground, LANDED", Refusal.NOT_APPLICABLE
-    )
+    t[P.RETURNING, Event.PAUSE] = Go(frozenset({P.RETURNING}), sorties.hold_return)  # a stream fault only
     t[P.RETURNING, Event.RESUME] = Go(frozenset({P.RETURNING}), sorties.resume_return)
     t[P.RETURNING, Event.ABORT] = Go(frozenset({P.RETURNING}), sorties.abort)
     t[P.LANDED, Event.TICK] = Go(frozenset({P.LANDED, P.EXECUTING}), actions.tick)  # mission.auto_swap

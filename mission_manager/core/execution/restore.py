@@ -304,8 +304,8 @@ def watch_stream(
     resume: bool,
     late: bool = False,
 ) -> tuple[str | None, float | None]:
-    """The setpoint-stream watchdog: ("pause", _) when an executing mission's stream has been
-    silent for ``timeout``; ("resume", _) once a stream fault's pause has seen the stream healthy
+    """The setpoint-stream watchdog: ("pause", _) when an executing mission's stream, or a
+    return home's, has been silent for ``timeout``; ("resume", _) once a stream fault's pause has seen the stream healthy
     for RESUME_DELAY (with ``resume``, supervisor.resume_after_fault); else (None, _). The second
     value is the new ``back_since`` (when the stream came back).
 
@@ -314,9 +314,9 @@ def watch_stream(
     silence is not judged now but at the next run, once they are taken."""
     if late:
         return None, back_since
-    if phase is Phase.EXECUTING and silent > timeout:
-        return "pause", None
-    if fault and phase in (Phase.PAUSED, Phase.PAUSING) and resume:
+    if silent > timeout and (phase is Phase.EXECUTING or (phase is Phase.RETURNING and not fault)):
+        return "pause", None  # in RETURNING the return's clock holds (``sorties.hold_return``)
+    if fault and phase in (Phase.PAUSED, Phase.PAUSING, Phase.RETURNING) and resume:
         if silent > timeout:
             return None, None
         if back_since is None:

@@ -200,8 +200,27 @@ def take_off(d: Draft, s: SupervisorSettings, now: float, why: str = "resumed") 
     return d.reason
 
 
+def hold_return(d: Draft, s: SupervisorSettings, now: float, reason: str, fault: bool) -> str:
+    """A pause in RETURNING: refused to the operator (the fleet waits on the ground); for a
+    setpoint stream gone silent (``fault``) the return's clock ramps to rest, so the stream's
+    successor starts where the UAVs were last told to be, whatever the silence lasts, instead of
+    where the return would have flown meanwhile (mission/resume, or supervisor.resume_after_fault
+    once the stream is back, flies it on: ``resume_return``)."""
+    if not fault:
+        raise CommandRefused(
+            "the fleet is flying home to land (returning): it waits on the ground, LANDED", Refusal.NOT_APPLICABLE
+        )
+    d.fault = reason
+    d.changed = True
+    if d.join is not None and (d.clock.rate(now) > 0.0 or d.clock.rate_to > 0.0):
+        d.clock = ramp(d, now, 0.0, s.clock_lead)
+    d.reason = f"{reason}: the return home holds until the stream is back"
+    return d.reason
+
+
 def resume_return(d: Draft, s: SupervisorSettings, now: float) -> str:
-    """mission/resume in RETURNING held after a restart of the graph: the return goes on."""
+    """mission/resume in RETURNING held (after a restart of the graph, or a silent stream): the
+    return goes on."""
     if d.join is None:  # adopted on the way home: the return is planned when the split is in
         raise CommandRefused(
             "the return home is planned again once the split (mission/sorties) has arrived", Refusal.NO_PLAN
@@ -209,6 +228,7 @@ def resume_return(d: Draft, s: SupervisorSettings, now: float) -> str:
     if d.clock.rate(now) > 0.0 or d.clock.rate_to > 0.0:
         raise CommandRefused("the fleet is already returning home", Refusal.NOT_APPLICABLE)
     d.clock = ramp(d, now, 1.0, s.clock_lead)
+    d.fault = ""
     d.reason = f"the return goes on at join time {d.clock.tau(now):.1f} s"
     d.changed = True
     return d.reason
