@@ -13,7 +13,7 @@ from hypothesis import settings
 from mission_manager.core.coverage.lanes import plan_coverage
 from mission_manager.core.mission.camera import Camera
 from mission_manager.core.trajectory.optimiser import TrajectorySettings
-from mission_manager.demo.processes import dds_profile
+from mission_manager.demo.processes import keep_local
 
 # Hypothesis profiles. The default draws the same cases on every run and every machine
 # (derandomised: a fresh CI never meets a case the last one did not); `random` draws new ones
@@ -71,8 +71,7 @@ def pytest_configure(config) -> None:
     (``processes.PROFILE``): its shared-memory ports outlive a ``kill -9``, and a participant
     restarted onto its predecessor's port may never hear the others (eProsima/Fast-DDS#5053,
     #4728) - the fault tests kill."""
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
+    keep_local(os.environ)
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     if worker.startswith("gw"):

@@ -388,3 +388,19 @@ def test_a_silent_stream_holds_the_return_home_without_a_jump_and_it_flies_on_af
     assert not sup.fault
     t, step, _ = fly(sup, t, lambda s, t: s.phase is Phase.LANDED)
     assert step <= SPEED * DT and np.allclose(sup.positions(t), schedule.spots)
+
+
+def test_a_return_planned_after_a_stream_fault_starts_without_it():
+    """A stream fault while the adopted fleet is held on its way home (nothing moves) is not the
+    return's to resume once the split plans it: the watchdog would otherwise ask a flying return
+    to resume again and again."""
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    m, _, schedule = split()
+    sup, t = returning()
+    again = MissionSupervisor(SupervisorSettings(), t + 0.5)
+    again.adopt(m.flight, t + 0.5, _stream(sup, t), "no state file")
+    again.pause(t + 1.0, "setpoint stream silent for 1.10 s", fault=True)
+    assert again.fault and np.array_equal(again.positions(t + 2.0), _stream(sup, t).positions)
+    again.sorties(t + 2.0, schedule, m.flight.plan_id)
+    assert again.phase is Phase.RETURNING and again.join is not None and not again.fault

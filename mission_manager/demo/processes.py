@@ -10,7 +10,7 @@ import random
 import signal
 import subprocess
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, MutableMapping
 from pathlib import Path
 
 #: The Fast DDS profile of every process started here (FASTRTPS_DEFAULT_PROFILES_FILE): user
@@ -29,11 +29,18 @@ def dds_profile() -> Path:
     return Path(get_package_share_directory("mission_manager")) / "config" / PROFILE
 
 
+def keep_local(env: MutableMapping[str, str]) -> None:
+    """Set in ``env`` what keeps DDS on this machine: localhost-only discovery and, unless the
+    caller chose a profile, ``PROFILE`` (no shared memory). The demo's processes and the test
+    process itself (conftest) take it from here."""
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
+
+
 def environment(log_dir: Path | None = None, domain: int | None = None) -> dict[str, str]:
     """The environment of a run: localhost-only discovery, a domain of its own, logs here."""
     env = os.environ.copy()
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
+    keep_local(env)
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
     env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(10, 99)))

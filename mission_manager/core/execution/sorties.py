@@ -90,6 +90,9 @@ def begin_return(d: Draft, s: SupervisorSettings, now: float, why: str, then: Ph
         why += " (straight home: no path round the no-fly holes)"
     d.phase = Phase.RETURNING
     d.hold = None
+    # a return planned from rest holds nothing: a stream fault before it (a fault pause, an
+    # adopted hold) is not the return's to resume; a stream still silent holds it anew
+    d.fault = ""
     if d.inspection is not None:  # the next sortie's line starts in surveillance: ask again then
         why += f"; inspection {d.inspection.id} ends with the sortie"
         d.inspection = None
