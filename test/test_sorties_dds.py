@@ -49,9 +49,8 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     m.graph.kill(victim)
     m.state = None
     m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-2")
-    restored = restored_state(m, len(m.states))
-    assert restored.phase == RETURNING and "the return goes on" in restored.reason  # the stream was live
-    m.spin_until(lambda: m.state.phase == LANDED, 90, "sortie 1 landed")
+    assert "the return goes on" in restored_line(m, f"{victim}-2")  # the stream was live: RETURNING
+    m.spin_until(lambda: m.state is not None and m.state.phase == LANDED, 90, "sortie 1 landed")
     assert m.state.sortie == 1 and m.state.sortie_count == 2
     landed_tau = m.state.mission_time
     # the stream's messages stamped before the landing may still be on their way: then on the ground
@@ -61,11 +60,12 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     m.graph.kill(victim)
     m.state = None
     m.graph.start(victim, m.config, restart_args(m), log_name=f"{victim}-3")
-    restored = restored_state(m, len(m.states))
+    restored = restored_line(m, f"{victim}-3")
     # the record says LANDED; one the disk had not caught up with yet (an fsync that took seconds
-    # on a loaded machine, seen once) says the last metre, which the live stream has flown: it
-    # goes on and ends at once, on the ground
-    assert restored.phase == LANDED or (restored.phase == RETURNING and "the return goes on" in restored.reason)
+    # on a loaded machine, seen twice) says the return, which the live stream has flown: it goes
+    # on and lands at once
+    assert "restored after a restart: landed" in restored or "the return goes on" in restored
+    m.spin_until(lambda: m.state is not None, 30, "the restarted supervisor's state")
     m.spin_for(2.0)
     assert m.state.phase == LANDED and m.state.mission_time == pytest.approx(landed_tau)
     held = np.array([[p.x, p.y, p.z] for p in m.offsets[-1].positions])
@@ -111,8 +111,10 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     assert not m.recorder.violations, m.recorder.violations[:3]
 
 
-def restored_state(m, since: int) -> MissionState:
-    """The first state the restarted supervisor said it restored (its successors may follow in
-    the same spin: the latest alone can be past it)."""
-    m.spin_until(lambda: any("restored" in s.reason for s in m.states[since:]), 60, "the supervisor back")
-    return next(s for s in m.states[since:] if "restored" in s.reason)
+def restored_line(m, log_name: str) -> str:
+    """The restarted supervisor's restore, as it logs it. Its mission/state saying so can be
+    overtaken before this test's reader is matched to the new publisher (mission/state keeps
+    one message for late joiners): a stale record's return that the live stream has already
+    flown lands in the next tick (CI, stop 30: the state heard first was the landing)."""
+    m.spin_until(lambda: "restored after a restart" in m.graph.log(log_name), 60, "the supervisor back")
+    return next(line for line in m.graph.log(log_name).splitlines() if "restored after a restart" in line)
