@@ -2,8 +2,9 @@
 sorties long, on simulated time the test drives; ``kill -9`` of the coverage planner in the
 first sortie, of the supervisor while the fleet flies home and again while it stands on the
 ground between the sorties, of the streaming node and of both plan owners on the ground, of the
-trajectory optimiser in the second sortie (the streaming node in flight: test_execution_dds);
-the operator's mission/resume after the swap. The setpoint stream is recorded throughout: it never jumps."""
+trajectory optimiser in the second sortie and of the streaming node again on the way home (in
+the line: test_execution_dds); the operator's mission/resume after the swap. The setpoint stream
+is recorded throughout: it never jumps, but for the streaming node's restart, within its bound."""
 
 import numpy as np
 import pytest
@@ -104,11 +105,52 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     m.graph.kill("trajectory_optimiser")
     m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-3")
     m.spin_until(lambda: "[INFO]" in m.graph.log("trajectory_optimiser-3"), 40, "the restarted optimiser")
+    # kill -9 of the streaming node on the way home: the watchdog's fault pause holds the return
+    # (sorties.hold_return) through the silence, and once the stream is back the return flies on
+    # from where the UAVs were last told to be
+    m.spin_until(lambda: m.state.phase == RETURNING and m.state.sortie == 2, 120, "the end of sortie 2: the return")
+    last_old = {i: log[-1] for i, log in m.setpoint_log.items()}
+    since = len(m.states)
+    m.graph.kill("distance_computer")
+    m.spin_until(lambda: any("setpoint stream silent" in s.reason for s in m.states[since:]), 20, "the return held")
+    assert m.state.phase == RETURNING and "the return home holds" in m.state.reason
+    m.spin_for(2.0)  # 32 s of simulated silence: longer than what is left of the return
+    m.graph.start("distance_computer", m.config, m.args, log_name="distance_computer-3")
+    m.spin_until(
+        lambda: any(s.phase == RETURNING and "the return goes on" in s.reason for s in m.states[since:]),
+        40,
+        "the return on again",
+    )
+    assert "setpoint stream back" in m.graph.log("mode_supervisor-3")
     m.spin_until(lambda: m.state.phase == COMPLETE, 120, "the mission complete, landed")
     assert m.state.plan_id == plan_id
     assert m.result(result).outcome == ExecuteMission.Result.OUTCOME_COMPLETED
     assert m.state.landing_phase == COMPLETE and m.state.sortie == 2
-    assert not m.recorder.violations, m.recorder.violations[:3]
+    # the one step beyond the continuity bound is the stream's restart, within its bound (SPEC
+    # section 8, on this simulated clock: the silence is judged on the steady clock)
+    first_new = {}
+    for i, (t_old, p_old) in last_old.items():
+        new = [(t, p) for t, p in m.setpoint_log[i] if t > t_old]
+        assert new and np.linalg.norm(new[0][1] - p_old) <= restart_bound_on_sim_time(m), i
+        first_new[i] = new[0][0]
+    others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
+    assert not others, others[:3]
+
+
+def restart_bound_on_sim_time(m) -> float:
+    """SPEC section 8's bound on the first setpoint after the streaming node restarts, on the
+    probe's clock: the supervisor hears the silence after supervisor.stream_timeout (and one
+    watchdog period) of steady time, SPEED times that of simulated time, then announces the
+    stop supervisor.clock_lead ahead and brakes."""
+    from mission_manager.core.planning.config import load_parameters
+    from mission_manager.nodes.mode_supervisor import WATCH_PERIOD
+    from mission_manager.parameters import PARAMETERS
+
+    values = {p.name: p.default for p in PARAMETERS} | load_parameters(m.config)
+    lead = float(next(a.split(":=")[1] for a in m.args if a.startswith("supervisor.clock_lead:=")))
+    v, a = m.trajectory.speed_limit, m.trajectory.acceleration_limit
+    silence = SPEED * (float(values["supervisor.stream_timeout"]) + WATCH_PERIOD)
+    return v * (silence + lead) + v * v / (2.0 * a) + 1.0
 
 
 def restored_line(m, log_name: str) -> str:

@@ -581,6 +581,27 @@ def test_the_same_plan_again_changes_nothing_in_every_phase_it_may_arrive_in():
     assert sup.phase is Phase.COMPLETE and sup.revision == before.revision
 
 
+@pytest.mark.parametrize("phase", [Phase.EXECUTING, Phase.PAUSING, Phase.PAUSED])
+def test_the_same_plan_while_the_mission_runs_changes_nothing_and_another_is_refused(phase):
+    """While a mission runs (the plan is locked) the same plan from a restarted planner or
+    optimiser is taken as what it is, nothing to change (not an error), and only another plan
+    is refused (BUSY)."""
+    plan = mission()
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 60.0)
+    if phase is not Phase.EXECUTING:
+        sup.pause(60.0)
+        run(sup, 60.0, 60.05 if phase is Phase.PAUSING else 90.0)
+    assert sup.phase is phase
+    before, now = sup.state, 90.1
+    assert "nothing changes" in sup.load(plan.flight, now)
+    assert sup.revision == before.revision and sup.phase is phase
+    other = mission(**{"quality.coverage_length": 150.0}).flight
+    assert "ignored" in refused(Refusal.BUSY, sup.load, other, now)
+    assert sup.plan.plan_id == plan.flight.plan_id
+
+
 def test_an_action_that_ends_outside_the_table_is_refused_and_the_state_kept(monkeypatch):
     """The table guards the actions: a defect that would end in a phase not listed is refused
     (TransitionError, a CommandRefused the node logs) and nothing changes."""

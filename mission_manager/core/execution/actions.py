@@ -21,6 +21,18 @@ from .state import Draft, PlanFrames, SupervisorSettings
 from .view import positions
 
 
+def load_locked(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan) -> str:
+    """A plan while a mission runs: the same plan again (a restarted planner or optimiser
+    republishing it) changes nothing; any other is refused, the mission flies on."""
+    if plan.plan_id == d.plan.plan_id:
+        return f"plan {plan.plan_id[:12]} again: nothing changes, the mission flies on"
+    raise CommandRefused(
+        f"plan {plan.plan_id[:12]} ignored: mission {d.plan.plan_id[:12]} is {d.phase.name.lower()} "
+        "(abort it or let it complete before changing the plan)",
+        Refusal.BUSY,
+    )
+
+
 def load(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan) -> str:
     """Take a new plan (READY); the same plan again changes nothing."""
     d.replanning = False  # a re-fly being planned has arrived (or the planner sent the same plan)

@@ -85,13 +85,6 @@ class Refuse:
         raise self.error(why, self.code)
 
 
-def _locked_plan(state: SupervisorState, plan, *_args) -> str:
-    return (
-        f"plan {plan.plan_id[:12]} ignored: mission {state.plan.plan_id[:12]} is {state.phase.name.lower()} "
-        "(abort it or let it complete before changing the plan)"
-    )
-
-
 def _pausing(state: SupervisorState, *_args) -> str:
     return f"the mission is {'aborting' if state.stop_target is Phase.ABORTED else 'already pausing'}"
 
@@ -121,7 +114,7 @@ def _table() -> dict[tuple[Phase, Event], Go | Refuse]:
             t[phase, Event.REFLY] = Refuse(
                 "the mission is {phase}: a re-fly is planned once it has completed or been aborted", Refusal.BUSY
             )
-            t[phase, Event.LOAD] = Refuse(_locked_plan, Refusal.BUSY)
+            t[phase, Event.LOAD] = Go(same, actions.load_locked)  # the same plan only: no change
             t[phase, Event.INSPECT] = Go(same, inspections.request)
         else:
             t[phase, Event.LOAD] = Go(frozenset({P.READY, phase}), actions.load)  # the same plan: no change
