@@ -18,6 +18,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
@@ -28,6 +29,10 @@ from mission_manager.demo.processes import ProcessGroup, executable
 from mission_manager.demo.recorder import ContinuityRecorder
 from mission_manager.ros.qos import LATCHED, POSES
 from mission_manager.ros.stamps import from_time, to_time
+
+EVERY_STATE = QoSProfile(
+    depth=200, history=HistoryPolicy.KEEP_LAST, reliability=LATCHED.reliability, durability=LATCHED.durability
+)
 
 TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
@@ -161,7 +166,9 @@ class Mission:
         self.offsets: list[FormationOffsets] = []
         self.recorder = ContinuityRecorder()
         self.setpoint_log: dict[int, list[tuple[float, np.ndarray]]] = {i: [] for i in range(1, fleet_size + 1)}
-        node.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
+        # every state, however fast they come (the writer keeps one for late joiners; a reader
+        # of depth 1 keeps only the last of those that arrived between two spins of this test)
+        node.create_subscription(MissionState, "mission/state", self._on_state, EVERY_STATE)
         node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         node.create_subscription(FormationOffsets, "formation/offsets", self.offsets.append, POSES)
         for i in range(1, fleet_size + 1):

@@ -1,7 +1,7 @@
 """Start the project's executables the way `ros2 run` does and stop them (SIGINT, then SIGKILL
 of the process group): shared by mission-demo, the DDS tests and the benchmarks. Every process
 gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the caller's ROS_DOMAIN_ID and, unless the caller
-chose otherwise, Fast DDS's data on UDP over loopback, no shared memory (``PROFILE``)."""
+chose otherwise, Fast DDS's data on UDP over loopback, no shared-memory port (``PROFILE``)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from collections.abc import Iterable, MutableMapping
 from pathlib import Path
 
 #: The Fast DDS profile of every process started here (FASTRTPS_DEFAULT_PROFILES_FILE): user
-#: data on UDP over loopback, no shared memory. ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST makes
+#: data on UDP over loopback, no shared-memory port. ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST makes
 #: rmw_fastrtps replace the builtin transports by a shared-memory and a UDP one (so
 #: FASTDDS_BUILTIN_TRANSPORTS does not reach them), and a ``kill -9`` leaves the shared-memory
 #: ports behind: a participant restarted onto its predecessor's port may never hear the others
@@ -31,7 +31,7 @@ def dds_profile() -> Path:
 
 def keep_local(env: MutableMapping[str, str]) -> None:
     """Set in ``env`` what keeps DDS on this machine: localhost-only discovery and, unless the
-    caller chose a profile, ``PROFILE`` (no shared memory). The demo's processes and the test
+    caller chose a profile, ``PROFILE`` (no shared-memory port). The demo's processes and the test
     process itself (conftest) take it from here."""
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(dds_profile()))
@@ -54,6 +54,29 @@ def executable(name: str, package: str = "mission_manager") -> Path:
     from ament_index_python.packages import get_package_prefix
 
     return Path(get_package_prefix(package)) / "lib" / package / name
+
+
+SHM = Path("/dev/shm")
+
+
+def shm_files(pid: int) -> set[Path]:
+    """The Fast DDS shared-memory files process ``pid`` maps (its transport's segment, 0.5 MB,
+    which Fast DDS creates even with no shared-memory port open; a port if one is), each with
+    the lock file beside it: a ``kill -9`` leaves them all behind."""
+    try:
+        maps = Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return set()
+    mapped = {Path(line.split()[-1]) for line in maps.splitlines() if f" {SHM}/fastrtps_" in line}
+    return mapped | {f.with_name(f.name + "_el") for f in mapped}
+
+
+def remove_shm(files: Iterable[Path]) -> None:
+    """Remove the shared-memory files of a killed process (the names only: a mapping another
+    process still holds stays valid)."""
+    for f in files:
+        if f.parent == SHM and f.name.startswith("fastrtps_"):
+            f.unlink(missing_ok=True)
 
 
 class ProcessGroup:
@@ -101,10 +124,13 @@ class ProcessGroup:
         return (self.log_dir / f"{name}.log").read_text()
 
     def kill(self, name: str) -> None:
-        """kill -9 of the process group of ``name`` (a real fault), and reap it."""
+        """kill -9 of the process group of ``name`` (a real fault), and reap it; then remove the
+        Fast DDS shared-memory files it had open, which only a clean exit removes (``shm_files``)."""
         proc = self.get(name)
+        left = shm_files(proc.pid)
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+        remove_shm(left)
 
     def stop(self, timeout: float = 5.0) -> None:
         for _, proc in self.procs:
