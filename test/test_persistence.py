@@ -196,3 +196,42 @@ def test_the_file_and_the_message_carry_the_same_fields_for_the_same_snapshot():
             assert got == pytest.approx(value, rel=0, abs=1e-6 if name in ("header", "clock_start") else 0.0), name
         else:
             assert np.array_equal(np.asarray(got, dtype=object), np.asarray(value, dtype=object)) or got == value, name
+
+
+def test_only_the_writes_that_record_a_change_are_synced(tmp_path, monkeypatch):
+    """A record written with ``sync`` is on the disk before it replaces the old one; the
+    periodic ones (the clock moving on) are not synced, and are still written whole."""
+    synced = []
+    monkeypatch.setattr(persistence.os, "fsync", lambda fd: synced.append(fd))
+    path = tmp_path / "state.json"
+    persistence.atomic_write(path, '{"a": 1}', sync=False)
+    assert json.loads(path.read_text()) == {"a": 1} and synced == []
+    persistence.atomic_write(path, '{"a": 2}')
+    assert json.loads(path.read_text()) == {"a": 2} and len(synced) == 1
+
+
+def test_the_writer_keeps_the_newest_text_and_syncs_it_if_any_it_replaced_asked_to(tmp_path):
+    """Texts handed over while one is written are replaced by the newest; the one written in
+    their place carries a change one of them recorded, so it is synced."""
+    import threading
+
+    from mission_manager.ros.files import LatestWriter
+
+    writes: list[tuple[str, bool]] = []
+    first, release = threading.Event(), threading.Event()
+
+    def write(path, text, sync):
+        writes.append((text, sync))
+        first.set()
+        release.wait(5.0)
+
+    w = LatestWriter(tmp_path / "state.json", write, lambda exc: None)
+    w.submit("1", sync=False)
+    assert first.wait(5.0)  # "1" is being written: the next ones wait
+    w.submit("2", sync=True)  # a change
+    w.submit("3", sync=False)  # the clock moving on, replacing it
+    release.set()
+    assert w.flush(5.0)
+    assert writes == [("1", False), ("3", True)]
+    w.submit("4", sync=False)
+    assert w.flush(5.0) and writes[-1] == ("4", False)

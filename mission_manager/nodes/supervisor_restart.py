@@ -50,19 +50,21 @@ class SupervisorRestart:
 
     def _write_file(self, snap: Snapshot, force: bool = False) -> None:
         """Hand the record of ``snap`` to the writer thread: on every change (phase, clock, join,
-        inspections, hold, layout, line) and at least every FILE_PERIOD, so a restart of the
-        whole graph finds the clock at most FILE_PERIOD old (``restore`` takes it RESTORE_AHEAD on)."""
+        inspections, hold, layout, line; synced to the disk) and at least every FILE_PERIOD (not
+        synced: it only moves the clock on), so a restart of the whole graph finds the clock at
+        most FILE_PERIOD old (``restore`` takes it RESTORE_AHEAD on)."""
         if self._file is None:
             return
         wall = time.monotonic()
         signature = (snap.phase, snap.plan_id, snap.clock, snap.join is not None, snap.inspections, snap.hold is None)
         signature += (None if snap.transition is None else snap.transition.profile,)
         signature += (None if snap.fleet is None else tuple(snap.fleet.active),)
-        if not force and signature == self._written_signature and wall - self._file_wall < FILE_PERIOD:
+        changed = force or signature != self._written_signature
+        if not changed and wall - self._file_wall < FILE_PERIOD:
             return
         if self._writer is None:
             self._writer = LatestWriter(self._file, persistence.atomic_write, self._write_failed)
-        self._writer.submit(json.dumps(persistence.to_record(snap, time.time())))
+        self._writer.submit(json.dumps(persistence.to_record(snap, time.time())), sync=changed)
         self._written_signature, self._file_wall = signature, wall
 
     def _write_failed(self, exc: OSError) -> None:

@@ -21,24 +21,28 @@ def mission_file(value: str, name: str) -> Path | None:
 
 
 class LatestWriter:
-    """Writes the newest text handed to it with ``write`` (atomically, synced) in a thread of its
-    own, so a slow disk never holds the executor that streams and watches; texts handed over
-    while one is being written are replaced by the newest (only the latest state matters).
-    ``on_error`` is called (from that thread) with each OSError; ``flush`` waits until the newest
-    text is on disk."""
+    """Writes the newest text handed to it with ``submit`` (atomically) in a thread of its own,
+    so a slow disk never holds the executor that streams and watches; texts handed over while
+    one is being written are replaced by the newest (only the latest state matters), which is
+    synced when any text it replaced asked to be. ``on_error`` is called (from that thread)
+    with each OSError; ``flush`` waits until the newest text is written."""
 
-    def __init__(self, path: Path, write: Callable[[Path, str], None], on_error: Callable[[OSError], None]) -> None:
+    def __init__(
+        self, path: Path, write: Callable[[Path, str, bool], None], on_error: Callable[[OSError], None]
+    ) -> None:
         self._path, self._write, self._on_error = path, write, on_error
         for stale in path.parent.glob(f"{path.name}.*.tmp"):  # left by a process killed mid-write
             stale.unlink(missing_ok=True)
         self._pending: str | None = None
+        self._sync = False
         self._busy = False
         self._cv = threading.Condition()
         threading.Thread(target=self._run, name="state-file", daemon=True).start()
 
-    def submit(self, text: str) -> None:
+    def submit(self, text: str, sync: bool = True) -> None:
         with self._cv:
             self._pending = text
+            self._sync = self._sync or sync
             self._cv.notify_all()
 
     def flush(self, timeout: float = 5.0) -> bool:
@@ -49,9 +53,9 @@ class LatestWriter:
         while True:
             with self._cv:
                 self._cv.wait_for(lambda: self._pending is not None)
-                text, self._pending, self._busy = self._pending, None, True
+                text, sync, self._pending, self._sync, self._busy = self._pending, self._sync, None, False, True
             try:
-                self._write(self._path, text)
+                self._write(self._path, text, sync)
             except OSError as exc:
                 self._on_error(exc)
             with self._cv:

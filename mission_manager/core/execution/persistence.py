@@ -1,6 +1,9 @@
 """The execution state file (``mission.state_file``): a Snapshot as JSON, written atomically
-(temporary file, fsync, rename) so a crash mid-write leaves the previous record intact, and read
-back with a clear error for anything that is not a record of ours."""
+(temporary file, rename) so a crash mid-write leaves the previous record intact, and read
+back with a clear error for anything that is not a record of ours. A write that records a
+change is synced to the disk before the rename (it survives a power loss too); the periodic
+ones that only move the clock on are not (a killed process's writes are in the page cache
+already, and an fsync that takes seconds on a loaded machine would hold every later record)."""
 
 from __future__ import annotations
 
@@ -77,15 +80,17 @@ def write(path: Path, snap: Snapshot, wall_time: float) -> None:
     atomic_write(path, json.dumps(to_record(snap, wall_time)))
 
 
-def atomic_write(path: Path, data: str) -> None:
-    """Write atomically: a reader sees the old file or the new one, never half of one."""
+def atomic_write(path: Path, data: str, sync: bool = True) -> None:
+    """Write atomically: a reader sees the old file or the new one, never half of one; with
+    ``sync`` the new one is on the disk before it replaces the old one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if sync:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
