@@ -49,6 +49,7 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
         "stretch_rounds": traj.stretch_rounds,
         "cut_rounds": traj.cut_rounds,
         "coverage_length_m": plan.config.swath,
+        "side_overlap": plan.config.geometry.side_overlap,  # agents' coverage_length_m: their footprints
         "lane_axis_yaw_rad": traj.lane_axis_yaw,
         "polygon": plan.config.polygon.tolist(),
         "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in plan.config.geometry.holes],

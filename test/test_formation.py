@@ -17,6 +17,7 @@ from mission_manager.core.formation.law import (
     step,
     surveillance_layout,
 )
+from mission_manager.core.mission.camera import LineCamera
 
 from conftest import PAPER_CAMERA
 
@@ -32,7 +33,7 @@ def assert_tiles(intervals: np.ndarray, lo: float, hi: float) -> None:
 def test_surveillance_uniform_tiling_and_altitude():
     layout = surveillance_layout(7, 500.0)
     state = initial_state(0.0, np.array([10.0, 20.0, 93.0]), layout, 500.0, 0.3)
-    off = offsets(state, layout, PAPER_CAMERA, 0.3, 500.0)
+    off = offsets(state, layout, LineCamera(PAPER_CAMERA), 0.3, 500.0)
     assert_tiles(footprint_intervals(state.lengths, 500.0, 0), -250.0, 250.0)
     assert off.altitudes == pytest.approx(np.full(7, 93.04), abs=0.01)
     assert off.gsd * 1000 == pytest.approx(np.full(7, 37.20), abs=0.01)
@@ -49,7 +50,7 @@ def test_chain_offsets_follow_paper_equations():
     lengths = np.array([201.25, 201.25, 27.0, 27.0, 27.0, 27.0, 27.0])
     layout = Layout(lengths, np.array([0, 0, 1, 1, 1, 1, 1], bool), side=1)
     state = FormationState(0.0, np.array([0.0, 0.0, 50.0]), lengths)
-    off = offsets(state, layout, PAPER_CAMERA, 0.0, 500.0)
+    off = offsets(state, layout, LineCamera(PAPER_CAMERA), 0.0, 500.0)
     l_a, l_b = off.length_unassigned, off.length_assigned
     assert l_a == pytest.approx(402.5) and l_b == pytest.approx(135.0)
     tan = math.tan(PAPER_CAMERA.horizontal_fov / 2)

@@ -44,10 +44,13 @@ def tiles(off: FormationOffsets) -> bool:
 
 
 def test_plan_equals_mission_plan_for_the_same_yaml(start_mission, tmp_path):
-    """The graph's plan and its sorties (the small mission on an 80 Wh battery: two) are
-    mission-plan's for the same YAML, computed in another process."""
+    """The graph's plan and its sorties (the small mission on an 80 Wh battery: two, with a
+    30 % side overlap) are mission-plan's for the same YAML, computed in another process; the
+    stream's footprints and altitudes are the plan's (the overlap travels with the plan's
+    geometry: no node reads it from a parameter of its own)."""
     tree = yaml.safe_load(CONFIG.read_text())
     tree["/**"]["ros__parameters"]["energy"] = {"battery_wh": 80.0}
+    tree["/**"]["ros__parameters"].setdefault("quality", {})["side_overlap"] = 0.3
     config = tmp_path / "small_on_a_battery.yaml"
     config.write_text(yaml.safe_dump(tree))
     m = start_mission(config=config)
@@ -73,6 +76,10 @@ def test_plan_equals_mission_plan_for_the_same_yaml(start_mission, tmp_path):
     assert wp == pytest.approx(np.array(plan["waypoints"]), abs=1e-6)
     ref = msg_to_plan(m.trajectory).reference
     assert ref.duration == pytest.approx(plan["duration_s"], rel=1e-12)
+    assert plan["side_overlap"] == m.trajectory.geometry.side_overlap == 0.3
+    off = m.offsets[-1]
+    assert list(off.coverage_lengths) == pytest.approx([a["coverage_length_m"] for a in plan["agents"]], rel=1e-12)
+    assert list(off.altitudes) == pytest.approx([a["altitude_m"] for a in plan["agents"]], rel=1e-12)
     assert m.trajectory.trajectory_length == pytest.approx(plan["trajectory_length_m"], rel=1e-12)
     # leader_path pose stamps are mission times on the same reference.
     stamps = np.array([from_time(p.header.stamp) for p in got["path"].poses])

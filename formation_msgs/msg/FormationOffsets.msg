@@ -24,15 +24,15 @@ float64 formation_yaw
 # Formation state s = [p_0, l_alpha, l_beta].
 geometry_msgs/Point leader_position    # p_0, map frame [m] (shifted by p_shift in inspection)
 geometry_msgs/Vector3 leader_velocity  # d sigma/dt of the reference as flown (r d sigma/d tau), map frame [m/s]
-float64 length_unassigned    # l_alpha: swath covered by the unassigned UAVs [m]
-float64 length_assigned      # l_beta: swath covered by the assigned UAVs [m]
+float64 length_unassigned    # l_alpha: line covered by the unassigned UAVs, the sum of their shares (1 - s) l_i [m]
+float64 length_assigned      # l_beta: line covered by the assigned UAVs, the sum of their shares [m]
 float64 length_surveillance  # l_alpha^s: surveillance swath L [m]
 
 # delta_{i-1,i} in F, i = 1..N (the leader->1 offset first) [m]:
 # p_i = p_{i-1} + R(formation_yaw) delta_{i-1,i}.
 geometry_msgs/Vector3[] chain_offsets
 
-float64[] coverage_lengths   # l_i, footprint side across track [m]
+float64[] coverage_lengths   # l_i, footprint side across track [m] (neighbours overlap by MissionGeometry.side_overlap)
 float64[] footprint_widths   # w_i, footprint side along track [m]
 float64[] altitudes          # h_i above ground [m]
 float64[] gsd                # ground sample distance l_i / image width [m/px]

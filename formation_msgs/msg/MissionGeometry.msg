@@ -18,9 +18,12 @@ float64 origin_longitude
 float64 origin_altitude
 
 uint32 fleet_size                 # N
-float64 coverage_length           # formation coverage length L = sum of l_i [m]
+float64 coverage_length           # formation coverage length L = the lane spacing = sum of the shares [m]
+# Side overlap s (SPEC section 13): neighbouring footprints overlap by s of their length, so each
+# UAV adds a share (1 - s) l_i of its footprint l_i to the line; 0 = edge to edge (the paper).
+float64 side_overlap
 float64 surveillance_altitude     # every agent's altitude in surveillance, l_i / (2 tan(alpha/2)) [m]
-float64 surveillance_gsd          # ground sample distance in surveillance, (L / N) / image_width_px [m/px]
+float64 surveillance_gsd          # ground sample distance in surveillance, l_i / image_width_px, l_i = L / (N (1 - s)) [m/px]
 
 # Camera (identical on every UAV): alpha across track (long image side), beta along track [rad].
 float64 horizontal_fov

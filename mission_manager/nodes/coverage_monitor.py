@@ -48,13 +48,16 @@ SILENT = 30.0  # [s] of pose time: a camera silent this long is out (dropped) an
 COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end before writing anyway
 
 
-def required_gsd(coverage_length: float, gsd: float, fleet_size: int, width_px: int) -> float:
-    """The surveillance GSD the area must be imaged at: from exactly one of L and the GSD."""
+def required_gsd(
+    coverage_length: float, gsd: float, fleet_size: int, width_px: int, side_overlap: float = 0.0
+) -> float:
+    """The surveillance GSD the area must be imaged at: from exactly one of L and the GSD (with
+    L, every footprint is L / N / (1 - s) long: neighbours overlap by s)."""
     if (coverage_length > 0.0) == (gsd > 0.0):
         raise InvalidParameter(
             f"quality.coverage_length = {coverage_length}, quality.gsd = {gsd}: set exactly one of them > 0"
         )
-    return gsd if gsd > 0.0 else coverage_length / fleet_size / width_px
+    return gsd if gsd > 0.0 else coverage_length / fleet_size / (1.0 - side_overlap) / width_px
 
 
 def monitored_area(p: dict[str, Any]) -> tuple[np.ndarray, MonitoredHoles]:
@@ -95,7 +98,11 @@ class CoverageMonitor(Node):
             float(p["camera.horizontal_fov"]), float(p["camera.vertical_fov"]), int(p["camera.image_width_px"])
         )
         self._required_gsd = required_gsd(
-            float(p["quality.coverage_length"]), float(p["quality.gsd"]), self._n, camera.image_width_px
+            float(p["quality.coverage_length"]),
+            float(p["quality.gsd"]),
+            self._n,
+            camera.image_width_px,
+            float(p["quality.side_overlap"]),
         )
         polygon, holes = monitored_area(p)
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None, holes=holes.rings)

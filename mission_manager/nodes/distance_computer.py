@@ -165,7 +165,7 @@ class DistanceComputer(Node):
             )
             state = formation.step(prev, tau, ref, prev_ref, prev_yaw, yaw, target, self._gains, swath)
         self._paper = (plan.plan_id, state, tau)
-        off = formation.offsets(state, target, geo.camera, yaw, swath)
+        off = formation.offsets(state, target, geo.line, yaw, swath)
         velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
         return with_fleet(Formation(off, velocity, snap.mode, snap.phase, tau, rate), snap)
 

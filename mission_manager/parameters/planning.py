@@ -132,6 +132,17 @@ PLANNING: tuple[ParamSpec, ...] = (
         nodes=_CAMERA_READERS,
     ),
     _p(
+        "quality.side_overlap",
+        0.0,
+        "fraction s of its length by which every footprint overlaps its neighbours', in the line and between lanes "
+        "(L stays the lane spacing: each UAV adds (1 - s) of its footprint, so it flies 1 / (1 - s) higher); "
+        "0 = the paper, edge to edge",
+        "",
+        0.0,
+        0.95,
+        nodes=_CAMERA_READERS,
+    ),
+    _p(
         "quality.max_gsd",
         0.0,
         "coarsest GSD any layout may give (re-forming, inspections); 0 = no bound",

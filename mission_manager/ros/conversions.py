@@ -94,6 +94,7 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         origin_altitude=o.altitude if o else 0.0,
         fleet_size=int(g.fleet_size),
         coverage_length=float(g.swath),
+        side_overlap=float(g.side_overlap),
         surveillance_altitude=g.surveillance_altitude,
         surveillance_gsd=g.surveillance_gsd,
         **asdict(cam),  # the message names every camera and envelope field as the core types do
@@ -111,6 +112,8 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
 def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
     if msg.fleet_size < 1 or not (msg.coverage_length > 0.0):
         raise MalformedMessage(f"mission geometry with N = {msg.fleet_size}, L = {msg.coverage_length}")
+    if not (0.0 <= msg.side_overlap < 0.95):
+        raise MalformedMessage(f"mission geometry with side_overlap = {msg.side_overlap}: not a fraction in [0, 0.95)")
     camera = Camera(**{f.name: getattr(msg, f.name) for f in fields(Camera)})
     envelope = Envelope(**{f.name: getattr(msg, f.name) for f in fields(Envelope)})
     origin = GeoOrigin(msg.origin_latitude, msg.origin_longitude, msg.origin_altitude) if msg.origin_set else None
@@ -132,6 +135,7 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         lane_swaths=tuple(float(v) for v in msg.lane_coverage_lengths),
         lane_axes=tuple(float(v) for v in msg.lane_axis_yaws),
         respace=tuple(int(i) for i in msg.respace_waypoints),
+        side_overlap=float(msg.side_overlap),
     )
 
 

@@ -78,10 +78,13 @@ def formation_cdr(f: Formation, stamp: float, plan_id: str, revision: int = 0) -
 def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
     """The formation of a received message, its stamp and plan id."""
     lp = msg.leader_position
+    footprints = np.asarray(msg.coverage_lengths, dtype=float)
+    total = float(footprints.sum())
+    line = float(msg.length_unassigned) + float(msg.length_assigned)  # the shares' sum: (1 - s) of the footprints'
     off = Offsets(
         formation_yaw=float(msg.formation_yaw),
         leader=np.array([lp.x, lp.y, lp.z]),
-        lengths=np.asarray(msg.coverage_lengths, dtype=float),
+        lengths=footprints,
         widths=np.asarray(msg.footprint_widths, dtype=float),
         altitudes=np.asarray(msg.altitudes, dtype=float),
         gsd=np.asarray(msg.gsd, dtype=float),
@@ -89,6 +92,7 @@ def msg_to_formation(msg: FormationOffsets) -> tuple[Formation, float, str]:
         chain=np.array([[d.x, d.y, d.z] for d in msg.chain_offsets], dtype=float).reshape(-1, 3),
         positions=from_points(msg.positions),
         swath=float(msg.length_surveillance),
+        shares=footprints * (line / total) if total > 0.0 else footprints,
     )
     v = msg.leader_velocity
     active = np.asarray(msg.active, dtype=bool) if len(msg.active) else None

@@ -114,7 +114,7 @@ class LineRegion:
         its lanes carry."""
         polygon, holes, margin, swath = geometry.polygon, geometry.holes, geometry.hole_margin, geometry.swath
         self.slack, self.margin, self.key = slack, margin, key
-        footprint_width = float(geometry.camera.footprint_width(geometry.surveillance_length))
+        footprint_width = float(geometry.line.footprint_width(geometry.surveillance_length))
         self.frame = frame
         self.swath = swath
         self.reach = 0.5 * footprint_width  # along-track half footprint
@@ -398,7 +398,7 @@ def min_line_swath(geometry: MissionGeometry) -> float:
     env = geometry.envelope
     if env.min_altitude <= 0.0:
         return 1e-3 * geometry.swath
-    return float(geometry.fleet_size * geometry.camera.coverage_length(env.min_altitude))
+    return float(geometry.fleet_size * geometry.line.share(env.min_altitude))
 
 
 class LineRegions:

@@ -85,7 +85,7 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
         d.active,
     )
     try:
-        geo.envelope.check_layout(layout.targets, geo.camera, "the inspection layout", d.active)
+        geo.envelope.check_layout(layout.targets, geo.line, "the inspection layout", d.active)
     except AboveMaxAltitude as exc:
         raise InspectionRejected(str(exc), Rejection.ABOVE_MAX_ALTITUDE) from exc
     except BelowMinAltitude as exc:
@@ -142,8 +142,8 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
     d.transition = LayoutTransition(current, layout.targets, layout.assigned, area.side, profile)
     d.last_rejection, d.last_rejection_code = "", 0
     d.changed = True
-    altitudes = np.asarray(geo.camera.altitude(layout.targets), dtype=float)
-    gsd = np.asarray(geo.camera.gsd(layout.targets), dtype=float)
+    altitudes = np.asarray(geo.line.altitude(layout.targets), dtype=float)
+    gsd = np.asarray(geo.line.gsd(layout.targets), dtype=float)
     message = (
         f"inspection {insp.id} accepted on lane {insp.lane}: agents {list(ids)} at {altitudes[layout.assigned].min():.1f} m "
         f"({gsd[layout.assigned].min() * 1000:.2f} mm/px), side {insp.side:+d}; transition tau {start:.1f}-"

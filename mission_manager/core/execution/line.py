@@ -44,7 +44,7 @@ def check_line(d: Draft) -> None:
     if count == 0:
         raise CommandRefused("no UAV is active: every one is lost", Refusal.NO_FLEET)
     try:
-        geo.envelope.check_layout(targets(d), geo.camera, f"covering L with {count} UAVs", d.active)
+        geo.envelope.check_layout(targets(d), geo.line, f"covering L with {count} UAVs", d.active)
     except (AboveMaxAltitude, BelowMinAltitude, AboveMaxGsd) as exc:
         raise CommandRefused(str(exc), Refusal.NO_FLEET) from exc
 
@@ -200,7 +200,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
         layout.targets,
         layout.side,
         direction,
-        geo.camera,
+        geo.line,
         geo.swath,
         geo.envelope,
         vel,
@@ -232,7 +232,7 @@ def respread(d: Draft, s: SupervisorSettings, now: float) -> str:
     d.transition = LayoutTransition(current, layout.targets, layout.assigned, layout.side, profile)
     d.respread_pending = False
     count = int(d.active.sum())
-    alt = float(geo.camera.altitude(geo.swath / count))
+    alt = float(geo.line.altitude(geo.swath / count))
     out = [int(i) + 1 for i in np.flatnonzero(~d.active)]
     d.reason = d.loss_note + (
         f"re-forming without UAVs {out}: {count} UAVs cover L = {geo.swath:.1f} m at {geo.swath / count:.1f} m "

@@ -75,7 +75,7 @@ class FlightPlan:
             e = np.stack([np.sin(yaw), -np.cos(yaw), np.zeros_like(yaw)], -1)
             t = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], -1)
             up = np.zeros_like(e)
-            up[:, 2] = geo.camera.altitude(1.0 / n)
+            up[:, 2] = geo.line.altitude(1.0 / n)
             v = v + (drho[:, None] * e + (rho * w)[:, None] * t) + dl[:, None] * up
             a = a + (ddrho - rho * w * w)[:, None] * e + (2.0 * drho * w + rho * dw)[:, None] * t + ddl[:, None] * up
             return v, a
@@ -112,6 +112,8 @@ def plan_digest(
                 speed_limit,
                 acceleration_limit,
                 cruise_speed,
+                # s only when set: a plan of edge-to-edge footprints keeps the id it always had
+                *([geometry.side_overlap] if geometry.side_overlap else []),
             ]
         ),
         np.asarray(agent_max_speeds, dtype=float),
@@ -172,7 +174,7 @@ def formation_offsets(
     leader = formation.desired_leader(sigma, lengths, swath, side, yaw)
     state = formation.FormationState(tau, leader, lengths)
     layout = formation.Layout(lengths, np.asarray(assigned, dtype=bool), side)
-    return formation.offsets(state, layout, geo.camera, yaw, swath)
+    return formation.offsets(state, layout, geo.line, yaw, swath)
 
 
 def surveillance_slots(plan: FlightPlan, tau: float, active: np.ndarray | None = None) -> np.ndarray:

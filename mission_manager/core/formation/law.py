@@ -2,7 +2,9 @@
 and the first-order formation dynamics (SPEC section 4, paper IV.A and IV.D).
 
 Formation frame F: +y along the lane axis, +x across it to the right of +y, +z up. The agents
-1..N stand along +x in id order; their footprints tile the line edge to edge. The state is
+1..N stand along +x in id order; their shares of the line tile it edge to edge, and their
+footprints with them (edge to edge with no side overlap, overlapping by it otherwise:
+``LineCamera``); the lengths l_i below are the shares. The state is
 s = [p_0, l_1 ... l_N]: the leader position and every agent's coverage length. The paper's
 group lengths are sums of it (l_alpha = sum over unassigned, l_beta = sum over assigned), and
 with uniform lengths inside a group its dynamics are exactly the paper's
@@ -18,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InspectionRejected, Rejection
-from ..mission.camera import Camera
+from ..mission.camera import LineCamera
 
 
 @dataclass(frozen=True)
@@ -179,7 +181,7 @@ class Offsets:
 
     formation_yaw: float
     leader: np.ndarray  # p_0 (3,)
-    lengths: np.ndarray  # l_i
+    lengths: np.ndarray  # l_i, the footprints across track (shares / (1 - s))
     widths: np.ndarray  # w_i
     altitudes: np.ndarray  # h_i
     gsd: np.ndarray
@@ -187,14 +189,20 @@ class Offsets:
     chain: np.ndarray  # delta_{i-1,i} in F (N, 3)
     positions: np.ndarray  # p_i map frame (N, 3)
     swath: float  # l_alpha^s = L
+    shares: np.ndarray | None = None  # what each UAV adds to the line, (1 - s) l_i; None: the lengths (s = 0)
+
+    @property
+    def line_shares(self) -> np.ndarray:
+        return self.lengths if self.shares is None else self.shares
 
     @property
     def length_unassigned(self) -> float:
-        return float(self.lengths[~self.assigned].sum())
+        """l_alpha: the line the unassigned UAVs cover (their shares; with the assigned ones', L)."""
+        return float(self.line_shares[~self.assigned].sum())
 
     @property
     def length_assigned(self) -> float:
-        return float(self.lengths[self.assigned].sum())
+        return float(self.line_shares[self.assigned].sum())
 
 
 def rotate(yaw: float | np.ndarray, vec: np.ndarray) -> np.ndarray:
@@ -229,28 +237,32 @@ def shift(lengths: np.ndarray, swath: float, side: int) -> float:
     return line_start(lengths, swath, side) + 0.5 * float(lengths.sum())
 
 
-def offsets(state: FormationState, layout: Layout, camera: Camera, formation_yaw: float, swath: float) -> Offsets:
-    """Chain offsets delta (eqs. 10-13), altitudes and absolute positions for a state."""
-    lengths = state.lengths
-    alt = np.asarray(camera.altitude(lengths), dtype=float)
-    chain = np.zeros((len(lengths), 3))
-    total = float(lengths.sum())
-    chain[0, 0] = -(total - lengths[0]) / 2.0
-    chain[1:, 0] = (lengths[:-1] + lengths[1:]) / 2.0
+def offsets(state: FormationState, layout: Layout, line: LineCamera, formation_yaw: float, swath: float) -> Offsets:
+    """Chain offsets delta (eqs. 10-13), altitudes and absolute positions for a state. The
+    state's lengths are the UAVs' shares of the line: neighbours stand the mean of their shares
+    apart, (1 - s)(l_{i-1} + l_i)/2 for footprints l overlapping by s (SPEC section 13); the
+    offsets carry the footprints themselves."""
+    shares = state.lengths
+    alt = np.asarray(line.altitude(shares), dtype=float)
+    chain = np.zeros((len(shares), 3))
+    total = float(shares.sum())
+    chain[0, 0] = -(total - shares[0]) / 2.0
+    chain[1:, 0] = (shares[:-1] + shares[1:]) / 2.0
     chain[0, 2] = alt[0] - state.leader[2]
     chain[1:, 2] = np.diff(alt)
     positions = state.leader + rotate(formation_yaw, np.cumsum(chain, axis=0))
     return Offsets(
         formation_yaw=formation_yaw,
         leader=state.leader,
-        lengths=lengths,
-        widths=np.asarray(camera.footprint_width(lengths), dtype=float),
+        lengths=np.asarray(line.footprint(shares), dtype=float),
+        widths=np.asarray(line.footprint_width(shares), dtype=float),
         altitudes=alt,
-        gsd=np.asarray(camera.gsd(lengths), dtype=float),
+        gsd=np.asarray(line.gsd(shares), dtype=float),
         assigned=layout.assigned,
         chain=chain,
         positions=positions,
         swath=swath,
+        shares=shares,
     )
 
 

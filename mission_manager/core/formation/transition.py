@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mission.camera import Camera
+from ..mission.camera import LineCamera
 from ..mission.envelope import Envelope
 from .law import footprint_intervals
 
@@ -175,7 +175,7 @@ def pace(
     lengths_to: np.ndarray,
     side: int,
     direction: float,
-    camera: Camera,
+    camera: LineCamera,
     swath: float,
     envelope: Envelope,
     leader_velocity: np.ndarray,

@@ -70,11 +70,51 @@ class Camera:
         return gsd * self.image_width_px
 
 
-def formation_coverage_length(camera: Camera, fleet_size: int, coverage_length: float = 0.0, gsd: float = 0.0) -> float:
-    """Formation coverage length L = sum of l_i, from exactly one of L or the surveillance GSD.
+@dataclass(frozen=True)
+class LineCamera:
+    """The camera as the line uses it (SPEC section 13): neighbouring footprints overlap by the
+    fraction ``side_overlap`` = s, so the ground a UAV adds to the line, its *share* e, is
+    (1 - s) of its footprint's length l. Every layout, chain offset and transition is written in
+    shares (they sum to L, the lane spacing, and the step between neighbours is the mean of their
+    shares, (1 - s)(l_{i-1} + l_i)/2); altitude, footprint and GSD are the footprint's. With
+    s = 0 (the paper) a share is its footprint, to the bit."""
+
+    camera: Camera
+    side_overlap: float = 0.0
+
+    def __post_init__(self) -> None:
+        s = self.side_overlap
+        if not (math.isfinite(s) and 0.0 <= s < 0.95):
+            raise InvalidQuality(f"quality.side_overlap = {s!r}: must be a fraction in [0, 0.95)")
+
+    def footprint(self, share: float | np.ndarray) -> float | np.ndarray:
+        """Footprint length l across track of a UAV whose share of the line is ``share``."""
+        return share / (1.0 - self.side_overlap)
+
+    def share(self, altitude: float | np.ndarray) -> float | np.ndarray:
+        """The share of the line a UAV at ``altitude`` adds: (1 - s) of its footprint."""
+        return (1.0 - self.side_overlap) * self.camera.coverage_length(altitude)
+
+    def altitude(self, share: float | np.ndarray) -> float | np.ndarray:
+        """Altitude h of a UAV whose share of the line is ``share``."""
+        return self.camera.altitude(self.footprint(share))
+
+    def footprint_width(self, share: float | np.ndarray) -> float | np.ndarray:
+        """Footprint width w along track of a UAV whose share of the line is ``share``."""
+        return self.camera.footprint_width(self.footprint(share))
+
+    def gsd(self, share: float | np.ndarray) -> float | np.ndarray:
+        """Ground sample distance [m/px] of a UAV whose share of the line is ``share``."""
+        return self.camera.gsd(self.footprint(share))
+
+
+def formation_coverage_length(
+    camera: Camera, fleet_size: int, coverage_length: float = 0.0, gsd: float = 0.0, side_overlap: float = 0.0
+) -> float:
+    """Formation coverage length L = sum of the shares, from exactly one of L or the surveillance GSD.
 
     The user states image quality either as L directly or as a GSD; with N UAVs in surveillance
-    each covers L / N, so L = N * gsd * W_px.
+    each adds L / N, a share (1 - s) of its footprint gsd * W_px, so L = N (1 - s) gsd W_px.
     """
     if int(fleet_size) != fleet_size or fleet_size < 1:
         raise InvalidQuality(f"fleet.size = {fleet_size!r}: must be a positive number of UAVs")
@@ -88,7 +128,7 @@ def formation_coverage_length(camera: Camera, fleet_size: int, coverage_length: 
         )
     if coverage_length > 0.0:
         return float(coverage_length)
-    return float(fleet_size * camera.coverage_length_for_gsd(gsd))
+    return float(fleet_size * (1.0 - side_overlap) * camera.coverage_length_for_gsd(gsd))
 
 
 def footprint_corners(centre: np.ndarray, yaw: float, length: float, width: float) -> np.ndarray:

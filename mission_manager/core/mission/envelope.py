@@ -15,7 +15,7 @@ import numpy as np
 
 from ...errors import AboveMaxAltitude, AboveMaxGsd, BelowMinAltitude, InvalidLimits
 from ...parameters import default
-from .camera import Camera
+from .camera import LineCamera
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,9 @@ class Envelope:
                 f"limits.min_altitude = {self.min_altitude} m is above limits.max_altitude = {self.max_altitude} m"
             )
 
-    def check_layout(self, lengths: np.ndarray, camera: Camera, what: str, active: np.ndarray | None = None) -> None:
+    def check_layout(
+        self, lengths: np.ndarray, camera: LineCamera, what: str, active: np.ndarray | None = None
+    ) -> None:
         """Raise the bound's error type if any agent of the layout ``lengths`` leaves the
         envelope; ``what`` names the layout in the message (e.g. "the surveillance plan").
         With ``active`` (N,) bool only those agents are checked (the others hold elsewhere)."""

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...geo import GeoOrigin
-from .camera import Camera
+from .camera import Camera, LineCamera
 from .envelope import Envelope
 from .holes import Hole
 
@@ -32,6 +32,12 @@ class MissionGeometry:
         float, ...
     ] = ()  # per lane, the line's axis when cells turn it (core/respace.py) [rad]; () = lane 0's
     respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces (or turns) between lanes
+    side_overlap: float = 0.0  # s: neighbouring footprints overlap by s of their length (SPEC section 13)
+
+    @property
+    def line(self) -> LineCamera:
+        """The camera as the line uses it: layouts in shares of L, footprints (1 - s) wider."""
+        return LineCamera(self.camera, self.side_overlap)
 
     @property
     def min_swath(self) -> float:
@@ -40,16 +46,16 @@ class MissionGeometry:
 
     @property
     def surveillance_length(self) -> float:
-        """l_i = L / N in surveillance."""
+        """Every UAV's share L / N of the line in surveillance (its footprint: ``line.footprint``)."""
         return self.swath / self.fleet_size
 
     @property
     def surveillance_altitude(self) -> float:
-        return float(self.camera.altitude(self.surveillance_length))
+        return float(self.line.altitude(self.surveillance_length))
 
     @property
     def surveillance_gsd(self) -> float:
-        return float(self.camera.gsd(self.surveillance_length))
+        return float(self.line.gsd(self.surveillance_length))
 
 
 def digest(*arrays: np.ndarray | float | str) -> str:

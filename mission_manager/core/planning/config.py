@@ -185,7 +185,8 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
     polygon, origin, _notes, holes = area_from(v)
     camera = camera_from(v)
     n = int(v["fleet.size"])
-    swath = formation_coverage_length(camera, n, float(v["quality.coverage_length"]), float(v["quality.gsd"]))
+    overlap = float(v["quality.side_overlap"])
+    swath = formation_coverage_length(camera, n, float(v["quality.coverage_length"]), float(v["quality.gsd"]), overlap)
     envelope = Envelope(
         float(v["limits.min_altitude"]),
         float(v["limits.max_altitude"]),
@@ -195,11 +196,15 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
         float(v["limits.max_agent_acceleration"]),
         float(v["quality.max_gsd"]),
     )
-    geometry = MissionGeometry(polygon, camera, n, swath, envelope, origin, holes, float(v["area.hole_margin"]))
-    envelope.check_layout(
-        np.array([geometry.surveillance_length]), camera, f"the surveillance plan (L = {swath:.1f} m over {n} UAVs)"
+    geometry = MissionGeometry(
+        polygon, camera, n, swath, envelope, origin, holes, float(v["area.hole_margin"]), side_overlap=overlap
     )
-    spacing = float(v["grid.waypoint_spacing"]) or float(camera.footprint_width(geometry.surveillance_length))
+    envelope.check_layout(
+        np.array([geometry.surveillance_length]),
+        geometry.line,
+        f"the surveillance plan (L = {swath:.1f} m over {n} UAVs)",
+    )
+    spacing = float(v["grid.waypoint_spacing"]) or float(geometry.line.footprint_width(geometry.surveillance_length))
     return geometry, spacing
 
 

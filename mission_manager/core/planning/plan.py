@@ -152,7 +152,7 @@ def reference_kinematics(
     """Every agent's largest speed and path length in surveillance along a reference (the
     re-spacing of fitted cells included)."""
     x = line_centres(geometry.fleet_size, geometry.swath)
-    h = np.asarray(geometry.camera.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
+    h = np.asarray(geometry.line.altitude(surveillance_layout(geometry.fleet_size, geometry.swath).targets))
     return agent_kinematics(
         reference.polynomial,
         x,
@@ -207,7 +207,7 @@ def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarr
     yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
     x = line_centres(geometry.fleet_size, geometry.swath)
-    h = np.asarray(geometry.camera.altitude(layout.targets), dtype=float)
+    h = np.asarray(geometry.line.altitude(layout.targets), dtype=float)
     scale = np.asarray(ref.swath_scale(t, geometry.swath), dtype=float)  # 1 but in fitted cells
     out = np.empty((geometry.fleet_size, len(t), 3))
     for i in range(geometry.fleet_size):
@@ -233,10 +233,10 @@ def surveillance_flights(
         flights.append(
             AgentFlight(
                 i + 1,
-                float(lengths[i]),
-                float(geometry.camera.footprint_width(lengths[i])),
+                float(geometry.line.footprint(lengths[i])),
+                float(geometry.line.footprint_width(lengths[i])),
                 float(tracks[i, 0, 2]),
-                float(geometry.camera.gsd(lengths[i])),
+                float(geometry.line.gsd(lengths[i])),
                 float(plan.agent_max_speeds[i]),
                 float(lengths_flown[i]),
                 samples,

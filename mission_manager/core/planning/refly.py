@@ -147,8 +147,8 @@ def refly_inputs(values: Mapping[str, Any], rings: list[np.ndarray]) -> tuple[Mi
     if not rings:
         raise InvalidPolygon("every gap polygon has zero area: nothing to re-fly")
     frame = sweep_frame(base.polygon)
-    cam, env, n = base.camera, base.geometry.envelope, base.fleet_size
-    min_swath = n * float(cam.coverage_length(env.min_altitude)) if env.min_altitude > 0.0 else 1e-3 * base.swath
+    line, env, n = base.geometry.line, base.geometry.envelope, base.fleet_size
+    min_swath = n * float(line.share(env.min_altitude)) if env.min_altitude > 0.0 else 1e-3 * base.swath
     swath = refly_swath(rings, frame, base.swath, min_swath)
     if base.geometry.holes:
         return _refly_with_holes(values, rings, frame, swath, min_swath)

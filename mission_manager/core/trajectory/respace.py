@@ -26,7 +26,7 @@ import numpy as np
 
 from ...errors import InvalidPolygon
 from ..coverage.lanes import CoveragePlan, axis_headings
-from ..mission.camera import Camera
+from ..mission.camera import LineCamera
 from ..mission.envelope import Envelope
 from ..mission.geometry import MissionGeometry
 from .polynomial import PiecewisePolynomial
@@ -36,7 +36,7 @@ MIN_HOLD = 1.0  # [s] the shortest re-spacing hold
 
 
 def hold_duration(
-    swath_from: float, swath_to: float, fleet_size: int, camera: Camera, envelope: Envelope, turn: float = 0.0
+    swath_from: float, swath_to: float, fleet_size: int, camera: LineCamera, envelope: Envelope, turn: float = 0.0
 ) -> float:
     """The shortest minimum-jerk hold from one swath to the other, the axis turning by ``turn``
     [rad], within the agents' bounds: the end camera at rho = (N - 1) / (2N) L from the still
@@ -210,7 +210,7 @@ def respacing(geometry: MissionGeometry, lane_of: np.ndarray) -> Respacing | Non
     if lane_axes is not None:
         axes = lane_axes[lane_of[points]]
         turns = np.diff(np.concatenate([[lane_axes[0]], axes]))
-    n, cam, env = geometry.fleet_size, geometry.camera, geometry.envelope
+    n, cam, env = geometry.fleet_size, geometry.line, geometry.envelope
     holds = np.array(
         [hold_duration(a, b, n, cam, env, t) for a, b, t in zip(before, after, turns, strict=True)], dtype=float
     )
