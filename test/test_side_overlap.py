@@ -186,3 +186,44 @@ def test_the_overlap_travels_with_the_plan_and_a_message_with_a_bad_one_is_refus
 
 def test_the_plan_id_names_the_overlap():
     assert mission(**{"quality.side_overlap": 0.3}).flight.plan_id != mission().flight.plan_id
+
+
+def test_a_cell_flown_by_a_narrower_line_keeps_the_overlap_and_the_area_imaged():
+    """Fitted cells (SPEC section 11) with s: the corridor's narrower line flies lower by the
+    same rule, every pair of neighbours overlaps by s of its footprint there too, and the
+    footprints (each from its sample's altitude) still image the whole area but the holes."""
+    from shapely.geometry import Polygon
+    from test_holes import CORRIDOR, assert_covered, values
+
+    from mission_manager.core.planning.plan import plan_mission
+
+    s = 0.3
+    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0], "quality.side_overlap": s})))
+    geo = plan.flight.geometry
+    n, narrow = geo.fleet_size, min(geo.lane_swaths)
+    assert narrow < geo.swath
+    heights = np.concatenate([a.samples[:, 3] for a in plan.agents])
+    assert heights.min() == pytest.approx(float(geo.line.altitude(narrow / n)), rel=1e-6)
+    assert heights.max() == pytest.approx(geo.surveillance_altitude, rel=1e-9)
+    assert_covered(plan, Polygon(np.reshape(SMALL["area.polygon"], (-1, 2))), [Polygon(r) for r in CORRIDOR], [])
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    ref = plan.flight.reference
+    taus = np.linspace(0.0, plan.flight.duration, 400)
+    in_cell = taus[np.asarray(ref.swath_scale(taus, geo.swath)) < 1.0 - 1e-9]
+    assert in_cell.size
+    for tau in in_cell:
+        snap = sup.snapshot(11.0)
+        f = formation_at(plan.flight, replace_clock(snap, tau), 11.0)
+        sigma = ref.polynomial.evaluate(f.mission_time)[:3]
+        iv = across_intervals(f.offsets.positions, f.offsets.lengths, f.offsets.formation_yaw, sigma)
+        assert overlaps(iv) == pytest.approx(s * f.offsets.lengths[:-1], abs=1e-6)
+
+
+def replace_clock(snap, tau: float):
+    """``snap`` with its clock held at mission time ``tau`` (the formation law at that tau)."""
+    import dataclasses
+
+    from mission_manager.core.execution.clock import MissionClock
+
+    return dataclasses.replace(snap, clock=MissionClock.hold(11.0, tau, 1e9), join=None, hold=None)
