@@ -198,20 +198,22 @@ def freeze(m, name: str, seconds: float) -> None:
         os.killpg(pid, signal.SIGCONT)
 
 
-def restart_bound(m) -> float:
+def restart_bound(m, speed: float = 1.0) -> float:
     """SPEC: the first setpoint after the streaming node restarts is within this of the last old
     one: what the leader flies before the supervisor hears the silence (stream_timeout and one
-    watchdog period), the stop's announcement (supervisor.clock_lead) and its braking distance, + 1 m."""
+    watchdog period), the stop's announcement (supervisor.clock_lead) and its braking distance, + 1 m.
+    On a simulated clock ``speed`` times real time the silence is heard on the steady clock:
+    ``speed`` times as many simulated seconds (clock_lead is set in simulated seconds already)."""
     from mission_manager.core.planning.config import load_parameters
     from mission_manager.nodes.mode_supervisor import WATCH_PERIOD
+    from mission_manager.parameters import PARAMETERS
 
     t = m.trajectory
     v, a = t.speed_limit, t.acceleration_limit
-    from mission_manager.parameters import PARAMETERS
-
     values = {p.name: p.default for p in PARAMETERS} | load_parameters(m.config)
+    values |= dict(arg.split(":=", 1) for arg in m.args)  # the test's own parameters win, as in the graph
     timeout, lead = float(values["supervisor.stream_timeout"]), float(values["supervisor.clock_lead"])
-    return v * (timeout + WATCH_PERIOD + lead) + v * v / (2.0 * a) + 1.0
+    return v * (speed * (timeout + WATCH_PERIOD) + lead) + v * v / (2.0 * a) + 1.0
 
 
 def test_kill_9_of_each_pipeline_node_in_turn_keeps_tau_and_the_mission(start_mission):

@@ -22,7 +22,7 @@ EXECUTING = MissionState.PHASE_EXECUTING
 
 
 def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_stream(probe, start_mission):
-    from test_execution_dds import restart_args
+    from test_execution_dds import restart_args, restart_bound
 
     m = start_on_sim_time(
         probe,
@@ -131,26 +131,10 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     first_new = {}
     for i, (t_old, p_old) in last_old.items():
         new = [(t, p) for t, p in m.setpoint_log[i] if t > t_old]
-        assert new and np.linalg.norm(new[0][1] - p_old) <= restart_bound_on_sim_time(m), i
+        assert new and np.linalg.norm(new[0][1] - p_old) <= restart_bound(m, SPEED), i
         first_new[i] = new[0][0]
     others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
     assert not others, others[:3]
-
-
-def restart_bound_on_sim_time(m) -> float:
-    """SPEC section 8's bound on the first setpoint after the streaming node restarts, on the
-    probe's clock: the supervisor hears the silence after supervisor.stream_timeout (and one
-    watchdog period) of steady time, SPEED times that of simulated time, then announces the
-    stop supervisor.clock_lead ahead and brakes."""
-    from mission_manager.core.planning.config import load_parameters
-    from mission_manager.nodes.mode_supervisor import WATCH_PERIOD
-    from mission_manager.parameters import PARAMETERS
-
-    values = {p.name: p.default for p in PARAMETERS} | load_parameters(m.config)
-    lead = float(next(a.split(":=")[1] for a in m.args if a.startswith("supervisor.clock_lead:=")))
-    v, a = m.trajectory.speed_limit, m.trajectory.acceleration_limit
-    silence = SPEED * (float(values["supervisor.stream_timeout"]) + WATCH_PERIOD)
-    return v * (silence + lead) + v * v / (2.0 * a) + 1.0
 
 
 def restored_line(m, log_name: str) -> str:

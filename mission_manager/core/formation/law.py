@@ -189,20 +189,16 @@ class Offsets:
     chain: np.ndarray  # delta_{i-1,i} in F (N, 3)
     positions: np.ndarray  # p_i map frame (N, 3)
     swath: float  # l_alpha^s = L
-    shares: np.ndarray | None = None  # what each UAV adds to the line, (1 - s) l_i; None: the lengths (s = 0)
-
-    @property
-    def line_shares(self) -> np.ndarray:
-        return self.lengths if self.shares is None else self.shares
+    shares: np.ndarray  # what each UAV adds to the line, (1 - s) l_i (the state's lengths)
 
     @property
     def length_unassigned(self) -> float:
         """l_alpha: the line the unassigned UAVs cover (their shares; with the assigned ones', L)."""
-        return float(self.line_shares[~self.assigned].sum())
+        return float(self.shares[~self.assigned].sum())
 
     @property
     def length_assigned(self) -> float:
-        return float(self.line_shares[self.assigned].sum())
+        return float(self.shares[self.assigned].sum())
 
 
 def rotate(yaw: float | np.ndarray, vec: np.ndarray) -> np.ndarray:

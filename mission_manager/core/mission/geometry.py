@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -34,9 +35,9 @@ class MissionGeometry:
     respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces (or turns) between lanes
     side_overlap: float = 0.0  # s: neighbouring footprints overlap by s of their length (SPEC section 13)
 
-    @property
+    @cached_property
     def line(self) -> LineCamera:
-        """The camera as the line uses it: layouts in shares of L, footprints (1 - s) wider."""
+        """The camera as the line uses it: layouts in shares of L, each footprint its share / (1 - s)."""
         return LineCamera(self.camera, self.side_overlap)
 
     @property
