@@ -31,6 +31,20 @@ def plan_sorties_of(plan: MissionPlan, values: dict) -> SortiePlan:
     return split_plan(plan.flight, plan.coverage.waypoints[0], sortie_settings(values))
 
 
+def camera_json(plan) -> dict:
+    """The camera's mode and, in photo mode, its speed bound: the speed, the rule that sets it
+    (trigger_interval or motion_blur) and the UAV it binds (SPEC section 13)."""
+    bound = plan.config.geometry.camera_speed_bound
+    speed = None if bound is None else {"speed": bound.speed, "rule": bound.rule, "agent": bound.agent}
+    return {"camera_mode": "video" if bound is None else "photo", "camera_speed_bound_mps": speed}
+
+
+def trigger_json(plan, width: float) -> dict:
+    """In photo mode, a UAV's distance between frames in surveillance, (1 - f) w."""
+    photo = plan.config.geometry.photo
+    return {} if photo is None else {"trigger_distance_m": float(photo.trigger_distance(width))}
+
+
 def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt: float = 1.0) -> dict:
     """The JSON document of SPEC section 7 (and section 12's sorties, when given)."""
     cov, traj = plan.coverage, plan.trajectory
@@ -50,6 +64,7 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
         "cut_rounds": traj.cut_rounds,
         "coverage_length_m": plan.config.swath,
         "side_overlap": plan.config.geometry.side_overlap,  # agents' coverage_length_m: their footprints
+        **camera_json(plan),
         "lane_axis_yaw_rad": traj.lane_axis_yaw,
         "polygon": plan.config.polygon.tolist(),
         "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in plan.config.geometry.holes],
@@ -68,6 +83,7 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
                 "footprint_width_m": a.footprint_width,
                 "altitude_m": a.altitude,
                 "gsd_m": a.gsd,
+                **trigger_json(plan, a.footprint_width),
                 "max_speed_mps": a.max_speed,
                 "length_m": a.length,
                 "samples": a.samples.round(4).tolist(),

@@ -173,6 +173,7 @@ class Rejection(IntEnum):
     IN_HOLE = 23
     EMPTY_WINDOW = 24
     BEYOND_SORTIE = 25
+    PHOTO_MODE = 26
 
 
 class Refusal(IntEnum):

@@ -22,6 +22,16 @@ float64 coverage_length           # formation coverage length L = the lane spaci
 # Side overlap s (SPEC section 13): neighbouring footprints overlap by s of their length, so each
 # UAV adds a share (1 - s) l_i of its footprint l_i to the line; 0 = edge to edge (the paper).
 float64 side_overlap
+# Camera mode (SPEC section 13): video, the paper's continuous imaging, or photo: discrete frames,
+# the leader no faster than camera_speed_bound (the trigger interval and the motion blur allow).
+uint8 CAMERA_VIDEO = 0
+uint8 CAMERA_PHOTO = 1
+uint8 camera_mode
+float64 trigger_interval          # photo: shortest time between two frames [s]
+float64 exposure_time             # photo [s]
+float64 front_overlap             # photo: fraction of a frame the next one repeats along track
+float64 max_blur_px               # photo: largest smear during an exposure [px]
+float64 camera_speed_bound        # photo: the fastest ground speed every UAV's frames allow [m/s]; 0 in video
 float64 surveillance_altitude     # every agent's altitude in surveillance, l_i / (2 tan(alpha/2)) [m]
 float64 surveillance_gsd          # ground sample distance in surveillance, l_i / image_width_px, l_i = L / (N (1 - s)) [m/px]
 

@@ -112,6 +112,15 @@ PLANNING: tuple[ParamSpec, ...] = (
     ),
     _p("camera.image_width_px", 1920, "image width W_px (long side)", "px", 1, 100000, nodes=_CAMERA_READERS),
     _p("camera.image_height_px", 1080, "image height H_px (short side)", "px", 1, 100000),
+    _p(
+        "camera.mode",
+        "video",
+        "video: the paper's continuous imaging; photo: discrete frames, the speed bounded by the trigger interval "
+        "and the motion blur (SPEC section 13)",
+        choices=("video", "photo"),
+    ),
+    _p("camera.trigger_interval", 2.0, "photo: shortest time between two frames", "s", 0.01, 3600.0),
+    _p("camera.exposure_time", 0.001, "photo: exposure time of a frame", "s", 1e-6, 1.0),
     _p("fleet.size", 7, "number of UAVs N in the line formation", "", 1, 1000, nodes=(COVERAGE, SIMULATOR, MONITOR)),
     _p(
         "quality.coverage_length",
@@ -142,6 +151,15 @@ PLANNING: tuple[ParamSpec, ...] = (
         0.95,
         nodes=_CAMERA_READERS,
     ),
+    _p(
+        "quality.front_overlap",
+        0.0,
+        "photo: fraction f of a frame the next one repeats along track (frames (1 - f) w apart)",
+        "",
+        0.0,
+        0.95,
+    ),
+    _p("quality.max_blur_px", 0.5, "photo: largest smear of a frame during its exposure", "px", 0.01, 100.0),
     _p(
         "quality.max_gsd",
         0.0,

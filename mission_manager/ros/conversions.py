@@ -21,9 +21,10 @@ from ..core.mission import geometry as geo
 from ..core.mission.camera import Camera
 from ..core.mission.envelope import Envelope
 from ..core.mission.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
+from ..core.mission.photo import PhotoSettings
 from ..core.mission.polygon import polygon_from_flat
 from ..core.trajectory.polynomial import PiecewisePolynomial
-from ..errors import InvalidPolygon, MalformedMessage
+from ..errors import InvalidPolygon, InvalidQuality, MalformedMessage
 from ..geo import GeoOrigin
 from . import path_cdr
 from .stamps import FRAME, header, yaw_quaternion
@@ -95,6 +96,7 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         fleet_size=int(g.fleet_size),
         coverage_length=float(g.swath),
         side_overlap=float(g.side_overlap),
+        **photo_fields(g),
         surveillance_altitude=g.surveillance_altitude,
         surveillance_gsd=g.surveillance_gsd,
         **asdict(cam),  # the message names every camera and envelope field as the core types do
@@ -123,6 +125,14 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
     except KeyError as exc:
         raise MalformedMessage(f"mission geometry with an unknown hole kind {exc}") from exc
     holes = holes_from_flat(list(msg.holes), list(msg.hole_vertex_counts), kinds)
+    photo = None
+    if msg.camera_mode == MissionGeometry.CAMERA_PHOTO:
+        try:
+            photo = PhotoSettings(msg.trigger_interval, msg.exposure_time, msg.front_overlap, msg.max_blur_px)
+        except InvalidQuality as exc:
+            raise MalformedMessage(f"mission geometry with unusable photo settings: {exc}") from exc
+    elif msg.camera_mode != MissionGeometry.CAMERA_VIDEO:
+        raise MalformedMessage(f"mission geometry with an unknown camera_mode {msg.camera_mode}")
     return geo.MissionGeometry(
         polygon_from_flat(list(msg.polygon)),
         camera,
@@ -136,7 +146,20 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         lane_axes=tuple(float(v) for v in msg.lane_axis_yaws),
         respace=tuple(int(i) for i in msg.respace_waypoints),
         side_overlap=float(msg.side_overlap),
+        photo=photo,
     )
+
+
+def photo_fields(g: geo.MissionGeometry) -> dict:
+    """The camera mode's fields of the message (zeros in video)."""
+    p, bound = g.photo, g.camera_speed_bound
+    if p is None:
+        return {"camera_mode": MissionGeometry.CAMERA_VIDEO}
+    return {
+        "camera_mode": MissionGeometry.CAMERA_PHOTO,
+        **asdict(p),  # the message names the settings as the core type does
+        "camera_speed_bound": bound.speed,
+    }
 
 
 HOLE_KIND_CODES = {NO_FLY: MissionGeometry.HOLE_NO_FLY, NO_CARE: MissionGeometry.HOLE_NO_CARE}

@@ -56,6 +56,12 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
             Rejection.BUSY,
         )
     plan = d.plan
+    if plan.geometry.photo is not None:
+        raise InspectionRejected(
+            "the plan images in photo mode: the slow-down of the mission clock that keeps the lower UAVs' frames "
+            "overlapping through an inspection window is not built yet (SPEC section 13); inspect in video mode",
+            Rejection.PHOTO_MODE,
+        )
     tau = d.tau(now + s.clock_lead)  # planned from where the stream will be when it hears of it
     transition = d.transition
     _, lam_rate = transition.lam(tau)

@@ -94,7 +94,7 @@ def plan_digest(
 ) -> str:
     """The content hash that names a plan: same inputs, same id, on any machine."""
     poly = reference.polynomial
-    cam, env = geometry.camera, geometry.envelope
+    cam, env, photo = geometry.camera, geometry.envelope, geometry.photo
     o = geometry.origin
     origin = np.array([o.latitude, o.longitude, o.altitude]) if o is not None else np.zeros(0)
     return digest(
@@ -112,8 +112,10 @@ def plan_digest(
                 speed_limit,
                 acceleration_limit,
                 cruise_speed,
-                # s only when set: a plan of edge-to-edge footprints keeps the id it always had
+                # s only when set, the frames' settings only in photo mode: a plan of the paper's
+                # camera keeps the id it always had
                 *([geometry.side_overlap] if geometry.side_overlap else []),
+                *([1.0, *(getattr(photo, f.name) for f in fields(photo))] if photo is not None else []),
             ]
         ),
         np.asarray(agent_max_speeds, dtype=float),

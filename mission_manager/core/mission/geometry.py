@@ -5,7 +5,7 @@ the trajectory carries it, so no other node keeps a parameter copy of its own.""
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -14,6 +14,7 @@ from ...geo import GeoOrigin
 from .camera import Camera, LineCamera
 from .envelope import Envelope
 from .holes import Hole
+from .photo import PhotoSettings, SpeedBound
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,18 @@ class MissionGeometry:
     ] = ()  # per lane, the line's axis when cells turn it (core/respace.py) [rad]; () = lane 0's
     respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces (or turns) between lanes
     side_overlap: float = 0.0  # s: neighbouring footprints overlap by s of their length (SPEC section 13)
+    photo: PhotoSettings | None = None  # camera.mode photo: frames (SPEC section 13); None: video
+
+    @cached_property
+    def camera_speed_bound(self) -> SpeedBound | None:
+        """In photo mode, the fastest ground speed every UAV's frames allow on every lane (the
+        narrowest line of a fitted cell flies lowest, with the shortest frames); None in video."""
+        if self.photo is None:
+            return None
+        n = self.fleet_size
+        shares = np.repeat(np.array([self.swath, *self.lane_swaths]) / n, n)  # every UAV on every line
+        bound = self.photo.speed_bound(self.line.footprint_width(shares), self.line.gsd(shares))
+        return replace(bound, agent=(bound.agent - 1) % n + 1)
 
     @cached_property
     def line(self) -> LineCamera:

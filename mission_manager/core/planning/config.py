@@ -47,6 +47,7 @@ from ..mission.energy import EnergyModel
 from ..mission.envelope import Envelope
 from ..mission.geometry import MissionGeometry
 from ..mission.holes import Hole, holes_from_flat, validate_holes
+from ..mission.photo import PhotoSettings
 from ..mission.polygon import polygon_from_flat, validate_polygon
 from ..trajectory.settings import TrajectorySettings
 
@@ -133,6 +134,18 @@ def camera_from(v: Mapping[str, Any]) -> Camera:
     )
 
 
+def photo_from(v: Mapping[str, Any]) -> PhotoSettings | None:
+    """The frames' settings in camera.mode photo (None in video: the paper's continuous camera)."""
+    if str(v["camera.mode"]) != "photo":
+        return None
+    return PhotoSettings(
+        float(v["camera.trigger_interval"]),
+        float(v["camera.exposure_time"]),
+        float(v["quality.front_overlap"]),
+        float(v["quality.max_blur_px"]),
+    )
+
+
 def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple[str, ...], tuple[Hole, ...]]:
     """The surveillance polygon in `map` metres, the frame's WGS84 origin (if known) and notes
     for the log, and its holes: from area.file (WGS84, about area.origin; its interior rings) or
@@ -197,7 +210,16 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
         float(v["quality.max_gsd"]),
     )
     geometry = MissionGeometry(
-        polygon, camera, n, swath, envelope, origin, holes, float(v["area.hole_margin"]), side_overlap=overlap
+        polygon,
+        camera,
+        n,
+        swath,
+        envelope,
+        origin,
+        holes,
+        float(v["area.hole_margin"]),
+        side_overlap=overlap,
+        photo=photo_from(v),
     )
     envelope.check_layout(
         np.array([geometry.surveillance_length]),

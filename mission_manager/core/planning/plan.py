@@ -3,8 +3,9 @@ and the flight plan every node receives (the trajectory with its geometry and it
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -80,8 +81,10 @@ def solve_received(
     received: CoveragePlan, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
 ) -> LeaderTrajectory:
     """The trajectory optimiser's solve of received waypoints with their geometry (each lane
-    headed along its own axis where cells turn the line)."""
+    headed along its own axis where cells turn the line; in photo mode no faster than the
+    camera's frames allow)."""
     received = with_lane_axes(received, geometry)
+    settings = within_camera_bound(settings, geometry)
     return optimise_trajectory(
         received,
         settings,
@@ -89,6 +92,19 @@ def solve_received(
         clearance(geometry, frame),
         respacing(geometry, received.lane_of),
     )
+
+
+def within_camera_bound(settings: TrajectorySettings, geometry: MissionGeometry) -> TrajectorySettings:
+    """In photo mode the leader, and with it every camera of a line in surveillance, flies no
+    faster than the frames allow (``MissionGeometry.camera_speed_bound``): the speed limit just
+    below the bound (the dense check's tolerance ten times over, so an accepted sample is below
+    it), the cruise where the optimiser's cuts sit below that. Video mode: as they are."""
+    bound = geometry.camera_speed_bound
+    limit = math.inf if bound is None else bound.speed * (1.0 - 10.0 * settings.check_tolerance)
+    if limit >= settings.max_speed:
+        return settings  # the camera does not bind
+    cruise = min(settings.cruise_speed, limit * (1.0 - settings.cut_margin))
+    return replace(settings, max_speed=limit, cruise_speed=cruise)
 
 
 def check_envelope(geometry: MissionGeometry, settings: TrajectorySettings) -> None:
