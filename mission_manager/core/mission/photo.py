@@ -16,8 +16,6 @@ import numpy as np
 
 from ...errors import InvalidQuality
 
-MODES = ("video", "photo")
-
 
 @dataclass(frozen=True)
 class PhotoSettings:
