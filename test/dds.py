@@ -126,22 +126,42 @@ TICK = 0.0125  # [s] of wall time between the /clock ticks of ``start_on_sim_tim
 LEAD_WALL = 0.8
 
 
-def start_on_sim_time(probe: Node, start_mission, speed: float, **params) -> Mission:
+def start_on_sim_time(probe: Node, start_mission, speed: float, lockstep: bool = False, **params) -> Mission:
     """The graph of ``start_mission(**params)`` on simulated time that this test's probe drives
     (/clock every TICK of wall time, ``speed`` times real time, while the test spins the probe):
     minutes of mission time in seconds, with no simulator in the loop. supervisor.clock_lead is
     LEAD_WALL of wall time in simulated seconds: the nodes' clocks differ by the delivery of
-    /clock, and every change must reach the stream before it takes effect."""
+    /clock, and every change must reach the stream before it takes effect.
+
+    ``lockstep``: the clock waits for the setpoint stream (``stream_current``), so a stalled or
+    starved distance computer (a loaded machine) slows the simulation instead of hearing of a
+    change after it took effect. Not for a test that stops the stream: its clock would stop."""
     params.setdefault("supervisor.clock_lead", LEAD_WALL * speed)
     sim = {"t": 100.0}
+    mission: list[Mission] = []
     pub = probe.create_publisher(Clock, "/clock", 10)
 
     def tick() -> None:
+        if lockstep and mission and not stream_current(mission[0], sim["t"], speed * TICK):
+            return
         sim["t"] += speed * TICK
         pub.publish(Clock(clock=to_time(sim["t"])))
 
     probe.create_timer(TICK, tick)
-    return start_mission(use_sim_time="true", **params)
+    mission.append(start_mission(use_sim_time="true", **params))
+    return mission[0]
+
+
+def stream_current(m: Mission, now: float, step: float) -> bool:
+    """The setpoint stream has caught up with the clock at ``now``: its last offsets were
+    computed from the newest mission/state this probe heard (``state_revision``) and stamped
+    within two clock steps of ``now``. True while nothing streams yet (before the plan's state)."""
+    if not m.offsets or m.state is None:
+        return True
+    last = m.offsets[-1]
+    if last.state_revision != m.state.revision:
+        return False
+    return from_time(last.header.stamp) >= now - 2.0 * step - 1e-9
 
 
 def set_param(m: Mission, node_name: str, param: Parameter):

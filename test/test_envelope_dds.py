@@ -60,7 +60,7 @@ def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mis
 
     config = ROOT / "config" / "scenario2.yaml"  # the paper's Scenario 2 in one flight (mission.yaml: sorties)
     env = mission_config(load_parameters(config)).geometry.envelope
-    m = start_on_sim_time(probe, start_mission, SPEED, config=config, fleet_size=7)
+    m = start_on_sim_time(probe, start_mission, SPEED, lockstep=True, config=config, fleet_size=7)
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 300.0, 120, "mission time 300 s")
     answer, first = fly_inspection(m, 1500.0, 202.5, 135.0, 5)
@@ -90,7 +90,7 @@ def test_requests_across_the_lane_keep_the_envelope(probe, start_mission, tmp_pa
         .replace("1200.0, 0.0, 1200.0, 600.0", "5000.0, 0.0, 5000.0, 600.0")
     )
     env = mission_config(load_parameters(config)).geometry.envelope
-    m = start_on_sim_time(probe, start_mission, SPEED, config=config)
+    m = start_on_sim_time(probe, start_mission, SPEED, lockstep=True, config=config)
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 10.0, 60, "the mission under way")
     for offset, length, count in REQUESTS:

@@ -134,7 +134,7 @@ def test_late_joiner_receives_the_plans_and_the_state(start_mission, rclpy_conte
 
 
 def test_inspection_descends_spreads_tiles_and_returns(probe, start_mission):
-    m = start_on_sim_time(probe, start_mission, 8.0)  # a minute of mission in seconds
+    m = start_on_sim_time(probe, start_mission, 8.0, lockstep=True)  # a minute of mission in seconds
     m.execute()
     m.spin_until(lambda: m.offsets[-1].mission_time > 3.0, 20, "the mission under way")
     geo = m.trajectory.geometry

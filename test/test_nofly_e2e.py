@@ -142,7 +142,7 @@ def test_a_goal_beyond_the_hole_joins_round_it_over_dds(probe, start_mission):
     from mission_manager.ros.conversions import msg_to_plan
 
     hole = Polygon([(85.0, 30.0), (115.0, 30.0), (115.0, 70.0), (85.0, 70.0)])
-    m = start_on_sim_time(probe, start_mission, 8.0, config=TEST_DIR / "config" / "nofly_join.yaml")
+    m = start_on_sim_time(probe, start_mission, 8.0, lockstep=True, config=TEST_DIR / "config" / "nofly_join.yaml")
     plan = msg_to_plan(m.trajectory)
     taus = np.linspace(0.0, plan.duration * 0.999, 4000)
     xy = plan.reference.polynomial.evaluate(taus)[:, :2]

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 from ..errors import MissionError
@@ -35,8 +35,12 @@ def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
 
 
 def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
-    """Spin the nodes of ``factories`` in this process on one single-threaded executor (long
-    work, e.g. a trajectory solve, runs off the executor in the node itself)."""
+    """Spin the nodes of ``factories`` in this process (long work, e.g. a trajectory solve, runs
+    off the executor in the node's worker thread). One node spins on a single-threaded
+    executor; several (``bringup``) on a multi-threaded one with a thread per node: each node's
+    callbacks are still one at a time (its default, mutually exclusive callback group), but one
+    node's long callback (the supervisor taking in an 18 000-segment plan, ~0.1 s) no longer
+    holds back another's timer (the setpoint stream)."""
     global rclpy_started
     argv = sys.argv if args is None else args
     try:
@@ -47,14 +51,16 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
         print(f"{name}: cannot start: {_rcl_reason(exc)}", file=sys.stderr, flush=True)
         sys.exit(EXIT_CONFIG)
     nodes: list[Node] = []
-    executor: SingleThreadedExecutor | None = None
+    executor: Executor | None = None
     status = 0
     try:
         # made with SIGINT held back: rclpy's handler interrupting the constructor leaves a half-made
         # executor whose __del__ prints a traceback at exit (the signal is delivered right after)
         held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            executor = SingleThreadedExecutor()
+            executor = (
+                SingleThreadedExecutor() if len(factories) == 1 else MultiThreadedExecutor(num_threads=len(factories))
+            )
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
         for factory in factories:

@@ -1,9 +1,10 @@
-"""bringup: the mission_manager nodes in one process on one single-threaded executor: the four
-of the plan and the coverage ledger (coverage_monitor).
+"""bringup: the mission_manager nodes in one process, each on its own thread of one executor:
+the four pipeline nodes of the plan and the coverage ledger (coverage_monitor).
 
 For machines without `ros2 launch` (and as the embedded default). Parameters come from the
 usual `--ros-args --params-file config/mission.yaml`; `/**` sections reach every node. No node
-blocks the executor: the trajectory solve runs in a worker thread of the optimiser.
+blocks another: the trajectory solve and the waypoints' serialisation run in worker threads,
+and each node's callbacks run on its own thread of the executor (``_main.run_all``).
 """
 
 from __future__ import annotations

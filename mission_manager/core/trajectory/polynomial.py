@@ -171,18 +171,15 @@ class PiecewisePolynomial:
         deg = self.degree
         if derivative > deg:
             return np.zeros((1, self.coefficients.shape[2]))
-        rows = self._rows[seg]
+        # one segment's block as floats (2 us); the whole table as lists once would hold the
+        # interpreter 0.3 s at 18 000 segments: the first tick of a new plan, a gap in the stream
+        rows = self.coefficients[seg].tolist()
         f = _falling_floats(deg, derivative)
         out = [v * f[-1] for v in rows[deg]]
         for k in range(deg - 1, derivative - 1, -1):
             fk = f[k - derivative]
             out = [o * tau + v * fk for o, v in zip(out, rows[k], strict=True)]
         return np.array([out])
-
-    @cached_property
-    def _rows(self) -> list:
-        """The coefficients as nested lists of floats (segment, power, axis)."""
-        return self.coefficients.tolist()
 
     @cached_property
     def _starts_list(self) -> list[float]:
