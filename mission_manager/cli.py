@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .core.coverage.cells import CellPlan
 from .core.planning.config import area_notes, load_parameters, mission_config, sortie_settings
+from .core.planning.frames import frame_schedule
 from .core.planning.plan import MissionPlan, plan_mission
 from .core.planning.refly import plan_refly, read_gaps
 from .core.planning.sorties import SortiePlan, sorties_document, split_plan
@@ -45,9 +46,23 @@ def trigger_json(plan, width: float) -> dict:
     return {} if photo is None else {"trigger_distance_m": float(photo.trigger_distance(width))}
 
 
+def exposures_json(plan: MissionPlan) -> tuple[list[dict], dict]:
+    """In photo mode, each UAV's frames ``exposures`` [[t, x, y, z, yaw], ...] (t in mission
+    time, as its samples) and ``image_count``, and the plan's total image count (SPEC section
+    13); nothing in video mode."""
+    geometry = plan.flight.geometry
+    if geometry.photo is None:
+        return [{} for _ in plan.agents], {}
+    frames = frame_schedule(geometry, plan.flight)
+    agents = [{"image_count": e.count, "exposures": e.samples.round(4).tolist()} for e in frames]
+    return agents, {"image_count": int(sum(e.count for e in frames))}
+
+
 def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt: float = 1.0) -> dict:
-    """The JSON document of SPEC section 7 (and section 12's sorties, when given)."""
+    """The JSON document of SPEC section 7 (and section 12's sorties, when given; section 13's
+    frames in photo mode)."""
     cov, traj = plan.coverage, plan.trajectory
+    frames, images = exposures_json(plan)
     return {
         "plan_id": plan.flight.plan_id,
         "lanes": len(cov.lanes),
@@ -65,6 +80,7 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
         "coverage_length_m": plan.config.swath,
         "side_overlap": plan.config.geometry.side_overlap,  # agents' coverage_length_m: their footprints
         **camera_json(plan),
+        **images,
         "lane_axis_yaw_rad": traj.lane_axis_yaw,
         "polygon": plan.config.polygon.tolist(),
         "holes": [{"kind": h.kind, "ring": h.ring.tolist()} for h in plan.config.geometry.holes],
@@ -87,8 +103,9 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
                 "max_speed_mps": a.max_speed,
                 "length_m": a.length,
                 "samples": a.samples.round(4).tolist(),
+                **frame,
             }
-            for a in plan.agents
+            for a, frame in zip(plan.agents, frames, strict=True)
         ],
         **(sorties_document(sorties, plan.flight, sample_dt) if sorties is not None else {}),
     }

@@ -14,6 +14,10 @@
   UAV and sortie, home on its landing spot: take off to its transit layer, fly the take-off
   join's corners, the line's lane ends from the sortie's first to its last mission time, the
   return's corners, and land on the spot; each within ``export.max_items`` mission items.
+- In photo mode (SPEC section 13) every ``.plan`` switches the camera's distance triggering on
+  after each lane's first waypoint (MAV_CMD_DO_SET_CAM_TRIGG_DIST d_i = (1 - f) w_i, a frame at
+  once) and off after its last (distance 0); a sortie that starts or ends inside a lane switches
+  it there. The autopilot then triggers the camera by distance flown, as the planned frames do.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
+from .core.formation.law import surveillance_layout
 from .core.formation.progress import ahead_of, lane_axis, leader_progress
 from .core.mission.camera import footprint_corners
 from .core.planning.config import node_parameter_names, with_defaults
@@ -45,6 +50,7 @@ MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_DO_SET_CAM_TRIGG_DIST = 206
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
 FENCE_MARGIN = 20.0  # [m] beyond the formation's flight for the grown inclusion fence
@@ -113,6 +119,36 @@ def hold_times(plan: MissionPlan) -> np.ndarray:
                 levels = np.interp(np.arange(1, n) / n, minimum_jerk(u)[0], u)
                 out.append(poly.starts[k] + levels * poly.durations[k])
     return np.concatenate(out)
+
+
+def camera_switches(plan: MissionPlan, agent: int, times: np.ndarray) -> dict[int, float]:
+    """In photo mode, where agent ``agent``'s (1-based) distance triggering switches, by index
+    into the straight-leg points at mission times ``times``: on, d_i = (1 - f) w_i of the lane
+    (narrower in a fitted cell), at a lane's first point or at a sortie's first point inside a
+    lane; off (0) at a lane's last point or a sortie's last point inside a lane (SPEC section
+    13: MAV_CMD_DO_SET_CAM_TRIGG_DIST after that point's waypoint item). Empty in video mode."""
+    geo = plan.config.geometry
+    if geo.photo is None:
+        return {}
+    wt = plan.trajectory.waypoint_times
+    spans = [(float(wt[lane.first]), float(wt[lane.first + lane.count - 1])) for lane in plan.coverage.lanes]
+    share = surveillance_layout(geo.fleet_size, geo.swath).targets[agent - 1]
+    out: dict[int, float] = {}
+    for start, end in spans:
+        inside = np.flatnonzero((times >= start - 1e-9) & (times <= end + 1e-9))
+        if inside.size < 2:
+            continue
+        scale = float(plan.flight.reference.swath_scale(0.5 * (start + end), geo.swath))
+        out[int(inside[0])] = float(geo.photo.trigger_distance(geo.line.footprint_width(share) * scale))
+        out[int(inside[-1])] = 0.0
+    return out
+
+
+def _trigger(jump: int, distance: float) -> dict:
+    """MAV_CMD_DO_SET_CAM_TRIGG_DIST: a frame every ``distance`` m from here, the first at once (0: off)."""
+    return _item(
+        jump, MAV_CMD_DO_SET_CAM_TRIGG_DIST, MAV_FRAME_MISSION, [round(distance, 3), 0, int(distance > 0), 0, 0, 0, 0]
+    )
 
 
 def geojson(plan: MissionPlan, origin: GeoOrigin, inspection: dict | None, sample_dt: float) -> dict:
@@ -207,7 +243,9 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
     are straight; the turns between become straight legs), return to launch. Planned home is
     the map origin (area.origin), where the fleet is expected to launch."""
     cfg = plan.config
-    pos = agent_positions(plan, lane_end_times(plan))[agent - 1]
+    times = lane_end_times(plan)
+    pos = agent_positions(plan, times)[agent - 1]
+    camera = camera_switches(plan, agent, times)
     lla = origin.to_geodetic(np.column_stack([pos[:, :2], np.zeros(len(pos))]))
     alt = round(float(pos[0, 2]), 3)  # take-off to the first item's (each waypoint has its own: fitted cells)
     cruise = float(cfg.trajectory.cruise_speed)
@@ -221,8 +259,10 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
         ),
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
-    for (lat, lon), z in zip(_lat_lon(lla), pos[:, 2], strict=True):
+    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), pos[:, 2], strict=True)):
         items.append(_waypoint(len(items) + 1, lat, lon, z))
+        if k in camera:
+            items.append(_trigger(len(items) + 1, camera[k]))
     items.append(_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
     grown = np.asarray(fence.exterior.coords)[:-1]
     fences = [
@@ -264,15 +304,21 @@ def _waypoint(jump: int, lat: float, lon: float, height: float) -> dict:
     return _item(jump, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, h], h)
 
 
+def sortie_line_times(plan: MissionPlan, sortie: Sortie) -> np.ndarray:
+    """Mission times of a sortie's straight-leg points in the line: its start, the lane ends
+    and corners between, its end."""
+    times = lane_end_times(plan)
+    inside = times[(times > sortie.tau_start) & (times < sortie.tau_end)]
+    return np.concatenate([[sortie.tau_start], inside, [sortie.tau_end]])
+
+
 def sortie_points(plan: MissionPlan, sortie: Sortie, agent: int) -> np.ndarray:
     """(k, 3) agent ``agent``'s (1-based) straight-leg corners over one sortie, in map: the
     take-off join's corners on its layer, above its slot, the slot at the sortie's start, the
     lane ends between, its slot at the end, the return's corners on its layer, over the spot
     (the take-off to above the spot and the landing are items of their own)."""
     i = agent - 1
-    times = lane_end_times(plan)
-    inside = times[(times > sortie.tau_start) & (times < sortie.tau_end)]
-    line = agent_positions(plan, np.concatenate([[sortie.tau_start], inside, [sortie.tau_end]]))[i]
+    line = agent_positions(plan, sortie_line_times(plan, sortie))[i]
     # on the layer: (above the start,) the corners, above the goal; the take-off item itself
     # climbs to above the spot
     up = sortie.take_off.waypoints()[2:-1, i] if sortie.take_off is not None else np.zeros((0, 3))
@@ -288,6 +334,8 @@ def sortie_plan(
     spot = sorties.spots[agent - 1]
     home = origin.to_geodetic(spot[None, :])[0]
     pts = sortie_points(plan, sortie, agent)
+    up = len(sortie.take_off.waypoints()[2:-1]) if sortie.take_off is not None else 0  # the join's corners first
+    camera = {up + k: d for k, d in camera_switches(plan, agent, sortie_line_times(plan, sortie)).items()}
     lla = origin.to_geodetic(np.column_stack([pts[:, :2], np.zeros(len(pts))]))
     cruise = float(plan.config.trajectory.cruise_speed)
     first = round(float(pts[0, 2] - spot[2]), 3)
@@ -295,8 +343,10 @@ def sortie_plan(
         _item(1, MAV_CMD_NAV_TAKEOFF, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, home[0], home[1], first], first),
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
-    for (lat, lon), z in zip(_lat_lon(lla), pts[:, 2] - spot[2], strict=True):
+    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), pts[:, 2] - spot[2], strict=True)):
         items.append(_waypoint(len(items) + 1, lat, lon, z))
+        if k in camera:
+            items.append(_trigger(len(items) + 1, camera[k]))
     items.append(
         _item(
             len(items) + 1, MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, home[0], home[1], 0], 0.0

@@ -29,8 +29,15 @@ def check_window(m, first: int, env) -> int:
     keep = np.concatenate([[True], np.diff(t) > 0])
     t, z = t[keep], z[keep]
     rates = np.diff(z, axis=0) / np.diff(t)[:, None]
+    k = int(np.argmin(rates.min(axis=1)))
+    kept = [o for o, ok in zip(offs, keep, strict=True) if ok]
+    # what the stream said around the steepest descent, should it break the bound
+    where = [
+        (from_time(o.header.stamp), o.mission_time, o.state_revision, o.mode, [round(p.z, 4) for p in o.positions])
+        for o in kept[max(k - 2, 0) : k + 3]
+    ]
     assert rates.max() <= env.max_climb_rate * (1 + 1e-6), rates.max()
-    assert -rates.min() <= env.max_descent_rate * (1 + 1e-6), rates.min()
+    assert -rates.min() <= env.max_descent_rate * (1 + 1e-6), (rates.min(), where)
     assert z.min() >= env.min_altitude - 1e-9
     assert env.max_altitude == 0 or z.max() <= env.max_altitude + 1e-9
     moving = 0

@@ -295,3 +295,60 @@ def test_a_battery_exports_one_plan_per_uav_and_sortie_from_take_off_to_landing_
         export(plan, {**values, "export.max_items": 10}, tmp_path / "refused", sorties=sorties)
     assert err.value.code is ErrorCode.INVALID_PARAMETER and "export.max_items = 10" in str(err.value)
     assert not (tmp_path / "refused").exists()
+
+
+def test_photo_mode_plans_switch_distance_triggering_on_at_each_lane_start_and_off_at_its_end(tmp_path):
+    """camera.mode photo (SPEC section 13): in every UAV's plan, and in every plan of a sortie,
+    MAV_CMD_DO_SET_CAM_TRIGG_DIST (206) with d_i = (1 - f) w_i follows the waypoint of each
+    lane's first point, and with 0 the waypoint of its last; on and off alternate, the camera is
+    off at the landing. In the whole-mission plan there is one pair per lane, each right after
+    the waypoint at the agent's position when the leader starts (ends) that lane."""
+    from mission_manager.cli import plan_sorties_of
+    from mission_manager.core.formation.law import surveillance_layout
+
+    photo = {"camera.mode": "photo", "quality.front_overlap": 0.75, "camera.trigger_interval": 2.0}
+    values = {
+        **load_parameters(CONFIG),
+        "area.file": str(ROOT / "config" / "field.geojson"),
+        "energy.battery_wh": 100.0,
+        **photo,
+    }
+    plan = plan_mission(mission_config(values))
+    sorties = plan_sorties_of(plan, values)
+    out = tmp_path / "export"
+    export(plan, values, out, sorties=sorties)
+    geo = plan.config.geometry
+    shares = surveillance_layout(geo.fleet_size, geo.swath).targets
+    origin = geo.origin
+    wt = plan.trajectory.waypoint_times
+    for a in plan.agents:
+        d = geo.photo.trigger_distance(geo.line.footprint_width(shares[a.id - 1]))
+        names = [f"uav_{a.id}.plan"] + [f"uav_{a.id}_sortie_{s.index}.plan" for s in sorties.sorties]
+        for name in names:
+            items = json.loads((out / name).read_text())["mission"]["items"]
+            switches = [(k, it["params"][0]) for k, it in enumerate(items) if it["command"] == 206]
+            assert switches and [v > 0 for _, v in switches] == [True, False] * (len(switches) // 2), name
+            assert all(v == pytest.approx(d, abs=1e-3) for _, v in switches if v > 0)
+            assert all(items[k - 1]["command"] == 16 for k, _ in switches)  # right after a waypoint
+            assert len(items) <= 500
+        items = json.loads((out / names[0]).read_text())["mission"]["items"]
+        ons = [k for k, it in enumerate(items) if it["command"] == 206 and it["params"][0] > 0]
+        offs = [k for k, it in enumerate(items) if it["command"] == 206 and it["params"][0] == 0]
+        assert len(ons) == len(offs) == len(plan.coverage.lanes)
+        starts = [wt[lane.first] for lane in plan.coverage.lanes]
+        ends = [wt[lane.first + lane.count - 1] for lane in plan.coverage.lanes]
+        for ks, times in ((ons, starts), (offs, ends)):
+            expected = surveillance_tracks_at(plan, np.array(times))[a.id - 1]
+            for k, p in zip(ks, expected, strict=True):
+                lat, lon = items[k - 1]["params"][4:6]
+                assert np.allclose(origin.to_enu(lat, lon, origin.altitude)[0, :2], p[:2], atol=1e-3)
+    video = plan_mission(mission_config({**values, "camera.mode": "video"}))
+    export(video, values, tmp_path / "video", sorties=plan_sorties_of(video, values))
+    for path in (tmp_path / "video").glob("*.plan"):
+        assert all(it["command"] != 206 for it in json.loads(path.read_text())["mission"]["items"])
+
+
+def surveillance_tracks_at(plan, t):
+    from mission_manager.core.planning.plan import surveillance_tracks
+
+    return surveillance_tracks(plan.config.geometry, plan.flight, t)[0]

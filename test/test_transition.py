@@ -211,3 +211,31 @@ def test_the_dds_tests_requests_are_valid_where_they_are_asked(offset, length, c
     assert insp.assigned_ids
     uniform = plan.config.swath / plan.config.fleet_size
     assert not np.allclose(insp.layout.targets, uniform)
+
+
+def test_the_return_after_the_far_edge_is_announced_ahead_and_never_rewrites_the_stream():
+    """The state that ends a covered inspection reaches the stream supervisor.clock_lead before
+    the return moves a setpoint: evaluated with the state before it and with it, every camera
+    centre is the same until then (a return begun at the far edge itself, already passed when
+    the supervisor's tick sees it, made the stream jump: the stream had flown that instant with
+    the inspection's layout held)."""
+    plan = mission()
+    lead = 2.0
+    sup, insp = schedule(plan, clock_lead=lead)
+    t = 30.0
+    while True:
+        before = sup.snapshot(t)
+        t += 0.05
+        events = sup.update(t)
+        if any("covered" in e for e in events):
+            break
+    after = sup.snapshot(t)
+    assert after.revision != before.revision and sup.inspection is None
+    assert before.mission_time(t) >= insp.far_time  # the tick that saw the far edge passed
+    for u in np.linspace(t - 0.05, t + lead, 41):
+        a = formation_at(plan.flight, before, u).offsets.positions
+        b = formation_at(plan.flight, after, u).offsets.positions
+        assert np.array_equal(a, b), u
+    later = t + lead + 3.0
+    moved = formation_at(plan.flight, after, later).offsets.positions
+    assert not np.allclose(moved[:, 2], formation_at(plan.flight, before, later).offsets.positions[:, 2])

@@ -294,10 +294,16 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
             events.append("mission complete")
     insp = d.inspection
     if insp is not None and (d.tau(now) >= insp.far_time or d.phase is Phase.COMPLETE):
-        begin = min(insp.far_time, d.tau(now))
+        # announced ahead, as every change (supervisor.clock_lead): the return starts once this
+        # state has reached the stream, never in a past the stream has already flown (the layout
+        # held the area's a little longer: the line still tiles)
+        begin = d.tau(now + s.clock_lead)
         d.transition = d.transition.toward(begin, 0.0, *s.limits(insp.back_rate, insp.back_accel))
         d.inspection = None
-        events.append(f"inspection {insp.id} covered at tau = {begin:.1f} s: back to surveillance")
+        events.append(
+            f"inspection {insp.id} covered at tau = {min(insp.far_time, d.tau(now)):.1f} s: "
+            f"back to surveillance from tau = {begin:.1f} s"
+        )
     sorties.tick(d, s, now, events)
     d.changed = bool(events)
     return events

@@ -124,7 +124,8 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
         rate, accel = fwd.max_rate, fwd.max_accel
         back_rate, back_accel = back.max_rate, back.max_accel
     profile = Profile(start, 0.0, 0.0, 1.0, rate, accel)
-    window_end = min(far_time + max(profile.end - start, 0.0) + 1.0, plan.duration)
+    # the return starts once the far edge is passed and announced (supervisor.clock_lead)
+    window_end = min(far_time + s.clock_lead + max(profile.end - start, 0.0) + 1.0, plan.duration)
     _check_window(d, tau, window_end, current, layout, area)
     ids = tuple(int(i) + 1 for i in np.flatnonzero(layout.assigned))
     d.inspections += 1
@@ -277,13 +278,13 @@ def _timed_start(
             f"request it at least {(duration - (reach - tau)) * speed:.0f} m earlier",
             Rejection.TOO_CLOSE,
         )
-    return start, reach, fwd, _return_pace(d, current, layout, far_time, duration)
+    return start, reach, fwd, _return_pace(d, current, layout, far_time + s.clock_lead, duration)
 
 
 def _return_pace(d: Draft, current: np.ndarray, layout: Layout, far_time: float, guess: float) -> Pace:
-    """The return's pace over the window it flies through from the far edge: the window grown
-    until the return fits in it (a return paced by the agents' speed bound over a faster leader
-    may take longer than the way in)."""
+    """The return's pace over the window it flies through from ``far_time`` (the far edge, and
+    the lead the return is announced with): the window grown until the return fits in it (a
+    return paced by the agents' speed bound over a faster leader may take longer than the way in)."""
     window = 2.0 * guess
     back = pace_over(d, current, layout, -1.0, far_time, min(d.plan.duration, far_time + window))
     for _ in range(6):

@@ -1,0 +1,51 @@
+"""Photo mode's frame schedule (SPEC section 13) on the paper's Scenario 2: the time to lay
+every UAV's frames, against the time to plan the mission itself, in one run.
+
+    python bench/bench_frames.py [--config config/scenario2.yaml] [--repeat 3]
+
+Photo settings: 75 % front and 60 % side overlap, one frame every 2 s (a photogrammetry
+survey). Goal (issue 22): <= 1 s to schedule on Scenario 2 (10^4 - 10^5 frames).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from mission_manager.core.planning.config import load_parameters, mission_config
+from mission_manager.core.planning.frames import frame_schedule
+from mission_manager.core.planning.plan import plan_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+PHOTO = {
+    "camera.mode": "photo",
+    "quality.front_overlap": 0.75,
+    "quality.side_overlap": 0.6,
+    "camera.trigger_interval": 2.0,
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=ROOT / "config" / "scenario2.yaml")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    values = {**load_parameters(args.config), **PHOTO}
+    start = time.perf_counter()
+    plan = plan_mission(mission_config(values))
+    planning = time.perf_counter() - start
+    best = float("inf")
+    for _ in range(args.repeat):
+        start = time.perf_counter()
+        frames = frame_schedule(plan.flight.geometry, plan.flight)
+        best = min(best, time.perf_counter() - start)
+    count = sum(e.count for e in frames)
+    print(f"{args.config.name}: {plan.flight.geometry.fleet_size} UAVs, {plan.flight.duration / 3600:.2f} h")
+    print(f"| frames | schedule (s, best of {args.repeat}) | per frame (us) | plan (s) | schedule / plan |")
+    print("|---|---|---|---|---|")
+    print(f"| {count} | {best:.3f} | {best / count * 1e6:.1f} | {planning:.3f} | {best / planning:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
