@@ -9,6 +9,7 @@ find_package(geometry_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/CameraTrigger.msg"
   "msg/CoverageGaps.msg"
   "msg/CoverageSummary.msg"
   "msg/FormationOffsets.msg"

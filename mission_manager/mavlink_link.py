@@ -112,9 +112,8 @@ class VehicleConnection:
         self._send("heartbeat_send", MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, MAV_STATE_ACTIVE)
 
     def send_command(self, command: Command) -> None:
-        self._conn.mav.command_long_send(
-            self.target_system, MAV_COMP_ID_AUTOPILOT1, command.command, 0, *command.params
-        )
+        """One COMMAND_LONG to the autopilot (nothing while the link is not open)."""
+        self._send("command_long_send", self.target_system, MAV_COMP_ID_AUTOPILOT1, command.command, 0, *command.params)
 
     def received(self, limit: int = 1000) -> Iterator[Any]:
         """Messages that arrived from this vehicle's system (up to ``limit``), oldest first."""

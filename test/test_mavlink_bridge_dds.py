@@ -319,3 +319,27 @@ def test_battery_reports_become_battery_states_sys_status_only_until_battery_sta
         b.voltage == pytest.approx(22.2) and b.current == pytest.approx(-15.0) and b.temperature == pytest.approx(21.0)
     )
     assert list(b.cell_voltage) == pytest.approx([3.7] * 6)
+
+
+def test_camera_triggers_become_single_image_captures_with_their_sequence_numbers(probe, bridge):
+    """Photo mode (SPEC section 13): every uav_<i>/camera_trigger reaches vehicle i as one
+    MAV_CMD_IMAGE_START_CAPTURE (2000) decoded by pymavlink: one image (param3 1), no interval,
+    the frame's sequence + 1 (MAVLink counts captures from 1), to that vehicle only."""
+    from formation_msgs.msg import CameraTrigger
+
+    v1, v2 = FakeVehicle(1), FakeVehicle(2)
+    spin = bridge([v1, v2])
+    pub = probe.create_publisher(CameraTrigger, "uav_2/camera_trigger", STREAM)
+
+    def captures(v) -> list:
+        return [m for m in v.of_type("COMMAND_LONG") if m.command == 2000]
+
+    wait(spin, lambda: pub.get_subscription_count() > 0, 20, "the bridge's trigger subscription")
+    for seq in (0, 1, 2, 7):
+        pub.publish(CameraTrigger(plan_id="p", sequence=seq, mission_time=2.0 * seq))
+    wait(spin, lambda: len(captures(v2)) >= 4, 20, "four image captures")
+    got = captures(v2)
+    assert [(m.target_system, m.param2, m.param3, m.param4) for m in got] == [
+        (2, 0.0, 1.0, float(s + 1)) for s in (0, 1, 2, 7)
+    ]
+    assert not captures(v1)

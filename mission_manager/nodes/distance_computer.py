@@ -8,7 +8,9 @@ setpoints are a pure function of the two latched messages and the clock: this no
 state a restart could lose. It publishes formation/offsets and uav_<i>/setpoint (i = 1..N, written
 as CDR bytes from one array) every tick, also while the mission holds (an autopilot in offboard
 mode needs the stream), formation/footprints at most FOOTPRINT_RATE, and warns when its timer
-falls behind.
+falls behind. In photo mode (SPEC section 13) it lays the plan's frames once, in a worker
+thread (``core.planning.frames``), and publishes uav_<i>/camera_trigger (CameraTrigger) in the
+tick in which the mission clock passes each frame (``core.execution.triggers``).
 """
 
 from __future__ import annotations
@@ -17,22 +19,26 @@ import math
 import time
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, PoseStamped
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
-from formation_msgs.msg import FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, PolynomialTrajectory
 
 from ..core.execution.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
 from ..core.execution.snapshot import Phase, Snapshot, TransitionMode
+from ..core.execution.triggers import FrameCursor
 from ..core.formation import law as formation
 from ..core.planning.config import DISTANCE
+from ..core.planning.frames import Exposures, frame_schedule
 from ..errors import MissionError
 from ..ros import params
+from ..ros.background import Background
 from ..ros.conversions import msg_to_plan
 from ..ros.markers import footprints
 from ..ros.mission_state import msg_to_snapshot
 from ..ros.qos import LATCHED, STREAM, family_publisher
+from ..ros.stamps import header
 from ..ros.stream import formation_cdr, setpoints
 from ._main import run
 
@@ -55,6 +61,10 @@ class DistanceComputer(Node):
         self._offsets_pub = self.create_publisher(FormationOffsets, "formation/offsets", STREAM)
         self._footprint_pub = self.create_publisher(MarkerArray, "formation/footprints", STREAM)
         self._setpoint_pubs: list = []
+        self._trigger_pubs: list = []
+        self._frames: dict[str, tuple[FrameCursor, tuple[Exposures, ...]]] = {}  # by plan id
+        self._laying: dict[str, object] = {}  # plan id -> the worker's future
+        self._layer = Background(self, "frames", self._take_frames)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         self._timer = None
@@ -100,6 +110,55 @@ class DistanceComputer(Node):
             self._setpoint_pubs.append(
                 self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM, event_callbacks=family_publisher(i - 1))
             )
+        if plan.geometry.photo is not None and plan.plan_id not in self._frames and plan.plan_id not in self._laying:
+            self._laying[plan.plan_id] = self._layer.submit(frame_schedule, plan.geometry, plan)
+            for i in range(len(self._trigger_pubs) + 1, plan.geometry.fleet_size + 1):
+                self._trigger_pubs.append(
+                    self.create_publisher(
+                        CameraTrigger, f"uav_{i}/camera_trigger", STREAM, event_callbacks=family_publisher(i - 1)
+                    )
+                )
+
+    def _take_frames(self) -> None:
+        """A plan's frames laid (in the worker): from the next tick, triggers fall due."""
+        for plan_id, future in list(self._laying.items()):
+            if not future.done():
+                continue
+            del self._laying[plan_id]
+            try:
+                frames = future.result()
+            except (MissionError, ValueError) as exc:
+                self.get_logger().error(f"no camera triggers for plan {plan_id[:12]}: {exc}")
+                continue
+            self._frames[plan_id] = (FrameCursor([e.samples[:, 0] for e in frames]), frames)
+            while len(self._frames) > KEEP_PLANS:
+                self._frames.pop(next(iter(self._frames)))
+            self.get_logger().info(
+                f"plan {plan_id[:12]}: {sum(e.count for e in frames)} frames laid, "
+                f"triggers on uav_<i>/camera_trigger as they fall due"
+            )
+
+    def _trigger(self, plan: FlightPlan, snap: Snapshot, out: Formation, now: float) -> None:
+        """CameraTrigger for every frame whose planned time this tick's mission clock passed."""
+        laid = self._frames.get(plan.plan_id)
+        if laid is None:
+            return
+        cursor, frames = laid
+        executing = snap.phase in (Phase.EXECUTING, Phase.PAUSING) and not snap.joining
+        for i, due in enumerate(cursor.advance(float(out.mission_time), executing)):
+            if out.active is not None and not out.active[i]:
+                continue  # a UAV out of the line takes no frame
+            for k in due:
+                row = frames[i].samples[k]
+                self._trigger_pubs[i].publish(
+                    CameraTrigger(
+                        header=header(now),
+                        plan_id=plan.plan_id,
+                        sequence=int(k),
+                        mission_time=float(row[0]),
+                        position=Point(x=float(row[1]), y=float(row[2]), z=float(row[3])),
+                    )
+                )
 
     def _on_state(self, msg: MissionState) -> None:
         try:
@@ -133,6 +192,7 @@ class DistanceComputer(Node):
         self._offsets_pub.publish(formation_cdr(out, now, plan.plan_id, snap.revision))
         for pub, raw in zip(self._setpoint_pubs, setpoints(out.offsets, now), strict=False):
             pub.publish(raw)
+        self._trigger(plan, snap, out, now)
         self._ticks += 1
         if self._footprints and self._ticks >= self._footprint_every:
             self._ticks = 0
@@ -181,6 +241,10 @@ class DistanceComputer(Node):
                     f"(period {self._period * 1000:.0f} ms)"
                 )
         self._last_tick = wall
+
+    def destroy_node(self) -> None:
+        self._layer.shutdown()
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:

@@ -6,7 +6,8 @@ At ``mavlink.rate`` it sends each vehicle the last uav_<i>/setpoint as SET_POSIT
 velocity feed-forward (``mavlink.velocity_feedforward``), and a GCS HEARTBEAT at 1 Hz. Each
 LOCAL_POSITION_NED it receives is published as uav_<i>/pose (map frame, yaw from ATTITUDE),
 each BATTERY_STATUS (battery 0; SYS_STATUS while none comes) as uav_<i>/battery
-(sensor_msgs/BatteryState, ``core.vehicle.battery``).
+(sensor_msgs/BatteryState, ``core.vehicle.battery``). Each uav_<i>/camera_trigger (photo mode,
+SPEC section 13) becomes one MAV_CMD_IMAGE_START_CAPTURE (a single frame, its sequence number).
 Link health goes to /diagnostics every second, and a lost vehicle (no HEARTBEAT for
 ``mavlink.heartbeat_timeout``) is logged. It arms or changes modes only with
 ``mavlink.auto_offboard`` (see core.vehicle for the rules, including never taking a vehicle
@@ -26,11 +27,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
-from formation_msgs.msg import FormationOffsets
+from formation_msgs.msg import CameraTrigger, FormationOffsets
 
 from ..core.vehicle.battery import BatteryReading, from_battery_status, from_sys_status
 from ..core.vehicle.ned import pose_in_map, position_target, yaw_ned_to_enu
-from ..core.vehicle.offboard import Link, VehicleState, vehicle_table
+from ..core.vehicle.offboard import Link, VehicleState, image_capture, vehicle_table
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params
@@ -87,6 +88,7 @@ class MavlinkBridge(Node):
         self._battery_status = [False] * len(self._vehicles)  # BATTERY_STATUS heard: SYS_STATUS ignored
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         uav_subscriptions(self, PoseStamped, "setpoint", self._on_setpoint, STREAM, range(len(self._vehicles)))
+        uav_subscriptions(self, CameraTrigger, "camera_trigger", self._on_trigger, STREAM, range(len(self._vehicles)))
         self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(p["mavlink.rate"]), self._tick, clock=steady)
@@ -108,6 +110,11 @@ class MavlinkBridge(Node):
         self._state[i].on_setpoint(
             time.monotonic(), np.array([p.x, p.y, p.z]), quaternion_yaw(q), from_time(msg.header.stamp)
         )
+
+    def _on_trigger(self, i: int, msg: CameraTrigger) -> None:
+        """A frame is due: the vehicle's camera takes it now (the trigger comes in the tick that
+        passes the frame's time, so at most a setpoint period late)."""
+        self._links[i].send_command(image_capture(int(msg.sequence)))
 
     def _on_offsets(self, msg: FormationOffsets) -> None:
         v = msg.leader_velocity

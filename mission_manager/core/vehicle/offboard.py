@@ -33,6 +33,7 @@ PX4_CUSTOM_MAIN_MODE_OFFBOARD = 6
 COPTER_MODE_GUIDED = 4
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_IMAGE_START_CAPTURE = 2000
 
 ENGAGE_AFTER = 1.0  # [s] of fresh setpoints before asking for the offboard mode
 COMMAND_RETRY = 1.0  # [s] between repeated mode / arm requests
@@ -50,6 +51,14 @@ class Command:
 
     command: int
     params: tuple[float, float, float, float, float, float, float]
+
+
+def image_capture(sequence: int) -> Command:
+    """MAV_CMD_IMAGE_START_CAPTURE of one frame (SPEC section 13's trigger): every camera of the
+    vehicle (param1 0), no interval, one image, capture sequence number ``sequence`` + 1 (MAVLink
+    counts from 1; a camera reports it back in CAMERA_IMAGE_CAPTURED, so a lost frame shows)."""
+    nan = math.nan
+    return Command(MAV_CMD_IMAGE_START_CAPTURE, (0.0, 0.0, 1.0, float(sequence + 1), nan, nan, nan))
 
 
 def offboard_mode(autopilot: int) -> tuple[float, float] | None:

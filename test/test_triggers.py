@@ -1,0 +1,89 @@
+"""Camera triggers (SPEC section 13, photo mode): which planned frames fall due as the mission
+clock runs (core.execution.triggers), and over DDS the uav_<i>/camera_trigger stream of
+distance_computer: every frame once, in order, in the tick that passes its time, where that
+tick's setpoint sends the UAV (within the distance flown in one tick)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from formation_msgs.msg import CameraTrigger
+from mission_manager.core.execution.triggers import FrameCursor
+from mission_manager.ros.conversions import msg_to_plan
+from mission_manager.ros.qos import POSES
+from mission_manager.ros.stamps import from_time
+
+from dds import start_on_sim_time
+
+PHOTO = {
+    "camera.mode": "photo",
+    "quality.front_overlap": 0.75,
+    "quality.side_overlap": 0.3,
+    "camera.trigger_interval": 2.0,
+}
+
+
+def test_every_frame_falls_due_once_in_the_tick_that_passes_it():
+    rng = np.random.default_rng(7)
+    times = [np.sort(rng.uniform(0.0, 100.0, 40)), np.array([0.0, 5.0, 50.0])]
+    cursor = FrameCursor(times)
+    assert [d.size for d in cursor.advance(0.0, executing=False)] == [0, 0]  # READY: nothing
+    tau, got = 0.0, [[], []]
+    while tau < 120.0:
+        for i, due in enumerate(cursor.advance(tau, executing=True)):
+            assert np.all(times[i][due] <= tau) and np.all(np.isin(due, got[i], invert=True))
+            got[i] += due.tolist()
+        tau += float(rng.uniform(0.0, 0.7))  # ticks unevenly spaced, tau at times standing still
+    assert got[0] == list(range(40)) and got[1] == [0, 1, 2]  # the one at the start too
+
+
+def test_a_stream_met_mid_mission_or_paused_triggers_nothing_already_passed():
+    cursor = FrameCursor([np.arange(0.0, 100.0, 2.0)])
+    assert cursor.advance(51.0, executing=True)[0].size == 0  # a restarted node: no burst
+    assert cursor.advance(53.5, executing=True)[0].tolist() == [26]
+    assert cursor.advance(53.5, executing=True)[0].size == 0  # tau stood still (paused)
+    assert cursor.advance(60.0, executing=False)[0].size == 0  # holding: tau may run, no frame
+    assert cursor.advance(62.0, executing=True)[0].tolist() == [30, 31]
+
+
+@pytest.mark.dds
+def test_triggers_come_once_each_where_the_setpoints_of_their_tick_send_the_uavs(probe, start_mission):
+    from mission_manager.core.planning.frames import frame_schedule
+
+    speed = 8.0
+    triggers: dict[int, list] = {i: [] for i in range(1, 6)}
+    for i in triggers:
+        probe.create_subscription(CameraTrigger, f"uav_{i}/camera_trigger", triggers[i].append, POSES)
+    m = start_on_sim_time(probe, start_mission, speed, lockstep=True, **PHOTO)
+    plan = msg_to_plan(m.trajectory)
+    assert plan.geometry.photo is not None
+    m.execute()
+    m.spin_until(lambda: m.offsets[-1].mission_time > 150.0, 120, "150 s of the mission")
+    frames = frame_schedule(plan.geometry, plan)
+    offsets = {from_time(o.header.stamp): o for o in m.offsets if o.plan_id == plan.plan_id}
+    stamps = np.array(sorted(offsets))
+    bound = plan.geometry.camera_speed_bound.speed
+    for i, got in triggers.items():
+        assert got, f"no trigger for UAV {i}"
+        seq = [t.sequence for t in got]
+        assert seq == list(range(seq[0], seq[0] + len(seq))) and seq[0] == 0  # each once, in order, from the first
+        tau = frames[i - 1].samples[:, 0]
+        last = m.offsets[-1].mission_time  # every frame up to it was due (the newest maybe on their way)
+        assert np.sum(tau <= last - 5.0) <= len(seq) <= np.sum(tau <= last)
+        for t in got:
+            stamp = from_time(t.header.stamp)
+            o = offsets[stamp]  # the tick that triggered it
+            k = int(np.searchsorted(stamps, stamp))
+            before = offsets[stamps[k - 1]].mission_time if k > 0 else -math.inf
+            # due in the first tick that reaches its time (the first frame, at the start's tau, in
+            # the first tick of the mission, whose tau is still the start's)
+            assert before < t.mission_time or (t.sequence == 0 and before == t.mission_time)
+            assert t.mission_time <= o.mission_time + 1e-9
+            assert t.mission_time == pytest.approx(tau[t.sequence], abs=1e-9) and t.plan_id == plan.plan_id
+            p = o.positions[i - 1]
+            step = (o.mission_time - before) * bound if k > 0 else 0.0
+            gap = math.dist((p.x, p.y, p.z), (t.position.x, t.position.y, t.position.z))
+            assert gap <= step + 1e-6, (i, t.sequence, gap, step)
+        dt = np.diff([t.mission_time for t in got])
+        assert dt.min() >= plan.geometry.photo.trigger_interval * (1 - 1e-9)
