@@ -18,7 +18,7 @@ from geometry_msgs.msg import Point, PoseStamped, Vector3
 
 from formation_msgs.msg import FormationOffsets
 from mission_manager.core.vehicle import offboard as vh
-from mission_manager.ros.qos import POSES, STREAM
+from mission_manager.ros.qos import POSES, STREAM, TRIGGERS
 from mission_manager.ros.stamps import header, quaternion_yaw, yaw_quaternion
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -329,7 +329,7 @@ def test_camera_triggers_become_single_image_captures_with_their_sequence_number
 
     v1, v2 = FakeVehicle(1), FakeVehicle(2)
     spin = bridge([v1, v2])
-    pub = probe.create_publisher(CameraTrigger, "uav_2/camera_trigger", STREAM)
+    pub = probe.create_publisher(CameraTrigger, "uav_2/camera_trigger", TRIGGERS)
 
     def captures(v) -> list:
         return [m for m in v.of_type("COMMAND_LONG") if m.command == 2000]

@@ -11,7 +11,7 @@ import pytest
 from formation_msgs.msg import CameraTrigger
 from mission_manager.core.execution.triggers import FrameCursor
 from mission_manager.ros.conversions import msg_to_plan
-from mission_manager.ros.qos import POSES
+from mission_manager.ros.qos import TRIGGERS
 from mission_manager.ros.stamps import from_time
 
 from dds import start_on_sim_time
@@ -54,7 +54,7 @@ def test_triggers_come_once_each_where_the_setpoints_of_their_tick_send_the_uavs
     speed = 8.0
     triggers: dict[int, list] = {i: [] for i in range(1, 6)}
     for i in triggers:
-        probe.create_subscription(CameraTrigger, f"uav_{i}/camera_trigger", triggers[i].append, POSES)
+        probe.create_subscription(CameraTrigger, f"uav_{i}/camera_trigger", triggers[i].append, TRIGGERS)
     m = start_on_sim_time(probe, start_mission, speed, lockstep=True, **PHOTO)
     plan = msg_to_plan(m.trajectory)
     assert plan.geometry.photo is not None

@@ -128,21 +128,9 @@ class CoverageLedger:
             self.imaged_fine = shapely.union_all([self.imaged_fine, *fine])
 
     def gaps(self) -> list[Polygon]:
-        """The unimaged parts of the area, largest first, without slivers: parts narrower than
-        min_gap_width everywhere (an opening: shrink by half of it, grow back, mitred so a
-        rectangle stays exact) or smaller than min_gap_area."""
+        """The unimaged parts of the area, largest first, without slivers (``gap_parts``)."""
         self.flush()
-        rest = self.area.difference(self.imaged)
-        if self.min_gap_width > 0.0 and not rest.is_empty:
-            half = 0.5 * self.min_gap_width
-            opened = rest.buffer(-half, join_style="mitre", mitre_limit=1e3).buffer(
-                half, join_style="mitre", mitre_limit=1e3
-            )
-            rest = opened.intersection(rest)
-        parts = list(rest.geoms) if isinstance(rest, MultiPolygon) or hasattr(rest, "geoms") else [rest]
-        polys = [p for p in parts if isinstance(p, Polygon) and not p.is_empty and p.area >= self.min_gap_area]
-        polys = [p.buffer(0) if not p.is_valid else p for p in polys]
-        return sorted(polys, key=lambda p: -p.area)
+        return gap_parts(self.area.difference(self.imaged), self.min_gap_area, self.min_gap_width)
 
     def summary(self) -> dict:
         self.flush()
@@ -159,6 +147,22 @@ class CoverageLedger:
             "required_gsd_m": self.required_gsd,
             "samples": self.samples,
         }
+
+
+def gap_parts(rest: BaseGeometry, min_gap_area: float, min_gap_width: float) -> list[Polygon]:
+    """The parts of ``rest`` (the area less what was imaged), largest first, without slivers:
+    parts narrower than min_gap_width everywhere (an opening: shrink by half of it, grow back,
+    mitred so a rectangle stays exact) or smaller than min_gap_area."""
+    if min_gap_width > 0.0 and not rest.is_empty:
+        half = 0.5 * min_gap_width
+        opened = rest.buffer(-half, join_style="mitre", mitre_limit=1e3).buffer(
+            half, join_style="mitre", mitre_limit=1e3
+        )
+        rest = opened.intersection(rest)
+    parts = list(rest.geoms) if isinstance(rest, MultiPolygon) or hasattr(rest, "geoms") else [rest]
+    polys = [p for p in parts if isinstance(p, Polygon) and not p.is_empty and p.area >= min_gap_area]
+    polys = [p.buffer(0) if not p.is_valid else p for p in polys]
+    return sorted(polys, key=lambda p: -p.area)
 
 
 def gaps_document(gaps: list[Polygon]) -> dict:

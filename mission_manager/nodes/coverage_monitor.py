@@ -10,13 +10,19 @@ point and the overlap, summarised as JSON on monitor/summary (std_msgs/String). 
 mission/state reports the mission complete (its phase and plan id are all it reads there) it
 writes the summary (`monitor.output`.json), the tracks and raster (.npz) and the gaps
 (.gaps.json, the input of `mission-plan --refly`); a re-fly completing writes them again, for
-both flights.
+both flights. In photo mode (`camera.mode`, SPEC section 13) the exact ledger is the frames'
+(``monitor.frames``): each uav_<i>/camera_trigger is a frame taken at the UAV's pose at the
+trigger's stamp (interpolated between its poses), its footprint imaged, nothing between
+frames; coverage/summary and coverage/gaps are the frames', so a trigger that never came shows
+as a gap, and the summaries carry the front and side overlaps measured from the frames.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +32,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from formation_msgs.msg import CoverageGaps, CoverageSummary, MissionState
+from formation_msgs.msg import CameraTrigger, CoverageGaps, CoverageSummary, MissionState
 
 from ..errors import InvalidHoles, InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
+from ..monitor.frames import FrameLedger
 from ..monitor.grid import CameraModel, CoverageGrid
 from ..monitor.ledger import CoverageLedger, write_gaps
 from ..monitor.zones import MonitoredHoles, NoFlyWatch
@@ -38,7 +45,7 @@ from ..parameters.holes import file_hole_kinds, hole_rings
 from ..ros import params
 from ..ros.files import mission_home
 from ..ros.lockstep import PoseAcknowledger
-from ..ros.qos import LATCHED, POSES, uav_subscriptions
+from ..ros.qos import LATCHED, POSES, TRIGGERS, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
 
@@ -115,6 +122,17 @@ class CoverageMonitor(Node):
             holes.rings,
         )
         self._no_fly = NoFlyWatch(holes)
+        self._photo = str(p["camera.mode"]) == "photo"
+        self._frames = FrameLedger(
+            polygon,
+            camera,
+            holes.rings,
+            float(p["monitor.min_gap_area"]),
+            float(p["monitor.min_gap_width"]),
+            self._required_gsd,
+        )
+        self._triggers: list[deque[float]] = [deque() for _ in range(self._n)]  # stamps waiting for a pose
+        self._unposed = 0  # triggers older than the UAV's first pose: no frame to place
         self._gaps_period = float(p["monitor.gaps_period"])
         self._next_gaps: float | None = None
         self._gaps_wall = -1e9
@@ -138,6 +156,8 @@ class CoverageMonitor(Node):
         self._summary_pub = self.create_publisher(String, "monitor/summary", LATCHED)
         self._ack = PoseAcknowledger(self, self._n, bool(p["sim.ack"]))
         uav_subscriptions(self, PoseStamped, "pose", self._on_pose, POSES, range(self._n))
+        if self._photo:
+            uav_subscriptions(self, CameraTrigger, "camera_trigger", self._on_trigger, TRIGGERS, range(self._n))
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
         # Summaries follow the poses' own stamps (simulated or real time alike): this node needs
         # no clock of the mission's.
@@ -155,6 +175,8 @@ class CoverageMonitor(Node):
             self._all_since = max(tr[0][0] for tr in self._tracks)
         self._grid.add(i, p.x, p.y, p.z, yaw)
         self._ledger.add(i, p.x, p.y, p.z, yaw)
+        if self._triggers[i]:
+            self._take_frames(i)
         entries = self._no_fly.entries
         self._no_fly.add(i, t, p.x, p.y)
         if self._no_fly.entries > entries and entries == 0:
@@ -186,6 +208,24 @@ class CoverageMonitor(Node):
             self._next_summary = t + self._summary_period
             self._publish()
 
+    def _on_trigger(self, i: int, msg: CameraTrigger) -> None:
+        self._triggers[i].append(from_time(msg.header.stamp))
+        self._take_frames(i)
+
+    def _take_frames(self, i: int) -> None:
+        """The frames of UAV i's triggers its poses have reached: where it was at each stamp."""
+        track, waiting = self._tracks[i], self._triggers[i]
+        while waiting and track and track[-1][0] >= waiting[0]:
+            t = waiting.popleft()
+            k = bisect.bisect_left(track, t, key=lambda row: row[0])
+            if k == 0 and track[0][0] > t:
+                self._unposed += 1
+                continue
+            a, b = track[max(k - 1, 0)], track[k]
+            u = 0.0 if b[0] <= a[0] else (t - a[0]) / (b[0] - a[0])
+            x, y, z = (a[j] + u * (b[j] - a[j]) for j in (1, 2, 3))
+            self._frames.add(i, t, x, y, z, a[4] if u < 0.5 else b[4])
+
     def _on_state(self, msg: MissionState) -> None:
         # A mission that completes after another (a re-fly) writes again: the ledger holds both.
         if msg.phase == PHASE_COMPLETE and msg.plan_id != self._completed_plan:
@@ -211,6 +251,8 @@ class CoverageMonitor(Node):
         out["missed_samples"] = int(self._missed)
         out["sim_time"] = max((t[-1][0] for t in self._tracks if t), default=0.0)
         out["no_fly"] = self._no_fly.summary()
+        if self._photo:
+            out["frames"] = {**self._frames.summary(), "triggers_without_pose": self._unposed}
         return out
 
     def _publish(self) -> None:
@@ -219,8 +261,9 @@ class CoverageMonitor(Node):
     def _publish_coverage(self, final: bool = False) -> list:
         """coverage/summary and coverage/gaps from the exact ledger; returns the gap polygons."""
         self._gaps_wall = time.monotonic()
-        s = self._ledger.summary()
-        gaps = self._ledger.gaps()
+        ledger = self._frames if self._photo else self._ledger  # photo mode: what the frames imaged
+        s = ledger.summary()
+        gaps = ledger.gaps()
         stamp = header(self._last_stamp)
         self._coverage_pub.publish(
             CoverageSummary(
@@ -246,7 +289,7 @@ class CoverageMonitor(Node):
         return gaps
 
     def _write(self) -> None:
-        write_gaps(self._output.with_suffix(".gaps.json"), self._ledger.gaps())
+        write_gaps(self._output.with_suffix(".gaps.json"), (self._frames if self._photo else self._ledger).gaps())
         self._publish_coverage(final=True)
         summary = self.summary()
         summary["ledger"] = self._ledger.summary()

@@ -37,7 +37,7 @@ from ..ros.background import Background
 from ..ros.conversions import msg_to_plan
 from ..ros.markers import footprints
 from ..ros.mission_state import msg_to_snapshot
-from ..ros.qos import LATCHED, STREAM, family_publisher
+from ..ros.qos import LATCHED, STREAM, TRIGGERS, family_publisher
 from ..ros.stamps import header
 from ..ros.stream import formation_cdr, setpoints
 from ._main import run
@@ -115,7 +115,7 @@ class DistanceComputer(Node):
             for i in range(len(self._trigger_pubs) + 1, plan.geometry.fleet_size + 1):
                 self._trigger_pubs.append(
                     self.create_publisher(
-                        CameraTrigger, f"uav_{i}/camera_trigger", STREAM, event_callbacks=family_publisher(i - 1)
+                        CameraTrigger, f"uav_{i}/camera_trigger", TRIGGERS, event_callbacks=family_publisher(i - 1)
                     )
                 )
 

@@ -35,7 +35,7 @@ from ..core.vehicle.offboard import Link, VehicleState, image_capture, vehicle_t
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params
-from ..ros.qos import POSES, STREAM, family_publisher, uav_subscriptions
+from ..ros.qos import POSES, STREAM, TRIGGERS, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, yaw_quaternion
 from ._main import run
 
@@ -88,7 +88,7 @@ class MavlinkBridge(Node):
         self._battery_status = [False] * len(self._vehicles)  # BATTERY_STATUS heard: SYS_STATUS ignored
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         uav_subscriptions(self, PoseStamped, "setpoint", self._on_setpoint, STREAM, range(len(self._vehicles)))
-        uav_subscriptions(self, CameraTrigger, "camera_trigger", self._on_trigger, STREAM, range(len(self._vehicles)))
+        uav_subscriptions(self, CameraTrigger, "camera_trigger", self._on_trigger, TRIGGERS, range(len(self._vehicles)))
         self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(p["mavlink.rate"]), self._tick, clock=steady)

@@ -118,6 +118,7 @@ PLANNING: tuple[ParamSpec, ...] = (
         "video: the paper's continuous imaging; photo: discrete frames, the speed bounded by the trigger interval "
         "and the motion blur (SPEC section 13)",
         choices=("video", "photo"),
+        nodes=_CAMERA_READERS,
     ),
     _p("camera.trigger_interval", 2.0, "photo: shortest time between two frames", "s", 0.01, 3600.0),
     _p("camera.exposure_time", 0.001, "photo: exposure time of a frame", "s", 1e-6, 1.0),

@@ -27,6 +27,15 @@ POSES = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
+#: Camera triggers (photo mode): every one is a frame, so none may be replaced in a queue while
+#: a consumer is busy (a lost trigger would show as a gap the camera never left).
+TRIGGERS = QoSProfile(
+    depth=1000,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
 #: Poses for the supervisor's health check: only the newest matters, so a busy moment (or a
 #: simulation at hundreds of times real time) never leaves it judging a queue of old poses.
 LATEST_POSE = QoSProfile(
