@@ -159,3 +159,23 @@ def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path
     assert run["monitor"]["imaged_fraction"] >= 0.999
     assert all(all(active) for _, _, _, active in run["events"]), [e for e in run["events"] if not all(e[3])]
     assert not any("lost" in reason for _, _, reason, _ in run["events"])
+
+
+def test_the_photo_scenario_is_imaged_whole_in_frames_at_its_overlaps(tmp_path):
+    """`make demo SCENARIO=photo` (SPEC section 13): every planned frame triggered and taken
+    (the monitor's count is `mission-plan`'s image_count), the whole area in frames, and the
+    front and side overlaps the monitor measured from the frames as taken at least 75 / 60 %."""
+    from mission_manager.cli import plan_to_json
+    from mission_manager.core.planning.config import load_parameters, mission_config
+    from mission_manager.core.planning.plan import plan_mission
+
+    from dds import ROOT
+
+    config = ROOT / "config" / "photo.yaml"
+    run_demo(config, tmp_path, 600)
+    frames = json.loads((tmp_path / "run.json").read_text())["monitor"]["frames"]
+    planned = plan_to_json(plan_mission(mission_config(load_parameters(config))))
+    assert frames["frames"] == planned["image_count"]
+    assert frames["imaged_fraction"] >= 1.0 - 1e-9
+    assert frames["front_overlap"]["min"] >= 0.75 and frames["side_overlap"]["min"] >= 0.6 - 1e-6
+    assert "| frames (photo mode) |" in (tmp_path / "report.md").read_text()

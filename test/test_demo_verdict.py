@@ -9,6 +9,8 @@ GOOD = RunFacts(outcomes=((1, "the end of the plan was reached"),), imaged=1.0, 
 
 def test_a_good_run_exits_zero():
     assert failures(GOOD) == []
+    # photo mode: overlaps at their settings, to float noise (the demo's photo scenario: 60.0 %)
+    assert failures(RunFacts(overlaps=(("front", 0.756, 0.75), ("side", 0.5999999999999971, 0.6)))) == []
     assert failures(RunFacts()) == []  # nothing known, nothing failed
 
 
@@ -23,6 +25,8 @@ def test_a_good_run_exits_zero():
         (RunFacts(imaged=0.99894, min_imaged=0.999), "imaged 99.894 % < demo.min_imaged = 99.9 %"),
         (RunFacts(no_fly_entries=3, first_no_fly_entry=[2, 10.0, 1.0, 2.0]), "3 pose(s) inside a no-fly hole"),
         (RunFacts(continuity_violations=((4, 3.2, 1.1, 77.0),)), "UAV 4 3.20 m > 1.10 m at t = 77.00 s"),
+        (RunFacts(overlaps=(("front", 0.7322, 0.75), ("side", 0.6, 0.6))), "front overlap 73.22 % < the setting 75 %"),
+        (RunFacts(overlaps=(("front", 0.8, 0.75), ("side", None, 0.6))), "side overlap none measured"),
     ],
 )
 def test_each_rule_fails_the_run_by_itself(facts, line):

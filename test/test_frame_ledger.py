@@ -72,7 +72,10 @@ def test_a_dropped_trigger_lowers_the_front_overlap_and_a_dropped_stream_leaves_
     plan, frames = planned
     one = ledger_of(plan, frames, lambda agent, k: agent == 3 and k == 100).summary()
     assert one["imaged_fraction"] >= 1.0 - 1e-9  # 75 % overlap bridges one frame ...
-    assert one["front_overlap"]["min"] == pytest.approx(1.0 - 2 * (1.0 - 0.75), abs=1e-6)  # ... but it shows
+    step = frames[2].samples[101, 1] - frames[2].samples[99, 1]  # 2 d
+    width = float(camera_of(plan).footprint(frames[2].samples[100, 3])[1])
+    assert one["front_overlap"]["min"] == pytest.approx(1.0 - abs(step) / width, abs=1e-6)  # ... but it shows
+    assert one["front_overlap"]["min"] < 0.75
     # the stream stops for as many frames as a point lies in (1 / (1 - f) = 4): ground unimaged
     stopped = ledger_of(plan, frames, lambda agent, k: agent == 3 and 100 <= k < 104)
     gaps = stopped.gaps()

@@ -14,6 +14,7 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from std_msgs.msg import String
 
 from formation_msgs.msg import CameraTrigger, MissionState
+from mission_manager.core.mission.photo import TRACKING_ROOM
 from mission_manager.core.planning.config import load_parameters, mission_config
 from mission_manager.core.planning.frames import frame_schedule
 from mission_manager.core.planning.plan import plan_mission, surveillance_tracks
@@ -79,7 +80,9 @@ def test_a_stopped_trigger_stream_is_a_gap_in_the_frames_ledger(probe, graph, tm
     assert got["triggers_without_pose"] == 0
     # the frames missed ground that the poses' continuous sweep covered
     assert got["imaged_fraction"] < summary["ledger"]["imaged_fraction"] - 1e-4
-    assert got["front_overlap"]["min"] == pytest.approx(1.0 - (len(DROPPED) + 1) * 0.25, abs=1e-3)
+    # the frames either side of the withheld ones: 5 steps of (1 - f)(1 - room) of a frame apart
+    step = (1.0 - 0.75) * (1.0 - TRACKING_ROOM)
+    assert got["front_overlap"]["min"] == pytest.approx(1.0 - (len(DROPPED) + 1) * step, abs=1e-3)
     gaps = json.loads(output.with_suffix(".gaps.json").read_text())["polygons"]
     missing = frames[2].samples[DROPPED.start : DROPPED.stop, 1:3]
     centre = ShapelyPoint(*missing.mean(axis=0))

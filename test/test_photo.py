@@ -8,7 +8,7 @@ import pytest
 
 from mission_manager.core.formation.inspection import InspectionRequest
 from mission_manager.core.formation.progress import ahead_of
-from mission_manager.core.mission.photo import PhotoSettings
+from mission_manager.core.mission.photo import TRACKING_ROOM, PhotoSettings
 from mission_manager.core.planning.config import mission_config
 from mission_manager.errors import ErrorCode, InspectionRejected, MissionError, Rejection
 
@@ -21,25 +21,27 @@ PHOTO = {"camera.mode": "photo", "quality.front_overlap": 0.75, "camera.trigger_
 def test_the_bound_is_the_lower_of_the_trigger_rule_and_the_blur_rule_and_names_its_uav():
     p = PhotoSettings(trigger_interval=2.0, exposure_time=0.004, front_overlap=0.75, max_blur_px=0.5)
     widths, gsd = np.array([40.0, 30.0, 50.0]), np.array([0.02, 0.03, 0.01])
-    # trigger: (1 - f) w / T = 5, 3.75, 6.25 m/s; blur: 0.5 gsd / t_e = 2.5, 3.75, 1.25 m/s
+    # trigger: (1 - f) (1 - room) w / T = 4.5, 3.375, 5.625 m/s (frames laid 10 % closer than
+    # the overlap demands: the vehicle's tracking room); blur: 0.5 gsd / t_e = 2.5, 3.75, 1.25 m/s
+    assert TRACKING_ROOM == 0.1
     bound = p.speed_bound(widths, gsd)
     assert (bound.speed, bound.rule, bound.agent) == (pytest.approx(1.25), "motion_blur", 3)
     slow_camera = PhotoSettings(trigger_interval=20.0, exposure_time=0.004, front_overlap=0.75, max_blur_px=0.5)
-    bound = slow_camera.speed_bound(widths, gsd)  # 0.5, 0.375, 0.625 m/s
-    assert (bound.speed, bound.rule, bound.agent) == (pytest.approx(0.375), "trigger_interval", 2)
-    assert p.trigger_distance(40.0) == pytest.approx(10.0)
+    bound = slow_camera.speed_bound(widths, gsd)  # 0.45, 0.3375, 0.5625 m/s
+    assert (bound.speed, bound.rule, bound.agent) == (pytest.approx(0.3375), "trigger_interval", 2)
+    assert p.trigger_distance(40.0) == pytest.approx(9.0)
 
 
 def test_a_photo_plan_flies_no_faster_than_its_frames_allow():
     """The small mission: footprints l = 40 m across, w = l / rho along; at 75 % front overlap and
-    one frame every 2 s the line may fly (1 - 0.75) w / 2 s. The whole trajectory, densely
+    one frame every 2 s the line may fly (1 - 0.75) (1 - 0.1) w / 2 s. The whole trajectory, densely
     sampled, stays below it, and the plan reports it (rule, UAV); frames on a lane then come at
     least the trigger interval apart."""
     plan = mission(**PHOTO)
     geo = plan.flight.geometry
     w = 40.0 / PAPER_CAMERA.aspect_ratio
     bound = geo.camera_speed_bound
-    assert bound.speed == pytest.approx(0.25 * w / 2.0, rel=1e-12) and bound.rule == "trigger_interval"
+    assert bound.speed == pytest.approx(0.25 * 0.9 * w / 2.0, rel=1e-12) and bound.rule == "trigger_interval"
     assert bound.agent == 1  # every UAV alike in surveillance: the first
     assert bound.speed < 10.0  # the camera binds: the cruise speed is 10 m/s
     t = np.linspace(0.0, plan.flight.duration, 200_001)

@@ -1,7 +1,8 @@
 """Camera triggers (SPEC section 13, photo mode): which planned frames fall due as the mission
 clock runs (core.execution.triggers), and over DDS the uav_<i>/camera_trigger stream of
-distance_computer: every frame once, in order, in the tick that passes its time, where that
-tick's setpoint sends the UAV (within the distance flown in one tick)."""
+distance_computer: every frame once, in order, in the tick that passes its time and stamped
+when it fell due, where that tick's setpoint sends the UAV (within the distance flown in one
+tick)."""
 
 import math
 
@@ -73,16 +74,20 @@ def test_triggers_come_once_each_where_the_setpoints_of_their_tick_send_the_uavs
         assert np.sum(tau <= last - 5.0) <= len(seq) <= np.sum(tau <= last)
         for t in got:
             stamp = from_time(t.header.stamp)
-            o = offsets[stamp]  # the tick that triggered it
-            k = int(np.searchsorted(stamps, stamp))
-            before = offsets[stamps[k - 1]].mission_time if k > 0 else -math.inf
-            # due in the first tick that reaches its time (the first frame, at the start's tau, in
-            # the first tick of the mission, whose tau is still the start's)
-            assert before < t.mission_time or (t.sequence == 0 and before == t.mission_time)
+            k = int(np.searchsorted(stamps, stamp - 1e-9))  # the tick that triggered it: the first at or after
+            o = offsets[stamps[k]]
+            before = offsets[stamps[k - 1]] if k > 0 else None
+            # stamped when it fell due: within that tick's period, where tau reached the frame's
+            assert before is None or t.sequence == 0 or from_time(before.header.stamp) < stamp
+            assert stamp <= stamps[k] + 1e-9
             assert t.mission_time <= o.mission_time + 1e-9
+            if before is not None and o.mission_time > before.mission_time:
+                u = (stamp - stamps[k - 1]) / (stamps[k] - stamps[k - 1])  # tau runs at rate 1 here
+                tau_at = before.mission_time + u * (o.mission_time - before.mission_time)
+                assert tau_at == pytest.approx(t.mission_time, abs=1e-3) or t.sequence == 0
             assert t.mission_time == pytest.approx(tau[t.sequence], abs=1e-9) and t.plan_id == plan.plan_id
             p = o.positions[i - 1]
-            step = (o.mission_time - before) * bound if k > 0 else 0.0
+            step = (o.mission_time - before.mission_time) * bound if before is not None else 0.0
             gap = math.dist((p.x, p.y, p.z), (t.position.x, t.position.y, t.position.z))
             assert gap <= step + 1e-6, (i, t.sequence, gap, step)
         dt = np.diff([t.mission_time for t in got])

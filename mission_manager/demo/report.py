@@ -293,12 +293,30 @@ def _coverage(run: dict) -> str:
         f"| simultaneous overlap (max / mean over instants) | {m['overlap_max_m2']:.1f} m² / {m['overlap_mean_m2']:.1f} m² |",
         f"| pose samples missed | {m['missed_samples']} |",
         *_no_fly_rows(run),
+        *_frame_rows(m.get("frames")),
         "",
         f"Leader dense check: max speed {run['max_speed_mps']:.3f} m/s, max acceleration {run['max_acceleration_mps2']:.3f} m/s². "
         f"Wall time {run['wall_time_s']:.0f} s at up to {run['speed_up']:g}x real time. Plan {run['plan_id'][:12]}.",
         "",
     ]
     return "\n".join(rows)
+
+
+def _frame_rows(frames: dict | None) -> list[str]:
+    """Photo mode (SPEC section 13): what the frames imaged and the overlaps measured from them."""
+    if not frames:
+        return []
+
+    def pct(v: float | None) -> str:
+        return "—" if v is None else f"{v * 100:.1f} %"
+
+    fo, so = frames["front_overlap"], frames["side_overlap"]
+    return [
+        f"| frames (photo mode) | {frames['frames']} ({', '.join(f'UAV {k}: {v}' for k, v in frames['frames_per_uav'].items())}) |",
+        f"| imaged in frames (the demo's measure) | {frames['imaged_fraction'] * 100:.3f} % |",
+        f"| front overlap measured, min / median | {pct(fo['min'])} / {pct(fo['median'])} |",
+        f"| side overlap measured, min / median | {pct(so['min'])} / {pct(so['median'])} |",
+    ]
 
 
 def _no_fly_rows(run: dict) -> list[str]:

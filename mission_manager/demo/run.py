@@ -169,7 +169,8 @@ def main(argv: list[str] | None = None) -> int:
         (out / "run.json").write_text(json.dumps(run, indent=2, default=float))
         report.write(out, run)
         print(f"demo: done in {wall:.0f} s wall; report {out / 'report.md'}", flush=True)
-        imaged = run["monitor"]["imaged_fraction"]
+        # photo mode: what the frames imaged (the monitor's frame ledger), not the poses' sweep
+        imaged = (run["monitor"].get("frames") or run["monitor"])["imaged_fraction"]
         print(
             f"demo: imaged {imaged * 100:.3f} % of the polygon, gap {run['monitor']['gap_area_m2']:.1f} m^2", flush=True
         )
@@ -182,11 +183,22 @@ def main(argv: list[str] | None = None) -> int:
             continuity_violations=tuple(
                 (agent, step.length, step.bound, step.stamp) for agent, step in rec.continuity.violations
             ),
+            overlaps=photo_overlaps(run["monitor"].get("frames"), cfg.geometry),
         )
         failures += verdict.failures(facts)
     for line in failures:
         print(f"demo: FAILED: {line}", flush=True)
     return 1 if failures else 0
+
+
+def photo_overlaps(frames: dict | None, geometry) -> tuple:
+    """Photo mode: the monitor's measured front and side overlaps (min) against the settings."""
+    if not frames or geometry.photo is None:
+        return ()
+    return (
+        ("front", frames["front_overlap"]["min"], float(geometry.photo.front_overlap)),
+        ("side", frames["side_overlap"]["min"], float(geometry.side_overlap)),
+    )
 
 
 if __name__ == "__main__":

@@ -26,6 +26,9 @@ def fleet_lost(closed_loop: bool, health: Sequence[int], reasons: Sequence[str])
     return f"the whole fleet is lost ({why})"
 
 
+OVERLAP_TOLERANCE = 1e-6  # the frames' measured overlap may miss its setting by float noise only
+
+
 @dataclass(frozen=True)
 class RunFacts:
     """What a finished (or stopped) run knows, as plain values."""
@@ -41,6 +44,8 @@ class RunFacts:
     no_fly_entries: int = 0
     first_no_fly_entry: object = None
     continuity_violations: tuple[tuple[int, float, float, float], ...] = ()  # (agent, step, bound, stamp)
+    # photo mode: (name, measured min, setting) of the front and side overlaps the monitor measured
+    overlaps: tuple[tuple[str, float | None, float], ...] = ()
 
 
 def failures(f: RunFacts) -> list[str]:
@@ -59,6 +64,10 @@ def failures(f: RunFacts) -> list[str]:
         out.append(f"mission/plan_refly refused: {f.refly.get('message')}")
     if f.imaged is not None and f.imaged < f.min_imaged:
         out.append(f"imaged {f.imaged * 100:.3f} % < demo.min_imaged = {f.min_imaged * 100:g} %")
+    for name, measured, setting in f.overlaps:
+        if measured is None or measured < setting - OVERLAP_TOLERANCE:
+            shown = "none measured" if measured is None else f"{measured * 100:.2f} %"
+            out.append(f"{name} overlap {shown} < the setting {setting * 100:g} % (the frames as taken)")
     if f.no_fly_entries:
         out.append(f"{f.no_fly_entries} pose(s) inside a no-fly hole, first [uav, t, x, y] = {f.first_no_fly_entry}")
     if f.continuity_violations:

@@ -70,6 +70,10 @@ class FrameLedger:
         if len(self._pending) >= 256:
             self.flush()
 
+    def rows(self, agent: int) -> np.ndarray:
+        """Camera ``agent``'s frames (k, 6): time, x, y, heading, footprint across and along."""
+        return np.array(self._frames[agent].rows).reshape(-1, 6) if agent in self._frames else np.zeros((0, 6))
+
     @property
     def count(self) -> int:
         return sum(len(f.rows) for f in self._frames.values())

@@ -302,6 +302,7 @@ class CoverageMonitor(Node):
             origin=self._grid.origin,
             cell=self._grid.cell,
             **{f"uav_{i + 1}": np.asarray(track) for i, track in enumerate(self._tracks)},
+            **({f"frames_uav_{i + 1}": self._frames.rows(i) for i in range(self._n)} if self._photo else {}),
         )
         self._summary_pub.publish(String(data=json.dumps({**summary, "final": True, "plan_id": self._completed_plan})))
         self._written = True

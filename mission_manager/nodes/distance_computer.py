@@ -150,9 +150,12 @@ class DistanceComputer(Node):
                 continue  # a UAV out of the line takes no frame
             for k in due:
                 row = frames[i].samples[k]
+                # stamped when it fell due (the node time tau reached the frame's), in this
+                # tick's period: a camera with the stamp takes it where planned, not a tick late
+                stamp = min(now, float(snap.clock.time_of(float(row[0]))))
                 self._trigger_pubs[i].publish(
                     CameraTrigger(
-                        header=header(now),
+                        header=header(stamp),
                         plan_id=plan.plan_id,
                         sequence=int(k),
                         mission_time=float(row[0]),

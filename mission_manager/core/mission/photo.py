@@ -2,8 +2,13 @@
 keeps the front overlap, and the ground speed the trigger interval and the motion blur allow.
 
 A frame covers w along track (its footprint's short side); frames d <= (1 - f) w apart overlap
-by at least f. The camera cannot take frames closer than ``trigger_interval`` in time, so the
-ground speed is at most d / trigger_interval; during ``exposure_time`` the image smears by
+by at least f. They are laid TRACKING_ROOM closer than that, d = (1 - f) w (1 - TRACKING_ROOM):
+a frame is taken where the vehicle is when it falls due, and a vehicle lags its setpoints by a
+speed-dependent distance that shrinks as it slows (0.6 m between two frames 8 m apart as the
+simulated fleet stops at a lane's end), so the overlap as taken still reaches f, as a
+photogrammetry pilot asks for a few per cent more than the least he accepts. The camera cannot
+take frames closer than ``trigger_interval`` in time, so the ground speed is at most
+d / trigger_interval; during ``exposure_time`` the image smears by
 speed * exposure_time on the ground, at most ``max_blur_px`` pixels of the footprint's GSD.
 """
 
@@ -15,6 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InvalidQuality
+
+#: Frames are laid this much closer than the front overlap demands: room for the vehicle's
+#: tracking error between two frames (10 % of a frame step)
+TRACKING_ROOM = 0.1
 
 
 @dataclass(frozen=True)
@@ -39,8 +48,9 @@ class PhotoSettings:
             raise InvalidQuality(f"quality.front_overlap = {self.front_overlap!r}: must be a fraction in [0, 0.95)")
 
     def trigger_distance(self, width: float | np.ndarray) -> float | np.ndarray:
-        """d = (1 - f) w: the along-track step between two frames of a footprint ``width`` long."""
-        return (1.0 - self.front_overlap) * width
+        """d = (1 - f) w (1 - TRACKING_ROOM): the along-track step between two frames of a
+        footprint ``width`` long."""
+        return (1.0 - self.front_overlap) * (1.0 - TRACKING_ROOM) * width
 
     def speed_bound(self, widths: np.ndarray, gsd: np.ndarray) -> SpeedBound:
         """The fastest ground speed every UAV's frames allow (footprint ``widths`` along track,
