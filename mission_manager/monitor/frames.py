@@ -44,11 +44,13 @@ class FrameLedger:
         self,
         polygon: np.ndarray,
         camera: CameraModel,
-        holes: tuple[np.ndarray, ...] = (),
+        required_gsd: float = math.inf,
         min_gap_area: float = 1.0,
         min_gap_width: float = 0.0,
-        required_gsd: float = math.inf,
+        holes: tuple[np.ndarray, ...] = (),
     ) -> None:
+        """The arguments are the sweep ledger's (``ledger.CoverageLedger``): the same area,
+        camera and gap rules, so the two measure alike."""
         rings = [np.asarray(r, dtype=float) for r in holes]
         self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float), rings))
         self.camera = camera

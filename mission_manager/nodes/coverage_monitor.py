@@ -113,7 +113,8 @@ class CoverageMonitor(Node):
         )
         polygon, holes = monitored_area(p)
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None, holes=holes.rings)
-        self._ledger = CoverageLedger(
+        # the sweep's ledger and, in photo mode, the frames': one area, camera and gap rules
+        ledger_args = (
             polygon,
             camera,
             self._required_gsd,
@@ -121,16 +122,10 @@ class CoverageMonitor(Node):
             float(p["monitor.min_gap_width"]),
             holes.rings,
         )
+        self._ledger = CoverageLedger(*ledger_args)
         self._no_fly = NoFlyWatch(holes)
         self._photo = str(p["camera.mode"]) == "photo"
-        self._frames = FrameLedger(
-            polygon,
-            camera,
-            holes.rings,
-            float(p["monitor.min_gap_area"]),
-            float(p["monitor.min_gap_width"]),
-            self._required_gsd,
-        )
+        self._frames = FrameLedger(*ledger_args)
         self._triggers: list[deque[float]] = [deque() for _ in range(self._n)]  # stamps waiting for a pose
         self._unposed = 0  # triggers older than the UAV's first pose: no frame to place
         self._gaps_period = float(p["monitor.gaps_period"])
