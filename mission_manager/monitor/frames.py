@@ -23,8 +23,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from .grid import CameraModel, rectangle
-from .ledger import gap_parts
+from .grid import CameraModel
+from .ledger import Run, gap_parts
 
 SAME_LINE = 1e-3  # [rad] consecutive frames this close in heading ...
 SAME_ACROSS = 0.01  # ... and stepping across by less than this share of a footprint are on one line
@@ -58,19 +58,30 @@ class FrameLedger:
         self.min_gap_width = min_gap_width
         self.required_gsd = required_gsd
         self._frames: dict[int, _Frames] = {}
+        self._runs: dict[int, Run] = {}  # each camera's open run of frames
         self._pending: list[tuple[Polygon, bool]] = []  # footprint, at or below the required GSD
         self.imaged = Polygon()
         self.imaged_fine = Polygon()
 
     def add(self, agent: int, t: float, x: float, y: float, z: float, yaw: float) -> None:
-        """One frame of camera ``agent`` taken at time ``t`` at this camera centre and heading."""
+        """One frame of camera ``agent`` taken at time ``t`` at this camera centre and heading.
+        Frames on one line that overlap their predecessor join its run (``ledger.Run``): the
+        run images the hull of its first and last footprint, exactly their union, so the
+        imaged ground is a union of runs, not of every frame."""
         length, width = self.camera.footprint(z)
         self._frames.setdefault(agent, _Frames()).rows.append((t, x, y, yaw, length, width))
-        if length > 0.0 and width > 0.0:
-            fine = self.camera.gsd(z) <= self.required_gsd * (1.0 + 1e-9)
-            self._pending.append((Polygon(rectangle(x, y, yaw, length, width)), fine))
-        if len(self._pending) >= 256:
-            self.flush()
+        xy = np.array([x, y], dtype=float)
+        run = self._runs.get(agent)
+        if run is not None and run.extends(xy, yaw, length, width) and float(np.hypot(*(xy - run.end))) < run.width:
+            run.end = xy
+            return
+        if run is not None:
+            self._close(run)
+        self._runs[agent] = Run(xy, xy.copy(), yaw, length, width, self.camera.gsd(z))
+
+    def _close(self, run: Run) -> None:
+        if run.length > 0.0 and run.width > 0.0:
+            self._pending.append((run.hull(), run.gsd <= self.required_gsd * (1.0 + 1e-9)))
 
     def rows(self, agent: int) -> np.ndarray:
         """Camera ``agent``'s frames (k, 6): time, x, y, heading, footprint across and along."""
@@ -81,9 +92,16 @@ class FrameLedger:
         return sum(len(f.rows) for f in self._frames.values())
 
     def flush(self) -> None:
-        if self._pending:
-            self.imaged = shapely.union_all([self.imaged, *(p for p, _ in self._pending)])
-            fine = [p for p, ok in self._pending if ok]
+        """Unite the frames added since the last flush into the imaged ground: in one cascaded
+        union (batches united into a growing polygon cost that polygon's size every time)."""
+        pending = self._pending + [
+            (run.hull(), run.gsd <= self.required_gsd * (1.0 + 1e-9))
+            for run in self._runs.values()
+            if run.length > 0.0 and run.width > 0.0
+        ]  # the open runs as they stand, kept open
+        if pending:
+            self.imaged = shapely.union_all([self.imaged, *(p for p, _ in pending)])
+            fine = [p for p, ok in pending if ok]
             if fine:
                 self.imaged_fine = shapely.union_all([self.imaged_fine, *fine])
             self._pending.clear()

@@ -30,8 +30,9 @@ SAME = 1e-6  # relative change of footprint size or heading [rad] that still ext
 
 
 @dataclass
-class _Run:
-    """Poses of one camera on one straight line at one footprint size and heading."""
+class Run:
+    """Poses (or frames) of one camera on one straight line at one footprint size and heading:
+    together they image the convex hull of the first and the last footprint."""
 
     start: np.ndarray  # (x, y)
     end: np.ndarray
@@ -80,7 +81,7 @@ class CoverageLedger:
         self.required_gsd = required_gsd
         self.min_gap_area = min_gap_area
         self.min_gap_width = min_gap_width
-        self._runs: dict[int, _Run] = {}
+        self._runs: dict[int, Run] = {}
         self._pending: list[tuple[Polygon, float]] = []
         self.imaged: BaseGeometry = Polygon()
         self.imaged_fine: BaseGeometry = Polygon()
@@ -104,11 +105,11 @@ class CoverageLedger:
             if run.length > 0 and length > 0:
                 step = shapely.convex_hull(shapely.multipoints(np.vstack([prev, rect])))
                 self._pending.append((step, max(run.gsd, gsd)))
-        self._runs[agent] = _Run(xy, xy.copy(), yaw, length, width, gsd)
+        self._runs[agent] = Run(xy, xy.copy(), yaw, length, width, gsd)
         if len(self._pending) >= BATCH:
             self.flush(keep_runs=True)
 
-    def _close(self, run: _Run) -> None:
+    def _close(self, run: Run) -> None:
         if run.length > 0 and run.width > 0:
             self._pending.append((run.hull(), run.gsd))
 
