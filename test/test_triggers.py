@@ -29,10 +29,10 @@ def test_every_frame_falls_due_once_in_the_tick_that_passes_it():
     rng = np.random.default_rng(7)
     times = [np.sort(rng.uniform(0.0, 100.0, 40)), np.array([0.0, 5.0, 50.0])]
     cursor = FrameCursor(times)
-    assert [d.size for d in cursor.advance(0.0, executing=False)] == [0, 0]  # READY: nothing
+    assert [d.size for d in cursor.advance(0.0, running=False)] == [0, 0]  # READY: nothing
     tau, got = 0.0, [[], []]
     while tau < 120.0:
-        for i, due in enumerate(cursor.advance(tau, executing=True)):
+        for i, due in enumerate(cursor.advance(tau, running=True)):
             assert np.all(times[i][due] <= tau) and np.all(np.isin(due, got[i], invert=True))
             got[i] += due.tolist()
         tau += float(rng.uniform(0.0, 0.7))  # ticks unevenly spaced, tau at times standing still
@@ -41,11 +41,23 @@ def test_every_frame_falls_due_once_in_the_tick_that_passes_it():
 
 def test_a_stream_met_mid_mission_or_paused_triggers_nothing_already_passed():
     cursor = FrameCursor([np.arange(0.0, 100.0, 2.0)])
-    assert cursor.advance(51.0, executing=True)[0].size == 0  # a restarted node: no burst
-    assert cursor.advance(53.5, executing=True)[0].tolist() == [26]
-    assert cursor.advance(53.5, executing=True)[0].size == 0  # tau stood still (paused)
-    assert cursor.advance(60.0, executing=False)[0].size == 0  # holding: tau may run, no frame
-    assert cursor.advance(62.0, executing=True)[0].tolist() == [30, 31]
+    assert cursor.advance(51.0, running=True)[0].size == 0  # a restarted node: no burst
+    assert cursor.advance(53.5, running=True)[0].tolist() == [26]
+    assert cursor.advance(53.5, running=True)[0].size == 0  # tau stood still (paused)
+    assert cursor.advance(53.5, running=False)[0].size == 0  # a join: tau is not the mission's
+    assert cursor.advance(62.0, running=True)[0].tolist() == [27, 28, 29, 30, 31]  # none lost, none twice
+    assert cursor.advance(61.0, running=True)[0].size == 0  # never again what was taken
+
+
+def test_the_frame_at_the_end_of_the_plan_is_due_in_the_tick_that_finds_the_mission_complete():
+    """The tick whose tau reaches the plan's end may already carry COMPLETE (or RETURNING at a
+    sortie's seam): the line flew there, so its frames are due; the join after the seam, whose
+    tau is the seam's, takes none of them again."""
+    cursor = FrameCursor([np.array([96.0, 98.0, 100.0])])
+    assert cursor.advance(97.0, running=True)[0].size == 0  # met mid-mission
+    assert cursor.advance(100.0, running=True)[0].tolist() == [1, 2]  # complete, tau = the end
+    assert cursor.advance(100.0, running=False)[0].size == 0
+    assert cursor.advance(100.0, running=True)[0].size == 0
 
 
 @pytest.mark.dds
@@ -92,3 +104,15 @@ def test_triggers_come_once_each_where_the_setpoints_of_their_tick_send_the_uavs
             assert gap <= step + 1e-6, (i, t.sequence, gap, step)
         dt = np.diff([t.mission_time for t in got])
         assert dt.min() >= plan.geometry.photo.trigger_interval * (1 - 1e-9)
+
+
+def test_frames_laid_after_the_mission_started_still_fall_due_from_its_start():
+    """The worker may lay a plan's frames after the goal has started the clock (a loaded
+    machine: 50 ms once, and the frame at tau = 0 was never taken): the cursor made when the
+    plan came waits, and the first tick after the frames are laid takes all passed since."""
+    cursor = FrameCursor()
+    assert cursor.advance(0.0, running=False) == []  # READY, nothing laid
+    assert cursor.advance(0.4, running=True) == []  # the mission runs, the frames not laid yet
+    cursor.lay([np.array([0.0, 2.0, 4.0])])
+    assert cursor.advance(2.1, running=True)[0].tolist() == [0, 1]
+    assert cursor.advance(4.0, running=True)[0].tolist() == [2]

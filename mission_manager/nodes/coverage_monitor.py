@@ -53,6 +53,10 @@ NAME = MONITOR
 PHASE_COMPLETE = 5  # MissionState.PHASE_COMPLETE
 SILENT = 30.0  # [s] of pose time: a camera silent this long is out (dropped) and not waited for
 COMPLETE_WAIT = 10.0  # [s] of wall time to wait for the poses up to the end before writing anyway
+# [s] of wall time photo mode waits after the end for the last triggers: the distance computer
+# sends the frames at the plan's end in the tick that finds it complete, so they may come after
+# mission/state says so (one a UAV was once missing from the summary that way)
+TRIGGER_GRACE = 1.0
 
 
 def required_gsd(
@@ -204,8 +208,12 @@ class CoverageMonitor(Node):
             self._publish()
 
     def _on_trigger(self, i: int, msg: CameraTrigger) -> None:
-        self._triggers[i].append(from_time(msg.header.stamp))
+        stamp = from_time(msg.header.stamp)
+        self._triggers[i].append(stamp)
         self._take_frames(i)
+        if self._written and self._complete_at is not None and stamp <= self._complete_at + 1e-6:
+            self._written = False  # a frame of the finished mission came after the summary: again
+            self._maybe_write()
 
     def _take_frames(self, i: int) -> None:
         """The frames of UAV i's triggers its poses have reached: where it was at each stamp."""
@@ -234,6 +242,8 @@ class CoverageMonitor(Node):
     def _maybe_write(self) -> None:
         if self._written or self._complete_at is None:
             return
+        if self._photo and time.monotonic() - self._complete_wall < TRIGGER_GRACE:
+            return  # the timer asks again
         newest = max((t[-1][0] for t in self._tracks if t), default=0.0)
         live = [t for t in self._tracks if t and t[-1][0] > newest - SILENT]  # a dropped camera never catches up
         caught_up = bool(live) and all(track[-1][0] >= self._complete_at - 1e-6 for track in live)

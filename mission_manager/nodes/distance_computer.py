@@ -106,11 +106,14 @@ class DistanceComputer(Node):
         self._plans[plan.plan_id] = plan
         while len(self._plans) > KEEP_PLANS:
             self._plans.pop(next(iter(self._plans)))
+        while len(self._frames) > KEEP_PLANS:
+            self._frames.pop(next(iter(self._frames)))
         for i in range(len(self._setpoint_pubs) + 1, plan.geometry.fleet_size + 1):
             self._setpoint_pubs.append(
                 self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM, event_callbacks=family_publisher(i - 1))
             )
-        if plan.geometry.photo is not None and plan.plan_id not in self._frames and plan.plan_id not in self._laying:
+        if plan.geometry.photo is not None and plan.plan_id not in self._frames:
+            self._frames[plan.plan_id] = (FrameCursor(), ())  # follows the clock before they are laid
             self._laying[plan.plan_id] = self._layer.submit(frame_schedule, plan.geometry, plan)
             for i in range(len(self._trigger_pubs) + 1, plan.geometry.fleet_size + 1):
                 self._trigger_pubs.append(
@@ -129,10 +132,13 @@ class DistanceComputer(Node):
                 frames = future.result()
             except (MissionError, ValueError) as exc:
                 self.get_logger().error(f"no camera triggers for plan {plan_id[:12]}: {exc}")
+                self._frames.pop(plan_id, None)
                 continue
-            self._frames[plan_id] = (FrameCursor([e.samples[:, 0] for e in frames]), frames)
-            while len(self._frames) > KEEP_PLANS:
-                self._frames.pop(next(iter(self._frames)))
+            if plan_id not in self._frames:
+                continue  # dropped meanwhile (KEEP_PLANS newer plans came)
+            cursor = self._frames[plan_id][0]
+            cursor.lay([e.samples[:, 0] for e in frames])
+            self._frames[plan_id] = (cursor, frames)
             self.get_logger().info(
                 f"plan {plan_id[:12]}: {sum(e.count for e in frames)} frames laid, "
                 f"triggers on uav_<i>/camera_trigger as they fall due"
@@ -144,8 +150,8 @@ class DistanceComputer(Node):
         if laid is None:
             return
         cursor, frames = laid
-        executing = snap.phase in (Phase.EXECUTING, Phase.PAUSING) and not snap.joining
-        for i, due in enumerate(cursor.advance(float(out.mission_time), executing)):
+        running = snap.phase not in (Phase.IDLE, Phase.READY) and not snap.joining
+        for i, due in enumerate(cursor.advance(float(out.mission_time), running)):
             if out.active is not None and not out.active[i]:
                 continue  # a UAV out of the line takes no frame
             for k in due:

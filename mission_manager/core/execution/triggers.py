@@ -1,10 +1,12 @@
 """Which planned frames fall due as the mission clock runs (SPEC section 13, photo mode).
 
 The setpoint owner (distance_computer) asks, every tick, which of each UAV's frames have a
-planned mission time in (tau of the last tick, tau now]: each is triggered once, in the tick
-that passes it. Only while the mission executes; before it, paused (tau stands still) or
-holding, nothing is due, and the first tick of a stream that starts mid-mission (a restarted
-node) triggers nothing already passed: a frame is never taken twice or late in a burst.
+planned mission time in (tau of the last tick it ran, tau now]: each is triggered once, in the
+tick that passes it. The clock runs the mission from the goal on (executing, pausing, and the
+tick that finds it complete, returning home or aborted, whose tau the line flew to); before
+the goal and while joining it is not the mission's, and nothing is due. The first tick of a
+stream that starts mid-mission (a restarted node) triggers nothing already passed: a frame is
+never taken twice or late in a burst.
 """
 
 from __future__ import annotations
@@ -16,22 +18,35 @@ import numpy as np
 
 class FrameCursor:
     """The frames of one plan, per UAV (their mission times, ascending), and where the clock
-    was at the last tick."""
+    was at the last tick. Made when the plan arrives, before its frames are laid (a worker
+    lays them): until ``lay`` gives them, a running clock is not followed, so the frames it
+    passes meanwhile fall due at the first tick after (the mission may start the moment the
+    plan arrives)."""
 
-    def __init__(self, times: list[np.ndarray]) -> None:
-        self.times = [np.asarray(t, dtype=float) for t in times]
+    def __init__(self, times: list[np.ndarray] | None = None) -> None:
+        self.times: list[np.ndarray] | None = None
         self.last: float | None = None  # tau of the last tick; None before the first
+        if times is not None:
+            self.lay(times)
 
-    def advance(self, tau: float, executing: bool) -> list[np.ndarray]:
-        """Per UAV, the indices of the frames due in this tick (empty arrays when none)."""
-        empty = [np.zeros(0, dtype=int) for _ in self.times]
-        if not executing:
-            # a frame exactly at the tau the mission starts from is due at its first tick
-            self.last = math.nextafter(tau, -math.inf)
+    def lay(self, times: list[np.ndarray]) -> None:
+        self.times = [np.asarray(t, dtype=float) for t in times]
+
+    def advance(self, tau: float, running: bool) -> list[np.ndarray]:
+        """Per UAV, the indices of the frames due in this tick (empty arrays when none);
+        ``running``: tau is the mission's (see the module)."""
+        empty = [np.zeros(0, dtype=int) for _ in self.times or ()]
+        if not running:
+            if self.last is None:
+                # before the goal: a frame exactly at the tau it starts from is due at its first tick
+                self.last = math.nextafter(tau, -math.inf)
             return empty
+        if self.last is None:
+            self.last = tau  # the first tick of a stream met mid-mission: nothing already passed
+            return empty
+        if self.times is None or tau <= self.last:
+            return empty  # the frames not laid yet (they will be due then), or tau stood still
         last, self.last = self.last, tau
-        if last is None or tau <= last:
-            return empty  # the first tick of a stream met mid-mission, or tau stood still
         out = []
         for t in self.times:
             lo, hi = np.searchsorted(t, [last, tau], side="right")
