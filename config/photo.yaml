@@ -46,5 +46,9 @@
       refly: false
       pause:
         time: 0.0
-      inspection:
-        time: 0.0
+      inspection:              # photo mode slows the clock through it (SPEC section 13)
+        time: 60.0             # mission time of the request [s]
+        ahead: 350.0           # area centre this far ahead of the leader on its lane [m]
+        offset: 0.0            # ... on the lane's centre line
+        length: 45.0           # l_insp [m]: 3 UAVs at 15 m each, footprints 37.5 m instead of 57.6 m
+        count: 3

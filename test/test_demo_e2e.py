@@ -162,20 +162,37 @@ def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path
 
 
 def test_the_photo_scenario_is_imaged_whole_in_frames_at_its_overlaps(tmp_path):
-    """`make demo SCENARIO=photo` (SPEC section 13): every planned frame triggered and taken
-    (the monitor's count is `mission-plan`'s image_count), the whole area in frames, and the
-    front and side overlaps the monitor measured from the frames as taken at least 75 / 60 %."""
+    """`make demo SCENARIO=photo` (SPEC section 13): every frame triggered and taken (the
+    monitor's count is `mission-plan`'s image_count with the stretch the inspection's slow-down
+    laid anew), the whole area in frames, and the front and side overlaps the monitor measured
+    from the frames as taken at least 75 / 60 %, through the inspection's lower frames too."""
     from mission_manager.cli import plan_to_json
+    from mission_manager.core.execution.slowdown import as_flown
+    from mission_manager.core.execution.snapshot import SlowDown
     from mission_manager.core.planning.config import load_parameters, mission_config
+    from mission_manager.core.planning.frames import frame_schedule
     from mission_manager.core.planning.plan import plan_mission
 
     from dds import ROOT
 
     config = ROOT / "config" / "photo.yaml"
     run_demo(config, tmp_path, 600)
-    frames = json.loads((tmp_path / "run.json").read_text())["monitor"]["frames"]
-    planned = plan_to_json(plan_mission(mission_config(load_parameters(config))))
-    assert frames["frames"] == planned["image_count"]
+    run = json.loads((tmp_path / "run.json").read_text())
+    frames = run["monitor"]["frames"]
+    plan = plan_mission(mission_config(load_parameters(config)))
+    planned = plan_to_json(plan)
+    # the scenario's inspection slowed the clock: its stretch of frames laid anew, and triggered
+    state = json.loads((tmp_path / "mission_state.json").read_text())["state"]
+    slow = tuple(
+        SlowDown(*row)
+        for row in zip(
+            state["slowdown_rate"], state["slowdown_from"], state["slowdown_start"], state["slowdown_end"], strict=True
+        )
+    )
+    assert len(slow) == 1 and slow[0].rate < 1.0 and run["inspection"]["time_rate"] == slow[0].rate
+    geo = plan.flight.geometry
+    flown = [as_flown(e.samples[:, 0], slow, geo.photo.trigger_interval)[0] for e in frame_schedule(geo, plan.flight)]
+    assert frames["frames"] == sum(len(t) for t in flown) > planned["image_count"]
     assert frames["imaged_fraction"] >= 1.0 - 1e-9
     assert frames["front_overlap"]["min"] >= 0.75 and frames["side_overlap"]["min"] >= 0.6 - 1e-6
     assert "| frames (photo mode) |" in (tmp_path / "report.md").read_text()

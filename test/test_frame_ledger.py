@@ -43,6 +43,21 @@ def test_overlaps_of_hand_placed_frames_are_their_closed_forms():
     assert s["side_overlap"]["min"] == pytest.approx(0.3)
 
 
+def test_frames_of_different_sizes_overlap_by_what_they_share_of_the_shorter():
+    """A UAV descending between two frames (an inspection's layout change): the along-track
+    extent the frames share over the shorter frame's side, w1 = 2 w2 here."""
+    cam = CameraModel(math.radians(60.0), math.radians(40.0), 1000)
+    ledger = FrameLedger(np.array([[0, -100], [1000, -100], [1000, 100], [0, 100]], dtype=float), cam)
+    w1, w2 = cam.footprint(60.0)[1], cam.footprint(30.0)[1]
+    assert w1 == pytest.approx(2.0 * w2)
+    step = 0.6 * w1  # the small frame's centre: its far half beyond the big frame's edge by 0.35 w2
+    ledger.add(0, 0.0, 0.0, 0.0, 60.0, 0.0)
+    ledger.add(0, 2.0, step, 0.0, 30.0, 0.0)
+    shared = 0.5 * w1 - (step - 0.5 * w2)
+    assert ledger.front_overlaps(0) == pytest.approx([shared / w2])
+    assert shared / w2 == pytest.approx(0.3)
+
+
 @pytest.fixture(scope="module")
 def planned():
     plan = mission(**PHOTO)

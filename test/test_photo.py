@@ -6,14 +6,12 @@ it; video mode unchanged to the bit; each rejection with its code."""
 import numpy as np
 import pytest
 
-from mission_manager.core.formation.inspection import InspectionRequest
-from mission_manager.core.formation.progress import ahead_of
 from mission_manager.core.mission.photo import TRACKING_ROOM, PhotoSettings
 from mission_manager.core.planning.config import mission_config
-from mission_manager.errors import ErrorCode, InspectionRejected, MissionError, Rejection
+from mission_manager.errors import ErrorCode, MissionError
 
 from conftest import PAPER_CAMERA
-from factories import SMALL, mission, run, supervisor
+from factories import SMALL, mission
 
 PHOTO = {"camera.mode": "photo", "quality.front_overlap": 0.75, "camera.trigger_interval": 2.0}
 
@@ -77,21 +75,6 @@ def test_each_unusable_photo_setting_is_refused_with_its_code(key, value, code):
     with pytest.raises(MissionError) as info:
         mission_config({**SMALL, **PHOTO, key: value})
     assert info.value.code == code
-
-
-def test_an_inspection_in_photo_mode_is_refused_with_its_code():
-    """The slow-down through the window that keeps the lower UAVs' frames overlapping is not
-    built yet: refused (PHOTO_MODE), the mission flies on."""
-    plan = mission(**PHOTO)
-    sup = supervisor(plan)
-    sup.execute(11.0)
-    run(sup, 11.0, 30.0)
-    f = sup.positions(30.0).mean(axis=0)
-    p = sup.progress(30.0)
-    with pytest.raises(InspectionRejected) as info:
-        sup.request(InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, 400.0, 80.0), 60.0, count=3), 30.0)
-    assert info.value.rule == Rejection.PHOTO_MODE
-    assert sup.inspection is None
 
 
 def test_the_photo_settings_travel_with_the_plan_and_a_message_with_bad_ones_is_refused():

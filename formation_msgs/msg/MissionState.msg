@@ -131,3 +131,15 @@ bool leaving                # PAUSING: the line stops to return home (a seam, a 
 float64[] energy_used       # [J] per agent, by the energy model over its setpoints since its last take-off
 float64[] energy_remaining  # [J] per agent left in its battery (the reserve included)
 bool[] energy_measured      # per agent: energy_remaining from uav_<i>/battery (false: the model's prediction)
+
+# Photo mode (SPEC section 13): the mission clock's slow-downs for inspections' frames, one entry
+# per accepted inspection of this plan, in order. From slowdown_from the clock ramps to r =
+# slowdown_rate and runs at it over [slowdown_start, slowdown_end], then back to 1. Over it every
+# UAV's frames from its first planned one at or after slowdown_start to its last at or before
+# slowdown_end (X apart in mission time) are laid anew at n = floor(X / (r trigger_interval))
+# equal steps (core.execution.slowdown): the lower UAVs' shorter frames keep the front overlap,
+# and no two frames come closer than trigger_interval. Empty in video mode.
+float64[] slowdown_rate
+float64[] slowdown_from
+float64[] slowdown_start
+float64[] slowdown_end

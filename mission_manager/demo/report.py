@@ -231,7 +231,13 @@ def _tables(run: dict) -> str:
             f"{insp['assigned_ids']}. The transition was timed by the envelope: it ran over mission time "
             f"{insp['transition_start']:.1f}-{insp['transition_end']:.1f} s, the leader reached the area's near edge at "
             f"{insp['near_edge_time']:.1f} s and passed its far edge at {insp['far_edge_time']:.1f} s. "
-            f'Service answer: "{insp["message"]}".',
+            + (
+                f"Photo mode: the mission clock ran at r = {insp['time_rate']:.3f} through the window, so the "
+                "lower UAVs' frames kept the front overlap. "
+                if insp.get("time_rate", 1.0) < 1.0
+                else ""
+            )
+            + f'Service answer: "{insp["message"]}".',
             "",
         ]
     elif insp:

@@ -298,6 +298,7 @@ class DemoSession:
                     transition_end=answer.transition_end,
                     near_edge_time=answer.near_edge_time,
                     far_edge_time=answer.far_edge_time,
+                    time_rate=answer.time_rate,
                 )
             else:
                 self.rec.pause[f"{what}_answer"] = answer.message

@@ -6,8 +6,9 @@ trigger that never came shows as a hole between two frames. It also measures the
 photogrammetry needs, from the frames as taken:
 
 - **front**: consecutive frames of one camera on one straight line (heading within 1 mrad, a
-  step across under 1 % of a footprint): 1 - step along track / the footprint's along side,
-  negative where frames are missing for longer than a frame;
+  step across under 1 % of a footprint): the along-track extent two frames share / the shorter
+  one's along side (1 - step / side for frames of one size), negative where frames are missing
+  for longer than a frame;
 - **side**: each frame against the neighbour camera's frame nearest in time (within half the
   time between the camera's frames, so abreast): the shared part of their across-track
   extents / the smaller footprint's across side.
@@ -18,13 +19,13 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from .grid import CameraModel
-from .ledger import Run, gap_parts
+from .ledger import AreaLedger, Run
 
 SAME_LINE = 1e-3  # [rad] consecutive frames this close in heading ...
 SAME_ACROSS = 0.01  # ... and stepping across by less than this share of a footprint are on one line
@@ -37,31 +38,16 @@ class _Frames:
     rows: list[tuple[float, float, float, float, float, float]] = field(default_factory=list)
 
 
-class FrameLedger:
-    """The ground the frames of a polygon imaged, and the overlaps they were taken with."""
+class FrameLedger(AreaLedger):
+    """The ground the frames of a polygon imaged, and the overlaps they were taken with. The
+    area, camera and gap rules are the sweep ledger's (``ledger.AreaLedger``), so the two
+    measure alike."""
 
-    def __init__(
-        self,
-        polygon: np.ndarray,
-        camera: CameraModel,
-        required_gsd: float = math.inf,
-        min_gap_area: float = 1.0,
-        min_gap_width: float = 0.0,
-        holes: tuple[np.ndarray, ...] = (),
-    ) -> None:
-        """The arguments are the sweep ledger's (``ledger.CoverageLedger``): the same area,
-        camera and gap rules, so the two measure alike."""
-        rings = [np.asarray(r, dtype=float) for r in holes]
-        self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float), rings))
-        self.camera = camera
-        self.min_gap_area = min_gap_area
-        self.min_gap_width = min_gap_width
-        self.required_gsd = required_gsd
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
         self._frames: dict[int, _Frames] = {}
         self._runs: dict[int, Run] = {}  # each camera's open run of frames
         self._pending: list[tuple[Polygon, bool]] = []  # footprint, at or below the required GSD
-        self.imaged = Polygon()
-        self.imaged_fine = Polygon()
 
     def add(self, agent: int, t: float, x: float, y: float, z: float, yaw: float) -> None:
         """One frame of camera ``agent`` taken at time ``t`` at this camera centre and heading.
@@ -106,10 +92,6 @@ class FrameLedger:
                 self.imaged_fine = shapely.union_all([self.imaged_fine, *fine])
             self._pending.clear()
 
-    def gaps(self) -> list[Polygon]:
-        self.flush()
-        return gap_parts(self.area.difference(self.imaged), self.min_gap_area, self.min_gap_width)
-
     def front_overlaps(self, agent: int) -> np.ndarray:
         """Each pair of consecutive frames on one line of camera ``agent``: their front overlap."""
         rows = np.array(self._frames[agent].rows) if agent in self._frames else np.zeros((0, 6))
@@ -120,11 +102,14 @@ class FrameLedger:
         along = np.abs(step[:, 0] * np.cos(yaw) + step[:, 1] * np.sin(yaw))
         lateral = np.abs(step[:, 0] * np.sin(yaw) - step[:, 1] * np.cos(yaw))
         turn = np.abs(np.remainder(np.diff(rows[:, 3]) + math.pi, 2.0 * math.pi) - math.pi)
-        width = rows[:-1, 5]
+        first, second = rows[:-1, 5], rows[1:, 5]
         # one line: the same heading and no step across (a turn's frames move across); a step
-        # longer than a frame is a negative overlap, the stretch between them unimaged
+        # longer than a frame is a negative overlap, the stretch between them unimaged. Frames of
+        # different sizes (a UAV climbing or descending, photo mode's inspections): the along-
+        # track extent they share over the shorter one's
         same = (turn <= SAME_LINE) & (lateral <= SAME_ACROSS * rows[:-1, 4]) & (along > 0.0)
-        return 1.0 - along[same] / width[same]
+        shared = 0.5 * (first + second) - along
+        return shared[same] / np.minimum(first, second)[same]
 
     def side_overlaps(self, a: int, b: int) -> np.ndarray:
         """Each frame of camera ``a`` against camera ``b``'s nearest in time, when abreast."""

@@ -16,6 +16,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
@@ -62,8 +63,10 @@ class Run:
         return lateral <= STRAIGHT and float(np.dot(step, d)) >= 0.0
 
 
-class CoverageLedger:
-    """The imaged ground of a polygon, at any GSD and at or below ``required_gsd``."""
+class AreaLedger:
+    """What every ledger of the area shares: the area (the polygon less its holes: no-fly and
+    no-care need no imaging, SPEC section 11, so they are not gaps), the camera, the required
+    GSD and the gap rules; ``imaged`` is the subclass's, brought up to date by ``flush``."""
 
     def __init__(
         self,
@@ -74,17 +77,31 @@ class CoverageLedger:
         min_gap_width: float = 0.0,
         holes: tuple[np.ndarray, ...] = (),
     ) -> None:
-        # Holes (no-fly and no-care) need no imaging (SPEC section 11): they are not gaps.
         rings = [np.asarray(r, dtype=float) for r in holes]
         self.area = shapely.make_valid(Polygon(np.asarray(polygon, dtype=float), rings))
         self.camera = camera
         self.required_gsd = required_gsd
         self.min_gap_area = min_gap_area
         self.min_gap_width = min_gap_width
-        self._runs: dict[int, Run] = {}
-        self._pending: list[tuple[Polygon, float]] = []
         self.imaged: BaseGeometry = Polygon()
         self.imaged_fine: BaseGeometry = Polygon()
+
+    def flush(self) -> None:
+        raise NotImplementedError
+
+    def gaps(self) -> list[Polygon]:
+        """The unimaged parts of the area, largest first, without slivers (``gap_parts``)."""
+        self.flush()
+        return gap_parts(self.area.difference(self.imaged), self.min_gap_area, self.min_gap_width)
+
+
+class CoverageLedger(AreaLedger):
+    """The imaged ground of a polygon, at any GSD and at or below ``required_gsd``."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._runs: dict[int, Run] = {}
+        self._pending: list[tuple[Polygon, float]] = []
         self.samples = 0
 
     def add(self, agent: int, x: float, y: float, z: float, yaw: float) -> None:
@@ -127,11 +144,6 @@ class CoverageLedger:
         self.imaged = shapely.union_all([self.imaged, *polys])
         if fine:
             self.imaged_fine = shapely.union_all([self.imaged_fine, *fine])
-
-    def gaps(self) -> list[Polygon]:
-        """The unimaged parts of the area, largest first, without slivers (``gap_parts``)."""
-        self.flush()
-        return gap_parts(self.area.difference(self.imaged), self.min_gap_area, self.min_gap_width)
 
     def summary(self) -> dict:
         self.flush()

@@ -27,7 +27,7 @@ from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, Po
 
 from ..core.execution.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
 from ..core.execution.snapshot import Phase, Snapshot, TransitionMode
-from ..core.execution.triggers import FrameCursor
+from ..core.execution.triggers import FlownFrames
 from ..core.formation import law as formation
 from ..core.planning.config import DISTANCE
 from ..core.planning.frames import Exposures, frame_schedule
@@ -62,7 +62,7 @@ class DistanceComputer(Node):
         self._footprint_pub = self.create_publisher(MarkerArray, "formation/footprints", STREAM)
         self._setpoint_pubs: list = []
         self._trigger_pubs: list = []
-        self._frames: dict[str, tuple[FrameCursor, tuple[Exposures, ...]]] = {}  # by plan id
+        self._frames: dict[str, tuple[FlownFrames, tuple[Exposures, ...]]] = {}  # by plan id
         self._laying: dict[str, object] = {}  # plan id -> the worker's future
         self._layer = Background(self, "frames", self._take_frames)
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
@@ -113,7 +113,8 @@ class DistanceComputer(Node):
                 self.create_publisher(PoseStamped, f"uav_{i}/setpoint", STREAM, event_callbacks=family_publisher(i - 1))
             )
         if plan.geometry.photo is not None and plan.plan_id not in self._frames:
-            self._frames[plan.plan_id] = (FrameCursor(), ())  # follows the clock before they are laid
+            # follows the clock before they are laid
+            self._frames[plan.plan_id] = (FlownFrames(plan.geometry.photo.trigger_interval), ())
             self._laying[plan.plan_id] = self._layer.submit(frame_schedule, plan.geometry, plan)
             for i in range(len(self._trigger_pubs) + 1, plan.geometry.fleet_size + 1):
                 self._trigger_pubs.append(
@@ -149,23 +150,29 @@ class DistanceComputer(Node):
         laid = self._frames.get(plan.plan_id)
         if laid is None:
             return
-        cursor, frames = laid
+        flown, frames = laid
+        flown.follow(snap.slowdowns)  # an inspection's slow-down lays a stretch of frames anew
         running = snap.phase not in (Phase.IDLE, Phase.READY) and not snap.joining
-        for i, due in enumerate(cursor.advance(float(out.mission_time), running)):
+        for i, due in enumerate(flown.cursor.advance(float(out.mission_time), running)):
             if out.active is not None and not out.active[i]:
                 continue  # a UAV out of the line takes no frame
             for k in due:
-                row = frames[i].samples[k]
+                tau = flown.time(i, int(k))
                 # stamped when it fell due (the node time tau reached the frame's), in this
                 # tick's period: a camera with the stamp takes it where planned, not a tick late
-                stamp = min(now, float(snap.clock.time_of(float(row[0]))))
+                stamp = min(now, float(snap.clock.time_of(tau)))
+                planned = int(flown.planned[i][k])
+                if planned >= 0:
+                    x, y, z = (float(v) for v in frames[i].samples[planned, 1:4])
+                else:  # laid by a slow-down: where the formation has the camera then
+                    x, y, z = (float(v) for v in formation_at(plan, snap, stamp).offsets.positions[i])
                 self._trigger_pubs[i].publish(
                     CameraTrigger(
                         header=header(stamp),
                         plan_id=plan.plan_id,
                         sequence=int(k),
-                        mission_time=float(row[0]),
-                        position=Point(x=float(row[1]), y=float(row[2]), z=float(row[3])),
+                        mission_time=tau,
+                        position=Point(x=x, y=y, z=z),
                     )
                 )
 

@@ -303,4 +303,5 @@ def acceptance_to_response(a: Acceptance, response: RequestInspection.Response) 
     response.transition_end = float(i.transition_end)
     response.near_edge_time = float(i.near_time)
     response.far_edge_time = float(i.far_time)
+    response.time_rate = float(a.time_rate)
     return response

@@ -14,7 +14,7 @@ from ...errors import CommandRefused, Refusal
 from . import sorties
 from .clock import MissionClock
 from .line import check_line, deactivate, join_to, late, line_fits, new_line, respread, surveillance
-from .ramps import begin_stop, join_clock, ramp, ramp_from_rest
+from .ramps import begin_stop, cap, follow_slowdowns, join_clock, ramp, ramp_from_rest
 from .reference import FlightPlan
 from .snapshot import Phase
 from .state import Draft, PlanFrames, SupervisorSettings
@@ -55,6 +55,7 @@ def load(d: Draft, s: SupervisorSettings, now: float, plan: FlightPlan) -> str:
     d.join_mission_time = 0.0
     d.transition = surveillance(d)
     d.inspection = None
+    d.slowdowns = ()
     d.fault = ""
     d.reason = f"plan {plan.plan_id[:12]} ready: waiting for an ExecuteMission goal"
     d.changed = True
@@ -165,7 +166,7 @@ def resume(d: Draft, s: SupervisorSettings, now: float) -> str:
             return rejoin
     if d.respread_pending:
         check_line(d)  # a line that cannot cover L (a loss paused it) stays paused
-    d.clock = ramp(d, now, 1.0, s.clock_lead)
+    d.clock = ramp(d, now, cap(d.slowdowns, d.tau(now)), s.clock_lead)
     d.phase = Phase.EXECUTING
     d.fault = ""
     d.reason = f"resumed at tau = {d.tau(now):.1f} s"
@@ -305,6 +306,9 @@ def tick(d: Draft, s: SupervisorSettings, now: float) -> list[str]:
             f"back to surveillance from tau = {begin:.1f} s"
         )
     sorties.tick(d, s, now, events)
+    slowed = follow_slowdowns(d, now, s.clock_lead)
+    if slowed:
+        events.append(slowed)
     d.changed = bool(events)
     return events
 

@@ -27,7 +27,7 @@ from ..formation.join import Join
 from ..formation.law import Layout
 from ..formation.transition import LayoutTransition, Profile
 from .clock import MissionClock
-from .snapshot import FleetStatus, Inspection, Mode, Phase, Snapshot, SortieStatus, TransitionMode
+from .snapshot import FleetStatus, Inspection, Mode, Phase, SlowDown, Snapshot, SortieStatus, TransitionMode
 
 #: Inspection fields carried by MissionState (Inspection field -> message field); the others
 #: are the supervisor's bookkeeping (``inspection_extra``).
@@ -47,6 +47,13 @@ CLOCK_IN_MESSAGE = {
     "rate_from": "clock_rate_from",
     "rate_to": "clock_rate_to",
     "ramp": "clock_ramp_duration",
+}
+#: SlowDown field -> message field (an array each, the slow-downs in order)
+SLOWDOWN_IN_MESSAGE = {
+    "rate": "slowdown_rate",
+    "ramp_from": "slowdown_from",
+    "start": "slowdown_start",
+    "end": "slowdown_end",
 }
 #: the layout transition's Profile field -> message field
 PROFILE_IN_MESSAGE = {
@@ -136,6 +143,7 @@ def to_fields(s: Snapshot) -> dict[str, Any]:
         "energy_used": [],
         "energy_remaining": [],
         "energy_measured": [],
+        **{message: [float(getattr(k, name)) for k in s.slowdowns] for name, message in SLOWDOWN_IN_MESSAGE.items()},
     }
     so = s.sorties
     if so is not None:
@@ -317,6 +325,16 @@ def _sorties(f: dict[str, Any]) -> SortieStatus | None:
     )
 
 
+def _slowdowns(f: dict[str, Any]) -> tuple[SlowDown, ...]:
+    columns = {name: _array(f[message]) for name, message in SLOWDOWN_IN_MESSAGE.items()}
+    sizes = {len(c) for c in columns.values()}
+    _size(len(sizes) != 1, "slowdown_rate, slowdown_from, slowdown_start and slowdown_end differ in size")
+    out = tuple(SlowDown(*(float(columns[name][k]) for name in SLOWDOWN_IN_MESSAGE)) for k in range(sizes.pop()))
+    if not all(0.0 < k.rate <= 1.0 and k.ramp_from <= k.start <= k.end for k in out):
+        raise MalformedMessage("a slow-down needs a rate in (0, 1] and slowdown_from <= slowdown_start <= slowdown_end")
+    return out
+
+
 def from_fields(f: dict[str, Any], extra: dict[str, Any] | None = None) -> Snapshot:
     """The Snapshot of MissionState's fields (with ``extra``, the inspection's bookkeeping;
     without it a consumer's view: no inspection). Raises MalformedMessage for fields that do not
@@ -348,4 +366,5 @@ def from_fields(f: dict[str, Any], extra: dict[str, Any] | None = None) -> Snaps
         revision=int(f["revision"]),
         fleet=_fleet(f),
         sorties=_sorties(f),
+        slowdowns=_slowdowns(f),
     )

@@ -27,6 +27,7 @@ from ..formation.inspection import InspectionArea, InspectionRequest, inspection
 from ..formation.law import Layout, expand_layout, inspection_layout
 from ..formation.progress import along_crossing, formation_yaw, lane_frame, lane_span
 from ..formation.transition import LayoutTransition, Pace, Profile
+from . import slowdown
 from .line import pace_over
 from .reference import no_fly_breach
 from .schedule import EPS_TAU
@@ -45,6 +46,7 @@ class Acceptance:
     altitudes: np.ndarray
     gsd: np.ndarray
     message: str
+    time_rate: float = 1.0  # the mission clock's rate through the window (< 1: photo mode's slow-down)
 
 
 def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest) -> Acceptance:
@@ -56,13 +58,22 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
             Rejection.BUSY,
         )
     plan = d.plan
-    if plan.geometry.photo is not None:
+    photo = plan.geometry.photo is not None
+    if photo and s.paper:
         raise InspectionRejected(
-            "the plan images in photo mode: the slow-down of the mission clock that keeps the lower UAVs' frames "
-            "overlapping through an inspection window is not built yet (SPEC section 13); inspect in video mode",
+            "the plan images in photo mode and formation.transition is paper: the paper's first-order layout "
+            "changes have no end in mission time to slow the clock for the lower UAVs' frames (SPEC section 13); "
+            "use formation.transition smooth",
             Rejection.PHOTO_MODE,
         )
     tau = d.tau(now + s.clock_lead)  # planned from where the stream will be when it hears of it
+    slowed = slowdown.running(d.slowdowns, tau) if photo else None
+    if slowed is not None:
+        raise InspectionRejected(
+            f"the mission clock runs slow for the last inspection's frames until tau = {slowed.end:.1f} s: "
+            "request again then",
+            Rejection.BUSY,
+        )
     transition = d.transition
     _, lam_rate = transition.lam(tau)
     if abs(lam_rate) > 0.0 or (transition.profile.end > tau and not transition.profile.is_step):
@@ -119,6 +130,7 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
         start, end = _paper_start(d, s, area, tau, near_time), None
         back_rate = back_accel = math.inf
         rate = accel = math.inf
+        fwd = back = None
     else:
         start, end, fwd, back = _timed_start(d, s, area, current, layout, tau, near_time, far_time)
         rate, accel = fwd.max_rate, fwd.max_accel
@@ -126,6 +138,18 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
     profile = Profile(start, 0.0, 0.0, 1.0, rate, accel)
     # the return starts once the far edge is passed and announced (supervisor.clock_lead)
     window_end = min(far_time + s.clock_lead + max(profile.end - start, 0.0) + 1.0, plan.duration)
+    slow = clock = None
+    if photo:
+        back_end = (
+            far_time + s.clock_lead + slowdown.RETURN_ROOM + Profile(0.0, 0.0, 0.0, 1.0, back_rate, back_accel).duration
+        )
+        times = [
+            slowdown.as_flown(t, d.slowdowns, plan.geometry.photo.trigger_interval)[0] for t in d.frames.frame_times
+        ]
+        slow, clock = slowdown.plan_slowdown(
+            d, s, now, tau, current, layout, (start, min(back_end, plan.duration)), (fwd, back), times
+        )
+        window_end = max(window_end, min(slow.end, plan.duration))
     _check_window(d, tau, window_end, current, layout, area)
     ids = tuple(int(i) + 1 for i in np.flatnonzero(layout.assigned))
     d.inspections += 1
@@ -147,6 +171,11 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
     )
     d.inspection = insp
     d.transition = LayoutTransition(current, layout.targets, layout.assigned, area.side, profile)
+    time_rate = 1.0
+    if slow is not None:
+        d.slowdowns = (*d.slowdowns, slow)
+        d.clock = d.clock if clock is None else clock
+        time_rate = slow.rate
     d.last_rejection, d.last_rejection_code = "", 0
     d.changed = True
     altitudes = np.asarray(geo.line.altitude(layout.targets), dtype=float)
@@ -156,7 +185,12 @@ def request(d: Draft, s: SupervisorSettings, now: float, req: InspectionRequest)
         f"({gsd[layout.assigned].min() * 1000:.2f} mm/px), side {insp.side:+d}; transition tau {start:.1f}-"
         f"{insp.transition_end:.1f} s, area {near_time:.1f}-{far_time:.1f} s"
     )
-    return Acceptance(insp, altitudes, gsd, message)
+    if slow is not None:
+        message += (
+            f"; photo mode: the mission clock slows to r = {slow.rate:.3f} over tau {slow.start:.1f}-{slow.end:.1f} s "
+            "so the lower UAVs' frames keep the front overlap"
+        )
+    return Acceptance(insp, altitudes, gsd, message, time_rate)
 
 
 def _check_imaged(d: Draft, area: InspectionArea, frame) -> None:

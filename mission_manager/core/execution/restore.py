@@ -70,6 +70,7 @@ def restore(
     d.transition = record.transition or surveillance(d)
     d.inspection = record.inspection
     d.inspections = record.inspections
+    d.slowdowns = record.slowdowns
     d.phase = record.phase
     d.stop_target = Phase.PAUSED
     d.revision = record.revision

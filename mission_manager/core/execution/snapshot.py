@@ -74,6 +74,17 @@ class Inspection:
 
 
 @dataclass(frozen=True)
+class SlowDown:
+    """One inspection's slow-down in photo mode (``slowdown``): the clock ramps towards ``rate`` from mission time
+    ``ramp_from`` (the acceptance) and runs at it over [``start``, ``end``]; then back to 1."""
+
+    rate: float
+    ramp_from: float
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
 class FleetStatus:
     """Which agents share the swath, where the others hold, and how healthy each is (SPEC 9)."""
 
@@ -125,6 +136,7 @@ class Snapshot:
     revision: int = 0
     fleet: FleetStatus | None = None  # None: open loop, every agent active
     sorties: SortieStatus | None = None  # None: an unlimited battery, one flight
+    slowdowns: tuple[SlowDown, ...] = ()  # photo mode: the clock's slow-downs for inspections' frames
 
     @property
     def joining(self) -> bool:

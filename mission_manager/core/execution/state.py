@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from .clock import MissionClock
 from .health import FleetHealth
 from .reference import FlightPlan, join_router
 from .schedule import BatteryReports, SortieSchedule
-from .snapshot import Inspection, Phase
+from .snapshot import Inspection, Phase, SlowDown
 
 
 @dataclass(frozen=True)
@@ -63,10 +64,19 @@ class PlanFrames:
 
     sweep: SweepFrame
     join_router: Router | None
+    plan: FlightPlan | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def of(cls, plan: FlightPlan) -> PlanFrames:
-        return cls(reference_frame(plan.reference), join_router(plan.geometry))
+        return cls(reference_frame(plan.reference), join_router(plan.geometry), plan)
+
+    @cached_property
+    def frame_times(self) -> list[np.ndarray]:
+        """Photo mode: every UAV's planned frame times (``planning.frames``), laid the first
+        time an inspection needs them (a slow-down is planned over them)."""
+        from ..planning.frames import frame_schedule  # the planning stage builds on this one
+
+        return [e.samples[:, 0] for e in frame_schedule(self.plan.geometry, self.plan)]
 
 
 @dataclass(frozen=True)
@@ -112,6 +122,8 @@ class SupervisorState:
     energy_used: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (N,) [J] since the take-off
     batteries: BatteryReports | None = None  # the latest reports since the take-off
     metered: tuple[float, np.ndarray] | None = None  # (node time, setpoints) the energy was last integrated to
+    # Photo mode (SPEC section 13, ``slowdown``): the clock's slow-downs for inspections' frames, in order
+    slowdowns: tuple[SlowDown, ...] = ()
 
     def tau(self, now: float) -> float:
         """Mission time at node time ``now`` (the join's target while joining)."""

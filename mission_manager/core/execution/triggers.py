@@ -7,6 +7,10 @@ tick that finds it complete, returning home or aborted, whose tau the line flew 
 the goal and while joining it is not the mission's, and nothing is due. The first tick of a
 stream that starts mid-mission (a restarted node) triggers nothing already passed: a frame is
 never taken twice or late in a burst.
+
+An inspection in photo mode lays a stretch of every UAV's frames anew (``slowdown.as_flown``):
+the cursor follows the schedule as flown, so a frame's sequence is its index there, and a laid
+frame's position is the formation's at its time rather than the plan's.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .slowdown import as_flown
+from .snapshot import SlowDown
 
 
 class FrameCursor:
@@ -52,3 +59,36 @@ class FrameCursor:
             lo, hi = np.searchsorted(t, [last, tau], side="right")
             out.append(np.arange(lo, hi))
         return out
+
+
+class FlownFrames:
+    """A cursor over the frames as flown: the plan's times (per UAV) with the slow-downs of the
+    mission state applied; ``planned[i][k]`` is frame k's index in the plan's schedule, -1 for a
+    frame a slow-down laid."""
+
+    def __init__(self, trigger_interval: float) -> None:
+        self.trigger_interval = trigger_interval
+        self.cursor = FrameCursor()
+        self.plan_times: list[np.ndarray] | None = None
+        self.slowdowns: tuple[SlowDown, ...] = ()
+        self.planned: list[np.ndarray] = []
+
+    def lay(self, times: list[np.ndarray]) -> None:
+        self.plan_times = [np.asarray(t, dtype=float) for t in times]
+        self._apply()
+
+    def follow(self, slowdowns: tuple[SlowDown, ...]) -> None:
+        """Take the mission state's slow-downs (a new one re-lays the schedule from the plan)."""
+        if slowdowns != self.slowdowns:
+            self.slowdowns = slowdowns
+            self._apply()
+
+    def _apply(self) -> None:
+        if self.plan_times is None:
+            return
+        flown = [as_flown(t, self.slowdowns, self.trigger_interval) for t in self.plan_times]
+        self.planned = [p for _, p in flown]
+        self.cursor.lay([t for t, _ in flown])
+
+    def time(self, agent: int, k: int) -> float:
+        return float(self.cursor.times[agent][k])

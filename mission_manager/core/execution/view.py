@@ -55,6 +55,7 @@ def snapshot(state: State, settings: SupervisorSettings, now: float) -> Snapshot
         revision=state.revision,
         fleet=fleet_status(state),
         sorties=sortie_status(state, now),
+        slowdowns=state.slowdowns,
     )
 
 
