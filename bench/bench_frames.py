@@ -46,11 +46,13 @@ def main() -> None:
         best = min(best, time.perf_counter() - start)
     count = sum(e.count for e in frames)
     cam = plan.config.geometry.camera
+    # the frames as the monitor gets them: plain floats (from the triggers and poses' messages)
+    rows = [(e.agent - 1, e.samples.tolist()) for e in frames]
     start = time.perf_counter()
     ledger = FrameLedger(plan.config.polygon, CameraModel(cam.horizontal_fov, cam.vertical_fov, cam.image_width_px))
-    for e in frames:
-        for t, x, y, z, yaw in e.samples:
-            ledger.add(e.agent - 1, t, x, y, z, yaw)
+    for agent, samples in rows:
+        for t, x, y, z, yaw in samples:
+            ledger.add(agent, t, x, y, z, yaw)
     summary = ledger.summary()
     gaps = ledger.gaps()
     ledger_time = time.perf_counter() - start

@@ -3,7 +3,9 @@
 # at most. The plan lays every UAV's frames and flies no faster than they allow (the trigger
 # rule: (1 - f) w / 2 s); distance_computer triggers each frame when it falls due, and the
 # independent coverage_monitor builds its ledger from the frames alone (each at its UAV's pose
-# at the trigger), measures the overlaps and must find the whole area in frames.
+# at the trigger), measures the overlaps and must find the whole area in frames. The inspection
+# on lane 0 lowers 3 UAVs: the mission clock slows through its window so their shorter frames
+# keep the front overlap (SPEC section 13).
 #   make demo SCENARIO=photo
 /**:
   ros__parameters:

@@ -49,6 +49,9 @@ def draw(out: Path, run: dict) -> list[str]:
     _save_map(fig, ax, "Leader and agent paths, camera footprints", out / "paths.png")
 
     figures = ["paths.png", "speed.png", "altitude.png"]
+    if "frames_uav_1" in data.files:
+        _frames_map(out / "frames.png", data, n, poly, run, insp)
+        figures.append("frames.png")
     if run.get("sorties"):
         figures += _sortie_figures(out, run, poly, leader)
     if run.get("faults") or run.get("refly"):
@@ -65,6 +68,28 @@ def draw(out: Path, run: dict) -> list[str]:
         _altitude_plot(out / "altitude_inspection.png", tracks, times, taus, window, span, "The inspection dip")
         figures.append("altitude_inspection.png")
     return figures
+
+
+def _frames_map(path: Path, data, n: int, poly: np.ndarray, run: dict, insp: dict) -> None:
+    """Photo mode (SPEC section 13): every frame the monitor took, its footprint at the pose it
+    was taken from (an inspection's lower UAVs' frames smaller and closer), one colour a UAV."""
+    from matplotlib.collections import PolyCollection
+
+    fig, ax = plt.subplots(figsize=(8, 7))
+    ax.add_patch(PolygonPatch(poly / 1000, closed=True, fill=False, lw=2, ec="k", label="surveillance area"))
+    for i in range(1, n + 1):
+        rows = data[f"frames_uav_{i}"]
+        if len(rows) == 0:
+            continue
+        shapes = [rectangle(x, y, yaw, across, along) / 1000 for _t, x, y, yaw, across, along in rows]
+        color = plt.cm.viridis((i - 1) / max(n - 1, 1))
+        ax.add_collection(PolyCollection(shapes, facecolors="none", edgecolors=[color], linewidths=0.3))
+        ax.plot([], [], color=color, lw=1, label=f"UAV {i}: {len(rows)} frames")
+    _draw_holes(ax, run)
+    if insp.get("accepted"):
+        sq = rectangle(insp["center"][0], insp["center"][1], run["lane_axis_yaw"], insp["length"], insp["length"])
+        ax.add_patch(PolygonPatch(sq / 1000, closed=True, fill=False, ec="tab:orange", lw=2, label="inspection area"))
+    _save_map(fig, ax, "Frames as taken (footprint outlines at the UAVs' poses)", path)
 
 
 def _draw_holes(ax, run: dict) -> None:

@@ -123,6 +123,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "goals": rec.goals,
         "sorties": rec.sorties,
         "split": rec.split,
+        "frames_taken": rec.camera(),
         "battery_j": settings["battery_j"],
         "usable_j": settings["usable_j"],
         "refly": _refly_figures(rec.refly, out),
@@ -299,7 +300,7 @@ def _coverage(run: dict) -> str:
         f"| simultaneous overlap (max / mean over instants) | {m['overlap_max_m2']:.1f} m² / {m['overlap_mean_m2']:.1f} m² |",
         f"| pose samples missed | {m['missed_samples']} |",
         *_no_fly_rows(run),
-        *_frame_rows(m.get("frames")),
+        *_frame_rows(m.get("frames"), run.get("frames_taken")),
         "",
         f"Leader dense check: max speed {run['max_speed_mps']:.3f} m/s, max acceleration {run['max_acceleration_mps2']:.3f} m/s². "
         f"Wall time {run['wall_time_s']:.0f} s at up to {run['speed_up']:g}x real time. Plan {run['plan_id'][:12]}.",
@@ -308,10 +309,12 @@ def _coverage(run: dict) -> str:
     return "\n".join(rows)
 
 
-def _frame_rows(frames: dict | None) -> list[str]:
-    """Photo mode (SPEC section 13): what the frames imaged and the overlaps measured from them."""
+def _frame_rows(frames: dict | None, camera: dict | None) -> list[str]:
+    """Photo mode (SPEC section 13): what the frames imaged and the overlaps measured from them,
+    and the simulated cameras' frames against the triggers."""
     if not frames:
         return []
+    camera = camera or {}
 
     def pct(v: float | None) -> str:
         return "—" if v is None else f"{v * 100:.1f} %"
@@ -322,6 +325,10 @@ def _frame_rows(frames: dict | None) -> list[str]:
         f"| imaged in frames (the demo's measure) | {frames['imaged_fraction'] * 100:.3f} % |",
         f"| front overlap measured, min / median | {pct(fo['min'])} / {pct(fo['median'])} |",
         f"| side overlap measured, min / median | {pct(so['min'])} / {pct(so['median'])} |",
+        f"| triggers sent / frames the simulator's cameras took | {camera.get('triggers', 0)} / "
+        f"{camera.get('captured', 0)} |",
+        f"| taken from the planned position, median / max | {camera.get('median_offset_m', 0.0):.2f} m / "
+        f"{camera.get('max_offset_m', 0.0):.2f} m (the vehicles' tracking error) |",
     ]
 
 

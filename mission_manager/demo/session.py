@@ -13,21 +13,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from formation_msgs.action import ExecuteMission
-from formation_msgs.msg import CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
+from formation_msgs.msg import CameraTrigger, CoverageSummary, FormationOffsets, MissionState, PolynomialTrajectory
 from formation_msgs.srv import RequestInspection
 
 from ..core.execution.snapshot import Phase
 from ..core.formation.progress import ahead_of
 from ..core.mission.holes import no_fly_union
 from ..ros.conversions import msg_to_geometry
-from ..ros.qos import LATCHED, POSES
+from ..ros.qos import LATCHED, POSES, TRIGGERS, uav_subscriptions
 from ..ros.stamps import from_time
 from ..sim.faults import fault_epoch
 from .recorder import ContinuityRecorder, NoFlyRecorder
@@ -60,6 +62,41 @@ class Record:
     goals: list[dict] = field(default_factory=list)  # every goal's plan and result
     sorties: list[dict] = field(default_factory=list)  # every landing of a sortie (SPEC section 12)
     split: dict = field(default_factory=dict)  # the plan's sorties as its owner published them (mission/sorties)
+    # photo mode: the triggers' planned positions and where the simulator's cameras took them
+    triggered: dict = field(default_factory=dict)  # (uav, sequence) -> planned position
+    captured: dict = field(default_factory=dict)  # (uav, sequence) -> position taken
+
+    def camera(self) -> dict:
+        """The triggers and the frames the cameras took: counts, and how far from its planned
+        position each frame was taken (the vehicle's tracking error at the exposure)."""
+        both = [k for k in self.captured if k in self.triggered]
+        offsets = [float(np.linalg.norm(np.subtract(self.captured[k], self.triggered[k]))) for k in both]
+        worst = both[int(np.argmax(offsets))] if offsets else None
+        return {
+            "triggers": len(self.triggered),
+            "captured": len(self.captured),
+            "worst": None
+            if worst is None
+            else {
+                "uav": worst[0],
+                "sequence": worst[1],
+                "planned": self.triggered[worst],
+                "taken": self.captured[worst],
+            },
+            "max_offset_m": max(offsets, default=0.0),
+            "median_offset_m": float(np.median(offsets)) if offsets else 0.0,
+        }
+
+
+#: the nodes that read every uav_<i>/pose in the demo: coverage_monitor and mode_supervisor
+POSE_READERS = 2
+#: a reader of the first poses only (the demo starts once every UAV has reported)
+LATCHED_DEPTH_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _frame(into: dict, i: int, msg: CameraTrigger) -> None:
+    p = msg.position
+    into[i + 1, int(msg.sequence)] = (p.x, p.y, p.z)
 
 
 class DemoSession:
@@ -84,6 +121,14 @@ class DemoSession:
         self.refly_client = node.create_client(Trigger, "mission/plan_refly")
         node.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         node.create_subscription(String, "mission/sorties", self._on_split, LATCHED)
+        self._posed: set[int] = set()
+        self._pose_subs = uav_subscriptions(
+            node, PoseStamped, "pose", lambda i, _m: self._posed.add(i), LATCHED_DEPTH_1, range(fleet_size)
+        )
+        for topic, into in (("camera_trigger", r.triggered), ("image_captured", r.captured)):
+            uav_subscriptions(
+                node, CameraTrigger, topic, lambda i, m, into=into: _frame(into, i, m), TRIGGERS, range(fleet_size)
+            )
         self.action = ActionClient(node, ExecuteMission, "mission/execute")
         self.inspect = node.create_client(RequestInspection, "mission/request_inspection")
         self.pause_client = node.create_client(Trigger, "mission/pause")
@@ -245,8 +290,22 @@ class DemoSession:
         self._call(self.refly_client, Trigger.Request(), "refly")
 
     def _fleet_ready(self) -> bool:
-        """The simulated fleet spawns at its first setpoints: wait for them before starting."""
-        return self.rec.offsets is not None and len(self.rec.offsets.positions) >= self.n
+        """The simulated fleet spawns at its first setpoints; an operator starts once every
+        vehicle reports its pose, and so does the demo: every UAV's pose heard here, each pose
+        topic read by the monitor and the supervisor too (a frame triggered before a reader
+        had a pose of its UAV would be a frame without a pose)."""
+        if self.rec.offsets is None or len(self.rec.offsets.positions) < self.n:
+            return False
+        if self._pose_subs:
+            readers = all(
+                self.node.count_subscribers(f"uav_{i}/pose") >= POSE_READERS + 1 for i in range(1, self.n + 1)
+            )
+            if not (readers and len(self._posed) == self.n):
+                return False
+            for sub in self._pose_subs:  # heard: not needed while the mission flies
+                self.node.destroy_subscription(sub)
+            self._pose_subs = []
+        return True
 
     def _request_inspection(self, state: MissionState, tau: float) -> None:
         off = self.rec.offsets

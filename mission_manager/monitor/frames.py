@@ -55,15 +55,19 @@ class FrameLedger(AreaLedger):
         run images the hull of its first and last footprint, exactly their union, so the
         imaged ground is a union of runs, not of every frame."""
         length, width = self.camera.footprint(z)
+        x, y = float(x), float(y)
         self._frames.setdefault(agent, _Frames()).rows.append((t, x, y, yaw, length, width))
-        xy = np.array([x, y], dtype=float)
         run = self._runs.get(agent)
-        if run is not None and run.extends(xy, yaw, length, width) and float(np.hypot(*(xy - run.end))) < run.width:
-            run.end = xy
+        if (
+            run is not None
+            and run.extends(x, y, yaw, length, width)
+            and math.hypot(x - run.end[0], y - run.end[1]) < run.width
+        ):
+            run.end = (x, y)
             return
         if run is not None:
             self._close(run)
-        self._runs[agent] = Run(xy, xy.copy(), yaw, length, width, self.camera.gsd(z))
+        self._runs[agent] = Run((x, y), (x, y), yaw, length, width, self.camera.gsd(z))
 
     def _close(self, run: Run) -> None:
         if run.length > 0.0 and run.width > 0.0:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -109,10 +110,16 @@ class CameraModel:
     vertical_fov: float
     image_width_px: int
 
+    @cached_property
+    def _per_metre(self) -> tuple[float, float]:
+        """Footprint (across, along) per metre of altitude: 2 tan(fov / 2)."""
+        return 2.0 * math.tan(self.horizontal_fov / 2.0), 2.0 * math.tan(self.vertical_fov / 2.0)
+
     def footprint(self, altitude: float) -> tuple[float, float]:
         """(l across track, w along track) at ``altitude``."""
         h = max(altitude, 0.0)
-        return 2.0 * h * math.tan(self.horizontal_fov / 2.0), 2.0 * h * math.tan(self.vertical_fov / 2.0)
+        across, along = self._per_metre
+        return h * across, h * along
 
     def gsd(self, altitude: float) -> float:
         return self.footprint(altitude)[0] / self.image_width_px

@@ -33,10 +33,11 @@ SAME = 1e-6  # relative change of footprint size or heading [rad] that still ext
 @dataclass
 class Run:
     """Poses (or frames) of one camera on one straight line at one footprint size and heading:
-    together they image the convex hull of the first and the last footprint."""
+    together they image the convex hull of the first and the last footprint. Plain floats: a
+    ledger extends a run for every pose, where small numpy arrays cost more than the sums."""
 
-    start: np.ndarray  # (x, y)
-    end: np.ndarray
+    start: tuple[float, float]  # (x, y)
+    end: tuple[float, float]
     yaw: float
     length: float
     width: float
@@ -47,20 +48,22 @@ class Run:
         b = rectangle(self.end[0], self.end[1], self.yaw, self.length, self.width)
         return shapely.convex_hull(shapely.multipoints(np.vstack([a, b])))
 
-    def extends(self, xy: np.ndarray, yaw: float, length: float, width: float) -> bool:
+    def extends(self, x: float, y: float, yaw: float, length: float, width: float) -> bool:
+        """A pose at (x, y) with this footprint and heading continues the run: the same size and
+        heading, on the run's line (within STRAIGHT) and not behind its end."""
         if abs(length - self.length) > SAME * max(self.length, 1.0) or abs(width - self.width) > SAME * max(
             self.width, 1.0
         ):
             return False
         if abs(math.remainder(yaw - self.yaw, 2.0 * math.pi)) > SAME:
             return False
-        d = self.end - self.start
-        step = xy - self.end
-        norm = float(np.hypot(*d))
+        (x0, y0), (x1, y1) = self.start, self.end
+        dx, dy = x1 - x0, y1 - y0
+        norm = math.hypot(dx, dy)
         if norm < 1e-12:
             return True
-        lateral = abs(float(d[0] * (xy[1] - self.start[1]) - d[1] * (xy[0] - self.start[0]))) / norm
-        return lateral <= STRAIGHT and float(np.dot(step, d)) >= 0.0
+        lateral = abs(dx * (y - y0) - dy * (x - x0)) / norm
+        return lateral <= STRAIGHT and dx * (x - x1) + dy * (y - y1) >= 0.0
 
 
 class AreaLedger:
@@ -108,11 +111,11 @@ class CoverageLedger(AreaLedger):
         """One pose of camera ``agent`` (map frame, camera centre and heading)."""
         length, width = self.camera.footprint(z)
         gsd = self.camera.gsd(z)
-        xy = np.array([x, y], dtype=float)
+        x, y = float(x), float(y)
         self.samples += 1
         run = self._runs.get(agent)
-        if run is not None and run.extends(xy, yaw, length, width):
-            run.end = xy
+        if run is not None and run.extends(x, y, yaw, length, width):
+            run.end = (x, y)
             return
         if run is not None:
             # the sweep from the run's last pose to this one (size and heading may change)
@@ -122,7 +125,7 @@ class CoverageLedger(AreaLedger):
             if run.length > 0 and length > 0:
                 step = shapely.convex_hull(shapely.multipoints(np.vstack([prev, rect])))
                 self._pending.append((step, max(run.gsd, gsd)))
-        self._runs[agent] = Run(xy, xy.copy(), yaw, length, width, gsd)
+        self._runs[agent] = Run((x, y), (x, y), yaw, length, width, gsd)
         if len(self._pending) >= BATCH:
             self.flush(keep_runs=True)
 

@@ -9,7 +9,10 @@ advances by `sim.period` per wall tick of `sim.period / sim.speed_up`, in physic
 consumer named in `sim.lockstep` to have processed the last tick's poses (sim/ack,
 ``sim.lockstep``), before advancing, so a slow machine slows the simulation instead of ageing
 or dropping poses. `demo.faults` injects faults at simulated times (``sim.faults``): drop,
-freeze, slow.
+freeze, slow. In photo mode (SPEC section 13) it is the cameras too: on each
+uav_<i>/camera_trigger it takes the frame at the vehicle's pose at the trigger's stamp
+(``sim.camera``) and says so on uav_<i>/image_captured (the trigger's fields, the position where
+the camera was), as a camera's CAMERA_IMAGE_CAPTURED does.
 """
 
 from __future__ import annotations
@@ -18,22 +21,23 @@ import time
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, PoseStamped
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState
 
-from formation_msgs.msg import FormationOffsets, MissionState, PoseAck
+from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, PoseAck
 
 from ..core.planning.config import energy_model
 from ..errors import InvalidParameter
 from ..parameters import SIMULATOR
 from ..ros import params
-from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, family_publisher, uav_subscriptions
+from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, TRIGGERS, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.battery import Batteries
+from ..sim.camera import PoseHistory
 from ..sim.faults import FaultSpecError, fault_epoch, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
 from ..sim.lockstep import LockstepGate, lockstep_offset
@@ -98,6 +102,15 @@ class FleetSimulator(Node):
         # runs at real speed, so demo.faults' times count from about the mission's start.
         self._mission_started = False
         self.create_subscription(MissionState, "mission/state", self._on_state, LATCHED)
+        # the cameras (photo mode): a frame at the vehicle's pose when its trigger fell due
+        self._history = PoseHistory()
+        self._captured_pubs = [
+            self.create_publisher(
+                CameraTrigger, f"uav_{i}/image_captured", TRIGGERS, event_callbacks=family_publisher(i - 1)
+            )
+            for i in range(1, self._n + 1)
+        ]
+        uav_subscriptions(self, CameraTrigger, "camera_trigger", self._on_trigger, TRIGGERS, range(self._n))
         if p["sim.input"] == "offsets":
             self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM)
         else:
@@ -130,6 +143,24 @@ class FleetSimulator(Node):
         for i, p in enumerate(msg.positions[: self._n]):
             self._set(i, np.array([p.x, p.y, p.z]), msg.formation_yaw, stamp)
         self._step_if_due()
+
+    def _on_trigger(self, i: int, msg: CameraTrigger) -> None:
+        """UAV i's camera takes the frame where the vehicle was at the trigger's stamp."""
+        taken = self._history.at(i, from_time(msg.header.stamp))
+        if taken is None:
+            self.get_logger().warning(f"UAV {i + 1}: trigger {msg.sequence} for a time it was not flying: no frame")
+            return
+        position, _ = taken
+        x, y, z = (float(v) for v in position)
+        self._captured_pubs[i].publish(
+            CameraTrigger(
+                header=msg.header,
+                plan_id=msg.plan_id,
+                sequence=msg.sequence,
+                mission_time=msg.mission_time,
+                position=Point(x=x, y=y, z=z),
+            )
+        )
 
     def _on_ack(self, msg: PoseAck) -> None:
         if self._gate.ack(msg.node, list(msg.pose_stamps), time.monotonic()):
@@ -249,6 +280,7 @@ class FleetSimulator(Node):
         self._last_progress = now
         self._due = max(self._due + self._wall_period, now - self._wall_period)
         self._clock_pub.publish(Clock(clock=to_time(self._time)))
+        self._history.record(self._time, fleet.position, fleet.yaw, fleet.spawned)
         self._published = []
         for i, pub in enumerate(self._pose_pubs):
             if not fleet.spawned[i] or faults.silent[i]:
