@@ -326,7 +326,8 @@ def _sorties(f: dict[str, Any]) -> SortieStatus | None:
 
 
 def _slowdowns(f: dict[str, Any]) -> tuple[SlowDown, ...]:
-    columns = {name: _array(f[message]) for name, message in SLOWDOWN_IN_MESSAGE.items()}
+    # a state file written before photo mode's slow-downs has none
+    columns = {name: _array(f.get(message, [])) for name, message in SLOWDOWN_IN_MESSAGE.items()}
     sizes = {len(c) for c in columns.values()}
     _size(len(sizes) != 1, "slowdown_rate, slowdown_from, slowdown_start and slowdown_end differ in size")
     out = tuple(SlowDown(*(float(columns[name][k]) for name in SLOWDOWN_IN_MESSAGE)) for k in range(sizes.pop()))
