@@ -222,3 +222,35 @@ def test_the_slow_downs_travel_in_the_state_and_bad_ones_are_refused(flown_inspe
     with pytest.raises(MalformedMessage):
         from_fields({**f, "slowdown_rate": [0.0]})
     assert math.isfinite(slow.rate)
+
+
+def test_a_restart_in_the_window_keeps_the_slow_down(tmp_path):
+    """kill -9 of the supervisor mid-window: the state file carries the slow-down, so a restart
+    on the live stream flies on at r and a restart of the whole graph resumes to r, not 1; both
+    ramp back to 1 once its end is passed."""
+    from mission_manager.core.execution import persistence
+    from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
+
+    plan = mission(**PHOTO)
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    sup.request(_request(sup, 30.0), 30.0)
+    slow = sup.snapshot(30.0).slowdowns[-1]
+    t = _until(sup, 30.0, slow.start + 10.0)
+    path = tmp_path / "state.json"
+    persistence.write(path, sup.snapshot(t), 0.0)
+    record = persistence.read(path)
+    assert record.slowdowns == (slow,)
+    live = MissionSupervisor(SupervisorSettings(), t + 0.5)
+    live.restore(record, plan.flight, t + 0.5, live=True)
+    assert live.rate(t + 0.5) == pytest.approx(slow.rate)
+    graph = MissionSupervisor(SupervisorSettings(), t + 30.0)
+    graph.restore(record, plan.flight, t + 30.0, live=False)
+    assert graph.phase is Phase.PAUSED
+    graph.resume(t + 30.0)
+    assert graph.snapshot(t + 30.0).clock.rate_to == pytest.approx(slow.rate)
+    for again, t0 in ((live, t + 0.5), (graph, t + 30.0)):
+        t1 = _until(again, t0, slow.end + 1.0)
+        t1 = run(again, t1, t1 + 5.0)
+        assert again.rate(t1) == 1.0
