@@ -87,11 +87,11 @@ def plan_slowdown(
     frame_times: list[np.ndarray],
 ) -> tuple[SlowDown, MissionClock | None]:
     """The slow-down an inspection's frames need and the clock slowing to it now (None when it
-    slows later, from ``ramp_from``, or the clock is not running: a resume or a start ramps to
-    the rate). ``window``: mission times
-    the layout change starts and the change back has surely ended; ``frame_times``: every UAV's
-    planned frame times. Raises InspectionRejected (TOO_CLOSE) when the clock cannot slow down
-    before a UAV's last frame ahead of the change."""
+    slows later, from ``ramp_from``, or the clock is not running: a resume or a start then
+    ramps to the rate). ``window``: the mission times the layout change starts and the change
+    back has surely ended; ``frame_times``: every UAV's frame times as flown so far. Raises
+    InspectionRejected (TOO_CLOSE) when the clock cannot slow down before a UAV's last frame
+    ahead of the change."""
     geo = d.plan.geometry
     photo = geo.photo
     period = photo.trigger_interval
@@ -139,18 +139,21 @@ def plan_slowdown(
             exact = min(exact, span / (math.ceil(span / (rho_trigger * period)) * period))
     rate = exact * (1.0 - RATE_ROOM)
     if clock is None:
-        return SlowDown(rate, tau, slow.start, slow.end), None
-    clock = ramp(d, now, rate, s.clock_lead, gentle_ramp(d))
-    slowed = float(clock.tau(clock.ramp_end))
-    if slowed > slow.start:
-        raise InspectionRejected(
-            f"too close ahead for photo mode: the mission clock slows to r = {rate:.3f} until tau = "
-            f"{slowed:.1f} s, after the first frame it must be slow for (tau {slow.start:.1f} s)",
-            Rejection.TOO_CLOSE,
-        )
+        # at rest (paused): the ramp a later tick starts lasts about gentle_ramp at most rate 1
+        ramping = gentle_ramp(d) + s.clock_lead
+    else:
+        clock = ramp(d, now, rate, s.clock_lead, gentle_ramp(d))
+        slowed = float(clock.tau(clock.ramp_end))
+        if slowed > slow.start:
+            raise InspectionRejected(
+                f"too close ahead for photo mode: the mission clock slows to r = {rate:.3f} until tau = "
+                f"{slowed:.1f} s, after the first frame it must be slow for (tau {slow.start:.1f} s)",
+                Rejection.TOO_CLOSE,
+            )
+        ramping = slowed - float(d.clock.tau(now))
     # the clock slows shortly before it must (the tick starts the ramp at ``ramp_from``), with
     # SLOW_ROOM of mission time for a tick that sees it late; right now if that is already due
-    ramp_from = slow.start - (slowed - float(d.clock.tau(now))) - SLOW_ROOM
+    ramp_from = slow.start - ramping - SLOW_ROOM
     if ramp_from > tau:
         return SlowDown(rate, ramp_from, slow.start, slow.end), None
     return SlowDown(rate, tau, slow.start, slow.end), clock
