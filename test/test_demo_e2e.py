@@ -194,7 +194,7 @@ def test_the_photo_scenario_is_imaged_whole_in_frames_at_its_overlaps(tmp_path):
     flown = [as_flown(e.samples[:, 0], slow, geo.photo.trigger_interval)[0] for e in frame_schedule(geo, plan.flight)]
     assert frames["frames"] == sum(len(t) for t in flown) > planned["image_count"]
     # the simulator's cameras took every frame triggered, near where it was planned (the
-    # vehicles' lag at cruise, 2.3 m here: a third of the 7.2 m between frames)
+    # vehicles' lag at cruise, 2.25 m here: a third of the 7.2 m between frames)
     taken = run["frames_taken"]
     assert taken["triggers"] == taken["captured"] == frames["frames"]
     assert taken["max_offset_m"] <= 3.0

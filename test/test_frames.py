@@ -21,8 +21,10 @@ from mission_manager.core.mission.camera import footprint_corners
 from mission_manager.core.planning.config import load_parameters, mission_config
 from mission_manager.core.planning.frames import area_of, frame_centres, frame_schedule
 from mission_manager.core.planning.plan import plan_mission, surveillance_tracks
+from mission_manager.monitor.frames import FrameLedger
+from mission_manager.monitor.grid import CameraModel
 
-from factories import mission
+from factories import mission, paper_mission
 
 TEST_DIR = __import__("pathlib").Path(__file__).parent
 EDGE = 0.05  # [m]
@@ -106,19 +108,44 @@ def test_frames_of_the_small_mission_cover_it_overlap_and_keep_the_camera_interv
     plan = mission(**PHOTO)
     frames, uncovered, area = check_frames(plan)
     assert uncovered <= 1e-9 * area.area
-    # frames d = (1 - f) w apart over each lane's 1500 m: ceil(1500 / d) + 1 per lane, 3 lanes
+    # frames d = (1 - f) w apart on the lanes' grid (x a multiple of d: lanes run along x) over
+    # each lane's 1500 m, the grid's points the track reaches when they reach the ends:
+    # ceil(1500 / d) + 1 of them less the end ones beyond the smoothed corners, 3 lanes
     geo = plan.flight.geometry
     w = float(geo.line.footprint_width(geo.swath / geo.fleet_size))
     d = geo.photo.trigger_distance(w)
-    assert [e.count for e in frames] == [3 * (math.ceil(1500.0 / d) + 1)] * 5
+    for e in frames:
+        assert 3 * (math.ceil(1500.0 / d) - 1) <= e.count <= 3 * (math.ceil(1500.0 / d) + 1)
+        k = e.samples[:, 1] / d
+        assert np.abs(k - np.round(k)).max() <= 1e-6
+    assert len({e.count for e in frames}) == 1
     assert all(r.spacing == pytest.approx(d) for e in frames for r in e.runs)
+
+
+def test_neighbours_frames_on_a_slanted_field_are_abreast_and_keep_the_side_overlap():
+    """Scenario 2's pentagon at 75 / 60 %: where a slanted edge starts or ends neighbours'
+    strips at different places, their frames are still laid on the lane's one grid, so each is
+    taken at the same instant as its neighbour's abreast (the whole line moves across as it
+    settles out of a U-turn: frames taken apart in time lost up to 0.45 % of side overlap).
+    The monitor's ledger measures the planned frames at the setting."""
+    plan = paper_mission(**{**PHOTO, "quality.side_overlap": 0.6})
+    frames = frame_schedule(plan.flight.geometry, plan.flight)
+    cam = plan.config.geometry.camera
+    ledger = FrameLedger(plan.config.polygon, CameraModel(cam.horizontal_fov, cam.vertical_fov, cam.image_width_px))
+    for e in frames:
+        for t, x, y, z, yaw in e.samples.tolist():
+            ledger.add(e.agent - 1, t, x, y, z, yaw)
+    side = np.concatenate([ledger.side_overlaps(a, a + 1) for a in range(len(frames) - 1)])
+    front = np.concatenate([ledger.front_overlaps(a) for a in range(len(frames))])
+    assert side.min() >= 0.6 * (1.0 - 1e-6) and front.min() >= 0.75
+    assert ledger.summary()["imaged_fraction"] >= 1.0 - 1e-9
 
 
 def test_frames_reach_each_lanes_ends():
     """Each lane's ends (x = 0 and 1500 m) lie inside at least half as many of every UAV's
-    frames as a point inside the lane does (1 / (1 - f) = 4 at f = 0.75): the pattern is
-    centred on the lane, and where the track turns a little short of the end (the corner's
-    smoothing: 0.3 m here) the last frame sits at the track's end."""
+    frames as a point inside the lane does (1 / (1 - f) = 4 at f = 0.75): the grid's pattern
+    reaches past both ends, and where the track turns a little short of the end (the corner's
+    smoothing: 0.3 m here) the grid's last point it reaches still does."""
     plan = mission(**PHOTO)
     frames = frame_schedule(plan.flight.geometry, plan.flight)
     inside = math.ceil(0.5 / (1.0 - PHOTO["quality.front_overlap"]))

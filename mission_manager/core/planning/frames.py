@@ -4,9 +4,15 @@ On each lane, UAV i is responsible for the ground of its share of the line (its 
 shares tile the lane's strip of width L). Where that strip cuts the area (the polygon less its
 holes: one interval along track, or several on a non-convex area or beside a hole), its frames
 are exactly d_i = (1 - f) w_i apart along track (w_i its footprint's along-track side at the
-lane's altitude, narrower in a fitted cell), n = ceil(length / d_i) + 1 of them, centred on the
-interval: the first and the last frame overhang the interval's ends by the same amount, less
-than d_i / 2, so the frames reach the area's ends with the front overlap f. A frame's time is
+lane's altitude, narrower in a fitted cell) on the lane's grid, k d_i from the lane axis'
+origin, the same for every UAV of the line: from the last grid point at or before the
+interval's start to the first at or after its end, less those beyond the UAV's track where
+the rest still reach the ends. On one grid, neighbours take the frames abreast at the same
+instant: the whole line moving across (settling out of a U-turn, the lane segment overshoots
+the lane's line by a metre or two) costs them no side overlap, as frames taken apart in time
+would. Where the grid's pattern does not fit the track, the frames are centred on the interval
+instead (``frame_centres``). Either way the frames reach the area's ends with the front
+overlap f. A frame's time is
 when the UAV's planned camera centre passes the frame's along-track position on the lane's run
 (its samples moving along the lane's direction); spacing exactly d_i and a ground speed within
 the plan's camera bound (d_i / trigger_interval) keep two frames of a UAV at least the trigger
@@ -40,6 +46,10 @@ from .plan import surveillance_tracks
 #: [s] mission-time step of the tracks the frames are timed on (linear interpolation between
 #: samples: on a lane the leader's along-track speed changes by < a dt, so < 1 cm at 0.1 s)
 TRACK_DT = 0.1
+#: [m] a grid frame this close to where the UAV's track ends (the plan's final stop, a turn) is
+#: left out when the others reach the area's end: a vehicle's lag behind its setpoints vanishes
+#: as it stops, which would lengthen the last step beyond the frames' tracking room
+REACH_ROOM = 1.0
 #: [m] interval pieces closer than this along track are one (a strip grazing a vertex)
 MERGE_GAP = 1e-6
 
@@ -107,7 +117,13 @@ def _intervals(area_local: Polygon, lo: float, hi: float, span: float) -> list[t
 
 
 def frame_centres(
-    start: float, end: float, spacing: float, width: float, run: tuple[np.ndarray, np.ndarray], interval: float
+    start: float,
+    end: float,
+    spacing: float,
+    width: float,
+    run: tuple[np.ndarray, np.ndarray],
+    interval: float,
+    phase: float | None = None,
 ) -> np.ndarray:
     """Along-track positions, in the flown coordinate (increasing), of one UAV's frames over
     [start, end]: ceil(length / spacing) + 1 of them ``spacing`` apart, centred on it (the ends
@@ -124,9 +140,23 @@ def frame_centres(
     start, end = max(start, r0 - 0.5 * width), min(end, r1 + 0.5 * width)
     length = max(end - start, 0.0)
     n = math.ceil(length / spacing - 1e-9) + 1
-    for m in range(n, 0, -1):
-        span = (m - 1) * spacing
-        c = np.clip(0.5 * (start + end) - 0.5 * span + spacing * np.arange(m), r0, r1)
+
+    def patterns():
+        """The patterns to try, in order (made one at a time: most intervals take the first)."""
+        if phase is not None:
+            k0 = math.floor((start - phase) / spacing + 1e-9)
+            k1 = max(math.ceil((end - phase) / spacing - 1e-9), k0)
+            grid = phase + spacing * np.arange(k0, k1 + 1)
+            inside = grid[(grid >= r0 + REACH_ROOM) & (grid <= r1 - REACH_ROOM)]
+            if len(inside) and len(inside) < len(grid):
+                yield inside  # the grid's points well within the track, when they reach the ends
+            yield grid
+        for m in range(n, 0, -1):
+            yield 0.5 * (start + end) - 0.5 * (m - 1) * spacing + spacing * np.arange(m)
+
+    for pattern in patterns():
+        m = len(pattern)
+        c = np.clip(pattern, r0, r1)
         times = np.interp(c, u, tau)
         for k in range(m - 2, -1, -1):  # the far end: apart in time from the next
             latest = times[k + 1] - interval
@@ -199,7 +229,7 @@ def frame_schedule(geometry: MissionGeometry, plan: FlightPlan, dt: float = TRAC
                 short |= lo < u[0] - 0.5 * width or hi > u[-1] + 0.5 * width
                 if hi < u[0] - 0.5 * width or lo > u[-1] + 0.5 * width:
                     continue  # this stretch of the strip is beyond the run: the turn images it
-                c = frame_centres(lo, hi, spacing, width, (u, t[idx]), photo.trigger_interval)
+                c = frame_centres(lo, hi, spacing, width, (u, t[idx]), photo.trigger_interval, 0.0)
                 tau = np.interp(c, u, t[idx])
                 # the camera is not ready again within the trigger interval of the last frame
                 # (of the stretch before a hole, or of the lane before: the same ground, taken)
