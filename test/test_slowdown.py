@@ -96,16 +96,21 @@ def _measure(plan, frames, along: np.ndarray) -> tuple[float, float, float]:
     return overlap, gap, blur
 
 
-@pytest.fixture(scope="module")
-def flown_inspection():
+def _inspecting(**settings):
+    """The small photo mission flown to 30 s, and the inspection 400 m ahead accepted then:
+    (plan, supervisor, acceptance, its slow-down, the lane's along-track axis)."""
     plan = mission(**PHOTO)
-    sup = supervisor(plan)
+    sup = supervisor(plan, **settings)
     sup.execute(11.0)
     run(sup, 11.0, 30.0)
     velocity = plan.flight.reference.polynomial.evaluate(sup.tau(30.0), 1)[:2]
-    along = velocity / np.linalg.norm(velocity)
     accepted = sup.request(_request(sup, 30.0), 30.0)
-    slow = sup.snapshot(30.0).slowdowns[-1]
+    return plan, sup, accepted, sup.snapshot(30.0).slowdowns[-1], velocity / np.linalg.norm(velocity)
+
+
+@pytest.fixture(scope="module")
+def flown_inspection():
+    plan, sup, accepted, slow, along = _inspecting()
     t_end = 30.0 + (slow.end - sup.tau(30.0)) / slow.rate + 20.0
     frames = _fly_with_triggers(plan, sup, 30.0 + DT, t_end)
     return plan, sup, accepted, slow, frames, along, t_end
@@ -140,14 +145,7 @@ def test_the_frames_as_triggered_keep_the_overlap_the_interval_and_the_blur(flow
 def test_without_the_slow_down_the_lower_uavs_frames_break_the_front_overlap():
     """The plan's frames alone (no slow-down: the clock at 1, the planned frames) over the same
     inspection: the lower UAVs' frames no longer overlap by f — what the slow-down is for."""
-    plan = mission(**PHOTO)
-    sup = supervisor(plan)
-    sup.execute(11.0)
-    run(sup, 11.0, 30.0)
-    velocity = plan.flight.reference.polynomial.evaluate(sup.tau(30.0), 1)[:2]
-    along = velocity / np.linalg.norm(velocity)
-    sup.request(_request(sup, 30.0), 30.0)
-    slow = sup.snapshot(30.0).slowdowns[-1]
+    plan, sup, _, slow, along = _inspecting()
     d = Draft(sup.state)  # the same inspection as if no slow-down had been planned
     d.slowdowns = ()
     d.clock = ramp(d, 30.0, 1.0, 0.0)
@@ -166,12 +164,7 @@ def _until(sup, t: float, tau: float) -> float:
 
 
 def test_a_pause_in_the_window_resumes_at_the_slow_rate_and_the_next_request_waits_for_its_end():
-    plan = mission(**PHOTO)
-    sup = supervisor(plan)
-    sup.execute(11.0)
-    run(sup, 11.0, 30.0)
-    accepted = sup.request(_request(sup, 30.0), 30.0)
-    slow = sup.snapshot(30.0).slowdowns[-1]
+    _, sup, accepted, slow, _ = _inspecting()
     assert sup.rate(30.0) == 1.0 and slow.ramp_from > sup.tau(30.0)  # it slows shortly before the window
     t = _until(sup, 30.0, slow.start)
     assert sup.rate(t) == pytest.approx(slow.rate)
@@ -231,12 +224,7 @@ def test_a_restart_in_the_window_keeps_the_slow_down(tmp_path):
     from mission_manager.core.execution import persistence
     from mission_manager.core.execution.supervisor import MissionSupervisor, SupervisorSettings
 
-    plan = mission(**PHOTO)
-    sup = supervisor(plan)
-    sup.execute(11.0)
-    run(sup, 11.0, 30.0)
-    sup.request(_request(sup, 30.0), 30.0)
-    slow = sup.snapshot(30.0).slowdowns[-1]
+    plan, sup, _, slow, _ = _inspecting()
     t = _until(sup, 30.0, slow.start + 10.0)
     path = tmp_path / "state.json"
     persistence.write(path, sup.snapshot(t), 0.0)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,7 +67,7 @@ class Run:
         return lateral <= STRAIGHT and dx * (x - x1) + dy * (y - y1) >= 0.0
 
 
-class AreaLedger:
+class AreaLedger(ABC):
     """What every ledger of the area shares: the area (the polygon less its holes: no-fly and
     no-care need no imaging, SPEC section 11, so they are not gaps), the camera, the required
     GSD and the gap rules; ``imaged`` is the subclass's, brought up to date by ``flush``."""
@@ -89,8 +90,9 @@ class AreaLedger:
         self.imaged: BaseGeometry = Polygon()
         self.imaged_fine: BaseGeometry = Polygon()
 
+    @abstractmethod
     def flush(self) -> None:
-        raise NotImplementedError
+        """Bring ``imaged`` and ``imaged_fine`` up to date with what was added."""
 
     def gaps(self) -> list[Polygon]:
         """The unimaged parts of the area, largest first, without slivers (``gap_parts``)."""

@@ -47,7 +47,7 @@ def ramp_from_rest(d: Draft, now: float, tau: float, lead: float) -> MissionCloc
 
 def cap(slowdowns: tuple[SlowDown, ...], tau: float) -> float:
     """The rate the mission clock runs at, at mission time ``tau``: 1, or the r of a photo-mode
-    slow-down (``slowdown``) from its acceptance to its end."""
+    slow-down (``slowdown``) from its ``ramp_from`` (shortly before its window) to its end."""
     return min((k.rate for k in slowdowns if k.ramp_from <= tau < k.end), default=1.0)
 
 
