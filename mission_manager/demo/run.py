@@ -49,6 +49,12 @@ def demo_settings(values: dict) -> dict:
     return out
 
 
+#: the nodes that read every uav_<i>/pose in the demo: coverage_monitor and mode_supervisor (the
+#: simulator holds real time until each pose topic has them, sim.pose_subscribers; the session
+#: starts the mission once they have)
+POSE_READERS = 2
+
+
 def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: int, period: float) -> None:
     """The simulator first (it owns /clock), then the monitor and the four nodes. Only the nodes
         that keep time follow /clock (the supervisor owns tau, the distance computer streams on it);
@@ -64,7 +70,7 @@ def start(config: Path, out: Path, group: ProcessGroup, speed_up: float, fleet: 
         [
             f"sim.speed_up:={speed_up}",
             f"fleet.size:={fleet}",
-            "sim.pose_subscribers:=2",
+            f"sim.pose_subscribers:={POSE_READERS}",
             "sim.input:=offsets",
             *([f"sim.lockstep:=[{', '.join(LOCKSTEP)}]"] if LOCKSTEP else []),
         ],

@@ -33,6 +33,7 @@ from ..ros.qos import LATCHED, POSES, TRIGGERS, uav_subscriptions
 from ..ros.stamps import from_time
 from ..sim.faults import fault_epoch
 from .recorder import ContinuityRecorder, NoFlyRecorder
+from .run import POSE_READERS
 
 PHASES = {p.value: p.name.lower() for p in Phase}  # MissionState.PHASE_*
 MODES = {0: "idle", 1: "surveillance", 2: "inspection", 3: "complete"}
@@ -88,10 +89,8 @@ class Record:
         }
 
 
-#: the nodes that read every uav_<i>/pose in the demo: coverage_monitor and mode_supervisor
-POSE_READERS = 2
-#: a reader of the first poses only (the demo starts once every UAV has reported)
-LATCHED_DEPTH_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+#: a reader of the first poses only (the demo starts once every UAV has reported): volatile, the newest
+FIRST_POSES = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def _frame(into: dict, i: int, msg: CameraTrigger) -> None:
@@ -123,7 +122,7 @@ class DemoSession:
         node.create_subscription(String, "mission/sorties", self._on_split, LATCHED)
         self._posed: set[int] = set()
         self._pose_subs = uav_subscriptions(
-            node, PoseStamped, "pose", lambda i, _m: self._posed.add(i), LATCHED_DEPTH_1, range(fleet_size)
+            node, PoseStamped, "pose", lambda i, _m: self._posed.add(i), FIRST_POSES, range(fleet_size)
         )
         for topic, into in (("camera_trigger", r.triggered), ("image_captured", r.captured)):
             uav_subscriptions(
