@@ -32,6 +32,7 @@
   <exec_depend>python3-pymap3d-pip</exec_depend>
   <exec_depend>python3-pymavlink</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
+  <exec_depend>python3-rasterio-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

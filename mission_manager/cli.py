@@ -16,6 +16,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .core.coverage.cells import CellPlan
 from .core.planning.config import area_notes, load_parameters, mission_config, sortie_settings
 from .core.planning.frames import frame_schedule
@@ -103,11 +105,31 @@ def plan_to_json(plan: MissionPlan, sorties: SortiePlan | None = None, sample_dt
                 "max_speed_mps": a.max_speed,
                 "length_m": a.length,
                 "samples": a.samples.round(4).tolist(),
+                "agl_m": a.agl.round(4).tolist(),
                 **frame,
             }
             for a, frame in zip(plan.agents, frames, strict=True)
         ],
         **(sorties_document(sorties, plan.flight, sample_dt) if sorties is not None else {}),
+        **terrain_json(plan),
+    }
+
+
+def terrain_json(plan: MissionPlan) -> dict:
+    """The ground the plan follows (SPEC section 14): the DEM, and where steep ground slows the
+    leader and to what speed; nothing on flat ground."""
+    ground = plan.flight.geometry.terrain
+    if ground.flat:
+        return {}
+    agl = np.concatenate([a.agl for a in plan.agents])
+    return {
+        "terrain": {
+            "file": getattr(ground, "source", ""),
+            "sha256": getattr(ground, "file_digest", ""),
+            "agl_min_m": float(agl.min()),
+            "agl_max_m": float(agl.max()),
+            "slowdowns": [w.as_json() for w in plan.trajectory.ground_slowdowns],
+        }
     }
 
 
@@ -143,6 +165,15 @@ def summary(plan: MissionPlan) -> str:
         f"solve time         {plan.solve_time:.3f} s",
         f"plan id            {plan.flight.plan_id}",
     ]
+    ground = plan.flight.geometry.terrain
+    if not ground.flat:
+        agl = np.concatenate([ag.agl for ag in plan.agents])
+        slow = plan.trajectory.ground_slowdowns
+        lines.append(
+            f"terrain            {getattr(ground, 'source', '')}: {agl.min():.1f}-{agl.max():.1f} m above the ground; "
+            f"{len(slow)} stretch(es) slowed for the climb and descent rates"
+            + (f", down to {min(w.speed for w in slow):.2f} m/s" if slow else "")
+        )
     if plan.area is not None:
         from .core.planning.area import area_report
 

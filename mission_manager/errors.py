@@ -30,6 +30,7 @@ class ErrorCode(enum.StrEnum):
     SORTIE_INFEASIBLE = "SORTIE_INFEASIBLE"
     GAPS_FILE = "GAPS_FILE"
     TRANSITION_ERROR = "TRANSITION_ERROR"
+    TERRAIN = "TERRAIN"
 
 
 class MissionError(ValueError):
@@ -105,6 +106,29 @@ class AreaFileError(MissionError):
     code = ErrorCode.AREA_FILE
 
     def __init__(self, message: str, problem: AreaProblem) -> None:
+        super().__init__(message)
+        self.problem = problem
+
+
+class TerrainProblem(enum.Enum):
+    """Which rule a DEM (area.terrain_file) breaks (TerrainError.problem)."""
+
+    UNREADABLE = "unreadable"  # not a raster the library can open, or not georeferenced
+    NO_ORIGIN = "no_origin"  # the map frame has no WGS84 origin to place the DEM through
+    NOT_COVERED = "not_covered"  # the DEM does not reach over the area plus the line's reach
+    NO_DATA = "no_data"  # the DEM has holes (no-data cells) over the area plus the line's reach
+    CHANGED = "changed"  # the file differs from the one the plan was made over
+    TOO_STEEP = "too_steep"  # the ground rises into a footprint's edge ray, or beyond what the limits can follow
+    PHOTO = "photo"  # camera.mode photo over a DEM: its frames' overlaps on slopes are not yet guaranteed
+
+
+class TerrainError(MissionError):
+    """A DEM (SPEC section 14) that cannot be used; ``problem`` says which rule it broke and the
+    message names the file and where."""
+
+    code = ErrorCode.TERRAIN
+
+    def __init__(self, message: str, problem: TerrainProblem) -> None:
         super().__init__(message)
         self.problem = problem
 

@@ -40,6 +40,7 @@ from .core.planning.sorties import Sortie, SortiePlan
 from .core.trajectory.profile import minimum_jerk
 from .core.trajectory.respace import hold_segments
 from .errors import InvalidParameter
+from .export_heights import QGC_ALT_RELATIVE, Heights, heights_for
 from .geo import GeoOrigin
 from .parameters import DEMO
 
@@ -53,6 +54,17 @@ MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_CMD_DO_SET_CAM_TRIGG_DIST = 206
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+
+
+def leg_times(plan: MissionPlan) -> np.ndarray:
+    """Mission times of the exported waypoints: the straight legs' ends (``lane_end_times``),
+    and over terrain every coverage waypoint too, so the legs between them follow the ground."""
+    times = lane_end_times(plan)
+    if plan.flight.geometry.terrain.flat:
+        return times
+    return np.unique(np.concatenate([times, plan.trajectory.waypoint_times]))
+
+
 FENCE_MARGIN = 20.0  # [m] beyond the formation's flight for the grown inclusion fence
 FOOTPRINT_EVERY = 30.0  # [s] between exported footprints of one agent
 MAX_ITEMS = "export.max_items"
@@ -217,7 +229,9 @@ def flight_envelope(plan: MissionPlan, margin: float = FENCE_MARGIN) -> Polygon:
     return hull.simplify(margin / 4.0).buffer(margin, join_style="mitre", mitre_limit=2.0)
 
 
-def _item(jump: int, command: int, frame: int, params: list, altitude: float | None = None) -> dict:
+def _item(
+    jump: int, command: int, frame: int, params: list, altitude: float | None = None, mode: int = QGC_ALT_RELATIVE
+) -> dict:
     """A QGroundControl SimpleItem (the keys its loader requires; the altitude keys QGC writes
     for items with a position)."""
     item = {
@@ -229,7 +243,7 @@ def _item(jump: int, command: int, frame: int, params: list, altitude: float | N
         "type": "SimpleItem",
     }
     if altitude is not None:
-        item.update({"AMSLAltAboveTerrain": None, "Altitude": altitude, "AltitudeMode": 1})
+        item.update({"AMSLAltAboveTerrain": None, "Altitude": altitude, "AltitudeMode": mode})
     return item
 
 
@@ -243,10 +257,11 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
     are straight; the turns between become straight legs), return to launch. Planned home is
     the map origin (area.origin), where the fleet is expected to launch."""
     cfg = plan.config
-    times = lane_end_times(plan)
+    times = leg_times(plan)
     pos = agent_positions(plan, times)[agent - 1]
     camera = camera_switches(plan, agent, times)
     lla = origin.to_geodetic(np.column_stack([pos[:, :2], np.zeros(len(pos))]))
+    heights = heights_for(plan, origin, firmware)
     alt = round(float(pos[0, 2]), 3)  # take-off to the first item's (each waypoint has its own: fitted cells)
     cruise = float(cfg.trajectory.cruise_speed)
     items = [
@@ -259,8 +274,8 @@ def qgc_plan(plan: MissionPlan, origin: GeoOrigin, agent: int, firmware: str, fe
         ),
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
-    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), pos[:, 2], strict=True)):
-        items.append(_waypoint(len(items) + 1, lat, lon, z))
+    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), heights.value(pos[:, :2], pos[:, 2], 0.0), strict=True)):
+        items.append(_waypoint(len(items) + 1, lat, lon, z, heights))
         if k in camera:
             items.append(_trigger(len(items) + 1, camera[k]))
     items.append(_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
@@ -299,15 +314,15 @@ def _plan_file(firmware: str, cruise: float, home: list[float], items: list[dict
     }
 
 
-def _waypoint(jump: int, lat: float, lon: float, height: float) -> dict:
+def _waypoint(jump: int, lat: float, lon: float, height: float, heights: Heights) -> dict:
     h = round(float(height), 3)
-    return _item(jump, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, lat, lon, h], h)
+    return _item(jump, MAV_CMD_NAV_WAYPOINT, heights.frame, [0, 0, 0, None, lat, lon, h], h, heights.mode)
 
 
 def sortie_line_times(plan: MissionPlan, sortie: Sortie) -> np.ndarray:
     """Mission times of a sortie's straight-leg points in the line: its start, the lane ends
     and corners between, its end."""
-    times = lane_end_times(plan)
+    times = leg_times(plan)
     inside = times[(times > sortie.tau_start) & (times < sortie.tau_end)]
     return np.concatenate([[sortie.tau_start], inside, [sortie.tau_end]])
 
@@ -338,13 +353,14 @@ def sortie_plan(
     camera = {up + k: d for k, d in camera_switches(plan, agent, sortie_line_times(plan, sortie)).items()}
     lla = origin.to_geodetic(np.column_stack([pts[:, :2], np.zeros(len(pts))]))
     cruise = float(plan.config.trajectory.cruise_speed)
-    first = round(float(pts[0, 2] - spot[2]), 3)
+    heights = heights_for(plan, origin, firmware)
+    first = round(float(pts[0, 2] - spot[2]), 3)  # the spot is on the ground (SPEC section 14)
     items = [
         _item(1, MAV_CMD_NAV_TAKEOFF, MAV_FRAME_GLOBAL_RELATIVE_ALT, [0, 0, 0, None, home[0], home[1], first], first),
         _item(2, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, [1, cruise, -1, 0, 0, 0, 0]),
     ]
-    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), pts[:, 2] - spot[2], strict=True)):
-        items.append(_waypoint(len(items) + 1, lat, lon, z))
+    for k, ((lat, lon), z) in enumerate(zip(_lat_lon(lla), heights.value(pts[:, :2], pts[:, 2], spot[2]), strict=True)):
+        items.append(_waypoint(len(items) + 1, lat, lon, z, heights))
         if k in camera:
             items.append(_trigger(len(items) + 1, camera[k]))
     items.append(

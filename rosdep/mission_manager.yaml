@@ -29,3 +29,10 @@ python3-pymavlink:
   debian:
     pip:
       packages: [pymavlink]
+python3-rasterio-pip:
+  ubuntu:
+    pip:
+      packages: [rasterio]
+  debian:
+    pip:
+      packages: [rasterio]

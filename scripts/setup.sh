@@ -40,4 +40,12 @@ if [ ! -f install/setup.bash ] || [ "$(cat install/.build.sha256 2>/dev/null)" !
       cat log/colcon-build.txt; echo "setup: colcon build failed (log/colcon-build.txt)" >&2; exit 1; }
   echo "$build_stamp" >install/.build.sha256
 fi
+# 3. The repository's own DEM (config/terrain.yaml, tests): written, not downloaded.
+dem_stamp=$(stamp_of scripts/make_dem.py mission_manager/demo/hills.py mission_manager/core/mission/terrain.py)
+if [ ! -f out/dem/hills.tif ] || [ "$(cat out/dem/.hills.sha256 2>/dev/null)" != "$dem_stamp" ]; then
+  echo "setup: writing the terrain scenario's DEM (out/dem/hills.tif)"
+  mkdir -p out/dem
+  PYTHONPATH="$root${PYTHONPATH:+:$PYTHONPATH}" "$venv/bin/python" scripts/make_dem.py out/dem/hills.tif >/dev/null
+  echo "$dem_stamp" >out/dem/.hills.sha256
+fi
 echo "setup: ready (source scripts/env.sh to use the workspace)"

@@ -73,3 +73,9 @@ uint32[] respace_waypoints
 # axes differ, a respace_waypoints entry on the transit between them is where the leader holds
 # while the line turns about it (PolynomialTrajectory segment_axis_yaws has the timing).
 float64[] lane_axis_yaws
+
+# The ground (SPEC section 14): the DEM the plan was made over (area.terrain_file, an absolute
+# path; empty = flat ground at z = 0) and the sha256 of its bytes. Every node that flies over it
+# reads that file about the origin above and refuses one whose content has changed since.
+string terrain_file
+string terrain_digest

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
+from ..monitor.ground import Ground
+
 SLACK = 0.5  # [m]
 
 
@@ -115,4 +117,58 @@ class NoFlyRecorder:
             "margin_m": self.margin,
             "min_distance_m": self.closest if math.isfinite(self.closest) else None,
             "within_margin": self.within,
+        }
+
+
+@dataclass
+class GroundRecorder:
+    """Feed it every tick of the line's setpoints (formation/offsets) over terrain (SPEC section
+    14); it casts every footprint on the DEM with the coverage monitor's own ground model and
+    keeps the worst: the largest ground footprint against the one asked for (the GSD), the
+    widest gap between neighbours' footprints on the ground, and the lowest and highest
+    height above the ground."""
+
+    ground: Ground | None = None
+    tan_half: float = 0.0
+    count: int = 0
+    gsd_ratio: float = 0.0  # max ground length / l_i
+    gap: float = -math.inf  # max (next's near edge - this one's far edge) across track [m]
+    agl_min: float = math.inf
+    agl_max: float = -math.inf
+
+    def set_ground(self, ground: Ground | None, tan_half: float) -> None:
+        self.ground, self.tan_half = ground, float(tan_half)
+
+    def add(self, positions: np.ndarray, yaw: float, lengths: np.ndarray, active: np.ndarray) -> None:
+        if self.ground is None:
+            return
+        p = np.asarray(positions, dtype=float)[np.asarray(active, dtype=bool)]
+        want = np.asarray(lengths, dtype=float)[np.asarray(active, dtype=bool)]
+        if len(p) == 0:
+            return
+        right = np.array([math.sin(yaw), -math.cos(yaw)])
+        k = len(p)
+        dirs = np.vstack([np.tile(right, (k, 1)), np.tile(-right, (k, 1))])
+        reach = self.ground.reach(
+            np.tile(p[:, 0], 2), np.tile(p[:, 1], 2), np.tile(p[:, 2], 2), dirs, np.full(2 * k, self.tan_half)
+        )
+        across = p[:, :2] @ right
+        lo, hi = across - reach[k:], across + reach[:k]
+        order = np.argsort(across)
+        self.count += k
+        self.gsd_ratio = max(self.gsd_ratio, float(np.max((hi - lo) / np.maximum(want, 1e-9))))
+        if k > 1:
+            self.gap = max(self.gap, float(np.max(lo[order][1:] - hi[order][:-1])))
+        agl = p[:, 2] - self.ground.height(p[:, 0], p[:, 1])
+        self.agl_min, self.agl_max = min(self.agl_min, float(agl.min())), max(self.agl_max, float(agl.max()))
+
+    def summary(self) -> dict | None:
+        if self.ground is None:
+            return None
+        return {
+            "setpoints": self.count,
+            "ground_length_ratio_max": self.gsd_ratio,
+            "neighbour_gap_max_m": self.gap if math.isfinite(self.gap) else None,
+            "agl_min_m": self.agl_min,
+            "agl_max_m": self.agl_max,
         }

@@ -18,6 +18,7 @@ from ..core.planning.area import plan_area
 from ..core.planning.plan import flight_kinematics
 from ..monitor.grid import inside_polygon, rectangle
 from ..ros.conversions import msg_to_plan
+from . import terrain_report
 from .figures import draw
 
 # --- what the report is made of -----------------------------------------------------------------
@@ -112,6 +113,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "goal": rec.goal,
         "continuity": rec.continuity.summary(),
         "setpoints_no_fly": rec.no_fly.summary(),
+        "setpoints_ground": rec.ground.summary(),
         "speed_log": rec.speed_log,
         "altitude_log": rec.altitude_log,
         "leader": plan.reference.polynomial.evaluate(np.linspace(0.0, plan.duration, 4000))[:, :2].tolist(),
@@ -128,6 +130,7 @@ def collect(rec, cfg, settings: dict, config: Path, wall: float, speed: float, o
         "usable_j": settings["usable_j"],
         "refly": _refly_figures(rec.refly, out),
         **_holes_figures(cfg, wp),
+        "terrain": terrain_report.summary(cfg, tracks, wp, plan.formation_frame, out),
     }
 
 
@@ -449,13 +452,14 @@ def _dropout(run: dict) -> str:
 
 
 def write(out: Path, run: dict) -> Path:
-    figures = draw(out, run)
+    figures = draw(out, run) + terrain_report.draw(out, run)
     text = [
         f"# Mission report: {Path(run['config']).name}",
         "",
         _tables(run),
         _execution(run),
         _coverage(run),
+        terrain_report.section(run),
         _sorties(run),
         _dropout(run),
         "## Figures",

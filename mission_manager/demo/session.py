@@ -28,11 +28,12 @@ from formation_msgs.srv import RequestInspection
 from ..core.execution.snapshot import Phase
 from ..core.formation.progress import ahead_of
 from ..core.mission.holes import no_fly_union
+from ..monitor.ground import Ground
 from ..ros.conversions import msg_to_geometry
 from ..ros.qos import LATCHED, POSES, TRIGGERS, uav_subscriptions
 from ..ros.stamps import from_time
 from ..sim.faults import fault_epoch
-from .recorder import ContinuityRecorder, NoFlyRecorder
+from .recorder import ContinuityRecorder, GroundRecorder, NoFlyRecorder
 from .run import POSE_READERS
 
 PHASES = {p.value: p.name.lower() for p in Phase}  # MissionState.PHASE_*
@@ -55,6 +56,7 @@ class Record:
     goal: dict = field(default_factory=dict)
     continuity: ContinuityRecorder = field(default_factory=ContinuityRecorder)
     no_fly: NoFlyRecorder = field(default_factory=NoFlyRecorder)
+    ground: GroundRecorder = field(default_factory=GroundRecorder)
     start_wall: float = field(default_factory=time.monotonic)
     events: list[tuple[float, float, str, list[bool]]] = field(default_factory=list)  # t, tau, reason, active
     mission_start_t: float | None = None  # the first mission's clock start: demo.faults count from it
@@ -148,6 +150,9 @@ class DemoSession:
         self.rec.continuity.set_speeds(list(msg.agent_max_speeds))
         geometry = msg_to_geometry(msg.geometry)
         self.rec.no_fly.set_holes(no_fly_union(geometry.holes), geometry.hole_margin)
+        t = geometry.terrain
+        ground = None if t.flat else Ground(t.x0, t.y0, t.step, t.heights)
+        self.rec.ground.set_ground(ground, 0.5 * geometry.camera.length_per_altitude)
 
     def _on_split(self, msg: String) -> None:
         """The first mission's split (the report's sorties map and its planned energies)."""
@@ -213,6 +218,14 @@ class DemoSession:
         for i, p in enumerate(msg.positions, start=1):
             r.continuity.add(i, t, np.array([p.x, p.y, p.z]))
         r.no_fly.add(np.array([[p.x, p.y] for p in msg.positions]))
+        if msg.phase == MissionState.PHASE_EXECUTING and msg.mode == FormationOffsets.MODE_SURVEILLANCE:
+            active = list(msg.active) or [True] * len(msg.positions)
+            r.ground.add(
+                np.array([[p.x, p.y, p.z] for p in msg.positions]),
+                msg.formation_yaw,
+                np.asarray(msg.coverage_lengths),
+                np.asarray(active, dtype=bool),
+            )
         if not r.speed_log or t - r.speed_log[-1][0] >= 1.0:
             r.speed_log.append((t, msg.mission_time, float(np.hypot(v.x, v.y)), int(msg.phase)))
         if r.refly.get("requested"):

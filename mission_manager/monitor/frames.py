@@ -54,8 +54,7 @@ class FrameLedger(AreaLedger):
         Frames on one line that overlap their predecessor join its run (``ledger.Run``): the
         run images the hull of its first and last footprint, exactly their union, so the
         imaged ground is a union of runs, not of every frame."""
-        length, width = self.camera.footprint(z)
-        x, y = float(x), float(y)
+        x, y, length, width, gsd = self.camera.on_ground(float(x), float(y), z, yaw)
         self._frames.setdefault(agent, _Frames()).rows.append((t, x, y, yaw, length, width))
         run = self._runs.get(agent)
         if (
@@ -67,7 +66,7 @@ class FrameLedger(AreaLedger):
             return
         if run is not None:
             self._close(run)
-        self._runs[agent] = Run((x, y), (x, y), yaw, length, width, self.camera.gsd(z))
+        self._runs[agent] = Run((x, y), (x, y), yaw, length, width, gsd)
 
     def _close(self, run: Run) -> None:
         if run.length > 0.0 and run.width > 0.0:

@@ -16,6 +16,8 @@ from functools import cached_property
 
 import numpy as np
 
+from .ground import Ground
+
 
 def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
     """Corners (4, 2) of a footprint centred at (x, y): ``width`` along the heading ``yaw``,
@@ -106,9 +108,13 @@ def inside_polygon(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray
 
 @dataclass(frozen=True)
 class CameraModel:
+    """The nadir camera as the monitor measures it, over the ground it reads itself (SPEC
+    section 14: ``area.terrain_file``; flat without one)."""
+
     horizontal_fov: float
     vertical_fov: float
     image_width_px: int
+    ground: Ground | None = None  # the DEM this node read itself; None: flat at z = 0
 
     @cached_property
     def _per_metre(self) -> tuple[float, float]:
@@ -123,6 +129,26 @@ class CameraModel:
 
     def gsd(self, altitude: float) -> float:
         return self.footprint(altitude)[0] / self.image_width_px
+
+    def on_ground(self, x: float, y: float, z: float, yaw: float) -> tuple[float, float, float, float, float]:
+        """The footprint of a camera at (x, y, z) in map heading ``yaw`` on the ground: its
+        centre (x, y), length across and width along track, and GSD (length / W_px). Over
+        terrain the four edge rays (across and along, through the image's centre lines) are
+        cast to where they first meet the ground (``Ground.reach``), and the footprint is the
+        rectangle they span; flat, the centred rectangle of ``footprint(z)``."""
+        if self.ground is None:
+            length, width = self.footprint(z)
+            return x, y, length, width, length / self.image_width_px
+        s, c = math.sin(yaw), math.cos(yaw)
+        dirs = np.array([[s, -c], [-s, c], [c, s], [-c, -s]])  # right, left, ahead, behind
+        across, along = self._per_metre
+        tans = np.array([across, across, along, along]) * 0.5
+        r, lft, f, b = (float(v) for v in self.ground.reach(x, y, z, dirs, tans))
+        if not all(math.isfinite(v) for v in (r, lft, f, b)):
+            return x, y, 0.0, 0.0, math.inf  # a ray that never meets the ground: nothing imaged
+        dx, dy = 0.5 * (r - lft), 0.5 * (f - b)
+        length, width = r + lft, f + b
+        return x + dx * s + dy * c, y - dx * c + dy * s, length, width, length / self.image_width_px
 
 
 class CoverageGrid:
@@ -178,9 +204,9 @@ class CoverageGrid:
 
     def add(self, agent: int, x: float, y: float, z: float, yaw: float) -> None:
         """One pose of camera ``agent``: image the ground swept since its previous pose."""
-        length, width = self.camera.footprint(z)
+        x, y, length, width, gsd = self.camera.on_ground(x, y, z, yaw)
         rect = rectangle(x, y, yaw, length, width)
-        gsd = self.camera.gsd(z)
+        ground_gsd = gsd
         prev = self._last.get(agent)
         if prev is None:
             poly = convex_hull(rect)
@@ -188,15 +214,15 @@ class CoverageGrid:
             prev_rect, prev_gsd = prev
             poly = convex_hull(np.vstack([prev_rect, rect]))
             gsd = max(gsd, prev_gsd)  # the coarser of the two ends: conservative
-        self._last[agent] = (rect, self.camera.gsd(z))
+        self._last[agent] = (rect, ground_gsd)
         if length > 0 and width > 0:
             self._stamp(poly, gsd)
 
     def add_instant(self, poses: np.ndarray) -> None:
         """Poses (N, 4: x, y, z, yaw) of every camera at one instant: measure the overlap."""
         polys = []
-        for x, y, z, yaw in poses:
-            length, width = self.camera.footprint(z)
+        for x0, y0, z, yaw in poses:
+            x, y, length, width, _ = self.camera.on_ground(x0, y0, z, yaw)
             if length > 0 and width > 0:
                 polys.append(convex_hull(rectangle(x, y, yaw, length, width)))
         if not polys:

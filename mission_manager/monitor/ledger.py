@@ -111,9 +111,7 @@ class CoverageLedger(AreaLedger):
 
     def add(self, agent: int, x: float, y: float, z: float, yaw: float) -> None:
         """One pose of camera ``agent`` (map frame, camera centre and heading)."""
-        length, width = self.camera.footprint(z)
-        gsd = self.camera.gsd(z)
-        x, y = float(x), float(y)
+        x, y, length, width, gsd = self.camera.on_ground(float(x), float(y), z, yaw)
         self.samples += 1
         run = self._runs.get(agent)
         if run is not None and run.extends(x, y, yaw, length, width):

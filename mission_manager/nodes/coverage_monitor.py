@@ -23,6 +23,7 @@ import bisect
 import json
 import time
 from collections import deque
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -34,10 +35,12 @@ from std_msgs.msg import String
 
 from formation_msgs.msg import CameraTrigger, CoverageGaps, CoverageSummary, MissionState
 
+from ..dem import read_dem, terrain_reach
 from ..errors import InvalidHoles, InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
 from ..monitor.frames import FrameLedger
 from ..monitor.grid import CameraModel, CoverageGrid
+from ..monitor.ground import Ground
 from ..monitor.ledger import CoverageLedger, write_gaps
 from ..monitor.zones import MonitoredHoles, NoFlyWatch
 from ..parameters import MONITOR
@@ -97,6 +100,29 @@ def monitored_area(p: dict[str, Any]) -> tuple[np.ndarray, MonitoredHoles]:
     return np.asarray(flat, dtype=float).reshape(-1, 2), holes
 
 
+def monitored_ground(p: dict[str, Any], polygon: np.ndarray, width_px: int) -> Ground | None:
+    """The ground the footprints fall on, read by this node itself from area.terrain_file (SPEC
+    section 14) over the area and the line's reach (L from its own quality parameters), so
+    the ledger stays independent of the planner; None (flat) without a DEM."""
+    path = str(p["area.terrain_file"])
+    if not path:
+        return None
+    origin = list(p["area.origin"])
+    geo_origin = GeoOrigin(*(float(v) for v in origin)) if origin else None
+    if geo_origin is None and str(p["area.file"]):
+        _, geo_origin, _ = area_in_map(read_area(str(p["area.file"])), None)
+    gsd = required_gsd(
+        float(p["quality.coverage_length"]),
+        float(p["quality.gsd"]),
+        int(p["fleet.size"]),
+        width_px,
+        float(p["quality.side_overlap"]),
+    )
+    swath = gsd * width_px * int(p["fleet.size"]) * (1.0 - float(p["quality.side_overlap"]))
+    dem = read_dem(path, geo_origin, polygon, terrain_reach(swath))
+    return Ground(dem.x0, dem.y0, dem.step, dem.heights)
+
+
 class CoverageMonitor(Node):
     NAME = NAME
 
@@ -116,6 +142,7 @@ class CoverageMonitor(Node):
             float(p["quality.side_overlap"]),
         )
         polygon, holes = monitored_area(p)
+        camera = replace(camera, ground=monitored_ground(p, polygon, camera.image_width_px))
         self._grid = CoverageGrid(polygon, camera, float(p["monitor.cell"]) or None, holes=holes.rings)
         # the sweep's ledger and, in photo mode, the frames': one area, camera and gap rules
         ledger_args = (

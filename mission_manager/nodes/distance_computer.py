@@ -29,6 +29,7 @@ from ..core.execution.reference import FlightPlan, Formation, formation_at, form
 from ..core.execution.snapshot import Phase, Snapshot, TransitionMode
 from ..core.execution.triggers import FlownFrames
 from ..core.formation import law as formation
+from ..core.formation.terrain import on_terrain
 from ..core.planning.config import DISTANCE
 from ..core.planning.frames import Exposures, frame_schedule
 from ..errors import MissionError
@@ -241,7 +242,7 @@ class DistanceComputer(Node):
             )
             state = formation.step(prev, tau, ref, prev_ref, prev_yaw, yaw, target, self._gains, swath)
         self._paper = (plan.plan_id, state, tau)
-        off = formation.offsets(state, target, geo.line, yaw, swath)
+        off = on_terrain(formation.offsets(state, target, geo.line, yaw, swath), geo.terrain, geo.line)
         velocity = plan.reference.polynomial.evaluate(tau, 1)[:3] * rate
         return with_fleet(Formation(off, velocity, snap.mode, snap.phase, tau, rate), snap)
 

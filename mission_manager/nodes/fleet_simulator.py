@@ -30,8 +30,11 @@ from sensor_msgs.msg import BatteryState
 
 from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, PoseAck
 
+from ..core.mission.terrain import GridTerrain
 from ..core.planning.config import energy_model
+from ..dem import read_dem_extent
 from ..errors import InvalidParameter
+from ..geo import GeoOrigin
 from ..parameters import SIMULATOR
 from ..ros import params
 from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, TRIGGERS, family_publisher, uav_subscriptions
@@ -40,10 +43,21 @@ from ..sim.battery import Batteries
 from ..sim.camera import PoseHistory
 from ..sim.faults import FaultSpecError, fault_epoch, fault_state, parse_faults
 from ..sim.fleet import Fleet, TrackingGains
+from ..sim.ground import ground_contacts
 from ..sim.lockstep import LockstepGate, lockstep_offset
 from ._main import run
 
 NAME = SIMULATOR
+
+
+def world_ground(p: dict[str, Any]) -> GridTerrain | None:
+    """The simulated world's ground: the whole DEM of area.terrain_file about area.origin
+    (SPEC section 14), or None on flat ground (vehicles then land and take off at z = 0)."""
+    path = str(p["area.terrain_file"])
+    if not path:
+        return None
+    origin = list(p["area.origin"])
+    return GridTerrain.of(read_dem_extent(path, GeoOrigin(*(float(v) for v in origin)) if origin else None))
 
 
 class FleetSimulator(Node):
@@ -69,6 +83,9 @@ class FleetSimulator(Node):
         except FaultSpecError as exc:
             raise InvalidParameter(str(exc)) from exc
         self._announced: set = set()
+        # The ground (SPEC section 14): a vehicle that reaches it has crashed, stops and is silent.
+        self._ground = world_ground(p)
+        self._crashed = np.zeros(self._n, dtype=bool)
         self._time = float(p["sim.start_time"])
         self._setpoint_stamp = np.full(self._n, -np.inf)
         self._last_progress = time.monotonic()
@@ -263,7 +280,7 @@ class FleetSimulator(Node):
             substeps = max(1, round(advance / self._step))
             running = fleet.spawned & ~faults.stopped
             for _ in range(substeps):
-                fleet.step(advance / substeps, faults.stopped, faults.speed_factor)
+                fleet.step(advance / substeps, faults.stopped | self._crashed, faults.speed_factor)
                 if self._batteries is not None:
                     # a battery fault is the pack's: the one swapped in after it drains normally
                     factor = np.where(self._fresh_pack, 1.0, faults.drain_factor)
@@ -276,6 +293,7 @@ class FleetSimulator(Node):
                             f"({100 * left / self._batteries.full:.1f} %): battery swapped"
                         )
             self._time += advance
+            self._check_ground()
         self._last_wall = now
         self._last_progress = now
         self._due = max(self._due + self._wall_period, now - self._wall_period)
@@ -283,7 +301,7 @@ class FleetSimulator(Node):
         self._history.record(self._time, fleet.position, fleet.yaw, fleet.spawned)
         self._published = []
         for i, pub in enumerate(self._pose_pubs):
-            if not fleet.spawned[i] or faults.silent[i]:
+            if not fleet.spawned[i] or faults.silent[i] or self._crashed[i]:
                 continue
             self._published.append(i)
             msg = PoseStamped(header=header(self._time))
@@ -293,6 +311,22 @@ class FleetSimulator(Node):
             pub.publish(msg)
             if self._batteries is not None:
                 self._battery_pubs[i].publish(self._battery(i))
+
+    def _check_ground(self) -> None:
+        """A flying vehicle at or below the ground has crashed: it stops and reports no more
+        poses (its pose stream ends, as a real one's would)."""
+        if self._ground is None:
+            return
+        fleet = self._fleet
+        hit = ground_contacts(self._ground, fleet.position, fleet.spawned & ~self._crashed)
+        for i in np.flatnonzero(hit):
+            x, y, z = fleet.position[i]
+            below = float(self._ground.height(fleet.position[i : i + 1, :2])[0])
+            self.get_logger().error(
+                f"UAV {i + 1} hit the ground at t = {self._time:.1f} s at ({x:.1f}, {y:.1f}, {z:.1f}) m, ground at "
+                f"{below:.1f} m: crashed"
+            )
+        self._crashed |= hit
 
     def _battery(self, i: int) -> BatteryState:
         """UAV i's battery (0-based) at this step: the remaining share, the charge at the pack's

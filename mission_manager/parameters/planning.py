@@ -41,8 +41,16 @@ PLANNING: tuple[ParamSpec, ...] = (
         [],
         "WGS84 origin of the map frame [lat, lon, alt] (deg, deg, m); empty = the area file's first vertex. "
         "Needed to export a plan drawn as area.polygon",
-        nodes=_CAMERA_READERS,
+        nodes=(*_CAMERA_READERS, SIMULATOR),
         group=(0, 2, 3),
+    ),
+    _p(
+        "area.terrain_file",
+        "",
+        "DEM of the ground as a GeoTIFF (heights above mean sea level, any CRS GDAL knows), placed in map through "
+        "area.origin (its altitude is z = 0): every UAV then follows the ground under its own footprint (SPEC "
+        "section 14); empty = flat ground at z = 0",
+        nodes=(*_CAMERA_READERS, SIMULATOR),
     ),
     _p(
         "area.holes",

@@ -23,7 +23,9 @@ from ..core.mission.envelope import Envelope
 from ..core.mission.holes import NO_CARE, NO_FLY, holes_from_flat, holes_to_flat
 from ..core.mission.photo import PhotoSettings
 from ..core.mission.polygon import polygon_from_flat
+from ..core.mission.terrain import FLAT, GridTerrain, Terrain
 from ..core.trajectory.polynomial import PiecewisePolynomial
+from ..dem import dem_of_plan, terrain_reach
 from ..errors import InvalidPolygon, InvalidQuality, MalformedMessage
 from ..geo import GeoOrigin
 from . import path_cdr
@@ -108,6 +110,8 @@ def geometry_to_msg(g: geo.MissionGeometry, waypoints_digest: str = "") -> Missi
         lane_coverage_lengths=[float(v) for v in g.lane_swaths],
         lane_axis_yaws=[float(v) for v in g.lane_axes],
         respace_waypoints=[int(i) for i in g.respace],
+        terrain_file=getattr(g.terrain, "source", ""),
+        terrain_digest=getattr(g.terrain, "file_digest", ""),
     )
 
 
@@ -147,7 +151,18 @@ def msg_to_geometry(msg: MissionGeometry) -> geo.MissionGeometry:
         respace=tuple(int(i) for i in msg.respace_waypoints),
         side_overlap=float(msg.side_overlap),
         photo=photo,
+        terrain=_terrain_of(msg, origin),
     )
+
+
+def _terrain_of(msg: MissionGeometry, origin: GeoOrigin | None) -> Terrain:
+    """The ground a received plan was made over (its DEM read as the planner read it), FLAT
+    without one; TerrainError when the file cannot be used or has changed."""
+    if not msg.terrain_file:
+        return FLAT
+    polygon = polygon_from_flat(list(msg.polygon))
+    grid = dem_of_plan(msg.terrain_file, msg.terrain_digest, origin, polygon, terrain_reach(float(msg.coverage_length)))
+    return GridTerrain.of(grid)
 
 
 def photo_fields(g: geo.MissionGeometry) -> dict:

@@ -96,7 +96,14 @@ def join_to(d: Draft, s: SupervisorSettings, here: np.ndarray, tau: float) -> Jo
     geo = d.plan.geometry
     try:
         join = plan_join(
-            here, slots, geo.envelope, join_speed(d.plan), s.join_layer_spacing, d.frames.join_router, cruise=True
+            here,
+            slots,
+            geo.motion_envelope,
+            join_speed(d.plan),
+            s.join_layer_spacing,
+            d.frames.join_router,
+            cruise=True,
+            ground=geo.terrain,
         )
     except NoRoute as exc:
         raise CommandRefused(
@@ -202,7 +209,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
         direction,
         geo.line,
         geo.swath,
-        geo.envelope,
+        geo.motion_envelope,
         vel,
         acc,
         axes,

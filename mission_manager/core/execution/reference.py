@@ -23,6 +23,7 @@ import shapely
 from ..coverage.route import Router
 from ..formation import law as formation
 from ..formation.progress import LeaderReference, formation_yaw
+from ..formation.terrain import on_terrain
 from ..mission.geometry import MissionGeometry, digest
 from ..mission.holes import holes_to_flat, no_fly_union, no_fly_zone
 from ..trajectory.respace import blend_at, blend_derivatives
@@ -124,6 +125,7 @@ def plan_digest(
         *_holes_digest(geometry),
         *(() if reference.segment_swaths is None else (np.asarray(reference.segment_swaths),)),
         *(() if reference.segment_axes is None else ("axes", np.asarray(reference.segment_axes))),
+        *(() if geometry.terrain.flat else ("terrain", geometry.terrain.digest)),
     )
 
 
@@ -176,7 +178,7 @@ def formation_offsets(
     leader = formation.desired_leader(sigma, lengths, swath, side, yaw)
     state = formation.FormationState(tau, leader, lengths)
     layout = formation.Layout(lengths, np.asarray(assigned, dtype=bool), side)
-    return formation.offsets(state, layout, geo.line, yaw, swath)
+    return on_terrain(formation.offsets(state, layout, geo.line, yaw, swath), geo.terrain, geo.line)
 
 
 def surveillance_slots(plan: FlightPlan, tau: float, active: np.ndarray | None = None) -> np.ndarray:

@@ -83,10 +83,26 @@ def begin_return(d: Draft, s: SupervisorSettings, now: float, why: str, then: Ph
     geo = d.plan.geometry
     try:
         join = plan_join(
-            here, above, geo.envelope, join_speed(d.plan), s.join_layer_spacing, d.frames.join_router, cruise=True
+            here,
+            above,
+            geo.motion_envelope,
+            join_speed(d.plan),
+            s.join_layer_spacing,
+            d.frames.join_router,
+            cruise=True,
+            ground=geo.terrain,
         )
     except NoRoute:  # a UAV inside a hole's margin: straight home on its layer (flying home comes first)
-        join = plan_join(here, above, geo.envelope, join_speed(d.plan), s.join_layer_spacing, None, cruise=True)
+        join = plan_join(
+            here,
+            above,
+            geo.motion_envelope,
+            join_speed(d.plan),
+            s.join_layer_spacing,
+            None,
+            cruise=True,
+            ground=geo.terrain,
+        )
         why += " (straight home: no path round the no-fly holes)"
     d.phase = Phase.RETURNING
     d.hold = None

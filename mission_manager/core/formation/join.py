@@ -30,6 +30,7 @@ import numpy as np
 from ...errors import InvalidLimits
 from ..coverage.route import NoRoute, Router
 from ..mission.envelope import Envelope
+from ..mission.terrain import Terrain
 from ..trajectory.profile import PEAK_ACCEL, PEAK_SPEED, cruise_shape, minimum_jerk
 
 MIN_MOVE = 0.5  # [m]: closer than this to its slot, an agent needs no join
@@ -131,6 +132,39 @@ def layers_for(start: np.ndarray, goal: np.ndarray, envelope: Envelope, spacing:
     return layers
 
 
+#: How far apart ``clear_of_ground`` samples the level paths against the ground [m].
+GROUND_STEP = 2.0
+
+
+def clear_of_ground(layers: np.ndarray, path: np.ndarray, ground: Terrain, envelope: Envelope) -> np.ndarray:
+    """The layers (N,) raised together, as little as needed, so that every agent's level path
+    ``path`` (K + 2, N, 2) keeps limits.min_altitude (1 m without one) above the ground under it
+    all the way; raises InvalidLimits when the ground along a path varies more than the
+    altitude bounds leave room for (no layer keeps it within limits.max_altitude above the
+    lowest ground it passes)."""
+    lo_agl = envelope.min_altitude if envelope.min_altitude > 0.0 else 1.0
+    need, low = [], []
+    for i in range(path.shape[1]):
+        pts = [path[0, i]]
+        for a, b in itertools.pairwise(path[:, i]):
+            k = max(1, math.ceil(float(np.linalg.norm(b - a)) / GROUND_STEP))
+            pts.append(a + np.outer(np.arange(1, k + 1) / k, b - a))
+        z = ground.height(np.vstack(pts))
+        need.append(float(z.max()) + lo_agl - layers[i])
+        low.append(float(z.min()))
+    raised = layers + max(0.0, max(need))
+    if envelope.max_altitude > 0.0:
+        over = raised - np.array(low) - envelope.max_altitude
+        if over.max() > 1e-9:
+            i = int(np.argmax(over))
+            raise InvalidLimits(
+                f"UAV {i + 1}'s join flies over ground that rises {max(need) + layers[i] - low[i] - lo_agl:.1f} m "
+                f"along its way: no level layer keeps it between limits.min_altitude = {lo_agl:g} m and "
+                f"limits.max_altitude = {envelope.max_altitude:g} m above the ground"
+            )
+    return raised
+
+
 def level_corners(start: np.ndarray, goal: np.ndarray, router: Router | None) -> np.ndarray:
     """(K, N, 2): the corners of every agent's level path round the router's obstacle, padded
     with the slot for agents with fewer (K = 0 when every straight leg is clear). Raises
@@ -165,17 +199,24 @@ def plan_join(
     spacing: float = 5.0,
     router: Router | None = None,
     cruise: bool = False,
+    ground: Terrain | None = None,
 ) -> Join | None:
     """The join from ``start`` to ``goal`` (N, 3), or None when every agent is already within
     ``MIN_MOVE`` of its slot; with ``router``, level paths round its obstacle (raises NoRoute
     when an agent has none). With ``cruise``, a level leg long enough to gain by it ramps up to
     the cruise speed, holds it and ramps down (``profile.cruise_shape``) instead of the
-    rest-to-rest minimum-jerk move (the supervisor's joins, a sortie's take-off and return)."""
+    rest-to-rest minimum-jerk move (the supervisor's joins, a sortie's take-off and return).
+    Over ``ground`` (SPEC section 14) the layers are raised until every level path keeps
+    limits.min_altitude above the ground under it (``clear_of_ground``)."""
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     if float(np.linalg.norm(goal - start, axis=1).max()) < MIN_MOVE:
         return None
+    corners = level_corners(start, goal, router)
+    path = np.concatenate([start[None, :, :2], corners, goal[None, :, :2]])
     layers = layers_for(start, goal, envelope, spacing)
+    if ground is not None and not ground.flat:
+        layers = clear_of_ground(layers, path, ground, envelope)
     a_v = 0.5 * envelope.max_agent_acceleration
     a_h = envelope.max_agent_acceleration
 
@@ -200,8 +241,6 @@ def plan_join(
         t = d / cruise_speed + ramp
         return t, ramp / t
 
-    corners = level_corners(start, goal, router)
-    path = np.concatenate([start[None, :, :2], corners, goal[None, :, :2]])
     legs = [cruising(a, b) for a, b in itertools.pairwise(path)]
     durations = np.array([vertical(layers - start[:, 2]), *(t for t, _ in legs), vertical(goal[:, 2] - layers)])
     ramps = np.array([0.0, *(r for _, r in legs), 0.0])

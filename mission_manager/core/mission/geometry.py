@@ -4,7 +4,6 @@ the trajectory carries it, so no other node keeps a parameter copy of its own.""
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -13,8 +12,15 @@ import numpy as np
 from ...geo import GeoOrigin
 from .camera import Camera, LineCamera
 from .envelope import Envelope
+from .hashing import digest  # noqa: F401  (the plan id's hash, re-exported for its users)
 from .holes import Hole
 from .photo import PhotoSettings, SpeedBound
+from .terrain import FLAT, Terrain
+
+#: Over terrain, the share of limits.max_climb_rate / max_descent_rate a UAV's following of the
+#: ground may take (the trajectory slows the leader over steep ground to keep it); the
+#: formation's own climbs and descents (transitions, joins, re-spacing) are paced by the rest.
+TERRAIN_RATE_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,7 @@ class MissionGeometry:
     respace: tuple[int, ...] = ()  # waypoint indices where the line re-spaces (or turns) between lanes
     side_overlap: float = 0.0  # s: neighbouring footprints overlap by s of their length (SPEC section 13)
     photo: PhotoSettings | None = None  # camera.mode photo: frames (SPEC section 13); None: video
+    terrain: Terrain = FLAT  # the ground (SPEC section 14): area.terrain_file in map; FLAT: z = 0
 
     @cached_property
     def camera_speed_bound(self) -> SpeedBound | None:
@@ -47,6 +54,25 @@ class MissionGeometry:
         shares = np.repeat(np.array([self.swath, *self.lane_swaths]) / n, n)  # every UAV on every line
         bound = self.photo.speed_bound(self.line.footprint_width(shares), self.line.gsd(shares))
         return replace(bound, agent=(bound.agent - 1) % n + 1)
+
+    @cached_property
+    def motion_envelope(self) -> Envelope:
+        """The envelope the formation's own motions (transitions, joins, re-spacing) are paced
+        by: over terrain, the climb and descent rates less the share the ground's rises and
+        falls may take of them (``TERRAIN_RATE_SHARE``; the trajectory keeps the leader slow
+        enough for that share), so both together stay within the limits. Flat: the envelope."""
+        if self.terrain.flat:
+            return self.envelope
+        keep = 1.0 - TERRAIN_RATE_SHARE
+        env = self.envelope
+        return replace(env, max_climb_rate=env.max_climb_rate * keep, max_descent_rate=env.max_descent_rate * keep)
+
+    @property
+    def ground_rates(self) -> tuple[float, float]:
+        """The climb and descent rates [m/s] the ground may demand of a UAV following it (the
+        other share of the limits: ``motion_envelope``)."""
+        env = self.envelope
+        return env.max_climb_rate * TERRAIN_RATE_SHARE, env.max_descent_rate * TERRAIN_RATE_SHARE
 
     @cached_property
     def line(self) -> LineCamera:
@@ -70,20 +96,6 @@ class MissionGeometry:
     @property
     def surveillance_gsd(self) -> float:
         return float(self.line.gsd(self.surveillance_length))
-
-
-def digest(*arrays: np.ndarray | float | str) -> str:
-    """sha256 (hex) of a canonical serialisation: float64 arrays by their bytes, strings UTF-8.
-    The same inputs give the same digest on every machine (little-endian float64)."""
-    h = hashlib.sha256()
-    for a in arrays:
-        if isinstance(a, str):
-            data = a.encode()
-        else:
-            data = np.ascontiguousarray(np.asarray(a, dtype="<f8")).tobytes()
-        h.update(len(data).to_bytes(8, "little"))
-        h.update(data)
-    return h.hexdigest()
 
 
 def line_centres(fleet_size: int, swath: float) -> np.ndarray:

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ...errors import AreaFileError, AreaProblem, InvalidParameter, InvalidPolygon
+from ...dem import read_dem, terrain_reach
+from ...errors import AreaFileError, AreaProblem, InvalidParameter, InvalidPolygon, TerrainError, TerrainProblem
 from ...geo import GeoOrigin, area_in_map, check_lat_lon, read_area
 from ...parameters import (  # noqa: F401  (the schema's names, re-exported for the core's users)
     COVERAGE,
@@ -49,6 +50,7 @@ from ..mission.geometry import MissionGeometry
 from ..mission.holes import Hole, holes_from_flat, validate_holes
 from ..mission.photo import PhotoSettings
 from ..mission.polygon import polygon_from_flat, validate_polygon
+from ..mission.terrain import FLAT, GridTerrain, Terrain
 from ..trajectory.settings import TrajectorySettings
 
 
@@ -183,6 +185,21 @@ def area_from(v: Mapping[str, Any]) -> tuple[np.ndarray, GeoOrigin | None, tuple
     return outer, origin, (), validate_holes(outer, holes)
 
 
+def terrain_from(v: Mapping[str, Any], origin: GeoOrigin | None, polygon: np.ndarray, swath: float) -> Terrain:
+    """The ground of ``area.terrain_file`` in map over the area and the line's reach (the swath
+    L beyond every edge), or FLAT without one (SPEC section 14)."""
+    path = str(v.get("area.terrain_file", ""))
+    if not path:
+        return FLAT
+    if str(v.get("camera.mode", "video")) == "photo":
+        raise TerrainError(
+            f"area.terrain_file = {path!r} with camera.mode photo: over terrain a frame's ground footprint along "
+            "track changes with the slope, and the front overlap is not yet guaranteed there; fly video, or flat",
+            TerrainProblem.PHOTO,
+        )
+    return GridTerrain.of(read_dem(path, origin, polygon, terrain_reach(swath)))
+
+
 def area_notes(values: Mapping[str, Any]) -> tuple[str, ...]:
     """What the log should say about the area as given (holes read and covered, for now)."""
     return area_from(validate(with_defaults(values, node_parameter_names(COVERAGE))))[2]
@@ -220,6 +237,7 @@ def mission_geometry(values: Mapping[str, Any]) -> tuple[MissionGeometry, float]
         float(v["area.hole_margin"]),
         side_overlap=overlap,
         photo=photo_from(v),
+        terrain=terrain_from(v, origin, polygon, swath),
     )
     envelope.check_layout(
         np.array([geometry.surveillance_length]),

@@ -9,14 +9,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...errors import InvalidLimits
+from ...errors import AboveMaxAltitude, BelowMinAltitude, InvalidLimits, TerrainError, TerrainProblem
 from ..coverage.lanes import CoveragePlan, plan_from_waypoints
 from ..execution.reference import FlightPlan, plan_digest
 from ..formation.law import rotate, surveillance_layout
 from ..formation.progress import LeaderReference, formation_yaw
 from ..mission.geometry import MissionGeometry, line_centres
 from ..mission.holes import no_fly_union
+from ..mission.placement import occlusions, place
 from ..trajectory.feasibility import dense_samples
+from ..trajectory.ground import GroundFollowing
 from ..trajectory.optimiser import Clearance, LeaderTrajectory, LineSwing, optimise_trajectory
 from ..trajectory.polynomial import PiecewisePolynomial
 from ..trajectory.respace import blend_at, blend_derivatives, fitted_geometry, line_yaw, respacing, with_lane_axes
@@ -36,7 +38,8 @@ class AgentFlight:
     gsd: float
     max_speed: float  # v_i: the largest speed of its reference (dense) [m/s]
     length: float  # length of its path (dense) [m]
-    samples: np.ndarray  # (k, 5): t, x, y, z, yaw
+    samples: np.ndarray  # (k, 5): t, x, y, z, yaw; z in map (over terrain: the ground's plus the height above it)
+    agl: np.ndarray  # (k,): height above the ground under the camera at the samples' times [m] (SPEC section 14)
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,30 @@ def clearance(geometry: MissionGeometry, frame: str) -> Clearance | None:
     return Clearance(zone, geometry.hole_margin, x, frame, geometry.swath)
 
 
+def ground_following(geometry: MissionGeometry, frame: str) -> GroundFollowing | None:
+    """The trajectory's check of the line following the ground (SPEC section 14): the line in
+    surveillance and the share of the climb and descent rates the ground may take (None on
+    flat ground)."""
+    if geometry.terrain.flat:
+        return None
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
+    lengths = np.asarray(geometry.line.footprint(layout.targets), dtype=float)
+    climb, descent = geometry.ground_rates
+    return GroundFollowing(
+        geometry.terrain,
+        line_centres(geometry.fleet_size, geometry.swath),
+        lengths,
+        np.asarray(geometry.line.altitude(layout.targets), dtype=float),
+        0.5 * geometry.camera.length_per_altitude,
+        frame,
+        geometry.swath,
+        climb,
+        descent,
+        0.5 * float(np.max(geometry.line.footprint_width(layout.targets))),
+        geometry.envelope.max_agent_speed,
+    )
+
+
 def solve_leader(coverage: CoveragePlan, config: MissionConfig) -> LeaderTrajectory:
     """The optimiser's trajectory of a coverage plan, as the graph would solve it: over the
     waypoints as received (mission/waypoints) with the geometry published beside them, within
@@ -91,6 +118,7 @@ def solve_received(
         line_swing(geometry, frame),
         clearance(geometry, frame),
         respacing(geometry, received.lane_of),
+        ground_following(geometry, frame),
     )
 
 
@@ -187,6 +215,55 @@ def flight_kinematics(plan: FlightPlan, settings: TrajectorySettings) -> tuple[n
     return reference_kinematics(plan.reference, plan.geometry, plan.formation_frame, settings)
 
 
+#: Time between the instants ``check_ground`` checks the line over the ground at [s].
+GROUND_CHECK_DT = 1.0
+#: How far the ground may rise above a footprint's edge ray before the edge counts as hidden [m].
+OCCLUSION_ROOM = 0.01
+
+
+def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: str) -> None:
+    """Over terrain (SPEC section 14), the line in surveillance every GROUND_CHECK_DT of the
+    plan: every camera's height above the ground under it within limits.min_altitude /
+    max_altitude, and both edge rays of every footprint reaching the ground at its edge (no
+    rise of the ground in between, OCCLUSION_ROOM): else the footprints would not meet there.
+    Raises BelowMinAltitude / AboveMaxAltitude / TerrainError (TOO_STEEP) with where."""
+    if geometry.terrain.flat:
+        return
+    probe = FlightPlan("", reference, geometry, frame, 0.0, 0.0, 0.0, np.zeros(geometry.fleet_size))
+    t = np.append(np.arange(0.0, reference.duration, GROUND_CHECK_DT), reference.duration)
+    positions, yaw, agl = surveillance_placement(geometry, probe, t)
+    env = geometry.envelope
+    i, k = np.unravel_index(int(np.argmin(agl)), agl.shape)
+    if env.min_altitude > 0.0 and agl[i, k] < env.min_altitude * (1.0 - 1e-9):
+        raise BelowMinAltitude(
+            f"over the ground, agent {i + 1} is {agl[i, k]:.2f} m above it at t = {t[k]:.1f} s "
+            f"({positions[i, k, 0]:.0f}, {positions[i, k, 1]:.0f}), below limits.min_altitude = {env.min_altitude:g} m"
+        )
+    i, k = np.unravel_index(int(np.argmax(agl)), agl.shape)
+    if env.max_altitude > 0.0 and agl[i, k] > env.max_altitude * (1.0 + 1e-9):
+        raise AboveMaxAltitude(
+            f"over the ground, agent {i + 1} is {agl[i, k]:.2f} m above it at t = {t[k]:.1f} s "
+            f"({positions[i, k, 0]:.0f}, {positions[i, k, 1]:.0f}), above limits.max_altitude = {env.max_altitude:g} m"
+        )
+    # Moving from a footprint's edge towards its camera the edge ray rises 1/a per metre; ground
+    # nowhere steeper than that cannot rise above it, and needs no check.
+    a = 0.5 * geometry.camera.length_per_altitude
+    reach = np.array([positions[..., 0].min(), positions[..., 1].min()]) - geometry.swath
+    far = np.array([positions[..., 0].max(), positions[..., 1].max()]) + geometry.swath
+    if geometry.terrain.max_slope(reach, far) < 1.0 / a:
+        return
+    centres, lengths = surveillance_centres(geometry, probe, t)
+    hidden = occlusions(geometry.terrain, positions, centres, yaw[None, :], lengths)
+    i, k = np.unravel_index(int(np.argmax(hidden)), hidden.shape)
+    if hidden[i, k] > OCCLUSION_ROOM:
+        raise TerrainError(
+            f"the ground rises {hidden[i, k]:.2f} m into agent {i + 1}'s view of its footprint's edge at t = "
+            f"{t[k]:.1f} s ({positions[i, k, 0]:.0f}, {positions[i, k, 1]:.0f}): its footprint would not meet its "
+            "neighbour's there; fly higher (a longer coverage length) or lanes along the slope",
+            TerrainProblem.TOO_STEEP,
+        )
+
+
 def build_flight_plan(
     trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
 ) -> tuple[FlightPlan, np.ndarray]:
@@ -199,6 +276,7 @@ def build_flight_plan(
         trajectory.segment_axes,
     )
     speeds, lengths = reference_kinematics(reference, geometry, frame, settings)
+    check_ground(geometry, reference, frame)
     plan_id = plan_digest(
         reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
     )
@@ -216,22 +294,44 @@ def build_flight_plan(
 
 
 def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
-    times ``t``: positions (N, k, 3) in map and the formation yaw (k,)."""
+    """Every agent's camera centre in surveillance at mission times ``t``: positions (N, k, 3)
+    in map (over the terrain) and the formation yaw (k,) (``surveillance_placement``)."""
+    positions, yaw, _ = surveillance_placement(geometry, plan, t)
+    return positions, yaw
+
+
+def surveillance_centres(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's footprint centre on the ground in surveillance (N, k, 2) at mission times
+    ``t`` (the flat law's camera centres) and its across-track length (N, k)."""
     ref = plan.reference
     sigma = ref.polynomial.evaluate(t)
     yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
     x = line_centres(geometry.fleet_size, geometry.swath)
-    h = np.asarray(geometry.line.altitude(layout.targets), dtype=float)
+    lengths = np.asarray(geometry.line.footprint(layout.targets), dtype=float)
     scale = np.asarray(ref.swath_scale(t, geometry.swath), dtype=float)  # 1 but in fitted cells
-    out = np.empty((geometry.fleet_size, len(t), 3))
+    centres = np.empty((geometry.fleet_size, len(t), 2))
     for i in range(geometry.fleet_size):
         offset = np.zeros((len(t), 3))
         offset[:, 0] = x[i] * scale
-        out[i, :, :2] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
-        out[i, :, 2] = h[i] * scale
-    return out, yaw
+        centres[i] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
+    return centres, lengths[:, None] * scale
+
+
+def surveillance_placement(
+    geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
+    times ``t``: positions (N, k, 3) in map, placed over the terrain (``mission.placement``),
+    the formation yaw (k,) and the heights above the ground under the cameras (N, k)."""
+    yaw = np.asarray(formation_yaw(plan.reference, t, plan.formation_frame), dtype=float)
+    centres, lengths = surveillance_centres(geometry, plan, t)
+    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
+    scale = np.asarray(plan.reference.swath_scale(t, geometry.swath), dtype=float)
+    heights = np.asarray(geometry.line.altitude(layout.targets), dtype=float)[:, None] * scale  # as ever, to the bit
+    a = 0.5 * geometry.camera.length_per_altitude
+    out, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
+    return out, yaw, agl
 
 
 def surveillance_flights(
@@ -241,7 +341,7 @@ def surveillance_flights(
     duration = plan.reference.duration
     t = np.arange(0.0, duration + 0.5 * dt, dt)
     t[-1] = min(t[-1], duration)
-    tracks, yaw = surveillance_tracks(geometry, plan, t)
+    tracks, yaw, agl = surveillance_placement(geometry, plan, t)
     lengths = surveillance_layout(geometry.fleet_size, geometry.swath).targets
     flights = []
     for i in range(geometry.fleet_size):
@@ -251,11 +351,12 @@ def surveillance_flights(
                 i + 1,
                 float(geometry.line.footprint(lengths[i])),
                 float(geometry.line.footprint_width(lengths[i])),
-                float(tracks[i, 0, 2]),
+                float(agl[i, 0]),
                 float(geometry.line.gsd(lengths[i])),
                 float(plan.agent_max_speeds[i]),
                 float(lengths_flown[i]),
                 samples,
+                agl[i],
             )
         )
     return tuple(flights)

@@ -257,11 +257,11 @@ def sortie_joins(
     return (from the slots ``last`` to LAST_METRE above the spots): the section 9 join
     (altitude layers ``spacing`` apart, round the no-fly holes of ``router``,
     ``join_router(plan.geometry)``) at the supervisor's join speed, its long level legs cruising."""
-    env, speed = plan.geometry.envelope, join_speed(plan)
+    env, speed = plan.geometry.motion_envelope, join_speed(plan)
     above = np.asarray(spots, dtype=float) + np.array([0.0, 0.0, LAST_METRE])
     return (
-        plan_join(spots, first, env, speed, spacing, router, cruise=True),
-        plan_join(last, above, env, speed, spacing, router, cruise=True),
+        plan_join(spots, first, env, speed, spacing, router, cruise=True, ground=plan.geometry.terrain),
+        plan_join(last, above, env, speed, spacing, router, cruise=True, ground=plan.geometry.terrain),
     )
 
 
@@ -360,6 +360,7 @@ def plan_sorties(
     t_fine = np.interp(np.arange(fine * (len(taus) - 1) + 1) / fine, np.arange(len(taus)), taus)
     tracks, yaw = surveillance_tracks(plan.geometry, plan, t_fine)
     spots = home_spots(np.asarray(home, dtype=float), plan.geometry.fleet_size, home_spacing, float(yaw[0]))
+    spots[:, 2] = plan.geometry.terrain.height(spots[:, :2])  # on the ground (SPEC section 14; 0 when flat)
     costs = plan_costs(plan, tracks, taus, spots, model, layer_spacing, fine)
     try:
         result = split_with_ramps(plan, model, costs)

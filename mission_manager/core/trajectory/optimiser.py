@@ -42,6 +42,15 @@ import shapely
 from ...errors import TrajectoryInfeasible
 from ..coverage.lanes import CoveragePlan
 from .feasibility import dense_check, dense_samples, worst_per_segment
+from .ground import (
+    GroundFollowing,
+    GroundSlowdown,
+    climb_excess,
+    ground_caps,
+    ground_slowdowns,
+    segment_slopes,
+    steep_segments,
+)
 from .knots import KnotConstraints, KnotProblem
 from .polynomial import PiecewisePolynomial
 from .qp import BandedQP
@@ -82,6 +91,7 @@ class LeaderTrajectory:
     timings: dict[str, float] = field(default_factory=dict)
     segment_swaths: np.ndarray | None = None  # L at the end of each segment (core/respace.py); None: uniform
     segment_axes: np.ndarray | None = None  # the line's axis at the end of each segment [rad]; None: lane_axis_yaw
+    ground_slowdowns: tuple[GroundSlowdown, ...] = ()  # where steep ground slows the leader (SPEC section 14)
 
     @property
     def duration(self) -> float:
@@ -248,9 +258,12 @@ def optimise_trajectory(
     swing: LineSwing | None = None,
     clearance: Clearance | None = None,
     respacing: Respacing | None = None,
+    ground: GroundFollowing | None = None,
 ) -> LeaderTrajectory:
     """Constrained minimum-jerk leader trajectory through every waypoint of ``plan``; with a
     ``swing``, also within the agents' bounds for a line rotating with the heading; with a
+    ``ground``, slow enough that no UAV following the terrain climbs or descends faster than
+    it allows (``ground``); with a
     ``clearance``, no camera centre within the margin of a no-fly hole: a segment whose curve
     breaks it is flown from rest to rest, so exactly along the planned straight line (the
     planner keeps those clear), and the trajectory is solved again. With a ``respacing``, the
@@ -259,7 +272,7 @@ def optimise_trajectory(
     # the segments whose curve breaks the no-fly margin.
     rest = np.zeros(0, dtype=int) if respacing is None else np.asarray(respacing.waypoints, dtype=int)
     for _ in range(MAX_CLEARANCE_ROUNDS + 1):
-        trajectory, knots = _optimise(plan, settings, swing, rest)
+        trajectory, knots = _optimise(plan, settings, swing, rest, ground)
         hold = np.full(len(trajectory.polynomial.durations), -1)
         if respacing is not None:
             trajectory, hold = _with_holds(trajectory, knots, respacing)
@@ -353,7 +366,11 @@ def _allocate(
 
 
 def _optimise(
-    plan: CoveragePlan, settings: TrajectorySettings, swing: LineSwing | None, rest: np.ndarray
+    plan: CoveragePlan,
+    settings: TrajectorySettings,
+    swing: LineSwing | None,
+    rest: np.ndarray,
+    ground: GroundFollowing | None = None,
 ) -> tuple[LeaderTrajectory, np.ndarray]:
     """One solve of ``optimise_trajectory`` with the leader at rest at the waypoints ``rest``
     (they stay knots); returns the trajectory and its knots (waypoint indices)."""
@@ -367,6 +384,12 @@ def _optimise(
     # Stretching state: a speed cap per waypoint (the allocation slows where the optimiser found
     # it too fast) and a factor per waypoint segment on a rest-to-rest duration (no speed to lower).
     caps = np.full(len(plan.waypoints), np.inf)
+    slowdowns: tuple[GroundSlowdown, ...] = ()
+    slopes = np.zeros(len(plan.waypoints) - 1)
+    if ground is not None and not ground.terrain.flat:
+        slopes = segment_slopes(plan.waypoints, ground)
+        caps = ground_caps(slopes, ground, settings)
+        slowdowns = ground_slowdowns(plan.waypoints, slopes, caps, settings.cruise_speed)
     longer = np.ones(len(plan.waypoints) - 1)
     tol = settings.check_tolerance
     assembly = solve = 0.0
@@ -388,10 +411,14 @@ def _optimise(
             states = problem.states(z)
             poly = _assemble(problem, states, plan, knots, settings.altitude)
             offending = swing_excess(poly, swing, settings) if swing is not None else offending[:0]
+            if ground is not None:
+                # the agents' speed bound covers the line's ends swinging round in the heading frame
+                steep = steep_segments(knots, slopes, ground, ground.speed_bound)
+                offending = np.union1d(offending, climb_excess(poly, plan.frame.yaw, ground, settings, segments=steep))
             if offending.size == 0:
                 break
         if stretch == settings.max_stretch_rounds:
-            what = "the line's swing (agent bounds)" if z is not None else "limits"
+            what = "the line's swing (agent bounds) or the ground's climbs" if z is not None else "limits"
             raise TrajectoryInfeasible(
                 f"{what}: v_max = {settings.max_speed} m/s, a_max = {settings.max_acceleration} m/s^2 "
                 f"still violated on {offending.size} segment(s) after {stretch} stretching rounds "
@@ -426,6 +453,7 @@ def _optimise(
         cut_rounds=cut_rounds,
         cuts=n_cuts,
         timings=timings,
+        ground_slowdowns=slowdowns,
     )
     return trajectory, knots
 

@@ -210,7 +210,7 @@ def respacing(geometry: MissionGeometry, lane_of: np.ndarray) -> Respacing | Non
     if lane_axes is not None:
         axes = lane_axes[lane_of[points]]
         turns = np.diff(np.concatenate([[lane_axes[0]], axes]))
-    n, cam, env = geometry.fleet_size, geometry.line, geometry.envelope
+    n, cam, env = geometry.fleet_size, geometry.line, geometry.motion_envelope
     holds = np.array(
         [hold_duration(a, b, n, cam, env, t) for a, b, t in zip(before, after, turns, strict=True)], dtype=float
     )

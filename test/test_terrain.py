@@ -1,0 +1,269 @@
+"""Terrain following (SPEC section 14), checked against closed forms and independent geometry.
+
+- Placement (``mission.placement``): on a plane tilted across the lanes the camera stands
+  g a^2 h uphill of its footprint's centre, h (1 - g^2 a^2) above the ground under it; tilted
+  along them it stands over the centre at h; over a bowl's centre at h + B (1 - cos(pi l / 2R)) / 2.
+- The footprints on the ground: the coverage monitor's own ray cast (``monitor.ground``, no
+  planner code) finds every footprint's edges where the flat law put them, so neighbours meet
+  (overlap by s) and the ground GSD is the flat one.
+- Vertical speeds: on a plane tilted along the lanes every UAV climbs at g v, and the leader is
+  slowed to rate / g (less the cut margin) there, as the plan reports.
+- Random DEMs (hypothesis, derandomised): no gap, no GSD above the requirement, no height
+  above ground out of bounds and no vertical speed beyond the ground's share of the limits, on
+  a dense check of the sampled setpoints against the DEM.
+- Flat ground gives today's plan, to the bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+
+from mission_manager.core.execution.reference import formation_offsets, surveillance_slots
+from mission_manager.core.formation.terrain import on_terrain
+from mission_manager.core.mission.geometry import TERRAIN_RATE_SHARE
+from mission_manager.core.mission.placement import occlusions, place
+from mission_manager.core.mission.terrain import FLAT, GridTerrain, Landform
+from mission_manager.core.planning.config import mission_config
+from mission_manager.core.planning.plan import (
+    ground_following,
+    plan_mission,
+    surveillance_centres,
+    surveillance_placement,
+)
+from mission_manager.core.trajectory.feasibility import dense_samples
+from mission_manager.core.trajectory.ground import vertical_speeds
+from mission_manager.core.trajectory.settings import TrajectorySettings
+from mission_manager.errors import BelowMinAltitude, ErrorCode, TerrainError, TerrainProblem
+from mission_manager.monitor.ground import Ground
+
+from factories import SMALL, mission
+
+A = math.tan(math.radians(21.0))  # tan(alpha / 2) of the default camera (42 deg)
+STRIP = {
+    "area.polygon": [0.0, 0.0, 800.0, 0.0, 800.0, 200.0, 0.0, 200.0],
+    "fleet.size": 4,
+    "quality.coverage_length": 100.0,
+}
+
+
+def over(values: dict, ground) -> object:
+    """The plan of ``values`` over ``ground`` (as area.terrain_file would give it)."""
+    cfg = mission_config(values)
+    return plan_mission(replace(cfg, geometry=replace(cfg.geometry, terrain=ground)))
+
+
+def monitor_ground(ground: GridTerrain) -> Ground:
+    """The coverage monitor's own model of the same DEM."""
+    return Ground(ground.x0, ground.y0, ground.step, ground.heights)
+
+
+def edges(ground: Ground, positions: np.ndarray, yaw: np.ndarray, tan_half: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every camera's footprint edges across track (left, right), as distances along F's +x from
+    the camera, cast by the monitor's ray model: positions (k, 3), yaw (k,)."""
+    right = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    k = len(positions)
+    p = np.vstack([positions, positions])
+    hit = ground.reach(p[:, 0], p[:, 1], p[:, 2], np.vstack([right, -right]), np.full(2 * k, tan_half))
+    return hit[k:], hit[:k]
+
+
+# --- placement: closed forms -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("g", [-0.35, -0.1, 0.05, 0.3])
+def test_on_a_plane_tilted_across_the_lanes_the_camera_stands_uphill_and_lower(g):
+    h = 40.0
+    ground = Landform(slope=(g, 0.0), z0=7.0)
+    centre = np.array([[25.0, -4.0]])
+    positions, agl = place(ground, centre, math.pi / 2, np.array([2 * A * h]), np.array([h]), A)  # across = +x
+    assert agl[0] == pytest.approx(h * (1.0 - g * g * A * A), rel=1e-12)
+    assert positions[0, 0] == pytest.approx(25.0 + g * A * A * h, rel=1e-12)
+    assert positions[0, 1] == pytest.approx(-4.0, abs=1e-12)
+    assert positions[0, 2] == pytest.approx(7.0 + g * 25.0 + h, rel=1e-12)  # the edges' mean: the centre's ground
+
+
+def test_on_a_plane_tilted_along_the_lanes_the_camera_stands_over_the_centre_at_h():
+    h = 30.0
+    ground = Landform(slope=(0.0, 0.25))
+    positions, agl = place(ground, np.array([[3.0, 50.0]]), math.pi / 2, np.array([2 * A * h]), np.array([h]), A)
+    assert positions[0, :2] == pytest.approx([3.0, 50.0], abs=1e-12)
+    assert agl[0] == pytest.approx(h, rel=1e-12)
+    assert positions[0, 2] == pytest.approx(0.25 * 50.0 + h, rel=1e-12)
+
+
+def test_over_a_bowls_centre_the_camera_is_higher_by_the_rise_to_the_footprints_edges():
+    h, depth, radius = 35.0, 12.0, 200.0
+    ground = Landform(bowl=depth, bowl_at=(0.0, 0.0), bowl_radius=radius)
+    half = A * h
+    positions, agl = place(ground, np.array([[0.0, 0.0]]), 0.3, np.array([2 * half]), np.array([h]), A)
+    assert positions[0, :2] == pytest.approx([0.0, 0.0], abs=1e-12)
+    # the cosine bowl: T(r) = -B (1 + cos(pi r / R)) / 2, the edges at r = a h
+    assert agl[0] == pytest.approx(h + 0.5 * depth * (1.0 - math.cos(math.pi * half / radius)), rel=1e-12)
+
+
+def test_flat_ground_places_every_camera_at_h_over_its_centre_to_the_bit():
+    centres = np.array([[1.5, 2.5], [10.0, -3.0]])
+    h = np.array([20.0, 31.0])
+    positions, agl = place(FLAT, centres, 0.7, 2 * A * h, h, A)
+    assert np.array_equal(positions[:, :2], centres) and np.array_equal(positions[:, 2], h) and np.array_equal(agl, h)
+    off = mission().flight
+    slots = surveillance_slots(off, 100.0)
+    assert np.array_equal(slots[:, 2], np.full(len(slots), off.geometry.surveillance_altitude))
+
+
+def test_a_plan_on_flat_ground_is_todays_plan_and_its_heights_above_ground_are_its_altitudes():
+    plan = mission()
+    again = over(SMALL, FLAT)
+    assert again.flight.plan_id == plan.flight.plan_id
+    for a in plan.agents:
+        assert np.array_equal(a.agl, a.samples[:, 3])
+
+
+# --- the footprints on the ground, by the monitor's own ray cast ------------------------------
+
+
+def test_over_a_ridge_across_the_line_every_footprint_reaches_its_flat_edges_and_neighbours_meet():
+    """Five footprints 40 m wide side by side over a 15 m ridge running along the lanes: the
+    monitor's ray cast finds each footprint's edges at the flat law's, to a micrometre."""
+    ridge = Landform(ridge=15.0, ridge_axis=0.0, ridge_at=0.0, ridge_width=160.0, slope=(0.0, 0.03))
+    grid = ridge.sampled(np.array([-200.0, -100.0]), np.array([200.0, 100.0]), 1.0)
+    h = 40.0 / (2 * A)
+    centres = np.stack([np.linspace(-80.0, 80.0, 5), np.full(5, 10.0)], axis=1)
+    lengths = np.full(5, 40.0)
+    positions, agl = place(grid, centres, math.pi / 2, lengths, np.full(5, h), A)  # across = +x
+    assert np.all(occlusions(grid, positions, centres, math.pi / 2, lengths) == 0.0)
+    left, right = edges(monitor_ground(grid), positions, np.full(5, math.pi / 2), A)
+    np.testing.assert_allclose(positions[:, 0] - left, centres[:, 0] - 20.0, atol=1e-6)
+    np.testing.assert_allclose(positions[:, 0] + right, centres[:, 0] + 20.0, atol=1e-6)
+    assert np.all(np.abs(agl - h) < 0.1 * h) and not np.allclose(agl, h)  # the ground is really not flat
+
+
+def test_the_offsets_over_a_slope_keep_the_leader_and_the_chain_consistent_with_the_positions():
+    plan = mission()
+    geo = plan.flight.geometry
+    layout_lengths = np.full(geo.fleet_size, geo.surveillance_length)
+    off = formation_offsets(plan.flight, 200.0, layout_lengths, np.zeros(geo.fleet_size, bool), 0)
+    ground = Landform(slope=(0.1, -0.2), z0=3.0)
+    placed = on_terrain(off, ground, geo.line)
+    assert on_terrain(off, FLAT, geo.line) is off
+    yaw = off.formation_yaw
+    rot = np.array([[math.sin(yaw), math.cos(yaw)], [-math.cos(yaw), math.sin(yaw)]])  # F (x, y) -> map
+    rebuilt = placed.leader + np.cumsum(np.column_stack([placed.chain[:, :2] @ rot.T, placed.chain[:, 2]]), axis=0)
+    np.testing.assert_allclose(rebuilt, placed.positions, atol=1e-9)
+    np.testing.assert_allclose(placed.altitudes, placed.positions[:, 2] - ground.height(placed.positions[:, :2]))
+
+
+# --- vertical speeds: closed form on a plane along the lanes ---------------------------------
+
+
+def test_on_a_plane_tilted_along_the_lanes_every_uav_climbs_at_g_v_and_the_leader_slows_to_rate_over_g():
+    g = 0.2
+    plan = over(STRIP, Landform(slope=(g, 0.0)))
+    geo, traj = plan.flight.geometry, plan.trajectory
+    settings: TrajectorySettings = plan.config.trajectory
+    climb, descent = geo.ground_rates
+    assert (climb, descent) == (3.0 * TERRAIN_RATE_SHARE, 2.0 * TERRAIN_RATE_SHARE)
+    follow = ground_following(geo, plan.flight.formation_frame)
+    seg, vz = vertical_speeds(traj.polynomial, traj.lane_axis_yaw, follow, settings)
+    _, s = dense_samples(traj.polynomial.durations, settings)
+    times = traj.polynomial.starts[seg] + s * traj.polynomial.durations[seg]
+    vx = traj.polynomial.evaluate(times, 1)[:, 0]
+    np.testing.assert_allclose(vz, np.broadcast_to(g * vx, vz.shape), atol=1e-6)  # vz = g v_x, every UAV
+    assert vz.max() <= climb * (1 + 1e-6) and -vz.min() <= descent * (1 + 1e-6)
+    cap = min(climb, descent) * (1.0 - settings.cut_margin) / g
+    assert traj.ground_slowdowns and min(w.speed for w in traj.ground_slowdowns) == pytest.approx(cap, rel=1e-9)
+    assert max(w.slope for w in traj.ground_slowdowns) == pytest.approx(g, rel=1e-9)
+    assert np.abs(vx).max() <= cap * 1.05  # the leader runs at the cap (the lanes are along x)
+
+
+def test_the_plans_agents_report_map_heights_and_heights_above_the_ground():
+    ground = Landform(slope=(0.05, 0.02), z0=-4.0)
+    plan = over(STRIP, ground)
+    for a in plan.agents:
+        z = a.samples[:, 3]
+        np.testing.assert_allclose(a.agl, z - ground.height(a.samples[:, 1:3]), atol=1e-9)
+        assert not np.allclose(z, a.agl)
+
+
+# --- refusals: each with a request that breaks only its rule ---------------------------------
+
+
+def test_a_cross_slope_that_brings_a_uav_below_the_minimum_height_above_ground_is_refused():
+    h = 100.0 / 4 / (2 * A)  # 25 m footprints
+    values = {**STRIP, "limits.min_altitude": h * 0.995}
+    over(values, FLAT)  # flat: within the bound
+    with pytest.raises(BelowMinAltitude) as err:
+        over(values, Landform(slope=(0.0, 0.3)))  # the lanes run along x: a slope across them
+    assert err.value.code is ErrorCode.BELOW_MIN_ALTITUDE
+
+
+def test_a_sharp_rise_hiding_a_footprints_edge_is_refused_as_too_steep():
+    """A 15 m wall-like ridge 6 m wide along the second lane, between a camera (y = 112.5 m,
+    16.3 m up) and its footprint's edge (y = 125 m): its edge ray passes 8.5 m over the ridge's
+    line, so the ridge hides the edge and the footprints could not meet. Only that rule breaks:
+    the ground at both edges and under every camera is flat, and it runs along the lanes."""
+    ridge = Landform(ridge=15.0, ridge_axis=math.pi / 2, ridge_at=118.75, ridge_width=6.0)
+    grid = ridge.sampled(np.array([-150.0, -150.0]), np.array([950.0, 350.0]), 0.5)
+    with pytest.raises(TerrainError) as err:
+        over(STRIP, grid)
+    assert err.value.problem is TerrainProblem.TOO_STEEP and err.value.code is ErrorCode.TERRAIN
+
+
+# --- random DEMs -------------------------------------------------------------------------------
+
+
+def random_dem(seed: int, relief: float, width: float) -> GridTerrain:
+    """Smooth hills: four Gaussian bumps (heights up to +-relief, widths >= width) over the
+    strip and its reach, on a 4 m grid."""
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([-150.0, -150.0]), np.array([950.0, 350.0])
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + 1, 4.0), np.arange(lo[1], hi[1] + 1, 4.0))
+    z = np.zeros_like(gx)
+    for _ in range(4):
+        c = rng.uniform(lo, hi)
+        s = rng.uniform(width, 2 * width)
+        z += rng.uniform(-relief, relief) * np.exp(-((gx - c[0]) ** 2 + (gy - c[1]) ** 2) / (2 * s * s))
+    return GridTerrain(float(lo[0]), float(lo[1]), 4.0, z)
+
+
+@settings(max_examples=5, deadline=None)
+@given(seed=st.integers(0, 2**16), relief=st.floats(2.0, 20.0), width=st.floats(60.0, 150.0))
+@example(seed=0, relief=20.0, width=60.0)
+def test_random_dems_give_no_gap_no_coarse_gsd_no_bad_height_and_no_fast_climb(seed, relief, width):
+    ground = random_dem(seed, relief, width)
+    plan = over(STRIP, ground)
+    geo, flight, traj = plan.flight.geometry, plan.flight, plan.trajectory
+    t = np.arange(0.0, flight.duration, 0.25)
+    positions, yaw, agl = surveillance_placement(geo, flight, t)
+    centres, lengths = surveillance_centres(geo, flight, t)
+    # heights above the ground, from the DEM itself
+    np.testing.assert_allclose(agl, positions[..., 2] - ground.height(positions[..., :2]), atol=1e-9)
+    assert agl.min() >= geo.envelope.min_altitude and agl.max() <= geo.envelope.max_altitude
+    # the footprints on the ground, by the monitor's ray cast: neighbours meet, GSD as required
+    mon = monitor_ground(ground)
+    n = geo.fleet_size
+    right_axis = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    lo_edge, hi_edge = np.empty((n, len(t))), np.empty((n, len(t)))
+    for i in range(n):
+        left, right = edges(mon, positions[i], yaw, A)
+        across = np.einsum("kj,kj->k", positions[i, :, :2], right_axis)
+        lo_edge[i], hi_edge[i] = across - left, across + right
+    required = geo.surveillance_gsd * (1.0 + 1e-6)
+    assert ((hi_edge - lo_edge) / geo.camera.image_width_px).max() <= required
+    assert np.all(hi_edge[:-1] >= lo_edge[1:] - 1e-6)  # no gap between neighbours
+    centre_across = np.einsum("nkj,kj->nk", centres, right_axis)
+    np.testing.assert_allclose(lo_edge, centre_across - lengths / 2, atol=1e-5)
+    # vertical speeds of the setpoints within the ground's share of the limits
+    climb, descent = geo.ground_rates
+    _, vz = vertical_speeds(
+        traj.polynomial, traj.lane_axis_yaw, ground_following(geo, "lane_axis"), plan.config.trajectory
+    )
+    assert vz.max() <= climb * (1 + 1e-6) and -vz.min() <= descent * (1 + 1e-6)
+    dz = np.diff(positions[..., 2], axis=1) / np.diff(t)
+    assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01  # the sampled setpoints themselves
