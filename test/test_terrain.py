@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -24,7 +25,9 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from mission_manager.core.execution.reference import formation_offsets, surveillance_slots
+from mission_manager.core.execution.reference import formation_at, formation_offsets, surveillance_slots
+from mission_manager.core.formation.inspection import InspectionRequest
+from mission_manager.core.formation.progress import ahead_of
 from mission_manager.core.formation.terrain import on_terrain
 from mission_manager.core.mission.geometry import TERRAIN_RATE_SHARE
 from mission_manager.core.mission.placement import occlusions, place
@@ -42,7 +45,7 @@ from mission_manager.core.trajectory.settings import TrajectorySettings
 from mission_manager.errors import BelowMinAltitude, ErrorCode, TerrainError, TerrainProblem
 from mission_manager.monitor.ground import Ground
 
-from factories import SMALL, mission
+from factories import SMALL, mission, run, supervisor
 
 A = math.tan(math.radians(21.0))  # tan(alpha / 2) of the default camera (42 deg)
 STRIP = {
@@ -267,3 +270,101 @@ def test_random_dems_give_no_gap_no_coarse_gsd_no_bad_height_and_no_fast_climb(s
     assert vz.max() <= climb * (1 + 1e-6) and -vz.min() <= descent * (1 + 1e-6)
     dz = np.diff(positions[..., 2], axis=1) / np.diff(t)
     assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01  # the sampled setpoints themselves
+
+
+def test_an_inspection_over_sloped_ground_keeps_every_setpoints_climb_and_height_in_bounds():
+    """The small mission over a cross slope of 12 % and a 15 m ridge across its lanes: an
+    inspection accepted there lowers three UAVs; through its transitions every setpoint (the
+    distance computer's law, every 0.1 s) climbs and descends within the limits and keeps its
+    height above the ground within them."""
+    ground = Landform(slope=(0.03, 0.12), ridge=15.0, ridge_axis=0.0, ridge_at=700.0, ridge_width=300.0)
+    plan = over(SMALL, ground)
+    geo = plan.flight.geometry
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    f, p = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
+    area = ahead_of(f[0], f[1], p.formation_yaw, p.lane, 400.0, 80.0)
+    accepted = sup.request(InspectionRequest(area, 60.0, count=3), 30.0)
+    assert accepted.inspection is not None
+    dt = 0.1
+    z, agl = [], []
+    for t in np.arange(30.0, accepted.inspection.far_time + 60.0, dt):
+        sup.update(float(t))
+        off = formation_at(plan.flight, sup.snapshot(float(t)), float(t)).offsets
+        z.append(off.positions[:, 2])
+        agl.append(off.altitudes)
+        np.testing.assert_allclose(off.altitudes, off.positions[:, 2] - ground.height(off.positions[:, :2]), atol=1e-9)
+    vz = np.diff(np.array(z), axis=0) / dt
+    env = geo.envelope
+    assert vz.max() <= env.max_climb_rate and -vz.min() <= env.max_descent_rate
+    assert np.min(agl) >= env.min_altitude and np.max(agl) <= env.max_altitude
+    assert np.min(agl) < 0.6 * geo.surveillance_altitude  # the inspection really lowered them
+
+
+def test_a_join_over_a_hill_flies_its_level_legs_clear_of_the_ground():
+    """Three UAVs join slots beyond a 40 m ridge: their layers rise until every level leg keeps
+    limits.min_altitude above the highest ground it crosses; on flat ground the same join keeps
+    its layers."""
+    from mission_manager.core.formation.join import plan_join
+    from mission_manager.core.mission.envelope import Envelope
+
+    env = Envelope(min_altitude=10.0, max_altitude=120.0)
+    start = np.array([[0.0, 0.0, 20.0], [0.0, 10.0, 20.0], [0.0, 20.0, 20.0]])
+    goal = np.array([[400.0, 0.0, 30.0], [400.0, 10.0, 30.0], [400.0, 20.0, 30.0]])
+    hill = Landform(ridge=40.0, ridge_axis=0.0, ridge_at=200.0, ridge_width=100.0)
+    flat = plan_join(start, goal, env, 10.0, 5.0)
+    raised = plan_join(start, goal, env, 10.0, 5.0, ground=hill)
+    assert flat.layers.min() < 40.0 + 10.0  # the flat join would fly into the ridge
+    assert raised.layers.min() == pytest.approx(40.0 + 10.0, abs=1e-6)  # the lowest layer clears its crest by 10 m
+    np.testing.assert_allclose(np.diff(np.sort(raised.layers)), np.diff(np.sort(flat.layers)))  # the spacing kept
+
+
+def test_exports_over_terrain_give_px4_amsl_and_ardupilot_heights_above_the_ground(tmp_path):
+    """Every exported waypoint over a tilted plane: PX4's altitude is area.origin's plus the
+    map z, ArduPilot's the height above the ground there (terrain frame); flat ground keeps
+    the relative frame."""
+    import json
+
+    from mission_manager.export import agent_positions, export, leg_times
+    from mission_manager.geo import GeoOrigin
+
+    origin = GeoOrigin(47.397742, 8.545594, 488.0)
+    values = {**STRIP, "area.origin": [origin.latitude, origin.longitude, origin.altitude]}
+    ground = Landform(slope=(0.05, 0.02))
+    plan = over(values, ground)
+    for firmware, frame, mode in (("px4", 0, 2), ("ardupilot", 10, 4)):
+        out = tmp_path / firmware
+        export(plan, values, out, 1.0, firmware, None)
+        items = json.loads((out / "uav_1.plan").read_text())["mission"]["items"]
+        waypoints = [i for i in items if i["command"] == 16]
+        assert len(waypoints) > 2 * len(plan.coverage.lanes)  # every coverage waypoint, not only the lane ends
+        assert all(w["frame"] == frame and w["AltitudeMode"] == mode for w in waypoints)
+        cameras = agent_positions(plan, leg_times(plan))[0]  # UAV 1 where each waypoint puts it
+        altitude = np.array([w["Altitude"] for w in waypoints])
+        if firmware == "px4":
+            np.testing.assert_allclose(altitude, origin.altitude + cameras[:, 2], atol=6e-4)
+        else:
+            np.testing.assert_allclose(altitude, cameras[:, 2] - ground.height(cameras[:, :2]), atol=6e-4)
+
+
+def test_sorties_over_the_ground_land_on_it_and_their_joins_clear_it():
+    """The strip on a 90 Wh battery (three sorties), over a 5 % tilt and a 20 m ridge: every
+    landing spot is on the ground, and every take-off and return flies its level legs at least
+    limits.min_altitude above the ground under them."""
+    from mission_manager.core.mission.energy import EnergyModel
+    from mission_manager.core.planning.sorties import plan_sorties
+
+    ground = Landform(slope=(0.05, 0.0), ridge=20.0, ridge_axis=0.0, ridge_at=400.0, ridge_width=200.0)
+    flight = over(STRIP, ground).flight
+    sorties = plan_sorties(flight, EnergyModel(battery_wh=90.0), np.array([-60.0, 100.0]), 5.0, 5.0, step=20.0)
+    assert len(sorties.sorties) >= 2
+    np.testing.assert_allclose(sorties.spots[:, 2], ground.height(sorties.spots[:, :2]))
+    lowest = flight.geometry.envelope.min_altitude
+    for s in sorties.sorties:
+        for join in (s.take_off, s.back):
+            if join is None:
+                continue
+            for i, path in enumerate(join.level_paths()):
+                pts = np.concatenate([np.linspace(a, b, 200) for a, b in itertools.pairwise(path)])
+                assert join.layers[i] >= ground.height(pts).max() + lowest - 1e-6
