@@ -35,18 +35,27 @@ def across(yaw: np.ndarray | float) -> np.ndarray:
     return np.stack([np.sin(yaw), -np.cos(yaw)], axis=-1)
 
 
+def edge_ground(
+    terrain: Terrain, centres: np.ndarray, yaw: np.ndarray | float, lengths: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """F's +x (..., 2) and the ground's height under each footprint's two edges across track
+    (c -+ l/2 along it): the placement's inputs."""
+    centres = np.asarray(centres, dtype=float)
+    x = np.broadcast_to(across(yaw), centres.shape)
+    half = (0.5 * np.asarray(lengths, dtype=float))[..., None] * x
+    return x, terrain.height(centres - half), terrain.height(centres + half)
+
+
 def camera_heights(
     terrain: Terrain, centres: np.ndarray, yaw: np.ndarray | float, lengths: np.ndarray, heights: np.ndarray
 ) -> np.ndarray:
     """The cameras' z (...) in `map` of ``place`` alone: the mean of the footprint edges'
     ground plus the flat height (the dense check of the climbs needs no more)."""
-    centres = np.asarray(centres, dtype=float)
     heights = np.asarray(heights, dtype=float)
     if terrain.flat:
-        return np.broadcast_to(heights, centres.shape[:-1]).copy()
-    x = np.broadcast_to(across(yaw), centres.shape)
-    half = (0.5 * np.asarray(lengths, dtype=float))[..., None] * x
-    return 0.5 * (terrain.height(centres - half) + terrain.height(centres + half)) + heights
+        return np.broadcast_to(heights, np.shape(centres)[:-1]).copy()
+    _, t_lo, t_hi = edge_ground(terrain, centres, yaw, lengths)
+    return 0.5 * (t_lo + t_hi) + heights
 
 
 def place(
@@ -57,19 +66,14 @@ def place(
     ground, the flat law's ``heights`` h = l / (2a) (module docstring). Broadcasts over any
     leading shape (agents, instants)."""
     centres = np.asarray(centres, dtype=float)
-    lengths = np.asarray(lengths, dtype=float)
     heights = np.asarray(heights, dtype=float)
     if terrain.flat:
         positions = np.concatenate([centres, heights[..., None] * np.ones((*centres.shape[:-1], 1))], axis=-1)
         return positions, np.broadcast_to(heights, centres.shape[:-1]).copy()
-    x = across(yaw)
-    x = np.broadcast_to(x, centres.shape)
-    half = (0.5 * lengths)[..., None] * x
-    t_lo, t_hi = terrain.height(centres - half), terrain.height(centres + half)
+    x, t_lo, t_hi = edge_ground(terrain, centres, yaw, lengths)
     z = 0.5 * (t_lo + t_hi) + heights
     xy = centres + (0.5 * a * (t_hi - t_lo))[..., None] * x
-    agl = z - terrain.height(xy)
-    return np.concatenate([xy, z[..., None]], axis=-1), agl
+    return np.concatenate([xy, z[..., None]], axis=-1), z - terrain.height(xy)
 
 
 def occlusions(
