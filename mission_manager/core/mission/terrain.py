@@ -41,10 +41,9 @@ class Terrain(ABC):
         """(dT/dx, dT/dy) at the points ``xy`` (..., 2) -> (..., 2)."""
 
     @abstractmethod
-    def max_slope(self, lo: np.ndarray, hi: np.ndarray, direction: np.ndarray | None = None) -> float:
+    def max_slope(self, lo: np.ndarray, hi: np.ndarray) -> float:
         """An upper bound of |grad T| over the box [lo, hi] (2,) each (the steepest ground a
-        UAV over the box can meet), or with a unit ``direction`` (2,) of |grad T . direction|
-        (the steepest rise or fall met moving that way)."""
+        UAV over the box can meet)."""
 
     @abstractmethod
     def slope_along(self, xy: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -76,7 +75,7 @@ class FlatGround(Terrain):
     def gradient(self, xy: np.ndarray) -> np.ndarray:
         return np.zeros(np.shape(xy))
 
-    def max_slope(self, lo: np.ndarray, hi: np.ndarray, direction: np.ndarray | None = None) -> float:
+    def max_slope(self, lo: np.ndarray, hi: np.ndarray) -> float:
         return 0.0
 
     def slope_along(self, xy: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -155,7 +154,7 @@ class GridTerrain(Terrain):
     def _corner_gradients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """gx at the bottom and top corners and gy at the left and right corners of every cell
         (each (ny - 1, nx - 1)): a bilinear patch's gradient is affine in (u, v) component by
-        component, so any norm of it, or its component along a direction, peaks at a corner."""
+        component, so its norm, and each component's size, peaks at a corner."""
         h = self.heights
         dx = np.diff(h, axis=1) / self.step  # (ny, nx - 1): gx along the bottom / top edges
         dy = np.diff(h, axis=0) / self.step  # (ny - 1, nx): gy along the left / right edges
@@ -203,19 +202,8 @@ class GridTerrain(Terrain):
         j0, j1 = index(float(lo[1]), self.y0, ny), index(float(hi[1]), self.y0, ny)
         return slice(j0, j1 + 1), slice(i0, i1 + 1)
 
-    def max_slope(self, lo: np.ndarray, hi: np.ndarray, direction: np.ndarray | None = None) -> float:
-        """With a direction u, the bound |u_x| max|dT/dx| + |u_y| max|dT/dy| cell by cell (exact
-        along the grid's axes, at most sqrt 2 over the exact one diagonally)."""
-        box = self._box(lo, hi)
-        if direction is None:
-            return float(self._cell_slopes[box].max())
-        ax, ay = self._cell_components
-        ux, uy = abs(float(direction[0])), abs(float(direction[1]))
-        if uy < 1e-12:
-            return float(ax[box].max()) * ux
-        if ux < 1e-12:
-            return float(ay[box].max()) * uy
-        return float((ux * ax[box] + uy * ay[box]).max())
+    def max_slope(self, lo: np.ndarray, hi: np.ndarray) -> float:
+        return float(self._cell_slopes[self._box(lo, hi)].max())
 
     @cached_property
     def digest(self) -> str:
@@ -270,18 +258,21 @@ class Landform(Terrain):
         _, bowl = self._bowl(xy)
         return np.asarray(self.slope, dtype=float) + ridge + bowl
 
-    def max_slope(self, lo: np.ndarray, hi: np.ndarray, direction: np.ndarray | None = None) -> float:
-        ridge = abs(self.ridge) * math.pi / self.ridge_width
-        bowl = 0.5 * math.pi * abs(self.bowl) / self.bowl_radius
-        if direction is None:
-            return float(math.hypot(*self.slope) + ridge + bowl)
-        u = np.asarray(direction, dtype=float)
-        axis = np.array([math.cos(self.ridge_axis), math.sin(self.ridge_axis)])
-        return float(abs(np.dot(self.slope, u)) + ridge * abs(float(axis @ u)) + bowl)
+    @property
+    def _steepest(self) -> tuple[float, float]:
+        """The ridge's and the bowl's steepest slopes."""
+        return abs(self.ridge) * math.pi / self.ridge_width, 0.5 * math.pi * abs(self.bowl) / self.bowl_radius
+
+    def max_slope(self, lo: np.ndarray, hi: np.ndarray) -> float:
+        ridge, bowl = self._steepest
+        return float(math.hypot(*self.slope) + ridge + bowl)
 
     def slope_along(self, xy: np.ndarray, direction: np.ndarray) -> np.ndarray:
-        d = np.asarray(direction, dtype=float)
-        return np.array([self.max_slope(np.zeros(2), np.zeros(2), u) for u in d.reshape(-1, 2)]).reshape(d.shape[:-1])
+        """The plane's rise along u, the ridge's steepest along u and the bowl's steepest."""
+        u = np.asarray(direction, dtype=float)
+        ridge, bowl = self._steepest
+        axis = np.array([math.cos(self.ridge_axis), math.sin(self.ridge_axis)])
+        return np.abs(u @ np.asarray(self.slope, dtype=float)) + ridge * np.abs(u @ axis) + bowl
 
     @cached_property
     def digest(self) -> str:

@@ -231,7 +231,9 @@ def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: s
         return
     probe = FlightPlan("", reference, geometry, frame, 0.0, 0.0, 0.0, np.zeros(geometry.fleet_size))
     t = np.append(np.arange(0.0, reference.duration, GROUND_CHECK_DT), reference.duration)
-    positions, yaw, agl = surveillance_placement(geometry, probe, t)
+    centres, yaw, lengths, heights = _surveillance_line(geometry, probe, t)
+    a = 0.5 * geometry.camera.length_per_altitude
+    positions, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
     env = geometry.envelope
     i, k = np.unravel_index(int(np.argmin(agl)), agl.shape)
     if env.min_altitude > 0.0 and agl[i, k] < env.min_altitude * (1.0 - 1e-9):
@@ -247,12 +249,10 @@ def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: s
         )
     # Moving from a footprint's edge towards its camera the edge ray rises 1/a per metre; ground
     # nowhere steeper than that cannot rise above it, and needs no check.
-    a = 0.5 * geometry.camera.length_per_altitude
     reach = np.array([positions[..., 0].min(), positions[..., 1].min()]) - geometry.swath
     far = np.array([positions[..., 0].max(), positions[..., 1].max()]) + geometry.swath
     if geometry.terrain.max_slope(reach, far) < 1.0 / a:
         return
-    centres, lengths = surveillance_centres(geometry, probe, t)
     hidden = occlusions(geometry.terrain, positions, centres, yaw[None, :], lengths)
     i, k = np.unravel_index(int(np.argmax(hidden)), hidden.shape)
     if hidden[i, k] > OCCLUSION_ROOM:
@@ -303,19 +303,31 @@ def surveillance_tracks(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarr
 def surveillance_centres(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Every agent's footprint centre on the ground in surveillance (N, k, 2) at mission times
     ``t`` (the flat law's camera centres) and its across-track length (N, k)."""
+    centres, _, lengths, _ = _surveillance_line(geometry, plan, t)
+    return centres, lengths
+
+
+def _surveillance_line(
+    geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The line in surveillance (formation settled at L / N each) at mission times ``t``, as the
+    flat law lays it: the footprint centres (N, k, 2), the formation yaw (k,), the footprints'
+    across-track lengths and the flat heights (N, k each), scaled where a fitted cell narrows
+    the line."""
     ref = plan.reference
     sigma = ref.polynomial.evaluate(t)
     yaw = np.asarray(formation_yaw(ref, t, plan.formation_frame), dtype=float)
     layout = surveillance_layout(geometry.fleet_size, geometry.swath)
     x = line_centres(geometry.fleet_size, geometry.swath)
     lengths = np.asarray(geometry.line.footprint(layout.targets), dtype=float)
+    heights = np.asarray(geometry.line.altitude(layout.targets), dtype=float)
     scale = np.asarray(ref.swath_scale(t, geometry.swath), dtype=float)  # 1 but in fitted cells
     centres = np.empty((geometry.fleet_size, len(t), 2))
     for i in range(geometry.fleet_size):
         offset = np.zeros((len(t), 3))
         offset[:, 0] = x[i] * scale
         centres[i] = sigma[:, :2] + rotate(yaw, offset)[:, :2]
-    return centres, lengths[:, None] * scale
+    return centres, yaw, lengths[:, None] * scale, heights[:, None] * scale  # the heights as ever, to the bit
 
 
 def surveillance_placement(
@@ -324,11 +336,7 @@ def surveillance_placement(
     """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
     times ``t``: positions (N, k, 3) in map, placed over the terrain (``mission.placement``),
     the formation yaw (k,) and the heights above the ground under the cameras (N, k)."""
-    yaw = np.asarray(formation_yaw(plan.reference, t, plan.formation_frame), dtype=float)
-    centres, lengths = surveillance_centres(geometry, plan, t)
-    layout = surveillance_layout(geometry.fleet_size, geometry.swath)
-    scale = np.asarray(plan.reference.swath_scale(t, geometry.swath), dtype=float)
-    heights = np.asarray(geometry.line.altitude(layout.targets), dtype=float)[:, None] * scale  # as ever, to the bit
+    centres, yaw, lengths, heights = _surveillance_line(geometry, plan, t)
     a = 0.5 * geometry.camera.length_per_altitude
     out, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
     return out, yaw, agl

@@ -5,9 +5,9 @@ descends at about g v; the leader slows where that would break the rates the gro
 Two stages, as the limits themselves are met:
 
 - **Time allocation** (``ground_caps``): each waypoint's passing speed is capped at
-  rate / g_max (less the cut margin), g_max the steepest ground under the line over the two
-  segments beside it (``Terrain.max_slope`` over their box grown by the line's half width), so
-  the allocation brakes into steep ground and accelerates out of it at a_max / 2.
+  rate / g_max (less the cut margin), g_max a bound of the steepest rise or fall along the two
+  segments beside it under the footprints' edges (``segment_slopes``), so the allocation brakes
+  into steep ground and accelerates out of it at a_max / 2.
 - **Dense check** (``climb_excess``): every UAV's setpoint height z_i(t) is evaluated where the
   camera is placed over the ground at the dense check's samples, and its rate (a central
   difference) compared with the rates; the segments that break them are stretched as the
@@ -159,7 +159,7 @@ def setpoint_heights(
     axes: np.ndarray | None = None,
 ) -> np.ndarray:
     """Every UAV's setpoint z (N, k) in map at mission times ``t`` in surveillance, placed over
-    the ground (``formation.terrain.place``)."""
+    the ground (``mission.placement.camera_heights``)."""
     sigma = poly.evaluate(t)
     yaw, _ = line_yaw(poly, follow.frame, axes, lane_axis_yaw, t)
     scale = np.ones(len(t)) if swaths is None else blend_at(poly, swaths, t) / follow.swath
