@@ -185,6 +185,97 @@ def test_on_a_plane_tilted_along_the_lanes_every_uav_climbs_at_g_v_and_the_leade
     assert np.abs(vx).max() <= cap * 1.05  # the leader runs at the cap (the lanes are along x)
 
 
+def test_a_stretch_the_ground_slows_is_flown_at_its_one_speed_as_one_segment():
+    """A 15 m ridge 200 m wide across the strip's lanes (steepest 15 pi / 200), as a 4 m DEM: each stretch the
+    plan reports slowed is flown at the speed it reports, the lowest cap on it (every dense
+    sample inside it), as one merged segment of the trajectory, and no UAV climbs or descends
+    faster than the ground's share of the limits."""
+    ridge = Landform(ridge=15.0, ridge_axis=0.0, ridge_at=400.0, ridge_width=200.0)
+    plan = over(STRIP, ridge.sampled(np.array([-150.0, -150.0]), np.array([950.0, 350.0]), 4.0))  # a DEM: local slopes
+    geo, traj, settings = plan.flight.geometry, plan.trajectory, plan.config.trajectory
+    climb, descent = geo.ground_rates
+    assert traj.ground_slowdowns
+    poly, times = traj.polynomial, traj.waypoint_times
+    for w in traj.ground_slowdowns:
+        assert w.speed < settings.cruise_speed
+        assert w.speed <= min(climb, descent) / (15.0 * math.pi / 200.0) * (1.0 + 1e-9)  # rate / g at most
+        inside = np.linspace(times[w.first + 1], times[w.last - 1], 400)
+        speed = np.linalg.norm(poly.evaluate(inside, 1)[:, :2], axis=1)
+        np.testing.assert_allclose(speed, w.speed, rtol=1e-6)
+        seg, _ = poly.locate(inside[1:-1])
+        assert len(np.unique(seg)) == 1
+    seg, vz = vertical_speeds(poly, traj.lane_axis_yaw, ground_following(geo, plan.flight.formation_frame), settings)
+    assert vz.max() <= climb * (1 + 1e-6) and -vz.min() <= descent * (1 + 1e-6)
+
+
+def test_the_segments_slopes_bound_the_ground_under_every_footprint_edge_track():
+    """``segment_slopes`` against brute force: every footprint edge's track beside every
+    waypoint segment, from the footprints' reach before it to their reach after it, sampled
+    every 0.25 m with the DEM's exact (bilinear) gradient along the segment; the bound is at
+    or above it everywhere and no looser than the DEM's steepest slope."""
+    from mission_manager.core.trajectory.ground import segment_slopes
+
+    ground = random_dem(3, 15.0, 60.0)
+    plan = over(STRIP, ground)
+    follow = ground_following(plan.flight.geometry, plan.flight.formation_frame)
+    w = plan.coverage.waypoints
+    bound = segment_slopes(w, follow)
+    edges_x = np.concatenate([follow.offsets_x - follow.lengths / 2, follow.offsets_x + follow.lengths / 2])
+    s = follow.along_reach
+    for j in range(len(w) - 1):
+        d = w[j + 1] - w[j]
+        u = d / np.linalg.norm(d)
+        n = np.array([u[1], -u[0]])
+        f = np.arange(-s, np.linalg.norm(d) + s + 0.25, 0.25)
+        pts = (w[j] + f[:, None] * u)[:, None, :] + edges_x[None, :, None] * n
+        brute = np.abs(ground.gradient(pts.reshape(-1, 2)) @ u).max()
+        assert bound[j] >= brute - 1e-12
+    assert bound.max() <= ground.max_slope(np.array([-1e4, -1e4]), np.array([1e4, 1e4])) * math.sqrt(2) + 1e-12
+
+
+def test_the_range_maxima_equal_brute_force():
+    from mission_manager.core.trajectory.ground import _range_max
+
+    rng = np.random.default_rng(7)
+    value = rng.normal(size=301)
+    lo = rng.integers(0, 300, size=500)
+    hi = np.minimum(lo + rng.integers(0, 80, size=500), 300)
+    hi[:3] = lo[:3]  # one-sample ranges
+    np.testing.assert_array_equal(
+        _range_max(value, lo, hi), [value[a : b + 1].max() for a, b in zip(lo, hi, strict=True)]
+    )
+
+
+def test_the_cli_checks_the_ground_at_the_graphs_instants_on_the_line_it_publishes():
+    """``plan_mission`` checks the line it places for the agents' samples; the graph's optimiser
+    (``build_flight_plan``) checks its own: the same instants, so the same verdict, and the
+    published heights above the ground are the ones checked."""
+    from mission_manager.core.planning.plan import (
+        GROUND_CHECK_DT,
+        build_flight_plan,
+        check_ground,
+        fitted_geometry,
+        sample_times,
+        solve_leader,
+    )
+
+    h = 100.0 / 4 / (2 * A)
+    values = {**STRIP, "limits.min_altitude": h * 0.995}
+    cfg = mission_config(values)
+    cfg = replace(cfg, geometry=replace(cfg.geometry, terrain=Landform(slope=(0.0, 0.3))))
+    coverage = plan_mission(replace(cfg, geometry=replace(cfg.geometry, terrain=FLAT))).coverage  # the lanes
+    geo = fitted_geometry(cfg.geometry, coverage)
+    with pytest.raises(BelowMinAltitude):
+        build_flight_plan(solve_leader(coverage, cfg), geo, cfg.trajectory, cfg.formation_frame)  # the graph
+    with pytest.raises(BelowMinAltitude):
+        plan_mission(cfg)  # the CLI
+    plan = over(STRIP, Landform(slope=(0.05, 0.1)))
+    t = plan.agents[0].samples[:, 0]
+    np.testing.assert_array_equal(t, sample_times(plan.flight.duration, GROUND_CHECK_DT))
+    assert t[-1] == plan.flight.duration
+    check_ground(plan.flight.geometry, plan.flight.reference, plan.flight.formation_frame)
+
+
 def test_the_plans_agents_report_map_heights_and_heights_above_the_ground():
     ground = Landform(slope=(0.05, 0.02), z0=-4.0)
     plan = over(STRIP, ground)
@@ -304,9 +395,10 @@ def test_an_inspection_over_sloped_ground_keeps_every_setpoints_climb_and_height
 
 def test_a_join_over_a_hill_flies_its_level_legs_clear_of_the_ground():
     """Three UAVs join slots beyond a 40 m ridge: their layers rise until every level leg keeps
-    limits.min_altitude above the highest ground it crosses; on flat ground the same join keeps
-    its layers."""
-    from mission_manager.core.formation.join import plan_join
+    limits.min_altitude above the highest ground it crosses, sampled or between the samples
+    (the ridge's steepest slope over half the sampling step above its crest); on flat ground
+    the same join keeps its layers."""
+    from mission_manager.core.formation.join import GROUND_STEP, plan_join
     from mission_manager.core.mission.envelope import Envelope
 
     env = Envelope(min_altitude=10.0, max_altitude=120.0)
@@ -316,7 +408,9 @@ def test_a_join_over_a_hill_flies_its_level_legs_clear_of_the_ground():
     flat = plan_join(start, goal, env, 10.0, 5.0)
     raised = plan_join(start, goal, env, 10.0, 5.0, ground=hill)
     assert flat.layers.min() < 40.0 + 10.0  # the flat join would fly into the ridge
-    assert raised.layers.min() == pytest.approx(40.0 + 10.0, abs=1e-6)  # the lowest layer clears its crest by 10 m
+    between = 40.0 * math.pi / 100.0 * 0.5 * GROUND_STEP  # the ridge's steepest slope, B pi / w
+    assert hill.max_slope(np.zeros(2), np.zeros(2)) == pytest.approx(40.0 * math.pi / 100.0)
+    assert raised.layers.min() == pytest.approx(40.0 + 10.0 + between, abs=1e-6)  # the crest cleared by 10 m
     np.testing.assert_allclose(np.diff(np.sort(raised.layers)), np.diff(np.sort(flat.layers)))  # the spacing kept
 
 

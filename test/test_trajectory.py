@@ -269,14 +269,14 @@ def test_each_stretching_round_lengthens_every_offending_segment_by_the_factor()
     an offending (unmerged) knot segment takes at least stretch_factor times as long in the next
     round, and the speed profile stays reachable at a_max / 2 (so the round converges where the
     old direct stretching, next to a merged run pinned at cruise, forced a dip and diverged)."""
-    from mission_manager.core.trajectory.optimiser import _allocate
+    from mission_manager.core.trajectory.allocation import allocate
 
     plan = small_plan(rotated(l_shape(), 0.4), 180.0, 70.0)
     settings = TrajectorySettings()
     rest = np.zeros(0, dtype=int)
     caps = np.full(len(plan.waypoints), np.inf)
     longer = np.ones(len(plan.waypoints) - 1)
-    first = _allocate(plan, settings, rest, caps, longer)
+    first = allocate(plan, settings, rest, caps, longer)
     before = timing.segment_durations(*timing.speed_profile(plan.waypoints, settings, rest, caps), settings) * longer
     offending = np.flatnonzero(~first.merged)[::3]
     first.slow_down(offending, settings.stretch_factor, caps, longer)

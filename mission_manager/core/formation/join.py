@@ -141,8 +141,14 @@ def clear_of_ground(layers: np.ndarray, path: np.ndarray, ground: Terrain, envel
     ``path`` (K + 2, N, 2) keeps limits.min_altitude (1 m without one) above the ground under it
     all the way; raises InvalidLimits when the ground along a path varies more than the
     altitude bounds leave room for (no layer keeps it within limits.max_altitude above the
-    lowest ground it passes)."""
+    lowest ground it passes).
+
+    The paths are sampled at most GROUND_STEP apart; between two samples the ground rises at
+    most its steepest slope over the paths' box times half that step above the nearer one,
+    which the layers clear too (so no point of a leg, sampled or not, is below the bound)."""
     lo_agl = envelope.min_altitude if envelope.min_altitude > 0.0 else 1.0
+    flat = path.reshape(-1, 2)
+    between = ground.max_slope(flat.min(axis=0), flat.max(axis=0)) * 0.5 * GROUND_STEP
     need, low = [], []
     for i in range(path.shape[1]):
         pts = [path[0, i]]
@@ -150,8 +156,8 @@ def clear_of_ground(layers: np.ndarray, path: np.ndarray, ground: Terrain, envel
             k = max(1, math.ceil(float(np.linalg.norm(b - a)) / GROUND_STEP))
             pts.append(a + np.outer(np.arange(1, k + 1) / k, b - a))
         z = ground.height(np.vstack(pts))
-        need.append(float(z.max()) + lo_agl - layers[i])
-        low.append(float(z.min()))
+        need.append(float(z.max()) + between + lo_agl - layers[i])
+        low.append(float(z.min()) - between)
     raised = layers + max(0.0, max(need))
     if envelope.max_altitude > 0.0:
         over = raised - np.array(low) - envelope.max_altitude

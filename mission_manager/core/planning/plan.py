@@ -221,19 +221,52 @@ GROUND_CHECK_DT = 1.0
 OCCLUSION_ROOM = 0.01
 
 
+def sample_times(duration: float, dt: float) -> np.ndarray:
+    """Every ``dt`` from 0, and the end: the instants the plan's surveillance is sampled at (the
+    published agents' samples and the ground check share them)."""
+    return np.append(np.arange(0.0, duration, dt), duration)
+
+
+@dataclass(frozen=True)
+class PlacedLine:
+    """The line in surveillance at instants ``t``, laid by the flat law (footprint centres and
+    across-track lengths, the formation yaw) and placed over the ground: the cameras' positions
+    (N, k, 3) in map and their heights above the ground under them (N, k)."""
+
+    t: np.ndarray
+    centres: np.ndarray
+    yaw: np.ndarray
+    lengths: np.ndarray
+    positions: np.ndarray
+    agl: np.ndarray
+
+
+def place_line(geometry: MissionGeometry, plan: FlightPlan, t: np.ndarray) -> PlacedLine:
+    """``PlacedLine`` of a plan at mission times ``t`` (``mission.placement``)."""
+    centres, yaw, lengths, heights = _surveillance_line(geometry, plan, t)
+    a = 0.5 * geometry.camera.length_per_altitude
+    positions, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
+    return PlacedLine(t, centres, yaw, lengths, positions, agl)
+
+
 def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: str) -> None:
     """Over terrain (SPEC section 14), the line in surveillance every GROUND_CHECK_DT of the
-    plan: every camera's height above the ground under it within limits.min_altitude /
+    plan (``check_placed``)."""
+    if geometry.terrain.flat:
+        return
+    probe = FlightPlan("", reference, geometry, frame, 0.0, 0.0, 0.0, np.zeros(geometry.fleet_size))
+    check_placed(geometry, place_line(geometry, probe, sample_times(reference.duration, GROUND_CHECK_DT)))
+
+
+def check_placed(geometry: MissionGeometry, line: PlacedLine) -> None:
+    """Every camera's height above the ground under it within limits.min_altitude /
     max_altitude, and both edge rays of every footprint reaching the ground at its edge (no
     rise of the ground in between, OCCLUSION_ROOM): else the footprints would not meet there.
     Raises BelowMinAltitude / AboveMaxAltitude / TerrainError (TOO_STEEP) with where."""
     if geometry.terrain.flat:
         return
-    probe = FlightPlan("", reference, geometry, frame, 0.0, 0.0, 0.0, np.zeros(geometry.fleet_size))
-    t = np.append(np.arange(0.0, reference.duration, GROUND_CHECK_DT), reference.duration)
-    centres, yaw, lengths, heights = _surveillance_line(geometry, probe, t)
+    t, positions, agl = line.t, line.positions, line.agl
     a = 0.5 * geometry.camera.length_per_altitude
-    positions, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
     env = geometry.envelope
     i, k = np.unravel_index(int(np.argmin(agl)), agl.shape)
     if env.min_altitude > 0.0 and agl[i, k] < env.min_altitude * (1.0 - 1e-9):
@@ -253,7 +286,7 @@ def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: s
     far = np.array([positions[..., 0].max(), positions[..., 1].max()]) + geometry.swath
     if geometry.terrain.max_slope(reach, far) < 1.0 / a:
         return
-    hidden = occlusions(geometry.terrain, positions, centres, yaw[None, :], lengths)
+    hidden = occlusions(geometry.terrain, positions, line.centres, line.yaw[None, :], line.lengths)
     i, k = np.unravel_index(int(np.argmax(hidden)), hidden.shape)
     if hidden[i, k] > OCCLUSION_ROOM:
         raise TerrainError(
@@ -265,9 +298,14 @@ def check_ground(geometry: MissionGeometry, reference: LeaderReference, frame: s
 
 
 def build_flight_plan(
-    trajectory: LeaderTrajectory, geometry: MissionGeometry, settings: TrajectorySettings, frame: str
+    trajectory: LeaderTrajectory,
+    geometry: MissionGeometry,
+    settings: TrajectorySettings,
+    frame: str,
+    check: bool = True,
 ) -> tuple[FlightPlan, np.ndarray]:
-    """The plan as published, and every agent's surveillance path length."""
+    """The plan as published, and every agent's surveillance path length; over terrain checked
+    (``check_ground``) unless the caller checks the line it places itself (``plan_mission``)."""
     reference = LeaderReference(
         trajectory.polynomial,
         trajectory.segment_lanes,
@@ -276,7 +314,8 @@ def build_flight_plan(
         trajectory.segment_axes,
     )
     speeds, lengths = reference_kinematics(reference, geometry, frame, settings)
-    check_ground(geometry, reference, frame)
+    if check:
+        check_ground(geometry, reference, frame)
     plan_id = plan_digest(
         reference, geometry, frame, settings.max_speed, settings.max_acceleration, settings.cruise_speed, speeds
     )
@@ -336,20 +375,15 @@ def surveillance_placement(
     """Every agent's camera centre in surveillance (formation settled at L / N each) at mission
     times ``t``: positions (N, k, 3) in map, placed over the terrain (``mission.placement``),
     the formation yaw (k,) and the heights above the ground under the cameras (N, k)."""
-    centres, yaw, lengths, heights = _surveillance_line(geometry, plan, t)
-    a = 0.5 * geometry.camera.length_per_altitude
-    out, agl = place(geometry.terrain, centres, yaw[None, :], lengths, heights, a)
-    return out, yaw, agl
+    line = place_line(geometry, plan, t)
+    return line.positions, line.yaw, line.agl
 
 
 def surveillance_flights(
-    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, dt: float
+    geometry: MissionGeometry, plan: FlightPlan, lengths_flown: np.ndarray, line: PlacedLine
 ) -> tuple[AgentFlight, ...]:
-    """Every agent's camera-centre track in surveillance, sampled every ``dt``."""
-    duration = plan.reference.duration
-    t = np.arange(0.0, duration + 0.5 * dt, dt)
-    t[-1] = min(t[-1], duration)
-    tracks, yaw, agl = surveillance_placement(geometry, plan, t)
+    """Every agent's camera-centre track in surveillance, sampled at the placed line's instants."""
+    t, tracks, yaw, agl = line.t, line.positions, line.yaw, line.agl
     lengths = surveillance_layout(geometry.fleet_size, geometry.swath).targets
     flights = []
     for i in range(geometry.fleet_size):
@@ -385,6 +419,11 @@ def plan_mission(config: MissionConfig, sample_dt: float = 1.0, coverage: Covera
     # solved it already, the same way).
     trajectory = area.trajectory if area is not None and area.trajectory is not None else solve_leader(coverage, config)
     geometry = fitted_geometry(geometry, coverage)
-    flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame)
-    agents = surveillance_flights(geometry, flight, lengths, sample_dt)
+    # At the ground check's own instants the published line is the one checked: placed once.
+    shared = sample_dt == GROUND_CHECK_DT
+    flight, lengths = build_flight_plan(trajectory, geometry, config.trajectory, config.formation_frame, not shared)
+    line = place_line(geometry, flight, sample_times(flight.reference.duration, sample_dt))
+    if shared:
+        check_placed(geometry, line)
+    agents = surveillance_flights(geometry, flight, lengths, line)
     return MissionPlan(config, coverage, trajectory, flight, agents, time.perf_counter() - start, area)

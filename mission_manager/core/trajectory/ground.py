@@ -86,38 +86,84 @@ def segment_slopes(waypoints: np.ndarray, follow: GroundFollowing) -> np.ndarray
     of the ground under the footprints' edges on it (a camera's height is the mean of its two
     edges' ground: only they make it climb): each edge's track beside the segment, from the
     footprints' reach before it to their reach after it, sampled at the ground's resolution
-    (``Terrain.slope_along``), every segment at once."""
+    (``Terrain.slope_along``).
+
+    A lane's waypoints are collinear, so its segments' tracks overlap: each straight run of
+    segments is sampled once, from the footprints' reach before its start to their reach after
+    its end, and every segment takes the largest sample over its own reach (``_range_max``);
+    the samples bracket it, so the bound only grows."""
     a, b = waypoints[:-1], waypoints[1:]
     d = b - a
     length = np.linalg.norm(d, axis=1)
     u = d / np.maximum(length, 1e-12)[:, None]
-    n = np.stack([u[:, 1], -u[:, 0]], axis=1)  # F's +x beside a segment flown along u
+    step = follow.terrain.resolution
+    if not math.isfinite(step):
+        return follow.terrain.slope_along(a, u)
     edges = np.unique(
         np.concatenate([follow.offsets_x - 0.5 * follow.lengths, follow.offsets_x + 0.5 * follow.lengths])
     )
-    s, step = follow.along_reach, follow.terrain.resolution
-    if not math.isfinite(step):
-        return follow.terrain.slope_along(a, u)
-    along_n = np.ceil((length + 2.0 * s) / step).astype(int) + 1
-    counts = along_n * len(edges)
-    seg = np.repeat(np.arange(len(d)), counts)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    k = np.arange(int(counts.sum())) - np.repeat(first, counts)
-    ka, ke = k // len(edges), k % len(edges)
-    fa = ka / np.maximum(along_n[seg] - 1, 1) * (length[seg] + 2.0 * s) - s
-    pts = a[seg] + fa[:, None] * u[seg] + edges[ke][:, None] * n[seg]
-    return np.maximum.reduceat(follow.terrain.slope_along(pts, u[seg]), first)
+    s = follow.along_reach
+    # straight runs: a segment continues its predecessor's run when it keeps its direction
+    new_run = np.ones(len(d), dtype=bool)
+    new_run[1:] = np.max(np.abs(u[1:] - u[:-1]), axis=1) > 1e-9
+    run = np.cumsum(new_run) - 1
+    first = np.flatnonzero(new_run)
+    arc = np.concatenate([[0.0], np.cumsum(length)])
+    offset = arc[:-1] - arc[first][run]  # each segment's start along its run [m]
+    span = np.add.reduceat(length, first) + 2.0 * s  # each run's sampled length [m]
+    n = np.ceil(span / step).astype(int) + 1  # samples per run, at most ``step`` apart
+    gap = span / (n - 1)
+    base = np.concatenate([[0], np.cumsum(n)[:-1]])
+    r = np.repeat(np.arange(len(first)), n)
+    f = (np.arange(int(n.sum())) - base[r]) * gap[r] - s  # along the run from its start [m]
+    ur = u[first][r]
+    centre = a[first][r] + f[:, None] * ur
+    right = np.stack([ur[:, 1], -ur[:, 0]], axis=1)  # F's +x beside a run flown along u
+    pts = centre[:, None, :] + edges[None, :, None] * right[:, None, :]
+    value = follow.terrain.slope_along(pts, np.broadcast_to(ur[:, None, :], pts.shape)).max(axis=1)
+    g = gap[run]
+    lo = base[run] + np.floor(offset / g).astype(int)
+    hi = base[run] + np.minimum(np.ceil((offset + length + 2.0 * s) / g).astype(int), n[run] - 1)
+    return _range_max(value, lo, np.maximum(hi, lo))
+
+
+def _range_max(value: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """max(value[lo_k : hi_k + 1]) for every k at once (a sparse table: level j holds the
+    maxima of 2^j consecutive values, and two blocks of one level cover any range)."""
+    levels = [value]
+    widest = int(np.max(hi - lo)) + 1 if len(lo) else 1
+    while 2 ** len(levels) <= widest:
+        prev, w = levels[-1], 2 ** (len(levels) - 1)
+        levels.append(np.maximum(prev[:-w], prev[w:]))
+    k = np.floor(np.log2(hi - lo + 1)).astype(int)
+    out = np.empty(len(lo))
+    for j in np.unique(k):
+        sel = k == j
+        out[sel] = np.maximum(levels[j][lo[sel]], levels[j][hi[sel] - 2**j + 1])
+    return out
 
 
 def ground_caps(slopes: np.ndarray, follow: GroundFollowing, settings: TrajectorySettings) -> np.ndarray:
     """Each waypoint's passing-speed cap (M,) [m/s] from the ground beside it (``slopes``, the
-    waypoint segments' ``segment_slopes``); inf where the ground does not bind."""
+    waypoint segments' ``segment_slopes``); inf where the ground does not bind.
+
+    Every stretch of waypoints the ground slows below cruise is flown at one speed, its lowest
+    cap, as a survey pilot flies a pass over a hill: the frames and the blur stay even along it,
+    the plan's report of the stretch (``ground_slowdowns``) is the speed flown, and the stretch
+    is one merged segment of the trajectory (``timing.select_knots``) instead of a knot at every
+    waypoint (a steady cap below each waypoint's own: never faster than the ground allows)."""
     rate = min(follow.climb, follow.descent) * (1.0 - settings.cut_margin)
     with np.errstate(divide="ignore"):
         seg_cap = np.where(slopes > 0.0, rate / slopes, np.inf)
     caps = np.full(len(slopes) + 1, np.inf)
     caps[:-1] = seg_cap
     caps[1:] = np.minimum(caps[1:], seg_cap)
+    slow = caps < settings.cruise_speed
+    if slow.any():
+        edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        lowest = np.minimum.reduceat(caps, starts)  # each run's minimum: a run ends where slow does
+        caps[slow] = np.repeat(lowest, ends - starts)
     return caps
 
 
@@ -193,12 +239,13 @@ def vertical_speeds(
     return seg, (z_hi - z_lo) / (hi - lo)[None, :]
 
 
-def steep_segments(knots: np.ndarray, slopes: np.ndarray, follow: GroundFollowing, speed_bound: float) -> np.ndarray:
+def steep_segments(knots: np.ndarray, slopes: np.ndarray, follow: GroundFollowing, speeds: np.ndarray) -> np.ndarray:
     """Which polynomial segments (between consecutive ``knots``, waypoint indices) pass over
-    ground steep enough that a UAV moving at up to ``speed_bound`` could climb or descend
-    faster than the rates: |vz| <= |grad T . u| |v| bounds the rest, so they need no dense check."""
+    ground steep enough that a UAV moving at up to ``speeds`` (per segment [m/s]) could climb or
+    descend faster than the rates: |vz| <= |grad T . u| |v| bounds the rest, so they need no
+    dense check."""
     steepest = np.maximum.reduceat(slopes, knots[:-1]) if len(slopes) else np.zeros(0)
-    return steepest * speed_bound > min(follow.climb, follow.descent)
+    return steepest * speeds > min(follow.climb, follow.descent)
 
 
 def climb_excess(

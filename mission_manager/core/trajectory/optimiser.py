@@ -41,6 +41,7 @@ import shapely
 
 from ...errors import TrajectoryInfeasible
 from ..coverage.lanes import CoveragePlan
+from .allocation import allocate
 from .feasibility import dense_check, dense_samples, worst_per_segment
 from .ground import (
     GroundFollowing,
@@ -51,12 +52,11 @@ from .ground import (
     segment_slopes,
     steep_segments,
 )
-from .knots import KnotConstraints, KnotProblem
+from .knots import KnotProblem
 from .polynomial import PiecewisePolynomial
 from .qp import BandedQP
 from .respace import Respacing, blend_at, insert_holds, line_yaw, segment_values
 from .settings import TrajectorySettings
-from .timing import segment_durations, select_knots, speed_profile
 
 __all__ = ["Clearance", "LeaderTrajectory", "LineSwing", "TrajectorySettings", "optimise_trajectory"]
 
@@ -303,68 +303,6 @@ def optimise_trajectory(
     )
 
 
-@dataclass(frozen=True)
-class _Allocation:
-    """One round's time allocation: the knots, the speed profile it came from and the knot
-    problem (positions pinned, rest at the ends and at ``rest``, merged runs at constant speed)."""
-
-    knots: np.ndarray  # waypoint index of every knot
-    merged: np.ndarray  # (knots - 1,) which knot segments are merged straight runs
-    speeds: np.ndarray  # passing speed at every waypoint [m/s]
-    problem: KnotProblem
-
-    def slow_down(self, offending: np.ndarray, factor: float, caps: np.ndarray, longer: np.ndarray) -> None:
-        """Lengthen every offending knot segment by at least ``factor`` for the next round,
-        through the allocation so its neighbours stay consistent: the passing speed at its
-        waypoints (and one beyond each end) is capped at 1/factor of this round's, so the
-        speed profile brakes into it and accelerates out of it at a_max / 2 and a merged run
-        at cruise re-forms only where the speed is back; a waypoint segment already at rest at
-        both ends has no speed to lower and its duration grows by ``factor`` instead. Each round
-        so lengthens the offending segments geometrically; a region slowed to rest is flown
-        from rest to rest, where the closed-form durations meet the limits
-        (``timing.rest_to_rest_duration``)."""
-        last = len(self.speeds) - 1
-        for j in np.unique(offending):
-            a, b = int(self.knots[j]), int(self.knots[j + 1])
-            # A merged run flies at cruise: what breaks is at its ends, not in its middle.
-            span = np.array([a, b]) if self.merged[j] else np.arange(a, b + 1)
-            span = np.unique(np.clip(np.concatenate([span, [a - 1, b + 1]]), 0, last))
-            caps[span] = np.minimum(caps[span], self.speeds[span] / factor)
-            seg = np.arange(max(a - 1, 0), min(b + 1, last))
-            at_rest = (self.speeds[seg] <= 0.0) & (self.speeds[seg + 1] <= 0.0)
-            longer[seg[at_rest]] *= factor
-
-
-def _allocate(
-    plan: CoveragePlan, settings: TrajectorySettings, rest: np.ndarray, caps: np.ndarray, longer: np.ndarray
-) -> _Allocation:
-    """The knot problem of one round: speed profile (within ``caps``), knots, durations (rest-to-
-    rest ones times ``longer``), and the pinned derivatives."""
-    r = settings.order
-    speeds, arc = speed_profile(plan.waypoints, settings, rest, caps)
-    knots, merged = select_knots(plan, settings, speeds, rest)
-    at = np.searchsorted(knots, rest)
-    base = segment_durations(speeds, arc, settings) * longer
-    cum = np.concatenate([[0.0], np.cumsum(base)])
-    durations = np.diff(cum[knots])
-    along, across = plan.frame.to_local(plan.waypoints[knots])
-    pinned = np.zeros((len(knots), 2, r), dtype=bool)
-    pinned[0] = pinned[-1] = True  # start and end at rest
-    # Merged straight runs are flown at constant speed: at both ends the cross-track
-    # derivatives are zero and the along-track velocity is the run's mean, so the run's single
-    # segment is an exact straight line at cruise speed through every dropped waypoint.
-    runs = np.flatnonzero(merged)
-    pinned[runs] = pinned[runs + 1] = True
-    pinned[at] = True
-    values = np.zeros((len(knots), 2, r))
-    run_speed = np.diff(along)[runs] / durations[runs]
-    values[runs, 0, 0] = run_speed
-    values[runs + 1, 0, 0] = run_speed
-    values[at] = 0.0
-    problem = KnotProblem(KnotConstraints(np.stack([along, across], axis=1), pinned, values), durations)
-    return _Allocation(knots, merged, speeds, problem)
-
-
 def _optimise(
     plan: CoveragePlan,
     settings: TrajectorySettings,
@@ -396,7 +334,7 @@ def _optimise(
     cut_rounds = n_cuts = 0
     for stretch in range(settings.max_stretch_rounds + 1):
         ta = time.perf_counter()
-        allocation = _allocate(plan, settings, rest, caps, longer)
+        allocation = allocate(plan, settings, rest, caps, longer)
         problem, knots = allocation.problem, allocation.knots
         if stretch == 0:
             timings["allocation"] = time.perf_counter() - t0
@@ -412,8 +350,7 @@ def _optimise(
             poly = _assemble(problem, states, plan, knots, settings.altitude)
             offending = swing_excess(poly, swing, settings) if swing is not None else offending[:0]
             if ground is not None:
-                # the agents' speed bound covers the line's ends swinging round in the heading frame
-                steep = steep_segments(knots, slopes, ground, ground.speed_bound)
+                steep = steep_segments(knots, slopes, ground, allocation.agent_speeds(ground.speed_bound))
                 offending = np.union1d(offending, climb_excess(poly, plan.frame.yaw, ground, settings, segments=steep))
             if offending.size == 0:
                 break

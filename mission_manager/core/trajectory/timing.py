@@ -112,15 +112,22 @@ def select_knots(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs.
 
-    A lane's waypoint is dropped only if its neighbours on the same lane are flown at cruise
-    speed (the whole run is then one constant-speed segment) and it is more than
-    ``keep_segments`` from the lane's ends. ``speeds`` is the waypoints' speed profile.
+    A lane's waypoint is dropped only if it and its neighbours on the same lane are flown at one
+    speed (the whole run is then one constant-speed segment: at cruise, or at the ground's
+    cap over steep terrain, SPEC section 14) and it is more than ``keep_segments`` from the
+    lane's ends. ``speeds`` is the waypoints' speed profile.
     """
     m_total = len(plan.waypoints)
     if not settings.merge_collinear:
         return np.arange(m_total), np.zeros(m_total - 1, dtype=bool)
     # (waypoints ``rest``, where the leader stops, always stay knots)
-    at_cruise = speeds >= settings.cruise_speed * (1.0 - 1e-12)
+    # (a speed equal to both neighbours' to 1e-12 relative: the profile gives a capped run one
+    # value, the cap's; the durations of a merged run are then its arcs over that speed)
+    steady = np.zeros(m_total, dtype=bool)
+    if m_total > 2:
+        tol = 1e-12 * settings.cruise_speed
+        mid = speeds[1:-1]
+        steady[1:-1] = (mid > tol) & (np.abs(speeds[:-2] - mid) <= tol) & (np.abs(speeds[2:] - mid) <= tol)
     # Only runs along the lane axis merge (their segment is pinned straight along it): a
     # transit point off the axis (round a hole) stays a knot.
     _, across = plan.frame.to_local(plan.waypoints)
@@ -129,7 +136,7 @@ def select_knots(
     if m_total > 2:
         flat = np.abs(np.diff(across)) <= scale
         on_axis[1:-1] = flat[:-1] & flat[1:]
-    keep = ~(at_cruise & np.roll(at_cruise, 1) & np.roll(at_cruise, -1) & on_axis)
+    keep = ~(steady & on_axis)
     keep[[0, -1]] = True
     k = settings.keep_segments
     for lane in plan.lanes:
