@@ -42,7 +42,14 @@ from mission_manager.core.planning.plan import (
 from mission_manager.core.trajectory.feasibility import dense_samples
 from mission_manager.core.trajectory.ground import vertical_speeds
 from mission_manager.core.trajectory.settings import TrajectorySettings
-from mission_manager.errors import BelowMinAltitude, ErrorCode, TerrainError, TerrainProblem
+from mission_manager.errors import (
+    BelowMinAltitude,
+    ErrorCode,
+    InspectionRejected,
+    Rejection,
+    TerrainError,
+    TerrainProblem,
+)
 from mission_manager.monitor.ground import Ground
 
 from factories import SMALL, mission, run, supervisor
@@ -412,6 +419,85 @@ def test_a_join_over_a_hill_flies_its_level_legs_clear_of_the_ground():
     assert hill.max_slope(np.zeros(2), np.zeros(2)) == pytest.approx(40.0 * math.pi / 100.0)
     assert raised.layers.min() == pytest.approx(40.0 + 10.0 + between, abs=1e-6)  # the crest cleared by 10 m
     np.testing.assert_allclose(np.diff(np.sort(raised.layers)), np.diff(np.sort(flat.layers)))  # the spacing kept
+
+
+def request_at_30(plan, count: int = 3, ahead: float = 700.0):
+    """The small mission's supervisor run to t = 30 s and an inspection of a 60 m square
+    ``ahead`` on the lane in progress (far enough for the slowest transition the slopes here
+    pace): (supervisor, request)."""
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    f, p = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
+    return sup, InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, ahead, 80.0), 60.0, count=count)
+
+
+def test_an_inspection_over_a_cross_slope_paces_its_moves_within_the_formations_share_of_the_rates():
+    """On a plane of cross slope g = 0.3 (none along the lanes, so the ground under the leader's
+    own motion climbs nothing) every setpoint's climb and descent in an inspection's two
+    transitions is the formation's own: the layout change with its footprint edges moving
+    across the slope, which the pace keeps within the formation's share of the rates
+    (``MissionGeometry.motion_envelope``); it binds (the descent reaches its share)."""
+    plan = over(SMALL, Landform(slope=(0.0, 0.3)))
+    geo = plan.flight.geometry
+    sup = supervisor(plan)
+    sup.execute(11.0)
+    run(sup, 11.0, 30.0)
+    f, p = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
+    accepted = sup.request(
+        InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, 600.0, 80.0), 60.0, count=3), 30.0
+    )
+    dt = 0.1
+    z = []
+    for t in np.arange(30.0, accepted.inspection.far_time + 60.0, dt):
+        sup.update(float(t))
+        z.append(formation_at(plan.flight, sup.snapshot(float(t)), float(t)).offsets.positions[:, 2])
+    vz = np.diff(np.array(z), axis=0) / dt
+    share = geo.motion_envelope
+    assert vz.max() <= share.max_climb_rate * (1 + 1e-6) and -vz.min() <= share.max_descent_rate * (1 + 1e-6)
+    assert -vz.min() >= 0.9 * share.max_descent_rate
+
+
+def refused_over(values: dict, ground) -> InspectionRejected:
+    """The rejection of the inspection at 30 s over ``ground``; nothing else changed."""
+    sup, req = request_at_30(over(values, ground))
+    before = sup.snapshot(30.0)
+    with pytest.raises(InspectionRejected) as err:
+        sup.request(req, 30.0)
+    after = sup.snapshot(30.0)
+    assert after.inspection is None and after.transition == before.transition
+    return err.value
+
+
+def test_an_inspection_the_ground_brings_below_the_minimum_height_is_refused_with_its_code():
+    """On a plane of cross slope g a camera stands h (1 - g^2 a^2) above the ground under it
+    (closed form): with limits.min_altitude between that and the flat law's h of the lowered
+    UAVs, the same request is accepted on flat ground and refused over the slope."""
+    g = 0.3
+    flat_sup, req = request_at_30(mission())
+    accepted = flat_sup.request(req, 30.0)
+    lowest = accepted.altitudes[accepted.inspection.layout.assigned].min()
+    values = {**SMALL, "limits.min_altitude": lowest * (1.0 - 0.5 * g * g * A * A)}
+    sup, req = request_at_30(over(values, FLAT))
+    assert sup.request(req, 30.0).inspection is not None  # flat: within the bound
+    err = refused_over(values, Landform(slope=(0.0, g)))
+    assert err.rule is Rejection.BELOW_MIN_ALTITUDE and "over the ground" in str(err)
+
+
+def test_an_inspection_a_bowl_lifts_above_the_maximum_height_is_refused_with_its_code():
+    """Over a bowl's hollow (concave ground) the mean of a footprint's edges' ground lies above
+    the ground under its camera, so it stands higher above it than the flat law's h (at the
+    bowl's centre by B (1 - cos(pi l / 2R)) / 2): with limits.max_altitude a hair above the
+    highest UAV of the inspection layout, the request is accepted on flat ground and refused
+    over a 10 m bowl 1.2 km across centred on the square."""
+    flat_sup, req = request_at_30(mission())
+    accepted = flat_sup.request(req, 30.0)
+    values = {**SMALL, "limits.max_altitude": float(accepted.altitudes.max()) * (1.0 + 1e-4)}
+    sup, again = request_at_30(over(values, FLAT))
+    assert sup.request(again, 30.0).inspection is not None  # flat: within the bound
+    bowl = Landform(bowl=10.0, bowl_at=tuple(req.center), bowl_radius=600.0)
+    err = refused_over(values, bowl)
+    assert err.rule is Rejection.ABOVE_MAX_ALTITUDE and "over the ground" in str(err)
 
 
 def test_exports_over_terrain_give_px4_amsl_and_ardupilot_heights_above_the_ground(tmp_path):

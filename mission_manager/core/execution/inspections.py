@@ -29,7 +29,7 @@ from ..formation.progress import along_crossing, formation_yaw, lane_frame, lane
 from ..formation.transition import LayoutTransition, Pace, Profile
 from . import slowdown
 from .line import pace_over
-from .reference import no_fly_breach
+from .reference import ground_breach, no_fly_breach
 from .schedule import EPS_TAU
 from .snapshot import Inspection
 from .state import Draft, SupervisorSettings
@@ -218,7 +218,8 @@ def _check_window(
     d: Draft, tau: float, window_end: float, current: np.ndarray, layout: Layout, area: InspectionArea
 ) -> None:
     """Refusals of what the inspection window flies through: a narrowed line, a turn of the
-    line between cells, a no-fly margin (NARROWED, NO_FLY)."""
+    line between cells, a no-fly margin (NARROWED, NO_FLY), a height above the ground out of
+    the bounds (BELOW_MIN_ALTITUDE, ABOVE_MAX_ALTITUDE: over terrain, SPEC section 14)."""
     plan = d.plan
     geo = plan.geometry
     window = np.append(np.arange(tau, window_end, 0.5), window_end)
@@ -245,6 +246,19 @@ def _check_window(
             f"the inspection layout would bring UAV {agent} within {dist:.1f} m of a no-fly hole at tau = "
             f"{at:.1f} s (area.hole_margin = {geo.hole_margin:g} m)",
             Rejection.NO_FLY,
+        )
+    low = ground_breach(plan, current, layout.targets, d.active, area.side, tau, window_end)
+    if low is not None:
+        env = geo.envelope
+        bound = (
+            f"below limits.min_altitude = {env.min_altitude:g} m"
+            if low.below
+            else (f"above limits.max_altitude = {env.max_altitude:g} m")
+        )
+        raise InspectionRejected(
+            f"over the ground, the inspection layout puts UAV {low.agent} {low.height:.2f} m above it at tau = "
+            f"{low.tau:.1f} s, {bound}",
+            Rejection.BELOW_MIN_ALTITUDE if low.below else Rejection.ABOVE_MAX_ALTITUDE,
         )
 
 

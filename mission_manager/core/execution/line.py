@@ -215,7 +215,17 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
         axes,
         d.active if not d.active.all() else None,
         plan.agent_max_speeds,
+        _ground_slope(geo, ref.polynomial.evaluate(taus)[:, :2]),
     )
+
+
+def _ground_slope(geo, leader: np.ndarray) -> float:
+    """The steepest ground under the line about the leader's track ``leader`` (k, 2): within
+    twice the swath of it, wider than any layout reaches (0 on flat ground)."""
+    if geo.terrain.flat:
+        return 0.0
+    reach = 2.0 * geo.swath
+    return float(geo.terrain.max_slope(leader.min(axis=0) - reach, leader.max(axis=0) + reach))
 
 
 def respread(d: Draft, s: SupervisorSettings, now: float) -> str:

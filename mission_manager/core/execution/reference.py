@@ -26,6 +26,7 @@ from ..formation.progress import LeaderReference, formation_yaw
 from ..formation.terrain import on_terrain
 from ..mission.geometry import MissionGeometry, digest
 from ..mission.holes import holes_to_flat, no_fly_union, no_fly_zone
+from ..mission.placement import place
 from ..trajectory.respace import blend_at, blend_derivatives
 from .clock import Derivatives
 from .snapshot import Mode, Phase, Snapshot
@@ -254,6 +255,57 @@ def no_fly_breach(
         if near.any():
             k, i = divmod(int(np.flatnonzero(near)[0]), pos.shape[1])  # the first instant, then agent
             return float(taus[k]), i + 1, float(shapely.distance(holes, shapely.Point(pos[k, i])))
+    return None
+
+
+@dataclass(frozen=True)
+class GroundBreach:
+    """Where a layout change over terrain first takes a UAV's height above the ground out of
+    limits.min_altitude / max_altitude (SPEC section 14): the mission time, the agent (1-based),
+    its height above the ground there [m] and the bound it breaks."""
+
+    tau: float
+    agent: int
+    height: float
+    below: bool
+
+
+def ground_breach(
+    plan: FlightPlan,
+    start: np.ndarray,
+    target: np.ndarray,
+    active: np.ndarray,
+    side: int,
+    t0: float,
+    t1: float,
+    dt: float = 0.5,
+) -> GroundBreach | None:
+    """The first instant in [t0, t1] at which a layout between ``start`` and ``target`` lengths
+    (either end, or a quarter, half, three quarters of the way, as ``no_fly_breach``) puts an
+    active camera, placed over the ground as the distance computer places it
+    (``mission.placement``), below limits.min_altitude or above limits.max_altitude above the
+    ground under it; None on flat ground (the flat law's heights are checked by the envelope)."""
+    geo = plan.geometry
+    env = geo.envelope
+    if geo.terrain.flat or t1 < t0 or (env.min_altitude <= 0.0 and env.max_altitude <= 0.0):
+        return None
+    ref = plan.reference
+    taus = np.append(np.arange(t0, t1, dt), t1)
+    scale = np.asarray(ref.swath_scale(taus, geo.swath), dtype=float).reshape(-1, 1)
+    yaw = np.asarray(formation_yaw(ref, taus, plan.formation_frame), dtype=float).reshape(-1, 1)
+    a = 0.5 * geo.camera.length_per_altitude
+    active = np.asarray(active, dtype=bool)
+    for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
+        lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
+        centres = camera_centres_xy(plan, taus, lengths, side)  # (k, N, 2)
+        heights = np.asarray(geo.line.altitude(lengths), dtype=float)
+        _, agl = place(geo.terrain, centres, yaw, lengths * scale, heights * scale, a)
+        low = active & (env.min_altitude > 0.0) & (agl < env.min_altitude * (1.0 - 1e-9))
+        high = active & (env.max_altitude > 0.0) & (agl > env.max_altitude * (1.0 + 1e-9))
+        bad = low | high
+        if bad.any():
+            k, i = divmod(int(np.flatnonzero(bad)[0]), bad.shape[1])  # the first instant, then agent
+            return GroundBreach(float(taus[k]), i + 1, float(agl[k, i]), bool(low[k, i]))
     return None
 
 

@@ -183,6 +183,7 @@ def pace(
     across_axes: np.ndarray,
     moving: np.ndarray | None = None,
     speed_bounds: np.ndarray | None = None,
+    ground_slope: float = 0.0,
 ) -> Pace:
     """V and A of lambda for a transition heading ``direction`` (+1 towards ``lengths_to``).
 
@@ -198,6 +199,12 @@ def pace(
     left by the leader, max_agent_acceleration - max ||sigma''||, bounds lambda''. ``moving``
     (N,) bool limits all this to the agents that fly their slot (an inactive agent holds
     elsewhere, SPEC 9).
+
+    Over terrain (SPEC section 14) a camera's z is the mean of its footprint edges' ground plus
+    h: moving its edges across by (d lo, d hi) lambda' over ground no steeper than
+    ``ground_slope`` g adds up to g (|d lo| + |d hi|) / 2 lambda' to its climb or descent, which
+    the vertical limits take on top of dh (the ground under the leader's own motion has its
+    share of the rates apart, ``MissionGeometry.ground_rates``).
     """
     h0 = np.asarray(camera.altitude(np.asarray(lengths_from, dtype=float)), dtype=float)
     h1 = np.asarray(camera.altitude(np.asarray(lengths_to, dtype=float)), dtype=float)
@@ -207,13 +214,21 @@ def pace(
         dh = np.where(moving, dh, 0.0)
         dx = np.where(moving, dx, 0.0)
     limits = [(math.inf, "nothing")]
-    up, down = dh > 1e-9, dh < -1e-9
+    rise, fall = dh, -dh
+    if ground_slope > 0.0:
+        d_lo = dx - 0.5 * (np.asarray(lengths_to, dtype=float) - np.asarray(lengths_from, dtype=float)) * direction
+        d_hi = 2.0 * dx - d_lo
+        ground = ground_slope * 0.5 * (np.abs(d_lo) + np.abs(d_hi))
+        if moving is not None:
+            ground = np.where(moving, ground, 0.0)
+        rise, fall = dh + ground, -dh + ground
+    up, down = rise > 1e-9, fall > 1e-9
     if up.any():
-        i = int(np.argmax(np.where(up, dh, 0.0)))
-        limits.append((envelope.max_climb_rate / dh[i], f"agent {i + 1}'s climb of {dh[i]:.1f} m"))
+        i = int(np.argmax(np.where(up, rise, 0.0)))
+        limits.append((envelope.max_climb_rate / rise[i], f"agent {i + 1}'s climb of {rise[i]:.1f} m"))
     if down.any():
-        i = int(np.argmin(np.where(down, dh, 0.0)))
-        limits.append((envelope.max_descent_rate / -dh[i], f"agent {i + 1}'s descent of {-dh[i]:.1f} m"))
+        i = int(np.argmax(np.where(down, fall, 0.0)))
+        limits.append((envelope.max_descent_rate / fall[i], f"agent {i + 1}'s descent of {fall[i]:.1f} m"))
     u = np.atleast_2d(np.asarray(leader_velocity, dtype=float))[:, :2]
     axes = np.atleast_2d(np.asarray(across_axes, dtype=float))
     uu = np.einsum("kd,kd->k", u, u)[:, None]
@@ -244,7 +259,8 @@ def pace(
     if (np.abs(dx) > 1e-9).any():
         accel.append((max(a_budget, 0.0) / float(np.abs(dx).max()), "horizontal acceleration"))
     if (up | down).any():
-        accel.append((0.5 * envelope.max_agent_acceleration / float(np.abs(dh).max()), "vertical acceleration"))
+        vertical = float(np.maximum(rise, fall).max())  # |dh|, and the ground's under the edges' moves
+        accel.append((0.5 * envelope.max_agent_acceleration / vertical, "vertical acceleration"))
     a_max = min(a for a, _ in accel)
     if not math.isfinite(v_max):
         v_max = a_max = 1.0  # nothing moves: any profile will do
