@@ -120,6 +120,7 @@ class TerrainProblem(enum.Enum):
     CHANGED = "changed"  # the file differs from the one the plan was made over
     TOO_STEEP = "too_steep"  # the ground rises into a footprint's edge ray, or beyond what the limits can follow
     PHOTO = "photo"  # camera.mode photo over a DEM: its frames' overlaps on slopes are not yet guaranteed
+    NO_FLY_MARGIN = "no_fly_margin"  # the ground shifts a camera (towards its footprint's higher edge) into a margin
 
 
 class TerrainError(MissionError):

@@ -370,6 +370,94 @@ def test_random_dems_give_no_gap_no_coarse_gsd_no_bad_height_and_no_fast_climb(s
     assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01  # the sampled setpoints themselves
 
 
+def test_a_no_fly_hole_and_a_side_overlap_over_a_dem_keep_the_overlap_the_gsd_the_heights_and_the_climbs():
+    """The strip with a no-fly block in its middle (the lanes split round it, the line re-spaces)
+    and quality.side_overlap = 0.3 over a random DEM (20 m of relief): at every 0.25 s of
+    surveillance the monitor's own ray cast finds every pair of neighbours overlapping by s of
+    the smaller footprint on the ground, no ground GSD above the requirement, every height above
+    the ground within the bounds, the sampled setpoints' climbs within the ground's share, and
+    the footprint centres clear of the block by area.hole_margin."""
+    import shapely
+
+    ground = random_dem(0, 20.0, 60.0)
+    block = BLOCK
+    values = {**WITH_BLOCK, "quality.side_overlap": 0.3}
+    plan = over(values, ground)
+    geo, flight = plan.flight.geometry, plan.flight
+    t = np.arange(0.0, flight.duration, 0.25)
+    positions, yaw, agl = surveillance_placement(geo, flight, t)
+    centres, lengths = surveillance_centres(geo, flight, t)
+    assert agl.min() >= geo.envelope.min_altitude and agl.max() <= geo.envelope.max_altitude
+    mon = monitor_ground(ground)
+    n = geo.fleet_size
+    right_axis = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    lo_edge, hi_edge = np.empty((n, len(t))), np.empty((n, len(t)))
+    for i in range(n):
+        left, right = edges(mon, positions[i], yaw, A)
+        across = np.einsum("kj,kj->k", positions[i, :, :2], right_axis)
+        lo_edge[i], hi_edge[i] = across - left, across + right
+    overlap = hi_edge[:-1] - lo_edge[1:]
+    assert np.all(overlap >= 0.3 * np.minimum(lengths[:-1], lengths[1:]) - 1e-6)
+    assert ((hi_edge - lo_edge) / geo.camera.image_width_px).max() <= geo.surveillance_gsd * (1.0 + 1e-6)
+    climb, descent = geo.ground_rates
+    dz = np.diff(positions[..., 2], axis=1) / np.diff(t)
+    assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01
+    clear = shapely.distance(shapely.Polygon(block), shapely.points(centres.reshape(-1, 2)))
+    assert clear.min() >= 10.0 * (1.0 - 1e-9)
+
+
+BLOCK = [(350.0, 70.0), (450.0, 70.0), (450.0, 130.0), (350.0, 130.0)]  # a no-fly block in the strip's middle
+WITH_BLOCK = {
+    **STRIP,
+    "area.holes": [v for xy in BLOCK for v in xy],
+    "area.hole_vertex_counts": [4],
+    "area.hole_kinds": ["no_fly"],
+    "area.hole_margin": 10.0,
+}
+
+
+def test_a_slope_that_shifts_a_camera_into_a_no_fly_margin_is_refused_with_its_code():
+    """On a cross slope g a camera stands g a^2 h towards its footprint's higher edge: the
+    strip's line passes the block with 0.08 m to spare on flat ground, so a 30 % slope takes a
+    camera into the margin (refused, TERRAIN / no_fly_margin, the UAV and where named); flat,
+    and with the margin raised by the shift, the same area plans, every placed camera clear."""
+    import shapely
+
+    over(WITH_BLOCK, FLAT)
+    with pytest.raises(TerrainError) as err:
+        over(WITH_BLOCK, Landform(slope=(0.0, 0.3)))
+    assert err.value.problem is TerrainProblem.NO_FLY_MARGIN and err.value.code is ErrorCode.TERRAIN
+    shift = 0.3 * A * A * 100.0 / 4 / (2 * A)  # g a^2 h for the 25 m footprints
+    wider = {**WITH_BLOCK, "area.hole_margin": 10.0 + shift}
+    plan = over(wider, Landform(slope=(0.0, 0.3)))
+    cams = np.concatenate([a.samples[:, 1:3] for a in plan.agents])
+    assert shapely.distance(shapely.Polygon(BLOCK), shapely.points(cams)).min() >= 10.0
+
+
+def test_a_slope_along_the_lanes_round_a_no_fly_block_plans_within_the_rounds():
+    """Pinned: a 20 % slope along the lanes round the block once spent every stretching round on
+    a lane's start after the transit (a run capped by the ground merged up to the turn's knots,
+    leaving them no room): the capped runs keep keep_segments + 1 straight knots from a kink."""
+    plan = over(WITH_BLOCK, Landform(slope=(0.2, 0.0)))
+    assert plan.trajectory.stretch_rounds <= 3 and plan.trajectory.ground_slowdowns
+
+
+def test_an_inspections_no_fly_check_places_the_cameras_over_the_ground():
+    """``no_fly_breach`` of the surveillance layout where it passes the block: clear on flat
+    ground (the flat law's centres keep the margin), a breach over a 30 % cross slope, which
+    shifts the cameras towards the block."""
+    from mission_manager.core.execution.reference import no_fly_breach
+
+    flight = over(WITH_BLOCK, FLAT).flight
+    n = flight.geometry.fleet_size
+    lengths = np.full(n, flight.geometry.swath / n)
+    args = (lengths, lengths, np.zeros(n, dtype=bool), 1, 0.0, flight.duration)
+    assert no_fly_breach(flight, *args) is None
+    sloped = replace(flight, geometry=replace(flight.geometry, terrain=Landform(slope=(0.0, 0.3))))
+    breach = no_fly_breach(sloped, *args)
+    assert breach is not None and breach[2] < 10.0
+
+
 def test_an_inspection_over_sloped_ground_keeps_every_setpoints_climb_and_height_in_bounds():
     """The small mission over a cross slope of 12 % and a 15 m ridge across its lanes: an
     inspection accepted there lowers three UAVs; through its transitions every setpoint (the

@@ -242,7 +242,9 @@ def no_fly_breach(
     """The first (tau, agent, distance) in [t0, t1] at which a layout between ``start`` and
     ``target`` lengths (either end, or a quarter, half, three quarters of the way: where a
     tiling transition passes) brings a camera centre within the plan's margin of a no-fly
-    hole (SPEC section 11); None when clear or without no-fly holes."""
+    hole (SPEC section 11); None when clear or without no-fly holes. Over terrain the cameras
+    are placed over the ground first (SPEC section 14: the slope across a footprint moves its
+    camera towards the higher edge)."""
     geo = plan.geometry
     holes = no_fly_union(geo.holes)
     if holes is None or t1 < t0:
@@ -251,6 +253,8 @@ def no_fly_breach(
     for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
         lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
         pos = camera_centres_xy(plan, taus, lengths, side)  # (k, N, 2), every instant at once
+        if not geo.terrain.flat:
+            pos = _placed(plan, taus, lengths, pos)[0][..., :2]
         near = shapely.dwithin(holes, shapely.points(pos.reshape(-1, 2)), geo.hole_margin * (1.0 - 1e-9))
         if near.any():
             k, i = divmod(int(np.flatnonzero(near)[0]), pos.shape[1])  # the first instant, then agent
@@ -289,17 +293,11 @@ def ground_breach(
     env = geo.envelope
     if geo.terrain.flat or t1 < t0 or (env.min_altitude <= 0.0 and env.max_altitude <= 0.0):
         return None
-    ref = plan.reference
     taus = np.append(np.arange(t0, t1, dt), t1)
-    scale = np.asarray(ref.swath_scale(taus, geo.swath), dtype=float).reshape(-1, 1)
-    yaw = np.asarray(formation_yaw(ref, taus, plan.formation_frame), dtype=float).reshape(-1, 1)
-    a = 0.5 * geo.camera.length_per_altitude
     active = np.asarray(active, dtype=bool)
     for lam in (1.0, 0.5, 0.0, 0.25, 0.75):
         lengths = (1.0 - lam) * np.asarray(start, float) + lam * np.asarray(target, float)
-        centres = camera_centres_xy(plan, taus, lengths, side)  # (k, N, 2)
-        heights = np.asarray(geo.line.altitude(lengths), dtype=float)
-        _, agl = place(geo.terrain, centres, yaw, lengths * scale, heights * scale, a)
+        _, agl = _placed(plan, taus, lengths, camera_centres_xy(plan, taus, lengths, side))
         low = active & (env.min_altitude > 0.0) & (agl < env.min_altitude * (1.0 - 1e-9))
         high = active & (env.max_altitude > 0.0) & (agl > env.max_altitude * (1.0 + 1e-9))
         bad = low | high
@@ -307,6 +305,21 @@ def ground_breach(
             k, i = divmod(int(np.flatnonzero(bad)[0]), bad.shape[1])  # the first instant, then agent
             return GroundBreach(float(taus[k]), i + 1, float(agl[k, i]), bool(low[k, i]))
     return None
+
+
+def _placed(
+    plan: FlightPlan, taus: np.ndarray, lengths: np.ndarray, centres: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cameras (k, N, 3) of the layout ``lengths`` with footprint centres ``centres``
+    (k, N, 2) at ``taus``, placed over the ground as the distance computer places them
+    (``mission.placement``), and their heights above the ground under them (k, N)."""
+    geo = plan.geometry
+    ref = plan.reference
+    scale = np.asarray(ref.swath_scale(taus, geo.swath), dtype=float).reshape(-1, 1)
+    yaw = np.asarray(formation_yaw(ref, taus, plan.formation_frame), dtype=float).reshape(-1, 1)
+    heights = np.asarray(geo.line.altitude(lengths), dtype=float)
+    a = 0.5 * geo.camera.length_per_altitude
+    return place(geo.terrain, centres, yaw, lengths * scale, heights * scale, a)
 
 
 def camera_centres_xy(plan: FlightPlan, taus: np.ndarray, lengths: np.ndarray, side: int) -> np.ndarray:

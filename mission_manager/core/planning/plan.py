@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from ...errors import AboveMaxAltitude, BelowMinAltitude, InvalidLimits, TerrainError, TerrainProblem
 from ..coverage.lanes import CoveragePlan, plan_from_waypoints
@@ -280,6 +281,16 @@ def check_placed(geometry: MissionGeometry, line: PlacedLine) -> None:
             f"over the ground, agent {i + 1} is {agl[i, k]:.2f} m above it at t = {t[k]:.1f} s "
             f"({positions[i, k, 0]:.0f}, {positions[i, k, 1]:.0f}), above limits.max_altitude = {env.max_altitude:g} m"
         )
+    breach = placed_no_fly(geometry, positions)
+    if breach is not None:
+        i, k, dist = breach
+        raise TerrainError(
+            f"over the ground, agent {i + 1}'s camera stands {dist:.2f} m from a no-fly hole at t = {t[k]:.1f} s "
+            f"({positions[i, k, 0]:.0f}, {positions[i, k, 1]:.0f}), inside area.hole_margin = {geometry.hole_margin:g} m: "
+            "the slope across its footprint moves it towards the higher edge; raise area.hole_margin by "
+            f"{geometry.hole_margin - dist:.2f} m or more",
+            TerrainProblem.NO_FLY_MARGIN,
+        )
     # Moving from a footprint's edge towards its camera the edge ray rises 1/a per metre; ground
     # nowhere steeper than that cannot rise above it, and needs no check.
     reach = np.array([positions[..., 0].min(), positions[..., 1].min()]) - geometry.swath
@@ -295,6 +306,20 @@ def check_placed(geometry: MissionGeometry, line: PlacedLine) -> None:
             "neighbour's there; fly higher (a longer coverage length) or lanes along the slope",
             TerrainProblem.TOO_STEEP,
         )
+
+
+def placed_no_fly(geometry: MissionGeometry, positions: np.ndarray) -> tuple[int, int, float] | None:
+    """(agent, instant, distance) of the camera, placed over the ground (N, k, 3), nearest to a
+    no-fly hole where it is inside area.hole_margin; None when all are clear (the flat law keeps
+    the footprints' centres clear, the placement's shift across track can take the camera in)."""
+    holes = no_fly_union(geometry.holes)
+    if holes is None:
+        return None
+    dist = shapely.distance(holes, shapely.points(positions[..., :2].reshape(-1, 2))).reshape(positions.shape[:-1])
+    i, k = np.unravel_index(int(np.argmin(dist)), dist.shape)
+    if dist[i, k] >= geometry.hole_margin * (1.0 - 1e-9):
+        return None
+    return int(i), int(k), float(dist[i, k])
 
 
 def build_flight_plan(

@@ -113,9 +113,13 @@ def select_knots(
     """Waypoint indices kept as knots, and which knot gaps are merged straight lane runs.
 
     A lane's waypoint is dropped only if it and its neighbours on the same lane are flown at one
-    speed (the whole run is then one constant-speed segment: at cruise, or at the ground's
-    cap over steep terrain, SPEC section 14) and it is more than ``keep_segments`` from the
-    lane's ends. ``speeds`` is the waypoints' speed profile.
+    speed (the whole run is then one constant-speed segment) and it is more than
+    ``keep_segments`` from the lane's ends. ``speeds`` is the waypoints' speed profile. At
+    cruise the turn caps keep every kink below it, so the run's end knots continue straight;
+    below cruise (the ground's cap over steep terrain, SPEC section 14) a kink can pass at the
+    capped speed, so a capped run keeps ``keep_segments`` + 1 waypoints that go on straight
+    along the axis between it and any kink (its ends' velocity is pinned along the axis: the
+    knots beside a kink need their freedom to turn).
     """
     m_total = len(plan.waypoints)
     if not settings.merge_collinear:
@@ -133,10 +137,23 @@ def select_knots(
     _, across = plan.frame.to_local(plan.waypoints)
     scale = 1e-9 * max(1.0, float(np.abs(across).max()))
     on_axis = np.ones(m_total, dtype=bool)
+    straight = np.zeros(m_total, dtype=bool)
+    at_cruise = speeds >= settings.cruise_speed * (1.0 - 1e-12)
+    cruising = np.zeros(m_total, dtype=bool)
     if m_total > 2:
         flat = np.abs(np.diff(across)) <= scale
         on_axis[1:-1] = flat[:-1] & flat[1:]
-    keep = ~(steady & on_axis)
+        along = np.sign(np.diff(plan.frame.to_local(plan.waypoints)[0]))
+        straight[1:-1] = on_axis[1:-1] & (along[:-1] == along[1:]) & (along[1:] != 0.0)
+        cruising[1:-1] = at_cruise[:-2] & at_cruise[1:-1] & at_cruise[2:]
+    # a capped run keeps keep_segments + 1 straight waypoints as knots between it and any kink
+    room = settings.keep_segments + 1
+    clear = np.ones(m_total, dtype=bool)
+    for j in range(-room, room + 1):
+        clear &= np.roll(straight, j) if j else straight
+    clear[:room] = clear[m_total - room :] = False
+    capped = steady & clear
+    keep = ~(on_axis & (cruising | capped))
     keep[[0, -1]] = True
     k = settings.keep_segments
     for lane in plan.lanes:
