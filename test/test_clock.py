@@ -98,3 +98,25 @@ def test_ramp_acceleration_is_the_norm_of_both_terms(leader):
     assert np.linalg.norm(a) < 1e-9
     peak = ramp_acceleration(derivatives, tau0, 1.0, 0.0, 5.0, ref.duration)
     assert peak == pytest.approx(np.linalg.norm(v) / 5.0, rel=1e-6)
+
+
+def test_one_instant_gives_the_bits_of_the_vectorised_clock():
+    """The tick's path (plain floats, one instant) against the vectorised one on random clocks
+    (ramping up and down, steady, stopped, limited or not) at random times and at the segment's
+    own edges (its start, the ramp's end): tau, the rate and the raw tau agree to the bit."""
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        rates = [0.0, 1.0, float(rng.uniform())]
+        clock = MissionClock(
+            float(rng.uniform(0.0, 100.0)),
+            float(rng.uniform(0.0, 500.0)),
+            rates[int(rng.integers(3))],
+            rates[int(rng.integers(3))],
+            float(rng.choice([0.0, rng.uniform(0.0, 10.0)])),
+            float(rng.choice([math.inf, rng.uniform(0.0, 600.0)])),
+        )
+        times = np.concatenate([rng.uniform(-10.0, 200.0, 20), [clock.start, clock.ramp_end]])
+        tau, rate, raw = clock.tau(times), clock.rate(times), clock._raw(times)
+        for k, t in enumerate(times.tolist()):
+            assert (clock.tau(t), clock.rate(t), clock._raw(t)) == (tau[k], rate[k], raw[k])
+            assert type(clock.tau(t)) is float and type(clock.rate(t)) is float

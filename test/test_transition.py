@@ -239,3 +239,26 @@ def test_the_return_after_the_far_edge_is_announced_ahead_and_never_rewrites_the
     later = t + lead + 3.0
     moved = formation_at(plan.flight, after, later).offsets.positions
     assert not np.allclose(moved[:, 2], formation_at(plan.flight, before, later).offsets.positions[:, 2])
+
+
+def test_the_profile_at_one_instant_gives_the_bits_of_the_vectorised_profile():
+    """The tick's path of ``Profile.at`` (plain floats) against the vectorised one on random
+    profiles (steps, from rest, moving away from the target) at random instants and at every
+    phase's edge: lambda and lambda' agree to the bit."""
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        profile = Profile(
+            float(rng.uniform(0.0, 100.0)),
+            float(rng.uniform(-1.0, 2.0)),
+            float(rng.choice([0.0, rng.uniform(-0.5, 0.5)])),
+            float(rng.uniform(0.0, 1.0)),
+            float(rng.choice([math.inf, rng.uniform(0.01, 1.0)])),
+            float(rng.uniform(0.001, 0.5)),
+        )
+        edges = np.cumsum([0.0, *(d for d, _ in profile.phases())]) + profile.start
+        times = np.concatenate([rng.uniform(-10.0, 400.0, 20), edges, [profile.end]])
+        lam, rate = profile.at(times)
+        for k, t in enumerate(times.tolist()):
+            one_lam, one_rate = profile.at(t)
+            assert (one_lam.shape, one_rate.shape) == ((1,), (1,))
+            assert (one_lam[0], one_rate[0]) == (lam[k], rate[k])

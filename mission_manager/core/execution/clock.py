@@ -49,7 +49,9 @@ class MissionClock:
         """Stopped at ``mission_time``."""
         return cls(now, float(min(max(mission_time, 0.0), limit)), 0.0, 0.0, 0.0, limit)
 
-    def _raw(self, t: float | np.ndarray) -> np.ndarray:
+    def _raw(self, t: float | np.ndarray) -> np.ndarray | float:
+        if isinstance(t, (float, int)):  # one instant (every tick): plain floats, the same bits
+            return self._raw_one(float(t))
         s = np.asarray(t, dtype=float) - self.start
         r0, r1, d = self.rate_from, self.rate_to, self.ramp
         if d <= 0.0:
@@ -58,13 +60,34 @@ class MissionClock:
         value = r0 * inside + (r1 - r0) * inside * inside / (2.0 * d)
         return self.mission_time + np.where(s < 0.0, r0 * s, value + r1 * np.maximum(s - d, 0.0))
 
+    def _raw_one(self, t: float) -> float:
+        """``_raw`` of one instant, the same operations in the same order on plain floats."""
+        s = t - self.start
+        r0, r1, d = self.rate_from, self.rate_to, self.ramp
+        if d <= 0.0:
+            return self.mission_time + (r0 * s if s < 0.0 else r1 * s)
+        if s < 0.0:
+            return self.mission_time + r0 * s
+        inside = min(s, d)
+        value = r0 * inside + (r1 - r0) * inside * inside / (2.0 * d)
+        return self.mission_time + (value + r1 * max(s - d, 0.0))
+
     def tau(self, t: float | np.ndarray) -> float | np.ndarray:
         """Mission time at node time(s) t."""
+        if isinstance(t, (float, int)):
+            return min(max(self._raw_one(float(t)), 0.0), self.limit)
         out = np.clip(self._raw(t), 0.0, self.limit)
         return float(out) if np.ndim(out) == 0 else out
 
     def rate(self, t: float | np.ndarray) -> float | np.ndarray:
         """d tau / dt at node time(s) t (0 once tau has reached the limit)."""
+        if isinstance(t, (float, int)):
+            s = float(t) - self.start
+            if self.ramp > 0.0:
+                r = self.rate_from + (self.rate_to - self.rate_from) * min(max(s / self.ramp, 0.0), 1.0)
+            else:
+                r = self.rate_from if s < 0.0 else self.rate_to
+            return 0.0 if self._raw_one(float(t)) >= self.limit else r
         s = np.asarray(t, dtype=float) - self.start
         if self.ramp > 0.0:
             r = self.rate_from + (self.rate_to - self.rate_from) * np.clip(s / self.ramp, 0.0, 1.0)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -85,9 +86,16 @@ class Profile:
         """Mission time the profile comes to rest at its target."""
         return self.start + self.duration
 
+    @cached_property
+    def _phases(self) -> tuple[tuple[float, float], ...]:
+        return tuple(self.phases())
+
     def at(self, tau: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lambda, lambda') at mission time(s) tau: the start state before ``start``, the
         target at rest after the end."""
+        if isinstance(tau, (float, int)):  # one instant (every tick): plain floats, the same bits
+            lam, rate = self._at_one(float(tau))
+            return np.array([lam]), np.array([rate])
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         if self.is_step:
             lam = np.where(tau >= self.start, float(self.target), float(self.value))
@@ -96,7 +104,7 @@ class Profile:
         rate = np.zeros(tau.shape)
         s = tau - self.start
         x, v, t0 = self.value, self.rate, 0.0
-        for dt, acc in self.phases():
+        for dt, acc in self._phases:
             sel = (s >= t0) & (s < t0 + dt)
             u = s[sel] - t0
             lam[sel] = x + v * u + 0.5 * acc * u * u
@@ -106,6 +114,21 @@ class Profile:
         lam[after] = self.target
         rate[after] = 0.0
         return lam, rate
+
+    def _at_one(self, tau: float) -> tuple[float, float]:
+        """``at`` of one instant, the same operations in the same order on plain floats."""
+        if self.is_step:
+            return float(self.target) if tau >= self.start else float(self.value), 0.0
+        s = tau - self.start
+        x, v, t0 = self.value, self.rate, 0.0
+        if not s >= t0:
+            return float(self.value), 0.0
+        for dt, acc in self._phases:
+            if s < t0 + dt:
+                u = s - t0
+                return float(x + v * u + 0.5 * acc * u * u), float(v + acc * u)
+            x, v, t0 = x + v * dt + 0.5 * acc * dt * dt, v + acc * dt, t0 + dt
+        return float(self.target), 0.0
 
 
 @dataclass(frozen=True)
