@@ -288,3 +288,17 @@ def test_each_stretching_round_lengthens_every_offending_segment_by_the_factor()
     assert np.all(after >= before * (1 - 1e-12))  # nothing anywhere got faster
     gain = settings.max_acceleration * arc
     assert np.all(np.abs(np.diff(speeds**2)) <= gain * (1 + 1e-9))
+
+
+def test_one_instant_is_located_and_evaluated_to_the_bits_of_the_vectorised_path():
+    """``locate_one`` and ``evaluate`` of one instant (the tick's plain-float paths) against the
+    vectorised ones, at random times, every knot and both ends and beyond them."""
+    plan = small_plan(rectangle(1200.0, 600.0), 200.0, 50.0)
+    poly = optimise_trajectory(plan, TrajectorySettings()).polynomial
+    rng = np.random.default_rng(0)
+    times = np.concatenate([rng.uniform(-10.0, poly.duration + 10.0, 400), poly.starts, [poly.duration]])
+    seg, tau = poly.locate(times)
+    values, rates = poly.evaluate(times), poly.evaluate(times, 1)
+    for k, t in enumerate(times.tolist()):
+        assert poly.locate_one(t) == (int(seg[k]), float(tau[k]))
+        assert np.array_equal(poly.evaluate(t), values[k]) and np.array_equal(poly.evaluate(t, 1), rates[k])

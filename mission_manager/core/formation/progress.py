@@ -98,8 +98,8 @@ def formation_yaw(ref: Reference, t: float | np.ndarray, frame: str) -> float | 
 def lane_at(ref: Reference, t: float) -> int:
     """The lane the leader reference is on (or leads to) at time t: ``leader_progress(...).lane``
     without the rest (the supervisor's snapshot needs only this, on every message)."""
-    seg, _ = ref.polynomial.locate(np.array([t]))
-    return int(ref.segment_lanes[int(seg[0])])
+    seg, _ = ref.polynomial.locate_one(float(t))
+    return int(ref.segment_lanes[seg])
 
 
 def leader_progress(ref: Reference, t: float, frame: str, sweep: SweepFrame | None = None) -> LeaderProgress:

@@ -70,13 +70,17 @@ class PiecewisePolynomial:
         tau = np.minimum(np.maximum(t - starts[seg], 0.0), self.durations[seg])
         return seg, tau
 
+    def locate_one(self, t: float) -> tuple[int, float]:
+        """``locate`` of one time in plain floats (the same bits): segment index and local time."""
+        starts = self._starts_list
+        seg = min(max(bisect.bisect_right(starts, t) - 1, 0), len(starts) - 1)
+        return seg, min(max(t - starts[seg], 0.0), self._durations_list[seg])
+
     def evaluate(self, t: np.ndarray | float, derivative: int = 0) -> np.ndarray:
         """Value (or derivative) at times t, shape t.shape + (n_axes,)."""
         if np.ndim(t) == 0:  # one instant (the setpoint law's every tick): plain floats, same bits
             tf = float(t)
-            starts = self._starts_list
-            seg = min(max(bisect.bisect_right(starts, tf) - 1, 0), len(starts) - 1)
-            tau = min(max(tf - starts[seg], 0.0), self._durations_list[seg])
+            seg, tau = self.locate_one(tf)
             out = self._evaluate_one(seg, tau, derivative)
             if derivative > 0 and (tf < 0.0 or tf > self.duration):
                 out[:] = 0.0
