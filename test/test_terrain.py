@@ -520,21 +520,18 @@ def request_at_30(plan, count: int = 3, ahead: float = 700.0):
     return sup, InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, ahead, 80.0), 60.0, count=count)
 
 
-def test_an_inspection_over_a_cross_slope_paces_its_moves_within_the_formations_share_of_the_rates():
+@pytest.mark.parametrize("overlap", [0.0, 0.3])
+def test_an_inspection_over_a_cross_slope_paces_its_moves_within_the_formations_share_of_the_rates(overlap):
     """On a plane of cross slope g = 0.3 (none along the lanes, so the ground under the leader's
     own motion climbs nothing) every setpoint's climb and descent in an inspection's two
     transitions is the formation's own: the layout change with its footprint edges moving
     across the slope, which the pace keeps within the formation's share of the rates
-    (``MissionGeometry.motion_envelope``); it binds (the descent reaches its share)."""
-    plan = over(SMALL, Landform(slope=(0.0, 0.3)))
+    (``MissionGeometry.motion_envelope``); it binds (the descent reaches its share). With
+    quality.side_overlap the edges are the footprints', wider than the shares."""
+    plan = over({**SMALL, "quality.side_overlap": overlap, "limits.max_altitude": 300.0}, Landform(slope=(0.0, 0.3)))
     geo = plan.flight.geometry
-    sup = supervisor(plan)
-    sup.execute(11.0)
-    run(sup, 11.0, 30.0)
-    f, p = sup.positions(30.0).mean(axis=0), sup.progress(30.0)
-    accepted = sup.request(
-        InspectionRequest(ahead_of(f[0], f[1], p.formation_yaw, p.lane, 600.0, 80.0), 60.0, count=3), 30.0
-    )
+    sup, req = request_at_30(plan, ahead=800.0)
+    accepted = sup.request(req, 30.0)
     dt = 0.1
     z = []
     for t in np.arange(30.0, accepted.inspection.far_time + 60.0, dt):

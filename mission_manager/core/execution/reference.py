@@ -310,16 +310,17 @@ def ground_breach(
 def _placed(
     plan: FlightPlan, taus: np.ndarray, lengths: np.ndarray, centres: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The cameras (k, N, 3) of the layout ``lengths`` with footprint centres ``centres``
-    (k, N, 2) at ``taus``, placed over the ground as the distance computer places them
+    """The cameras (k, N, 3) of the layout ``lengths`` (the UAVs' shares of the line) with
+    footprint centres ``centres`` (k, N, 2) at ``taus``, placed over the ground as the distance computer places them
     (``mission.placement``), and their heights above the ground under them (k, N)."""
     geo = plan.geometry
     ref = plan.reference
     scale = np.asarray(ref.swath_scale(taus, geo.swath), dtype=float).reshape(-1, 1)
     yaw = np.asarray(formation_yaw(ref, taus, plan.formation_frame), dtype=float).reshape(-1, 1)
     heights = np.asarray(geo.line.altitude(lengths), dtype=float)
+    footprints = np.asarray(geo.line.footprint(lengths), dtype=float)  # the shares' footprints (overlap s)
     a = 0.5 * geo.camera.length_per_altitude
-    return place(geo.terrain, centres, yaw, lengths * scale, heights * scale, a)
+    return place(geo.terrain, centres, yaw, footprints * scale, heights * scale, a)
 
 
 def camera_centres_xy(plan: FlightPlan, taus: np.ndarray, lengths: np.ndarray, side: int) -> np.ndarray:

@@ -239,7 +239,10 @@ def pace(
     limits = [(math.inf, "nothing")]
     rise, fall = dh, -dh
     if ground_slope > 0.0:
-        d_lo = dx - 0.5 * (np.asarray(lengths_to, dtype=float) - np.asarray(lengths_from, dtype=float)) * direction
+        footprints = [
+            np.asarray(camera.footprint(np.asarray(v, dtype=float)), dtype=float) for v in (lengths_from, lengths_to)
+        ]
+        d_lo = dx - 0.5 * (footprints[1] - footprints[0]) * direction  # the edges (footprints overlap by s)
         d_hi = 2.0 * dx - d_lo
         ground = ground_slope * 0.5 * (np.abs(d_lo) + np.abs(d_hi))
         if moving is not None:
