@@ -83,6 +83,22 @@ def edges(ground: Ground, positions: np.ndarray, yaw: np.ndarray, tan_half: floa
     return hit[k:], hit[:k]
 
 
+def ground_edges(
+    ground: GridTerrain, positions: np.ndarray, yaw: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every camera's footprint edges on the ground (N, k each: lower and upper, along F's +x
+    in map coordinates) by the monitor's own ray cast on ``ground``, and F's +x (k, 2)."""
+    mon = monitor_ground(ground)
+    n, k = positions.shape[:2]
+    right_axis = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
+    lo_edge, hi_edge = np.empty((n, k)), np.empty((n, k))
+    for i in range(n):
+        left, right = edges(mon, positions[i], yaw, A)
+        across = np.einsum("kj,kj->k", positions[i, :, :2], right_axis)
+        lo_edge[i], hi_edge[i] = across - left, across + right
+    return lo_edge, hi_edge, right_axis
+
+
 # --- placement: closed forms -------------------------------------------------------------
 
 
@@ -347,14 +363,7 @@ def test_random_dems_give_no_gap_no_coarse_gsd_no_bad_height_and_no_fast_climb(s
     np.testing.assert_allclose(agl, positions[..., 2] - ground.height(positions[..., :2]), atol=1e-9)
     assert agl.min() >= geo.envelope.min_altitude and agl.max() <= geo.envelope.max_altitude
     # the footprints on the ground, by the monitor's ray cast: neighbours meet, GSD as required
-    mon = monitor_ground(ground)
-    n = geo.fleet_size
-    right_axis = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
-    lo_edge, hi_edge = np.empty((n, len(t))), np.empty((n, len(t)))
-    for i in range(n):
-        left, right = edges(mon, positions[i], yaw, A)
-        across = np.einsum("kj,kj->k", positions[i, :, :2], right_axis)
-        lo_edge[i], hi_edge[i] = across - left, across + right
+    lo_edge, hi_edge, right_axis = ground_edges(ground, positions, yaw)
     required = geo.surveillance_gsd * (1.0 + 1e-6)
     assert ((hi_edge - lo_edge) / geo.camera.image_width_px).max() <= required
     assert np.all(hi_edge[:-1] >= lo_edge[1:] - 1e-6)  # no gap between neighbours
@@ -370,6 +379,16 @@ def test_random_dems_give_no_gap_no_coarse_gsd_no_bad_height_and_no_fast_climb(s
     assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01  # the sampled setpoints themselves
 
 
+BLOCK = [(350.0, 70.0), (450.0, 70.0), (450.0, 130.0), (350.0, 130.0)]  # a no-fly block in the strip's middle
+WITH_BLOCK = {
+    **STRIP,
+    "area.holes": [v for xy in BLOCK for v in xy],
+    "area.hole_vertex_counts": [4],
+    "area.hole_kinds": ["no_fly"],
+    "area.hole_margin": 10.0,
+}
+
+
 def test_a_no_fly_hole_and_a_side_overlap_over_a_dem_keep_the_overlap_the_gsd_the_heights_and_the_climbs():
     """The strip with a no-fly block in its middle (the lanes split round it, the line re-spaces)
     and quality.side_overlap = 0.3 over a random DEM (20 m of relief): at every 0.25 s of
@@ -380,7 +399,6 @@ def test_a_no_fly_hole_and_a_side_overlap_over_a_dem_keep_the_overlap_the_gsd_th
     import shapely
 
     ground = random_dem(0, 20.0, 60.0)
-    block = BLOCK
     values = {**WITH_BLOCK, "quality.side_overlap": 0.3}
     plan = over(values, ground)
     geo, flight = plan.flight.geometry, plan.flight
@@ -388,32 +406,15 @@ def test_a_no_fly_hole_and_a_side_overlap_over_a_dem_keep_the_overlap_the_gsd_th
     positions, yaw, agl = surveillance_placement(geo, flight, t)
     centres, lengths = surveillance_centres(geo, flight, t)
     assert agl.min() >= geo.envelope.min_altitude and agl.max() <= geo.envelope.max_altitude
-    mon = monitor_ground(ground)
-    n = geo.fleet_size
-    right_axis = np.stack([np.sin(yaw), -np.cos(yaw)], axis=1)
-    lo_edge, hi_edge = np.empty((n, len(t))), np.empty((n, len(t)))
-    for i in range(n):
-        left, right = edges(mon, positions[i], yaw, A)
-        across = np.einsum("kj,kj->k", positions[i, :, :2], right_axis)
-        lo_edge[i], hi_edge[i] = across - left, across + right
+    lo_edge, hi_edge, _ = ground_edges(ground, positions, yaw)
     overlap = hi_edge[:-1] - lo_edge[1:]
     assert np.all(overlap >= 0.3 * np.minimum(lengths[:-1], lengths[1:]) - 1e-6)
     assert ((hi_edge - lo_edge) / geo.camera.image_width_px).max() <= geo.surveillance_gsd * (1.0 + 1e-6)
     climb, descent = geo.ground_rates
     dz = np.diff(positions[..., 2], axis=1) / np.diff(t)
     assert dz.max() <= climb * 1.01 and -dz.min() <= descent * 1.01
-    clear = shapely.distance(shapely.Polygon(block), shapely.points(centres.reshape(-1, 2)))
+    clear = shapely.distance(shapely.Polygon(BLOCK), shapely.points(centres.reshape(-1, 2)))
     assert clear.min() >= 10.0 * (1.0 - 1e-9)
-
-
-BLOCK = [(350.0, 70.0), (450.0, 70.0), (450.0, 130.0), (350.0, 130.0)]  # a no-fly block in the strip's middle
-WITH_BLOCK = {
-    **STRIP,
-    "area.holes": [v for xy in BLOCK for v in xy],
-    "area.hole_vertex_counts": [4],
-    "area.hole_kinds": ["no_fly"],
-    "area.hole_margin": 10.0,
-}
 
 
 def test_a_slope_that_shifts_a_camera_into_a_no_fly_margin_is_refused_with_its_code():

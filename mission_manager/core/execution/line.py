@@ -19,6 +19,7 @@ from ..formation.join import Join, plan_join
 from ..formation.law import Layout, across_axis, surveillance_layout
 from ..formation.progress import formation_yaw
 from ..formation.transition import LayoutTransition, Pace, Profile, pace
+from ..mission.geometry import MissionGeometry
 from .health import FleetHealth, Health
 from .ramps import begin_stop
 from .reference import FlightPlan, join_breaches, surveillance_slots
@@ -219,7 +220,7 @@ def pace_over(d: Draft, current: np.ndarray, layout: Layout, direction: float, t
     )
 
 
-def _ground_slope(geo, leader: np.ndarray) -> float:
+def _ground_slope(geo: MissionGeometry, leader: np.ndarray) -> float:
     """The steepest ground under the line about the leader's track ``leader`` (k, 2): within
     twice the swath of it, wider than any layout reaches (0 on flat ground)."""
     if geo.terrain.flat:
