@@ -38,6 +38,8 @@ from .run import POSE_READERS
 
 PHASES = {p.value: p.name.lower() for p in Phase}  # MissionState.PHASE_*
 MODES = {0: "idle", 1: "surveillance", 2: "inspection", 3: "complete"}
+#: [s] of wall time the demo waits after the monitor's final summary for it to hold every frame
+FRAMES_WAIT = 30.0
 
 
 @dataclass
@@ -104,6 +106,7 @@ class DemoSession:
     """Drive the mission from the outside, as an operator's tools would."""
 
     def __init__(self, node: Node, settings: dict[str, Any], fleet_size: int) -> None:
+        self._final_wall: float | None = None  # when the monitor's first final summary came
         self.node, self.s, self.n = node, settings, fleet_size
         self.rec = Record()
         self._why_home = ""  # the reason the last return home began with
@@ -399,7 +402,19 @@ class DemoSession:
         if self.s["demo.refly"] and len(r.goals) < 2:
             return False
         last = r.goals[-1]["plan_id"] if r.goals else ""
-        return self.result is not None and bool(r.summary.get("final")) and r.summary.get("plan_id", last) == last
+        done = self.result is not None and bool(r.summary.get("final")) and r.summary.get("plan_id", last) == last
+        if not done:
+            return False
+        # Photo mode: the monitor rewrites its summary when a trigger of the mission comes after
+        # it (a busy machine delays the last ones): wait until it holds every trigger sent, or
+        # FRAMES_WAIT of wall time after its first final summary (the verdict then says what is missing).
+        frames = r.summary.get("frames")
+        if frames is None:
+            return True
+        if self._final_wall is None:
+            self._final_wall = time.monotonic()
+        held = int(frames.get("frames", 0)) + int(frames.get("triggers_without_pose", 0))
+        return held >= len(r.triggered) or time.monotonic() - self._final_wall > FRAMES_WAIT
 
     def progress_line(self) -> str:
         s = self.rec.state
