@@ -96,6 +96,9 @@ def probe(rclpy_context, request):
 
     node = Node("probe_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
     yield node
+    executor = getattr(node, "test_executor", None)  # dds.spin_once's
+    if executor is not None:
+        executor.shutdown()
     node.destroy_node()
 
 

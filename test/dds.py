@@ -12,10 +12,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile
@@ -50,6 +50,7 @@ __all__ = [
     "executable",
     "run_demo",
     "set_param",
+    "spin_once",
     "spin_until",
     "start_on_sim_time",
 ]
@@ -59,19 +60,30 @@ class Graph(ProcessGroup):
     """The processes of one test (stopped at its end by the fixture)."""
 
 
+def spin_once(node: Node, timeout_sec: float = 0.02) -> None:
+    """One spin of ``node`` on an executor of its own, made at the first spin and kept (the
+    probe fixture shuts it down): ``rclpy.spin_once(node)`` adds and removes the node on the
+    global executor at every call, rebuilding its wait set for each message it takes."""
+    executor = getattr(node, "test_executor", None)
+    if executor is None:
+        executor = node.test_executor = SingleThreadedExecutor()
+        executor.add_node(node)
+    executor.spin_once(timeout_sec=timeout_sec)
+
+
 def spin_until(node: Node, predicate: Callable[[], bool], timeout: float, what: str) -> None:
     """Spin ``node`` until ``predicate()`` holds; fail with ``what`` after ``timeout`` seconds."""
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
-        rclpy.spin_once(node, timeout_sec=0.02)
+        spin_once(node)
 
 
 def spin_for(node: Node, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.02)
+        spin_once(node)
 
 
 def call(node: Node, client, request, timeout: float = 10.0, resend: float | None = None):
@@ -94,7 +106,7 @@ def call(node: Node, client, request, timeout: float = 10.0, resend: float | Non
         if now >= send_again:
             futures.append(client.call_async(request))
             send_again = now + resend
-        rclpy.spin_once(node, timeout_sec=0.02)
+        spin_once(node)
     return next(f for f in futures if f.done()).result()
 
 
@@ -247,7 +259,7 @@ class Mission:
                 raise AssertionError(f"timed out after {timeout:.0f} s waiting for the goal response")
             if time.monotonic() > deadline - timeout + resend * len(futures):
                 futures.append(self.action.send_goal_async(ExecuteMission.Goal(**goal)))
-            rclpy.spin_once(self.node, timeout_sec=0.02)
+            spin_once(self.node)
         handle = next(f for f in futures if f.done()).result()
         assert handle.accepted
         return handle, handle.get_result_async()

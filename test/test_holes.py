@@ -9,6 +9,7 @@ holes.
 import itertools
 import json
 import math
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ from mission_manager.core.formation.progress import ahead_of
 from mission_manager.core.mission.holes import grown
 from mission_manager.core.planning.area import frame_at, variants
 from mission_manager.core.planning.config import mission_config
-from mission_manager.core.planning.plan import plan_mission
+from mission_manager.core.planning.plan import MissionPlan, plan_mission
 from mission_manager.core.planning.refly import plan_refly
 from mission_manager.errors import (
     HoleProblem,
@@ -582,6 +583,20 @@ TURNING = (
     [(560.0, 150.0), (660.0, 150.0), (660.0, 450.0), (560.0, 450.0)],
     [(740.0, 150.0), (840.0, 150.0), (840.0, 450.0), (740.0, 450.0)],
 )
+
+
+@cache
+def _planned_from_corner(holes: tuple) -> MissionPlan:
+    return plan_mission(mission_config(values([list(r) for r in holes], **{"coverage.start": [0.0, 0.0]})))
+
+
+def from_corner(holes) -> MissionPlan:
+    """The small mission with ``holes`` (CORRIDOR, TURNING, TILTED), started from the corner
+    (0, 0): planned once per test process, as several tests fly the same plan (a MissionPlan is
+    immutable; every test here derives, none changes it)."""
+    return _planned_from_corner(tuple(tuple(map(tuple, r)) for r in holes))
+
+
 # Blocks along the lanes turned 15 deg: the corridor between them crosses the lanes at an angle.
 TILTED = tuple(
     [(x, y) for x, y in np.asarray(shp_rotate(Polygon(r), 15.0, origin=(700.0, 300.0)).exterior.coords)[:-1]]
@@ -598,8 +613,7 @@ def test_a_corridor_narrower_than_the_line_is_flown_by_a_narrower_line_lower():
     narrower line flying lower. Every camera's sampled path keeps the margin, and the
     footprints (each from its sample's altitude) image the whole area minus the holes outside
     the margin band, in one flight."""
-    v = values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})
-    plan = plan_mission(mission_config(v))
+    plan = from_corner(CORRIDOR)
     geo = plan.flight.geometry
     n = geo.fleet_size
     assert 200.0 * (n - 1) / n > 80.0 - 2 * MARGIN  # the whole line cannot fit between them
@@ -646,7 +660,7 @@ def test_the_line_re_spaces_at_rest_continuously_and_clear_of_the_holes():
     the margin, and after the hold the line is the narrower one."""
     from mission_manager.core.execution.reference import formation_at
 
-    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(CORRIDOR)
     flight, geo = plan.flight, plan.flight.geometry
     ref = flight.reference
     hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
@@ -671,7 +685,7 @@ def test_the_line_schedule_travels_in_the_messages_and_names_the_plan(holes, fie
     from mission_manager.core.execution.reference import plan_digest, surveillance_slots
     from mission_manager.ros import conversions as cv
 
-    flight = plan_mission(mission_config(values(holes, **{"coverage.start": [0.0, 0.0]}))).flight
+    flight = from_corner(holes).flight
     back = cv.msg_to_plan(cv.plan_to_msg(flight, 200.0, 1.0, 1.0, 0, 1.0))
     g, h = back.geometry, flight.geometry
     assert (g.lane_swaths, g.lane_axes, g.respace) == (h.lane_swaths, h.lane_axes, h.respace)
@@ -690,7 +704,7 @@ def test_the_line_schedule_travels_in_the_messages_and_names_the_plan(holes, fie
 def test_an_inspection_on_a_lane_flown_by_the_narrower_line_is_refused_with_its_code():
     """In the corridor the line is narrowed for its cell: an inspection there is refused
     (NARROWED, nothing changes); the same request on a lane of the full line is not."""
-    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(CORRIDOR)
     ref = plan.flight.reference
     sw, poly = ref.segment_swaths, ref.polynomial
     narrow = np.flatnonzero((sw == sw.min()) & (np.concatenate([[sw[0]], sw[:-1]]) == sw))
@@ -762,7 +776,7 @@ def test_a_pause_in_the_middle_of_a_re_spacing_brakes_it_within_the_agents_bound
     """Paused half way through a hold, the clock ramps down as it would for the leader, with the
     end camera's re-spacing motion counted: no camera's acceleration (second differences at
     50 Hz) exceeds the agents' bound, and it resumes to the narrower line."""
-    plan = plan_mission(mission_config(values(CORRIDOR, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(CORRIDOR)
     geo, ref = plan.flight.geometry, plan.flight.reference
     hold = np.flatnonzero(np.diff(np.concatenate([[ref.segment_swaths[0]], ref.segment_swaths])) != 0)
     pos, _, _ = _paused_mid_hold(plan, int(hold[0]))
@@ -799,7 +813,7 @@ def test_a_corridor_the_lanes_cross_at_an_angle_is_swept_along_it_by_a_fitted_li
     line: the decomposition cut along the blocks' edges makes it one cell, swept along them by
     a narrower line; every camera keeps the margin and the area minus the holes outside the
     margin band is imaged in one flight (footprints from the samples' altitude and yaw)."""
-    plan = plan_mission(mission_config(values(TILTED, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(TILTED)
     geo = plan.flight.geometry
     axes = np.degrees(np.asarray(geo.lane_axes))
     assert axes.size and np.any(np.abs(axes - 15.0) < 1e-6), axes  # lanes along the blocks
@@ -818,7 +832,7 @@ def test_cells_swept_in_their_own_directions_turn_the_line_at_rest_clear_and_con
     from mission_manager.core.execution.reference import formation_at
     from mission_manager.core.formation.progress import lane_axis
 
-    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(TURNING)
     flight, geo = plan.flight, plan.flight.geometry
     ref = flight.reference
     assert len(set(np.round(geo.lane_axes, 9))) == 2
@@ -849,7 +863,7 @@ def test_a_pause_in_the_middle_of_a_turn_brakes_it_within_the_agents_bounds():
     """Paused half way through a turning hold, the clock ramps down with the end camera's turn
     counted (its tangential and centripetal terms): no camera's acceleration (second
     differences at 50 Hz) exceeds the agents' bound, and after the resume the turn completes."""
-    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(TURNING)
     geo, ref = plan.flight.geometry, plan.flight.reference
     j = int(_turn_holds(ref)[0])
     pos, sup, t = _paused_mid_hold(plan, j)
@@ -863,7 +877,7 @@ def test_an_inspection_whose_window_reaches_a_turn_is_refused_with_its_code():
     requested on the transit before the hold, its window runs through the line's turn and it is
     refused (NARROWED, nothing changes); requested once the line has turned, it is not refused
     for that."""
-    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(TURNING)
     ref = plan.flight.reference
     poly = ref.polynomial
     lanes = np.asarray(ref.segment_lanes)
@@ -891,7 +905,7 @@ def test_a_turning_hold_is_exported_as_chords_of_a_small_turn():
     from mission_manager.core.formation.progress import formation_yaw
     from mission_manager.export import TURN_STEP, hold_times
 
-    plan = plan_mission(mission_config(values(TURNING, **{"coverage.start": [0.0, 0.0]})))
+    plan = from_corner(TURNING)
     ref = plan.flight.reference
     times = np.sort(hold_times(plan))
     for j in _turn_holds(ref):

@@ -12,7 +12,6 @@ import socket
 import time
 
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 
@@ -24,7 +23,7 @@ from mission_manager.ros.stamps import header, quaternion_yaw, yaw_quaternion
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
-from dds import spin_until
+from dds import spin_once, spin_until
 
 pytestmark = pytest.mark.dds
 PX4_POSCTL = 3 << 16
@@ -78,7 +77,7 @@ def bridge(probe, graph):
         def spin(seconds: float = 0.05) -> None:
             deadline = time.monotonic() + seconds
             while True:
-                rclpy.spin_once(probe, timeout_sec=0.01)
+                spin_once(probe, 0.01)
                 for v in vehicles:
                     v.pump()
                 if time.monotonic() >= deadline:

@@ -76,8 +76,8 @@ def fly(sup, t: float, until, battery=None, limit: float = 4000.0):
     while t < end and not until(sup, t):
         t += DT
         sup.update(t)
-        sup.meter(t, sup.positions(t), np.full(n, np.nan) if battery is None else battery(sup, t))
-        p = sup.positions(t)
+        p = sup.positions(t)  # metering changes no setpoint (sorties.meter: energy and reports only)
+        sup.meter(t, p, np.full(n, np.nan) if battery is None else battery(sup, t))
         step = max(step, float(np.linalg.norm(p - last, axis=1).max()))
         last = p
         if phases[-1] is not sup.phase:

@@ -124,12 +124,17 @@ def main(argv: list[str] | None = None) -> int:
     for stale in (out / "logs").glob("*.log"):
         stale.unlink()
     import rclpy  # only after the environment is set
+    from rclpy.executors import SingleThreadedExecutor
 
     from . import report
     from .session import DemoSession
 
     rclpy.init()
     node = rclpy.create_node("mission_demo")
+    # one executor for the whole run: rclpy.spin_once(node) adds and removes the node at every
+    # call, so its wait set is rebuilt for each message
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     session = DemoSession(node, settings, cfg.fleet_size)
     session.out = out
     start(args.config.resolve(), out, group, speed, cfg.fleet_size, float(values.get("sim.period", 1.0)))
@@ -138,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     stopped = verdict.RunFacts()  # why the run stopped early, if it did
     try:
         while not session.finished():
-            rclpy.spin_once(node, timeout_sec=0.02)
+            executor.spin_once(timeout_sec=0.02)
             session.step()
             wall = time.monotonic() - wall0
             state = session.rec.state
@@ -157,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         wall = time.monotonic() - wall0
         group.stop()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     rec = session.rec

@@ -29,6 +29,23 @@ def _rcl_reason(exc: Exception) -> str:
     return text.split(", at /")[0]
 
 
+def _executor(factories: Sequence[Callable[[], Node]]) -> Executor:
+    """A single-threaded executor for one node, a thread per node for several. A node whose
+    class sets ``EVENTS_EXECUTOR`` (only subscriptions, services and steady-clock timers: the
+    simulator, the monitor, which take every pose of every lock-step tick) spins on rclpy's
+    EventsExecutor, whose queue is C++: the wait-set executor's Python bookkeeping was half of
+    their CPU. The flight nodes keep the wait-set executor (their timers run on simulated time,
+    the distance computer's worker hands results back through a guard condition, which the
+    EventsExecutor does not take)."""
+    if len(factories) > 1:
+        return MultiThreadedExecutor(num_threads=len(factories))
+    if getattr(factories[0], "EVENTS_EXECUTOR", False):
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def run(factory: Callable[[], Node], args: list[str] | None = None) -> None:
     """Spin one node until Ctrl-C or shutdown (what `ros2 run` expects of an executable)."""
     run_all([factory], args)
@@ -58,9 +75,7 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
         # executor whose __del__ prints a traceback at exit (the signal is delivered right after)
         held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            executor = (
-                SingleThreadedExecutor() if len(factories) == 1 else MultiThreadedExecutor(num_threads=len(factories))
-            )
+            executor = _executor(factories)
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
         for factory in factories:

@@ -125,6 +125,7 @@ def monitored_ground(p: dict[str, Any], polygon: np.ndarray, width_px: int) -> G
 
 class CoverageMonitor(Node):
     NAME = NAME
+    EVENTS_EXECUTOR = True  # subscriptions, services, steady timers only (nodes/_main._executor)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)

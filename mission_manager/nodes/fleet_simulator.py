@@ -62,6 +62,7 @@ def world_ground(p: dict[str, Any]) -> GridTerrain | None:
 
 class FleetSimulator(Node):
     NAME = NAME
+    EVENTS_EXECUTOR = True  # subscriptions, services, steady timers only (nodes/_main._executor)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NAME, **kwargs)

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.ndimage import maximum_filter
 
 from .hashing import digest
 
@@ -177,6 +176,10 @@ class GridTerrain(Terrain):
     def _near_components(self) -> tuple[np.ndarray, np.ndarray]:
         """``_cell_components`` at their largest over each cell and the NEAR_CELLS cells around
         it: a point's entry bounds the ground within ``resolution`` of it (``slope_along``)."""
+        # imported here: scipy.ndimage is a third of a second of every node's start-up, and only
+        # a DEM's slope bound needs it
+        from scipy.ndimage import maximum_filter
+
         ax, ay = self._cell_components
         size = 2 * NEAR_CELLS + 1
         return maximum_filter(ax, size=size, mode="nearest"), maximum_filter(ay, size=size, mode="nearest")

@@ -8,7 +8,6 @@ import warnings
 from functools import cached_property
 
 import numpy as np
-import qpsolvers
 import scipy.linalg
 import scipy.sparse as sp
 
@@ -69,6 +68,8 @@ class BandedQP:
         number of waypoints. With many cuts (``DUAL_CUTS``, ``DUAL_LIMIT``) the sparse primal QP
         is handed to Clarabel instead.
         """
+        import qpsolvers  # here: a sixth of a second of start-up, for the nodes that solve
+
         k = g.shape[0]
         p = self.problem
         with warnings.catch_warnings():
@@ -95,6 +96,8 @@ class BandedQP:
         is the proof), each cut at >= CONFLICT_WEIGHT of the largest weight. These are the
         segments that need more time, which the last dense check's violations need not be.
         Without a certificate (the solver gave up), every cut is a suspect."""
+        import qpsolvers
+
         k = g.shape[0]
         gt = sp.csc_matrix(g.T)
         nz = np.flatnonzero(np.diff(gt.tocsr().indptr))  # unknowns that some cut involves
