@@ -36,7 +36,7 @@ class ContinuityRecorder:
     """Feed it every setpoint; it keeps the worst step per agent (by excess over the bound)."""
 
     speeds: dict[int, float] = field(default_factory=dict)  # v_i by agent id
-    last: dict[int, tuple[float, np.ndarray]] = field(default_factory=dict)
+    last: dict[int, tuple[float, tuple[float, float, float]]] = field(default_factory=dict)  # stamp, xyz
     worst: dict[int, Step] = field(default_factory=dict)
     largest: dict[int, Step] = field(default_factory=dict)
     count: int = 0
@@ -50,19 +50,23 @@ class ContinuityRecorder:
             self.speeds[i] = max(self.speeds.get(i, 0.0), float(v))
 
     def add(self, agent: int, stamp: float, position: np.ndarray) -> None:
-        position = np.asarray(position, dtype=float)
+        # plain floats: one call per setpoint of every UAV, where numpy's per-call cost on a
+        # 3-vector was most of the work
+        x, y, z = (float(v) for v in position)
         prev = self.last.get(agent)
-        self.last[agent] = (stamp, position)
+        self.last[agent] = (stamp, (x, y, z))
         self.count += 1
         if prev is None or stamp <= prev[0]:
             return
-        rate = float(position[2] - prev[1][2]) / (stamp - prev[0])
+        t0, (x0, y0, z0) = prev
+        dt = stamp - t0
+        rate = (z - z0) / dt
         self.climb[agent] = max(self.climb.get(agent, 0.0), rate)
         self.descent[agent] = max(self.descent.get(agent, 0.0), -rate)
         lo, hi = self.altitude.get(agent, (math.inf, -math.inf))
-        self.altitude[agent] = (min(lo, float(position[2])), max(hi, float(position[2])))
-        length = float(np.linalg.norm(position - prev[1]))
-        bound = self.speeds.get(agent, 0.0) * (stamp - prev[0]) + SLACK
+        self.altitude[agent] = (min(lo, z), max(hi, z))
+        length = math.dist((x, y, z), (x0, y0, z0))
+        bound = self.speeds.get(agent, 0.0) * dt + SLACK
         step = Step(length, bound, stamp)
         if agent not in self.worst or step.excess > self.worst[agent].excess:
             self.worst[agent] = step
