@@ -33,7 +33,8 @@ def wait_for_our_code(pid: int, timeout: float = 20.0) -> None:
     pytest.fail(f"process {pid} did not reach its imports in {timeout:.0f} s")
 
 
-@pytest.mark.parametrize("node", ["distance_computer", "mode_supervisor"])
+# the wait-set executor's nodes and one on the EventsExecutor (nodes/_main._executor)
+@pytest.mark.parametrize("node", ["distance_computer", "mode_supervisor", "fleet_simulator"])
 def test_sigint_at_any_moment_of_the_start_exits_0_without_a_traceback(node, tmp_path):
     env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     args = ["--ros-args", "--params-file", str(TEST_DIR / "config" / "small.yaml")]

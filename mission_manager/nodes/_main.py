@@ -34,9 +34,9 @@ def _executor(factories: Sequence[Callable[[], Node]]) -> Executor:
     class sets ``EVENTS_EXECUTOR`` (only subscriptions, services and steady-clock timers: the
     simulator, the monitor, which take every pose of every lock-step tick) spins on rclpy's
     EventsExecutor, whose queue is C++: the wait-set executor's Python bookkeeping was half of
-    their CPU. The flight nodes keep the wait-set executor (their timers run on simulated time,
-    the distance computer's worker hands results back through a guard condition, which the
-    EventsExecutor does not take)."""
+    their CPU. The flight nodes keep the wait-set executor (their timers run on simulated time;
+    the planners' and the distance computer's workers hand results back through a guard
+    condition, which the EventsExecutor refuses)."""
     if len(factories) > 1:
         return MultiThreadedExecutor(num_threads=len(factories))
     if getattr(factories[0], "EVENTS_EXECUTOR", False):
