@@ -124,9 +124,9 @@ def start_mission(probe, graph, tmp_path):
         state_file = tmp_path / "mission_state.json"
         params.setdefault("mission.state_file", str(state_file))
         # A fresh graph has no live stream to adopt: the supervisor's wait for one (3 s by
-        # default) only delays the plan. A test that restarts the supervisor gives the restart
-        # its own wait (RESTART_WAIT).
-        params.setdefault("mission.restore_wait", 1.0)
+        # default) only delays the plan (mission-demo starts its graph with none either). A
+        # test that restarts the supervisor gives the restart its own wait (RESTART_WAIT).
+        params.setdefault("mission.restore_wait", 0.0)
         params.setdefault("coverage.refly_file", str(tmp_path / "refly.json"))
         args = [f"{k}:={v}" for k, v in params.items()]
         mission = Mission(probe, graph, config, fleet_size, state_file)
