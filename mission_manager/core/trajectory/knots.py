@@ -12,9 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 from . import hermite
 
@@ -132,6 +135,8 @@ class KnotProblem:
     @cached_property
     def P(self) -> sp.csc_matrix:
         """Hessian of 1/2 z^T P z + q^T z (sparse; only built when the QP needs it)."""
+        import scipy.sparse as sp  # here: a fifth of a second of start-up, for the nodes that solve
+
         return sp.csc_matrix((self.P_data, (self.P_rows, self.P_cols)), shape=(self.n_free,) * 2)
 
     def states(self, z: np.ndarray) -> np.ndarray:
@@ -158,6 +163,8 @@ class KnotProblem:
         self, seg: np.ndarray, s: np.ndarray, q: np.ndarray, normal: np.ndarray, bound: np.ndarray
     ) -> tuple[sp.csr_matrix, np.ndarray]:
         """Rows G z <= h of the cuts normal . d^q x/dt^q (seg, s) <= bound."""
+        import scipy.sparse as sp
+
         n_cut = len(seg)
         phi = np.empty((n_cut, self.n_local))
         for order in (1, 2):

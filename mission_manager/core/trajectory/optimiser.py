@@ -36,7 +36,6 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import scipy.sparse as sp
 import shapely
 
 from ...errors import TrajectoryInfeasible
@@ -112,6 +111,8 @@ def _solve_with_cuts(
 ) -> tuple[np.ndarray | None, np.ndarray, int, int]:
     """Cutting-plane loop; returns (z or None, offending segments, rounds, cuts). The time spent
     in its dense checks is added to ``clock["loop_checks"]``."""
+    import scipy.sparse as sp  # here: a fifth of a second of start-up, for the nodes that solve
+
     qp = BandedQP(problem)
     z0 = z = qp.solve_unconstrained()
     g_blocks: list[sp.csr_matrix] = []

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import warnings
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
-import scipy.sparse as sp
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 from .knots import KnotProblem
 
@@ -43,12 +45,16 @@ class BandedQP:
         below = p.P_rows >= p.P_cols
         rr, cc, dd = p.P_rows[below], p.P_cols[below], p.P_data[below]
         dd = dd * self._scale[rr] * self._scale[cc]
+        import scipy.linalg  # here: scipy's first import is a fifth of a second of start-up
+
         bw = int((rr - cc).max())
         flat = np.bincount((rr - cc) * p.n_free + cc, weights=dd, minlength=(bw + 1) * p.n_free)
         return scipy.linalg.cholesky_banded(flat.reshape(bw + 1, p.n_free), lower=True, check_finite=False)
 
     def solve_p(self, rhs: np.ndarray) -> np.ndarray:
         """P^-1 rhs (one or several right-hand sides) with the banded factor of D P D."""
+        import scipy.linalg
+
         d = self._scale if np.ndim(rhs) == 1 else self._scale[:, None]
         return d * scipy.linalg.cho_solve_banded((self._cholesky, True), d * rhs, check_finite=False)
 
@@ -69,6 +75,7 @@ class BandedQP:
         is handed to Clarabel instead.
         """
         import qpsolvers  # here: a sixth of a second of start-up, for the nodes that solve
+        import scipy.sparse as sp  # and a fifth
 
         k = g.shape[0]
         p = self.problem
@@ -97,6 +104,7 @@ class BandedQP:
         segments that need more time, which the last dense check's violations need not be.
         Without a certificate (the solver gave up), every cut is a suspect."""
         import qpsolvers
+        import scipy.sparse as sp
 
         k = g.shape[0]
         gt = sp.csc_matrix(g.T)
