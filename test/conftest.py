@@ -66,8 +66,8 @@ def camera() -> Camera:
 
 def pytest_configure(config) -> None:
     """Keep DDS on this machine and on a domain of this run's own, before rclpy starts: with
-    pytest-xdist every worker gets a domain of its own (the run's, shifted), so two workers'
-    graphs never see each other. Fast DDS's data goes over UDP on loopback only
+    pytest-xdist every worker gets a domain of its own (the run's, shifted by an equal share of
+    the 90 domains per worker), so two workers' graphs never see each other. Fast DDS's data goes over UDP on loopback only
     (``processes.PROFILE``): its shared-memory ports outlive a ``kill -9``, and a participant
     restarted onto its predecessor's port may never hear the others (eProsima/Fast-DDS#5053,
     #4728) - the fault tests kill."""
@@ -76,7 +76,8 @@ def pytest_configure(config) -> None:
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     if worker.startswith("gw"):
         base = int(os.environ["ROS_DOMAIN_ID"])
-        os.environ["ROS_DOMAIN_ID"] = str(10 + (base - 10 + 45 * int(worker[2:])) % 90)
+        share = 90 // max(1, min(90, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "2"))))
+        os.environ["ROS_DOMAIN_ID"] = str(10 + (base - 10 + share * int(worker[2:])) % 90)
     os.environ.setdefault("ROS_HOME", str(Path(__file__).resolve().parents[1] / "log" / "ros"))
 
 
