@@ -41,12 +41,12 @@ class BandedQP:
     @cached_property
     def _cholesky(self) -> np.ndarray:
         """Banded Cholesky factor of D P D (lower form): P is SPD and banded in knot order."""
+        import scipy.linalg  # here: scipy's first import is a fifth of a second of start-up
+
         p = self.problem
         below = p.P_rows >= p.P_cols
         rr, cc, dd = p.P_rows[below], p.P_cols[below], p.P_data[below]
         dd = dd * self._scale[rr] * self._scale[cc]
-        import scipy.linalg  # here: scipy's first import is a fifth of a second of start-up
-
         bw = int((rr - cc).max())
         flat = np.bincount((rr - cc) * p.n_free + cc, weights=dd, minlength=(bw + 1) * p.n_free)
         return scipy.linalg.cholesky_banded(flat.reshape(bw + 1, p.n_free), lower=True, check_finite=False)
@@ -75,7 +75,7 @@ class BandedQP:
         is handed to Clarabel instead.
         """
         import qpsolvers  # here: a sixth of a second of start-up, for the nodes that solve
-        import scipy.sparse as sp  # and a fifth
+        import scipy.sparse as sp
 
         k = g.shape[0]
         p = self.problem
