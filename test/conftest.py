@@ -67,10 +67,10 @@ def camera() -> Camera:
 def pytest_configure(config) -> None:
     """Keep DDS on this machine and on a domain of this run's own, before rclpy starts: with
     pytest-xdist every worker gets a domain of its own (the run's, shifted by an equal share of
-    the 90 domains per worker), so two workers' graphs never see each other. Fast DDS's data goes over UDP on loopback only
-    (``processes.PROFILE``): its shared-memory ports outlive a ``kill -9``, and a participant
-    restarted onto its predecessor's port may never hear the others (eProsima/Fast-DDS#5053,
-    #4728) - the fault tests kill."""
+    the 90 domains per worker), so two workers' graphs never see each other. Fast DDS's data
+    goes over UDP on loopback only (``processes.PROFILE``): its shared-memory ports outlive a
+    ``kill -9``, and a participant restarted onto its predecessor's port may never hear the
+    others (eProsima/Fast-DDS#5053, #4728) - the fault tests kill."""
     keep_local(os.environ)
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
