@@ -35,7 +35,7 @@
       gaps_period: 10.0
       min_gap_area: 1.0
     demo:
-      speed_up: 50.0         # fleet.pose_timeout 5 s simulated = 0.1 s of wall time
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 900.0
       min_imaged: 0.999
       faults: ["drop 3 900"]   # simulated seconds after the mission's clock start: mid-lane 2

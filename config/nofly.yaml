@@ -38,7 +38,7 @@
       summary_period: 30.0
       gaps_period: 10.0
     demo:
-      speed_up: 50.0
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 900.0
       min_imaged: 0.995       # the margin band the cameras cannot reach from outside is not imaged
       pause:

@@ -36,7 +36,7 @@
       gaps_period: 10.0
       min_gap_area: 1.0
     demo:
-      speed_up: 20.0
+      speed_up: 250.0        # at most: lock-step makes any speed-up safe, the CPU sets the pace
       timeout: 600.0
       min_imaged: 0.999
       refly: false
