@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +81,40 @@ def pytest_configure(config) -> None:
         share = 90 // max(1, min(90, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "2"))))
         os.environ["ROS_DOMAIN_ID"] = str(10 + (base - 10 + share * int(worker[2:])) % 90)
     os.environ.setdefault("ROS_HOME", str(Path(__file__).resolve().parents[1] / "log" / "ros"))
+
+
+#: Seconds each test file took in a recent full run (``MM_STORE_DURATIONS=1 make test`` rewrites
+#: it): only the order of the files in a run comes from it, never a result.
+DURATIONS = Path(__file__).with_name("durations.json")
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    """The longest test files first. ``--dist loadfile`` hands the files to the workers in
+    collection order as each asks for more, so longest-first (the greedy LPT order) ends the run
+    with short files on both workers instead of one worker alone on a long one. A file not in
+    ``DURATIONS`` (new) counts as long, so it is not the one left running at the end; the tests
+    of a file keep their order."""
+    weights = json.loads(DURATIONS.read_text()) if DURATIONS.exists() else {}
+    unknown = max(weights.values(), default=0.0)
+    first: dict[str, int] = {}
+    for i, item in enumerate(items):
+        first.setdefault(item.nodeid.split("::")[0], i)
+    items.sort(key=lambda it: (-weights.get(it.nodeid.split("::")[0], unknown), first[it.nodeid.split("::")[0]]))
+
+
+_took: Counter = Counter()
+
+
+def pytest_runtest_logreport(report) -> None:
+    """Sum each file's setup, call and teardown time (for ``DURATIONS``)."""
+    _took[report.nodeid.split("::")[0]] += report.duration
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    """With MM_STORE_DURATIONS=1, a whole run that passed rewrites ``DURATIONS`` (on the
+    controller: under xdist it sees every worker's reports)."""
+    if os.environ.get("MM_STORE_DURATIONS") == "1" and exitstatus == 0 and not hasattr(session.config, "workerinput"):
+        DURATIONS.write_text(json.dumps({f: round(t, 1) for f, t in _took.most_common()}, indent=1) + "\n")
 
 
 @pytest.fixture(scope="session")
