@@ -9,6 +9,7 @@ import math
 import subprocess
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,7 @@ __all__ = [
     "TEST_DIR",
     "Graph",
     "Mission",
+    "ProbeClock",
     "call",
     "demo_fixture",
     "executable",
@@ -149,19 +151,32 @@ def start_on_sim_time(probe: Node, start_mission, speed: float, lockstep: bool =
     starved distance computer (a loaded machine) slows the simulation instead of hearing of a
     change after it took effect. Not for a test that stops the stream: its clock would stop."""
     params.setdefault("supervisor.clock_lead", LEAD_WALL * speed)
-    sim = {"t": 100.0}
+    clock = ProbeClock(speed)
     mission: list[Mission] = []
     pub = probe.create_publisher(Clock, "/clock", 10)
 
     def tick() -> None:
-        if lockstep and mission and not stream_current(mission[0], sim["t"], speed * TICK):
+        step = clock.speed * TICK
+        if lockstep and mission and not stream_current(mission[0], clock.t, step):
             return
-        sim["t"] += speed * TICK
-        pub.publish(Clock(clock=to_time(sim["t"])))
+        clock.t += step
+        pub.publish(Clock(clock=to_time(clock.t)))
 
     probe.create_timer(TICK, tick)
     mission.append(start_mission(use_sim_time="true", **params))
+    mission[0].clock = clock
     return mission[0]
+
+
+@dataclass
+class ProbeClock:
+    """The simulated time ``start_on_sim_time``'s probe publishes: ``t`` [s], advancing ``speed``
+    simulated seconds per wall second. A test may fly a stretch it checks nothing in faster and
+    go back to ``speed`` before the next check (the clock lead stays ``speed``'s: change the
+    speed only while nothing is announced ahead, with the clock running steadily)."""
+
+    speed: float
+    t: float = 100.0
 
 
 def stream_current(m: Mission, now: float, step: float) -> bool:
@@ -192,6 +207,7 @@ class Mission:
 
     def __init__(self, node: Node, graph: Graph, config: Path, fleet_size: int, state_file: Path) -> None:
         self.node, self.graph, self.config, self.state_file = node, graph, config, state_file
+        self.clock: ProbeClock | None = None  # on simulated time: the probe's /clock (start_on_sim_time)
         self.state: MissionState | None = None
         self.states: list[MissionState] = []
         self.trajectory: PolynomialTrajectory | None = None

@@ -19,6 +19,7 @@ from dds import LEAD_WALL, ROOT, TEST_DIR, start_on_sim_time
 
 pytestmark = pytest.mark.dds
 SPEED = 20.0  # simulated seconds per wall second (the probe drives /clock)
+FAST = 100.0  # ... on a stretch the test checks nothing in (lock-step: the stream keeps up)
 
 
 def check_window(m, first: int, env) -> int:
@@ -69,7 +70,16 @@ def test_readme_request_on_the_paper_mission_keeps_the_envelope(probe, start_mis
     env = mission_config(load_parameters(config)).geometry.envelope
     m = start_on_sim_time(probe, start_mission, SPEED, lockstep=True, config=config, fleet_size=7)
     m.execute()
-    m.spin_until(lambda: m.offsets[-1].mission_time > 300.0, 120, "mission time 300 s")
+    # to the README's request at tau = 300 s (the demo's demo.inspection.time) at FAST: nothing
+    # is checked on the way, and the clock runs steadily (no change announced ahead) from the
+    # end of the start's ramp to the request, which is made at SPEED
+    m.spin_until(
+        lambda: m.state.phase == MissionState.PHASE_EXECUTING and m.offsets[-1].mission_time > 10.0, 60, "under way"
+    )
+    m.clock.speed = FAST
+    m.spin_until(lambda: m.offsets[-1].mission_time > 290.0, 120, "mission time 290 s")
+    m.clock.speed = SPEED
+    m.spin_until(lambda: m.offsets[-1].mission_time > 300.0, 60, "mission time 300 s")
     answer, first = fly_inspection(m, 1500.0, 202.5, 135.0, 5)
     assert answer.accepted and answer.code == RequestInspection.Response.CODE_ACCEPTED, answer.message
     assert answer.altitudes[2] == pytest.approx(35.2, abs=0.05)  # 27 m footprints: 14.06 mm/px

@@ -29,7 +29,7 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
         start_mission,
         SPEED,
         **{
-            "energy.battery_wh": 55.0,  # two sorties (mission-plan: tau 0-277 s, 277-425 s)
+            "energy.battery_wh": 55.0,  # two sorties (mission-plan: tau 0-275 s, 275-422 s)
             "energy.swap_time": 10.0,
             "fleet.home": "[-40.0, 300.0]",
             "mission.auto_swap": "false",
