@@ -175,6 +175,45 @@ def test_a_lost_uav_leaves_the_line_and_the_rest_re_spread_without_a_jump():
     assert list(f.active) == list(sup.active)
 
 
+def test_a_loss_heard_late_takes_the_lost_setpoint_to_its_hold_within_v_i_never_a_jump():
+    """The distance computer hears of a loss a delivery's latency after the supervisor decided it
+    (0.15 s here; 0.13 s on a loaded machine failed the DDS fleet test with a 1.33 m step): it
+    streamed the law meanwhile, so the hold, where the law had the UAV at the supervisor's tick,
+    is behind its last setpoint. ``slew_held`` takes the setpoint there at v_i: every step within
+    v_i dt, the hold reached exactly, the others as the law has them."""
+    from mission_manager.core.execution.reference import slew_held
+
+    plan, sup = _started()
+    before = sup.snapshot(60.0)  # the state the stream still has while the loss is on its way
+    _fly(sup, 60.0, 80.0, drop=2, at=65.0)
+    assert not sup.active[2]
+    after = sup.snapshot(80.0)
+    hold = sup.lost_hold[2]
+    grid = np.arange(65.0, 80.0, 0.001)
+    law = np.array([formation_at(plan.flight, before, float(t)).offsets.positions[2] for t in grid])
+    t_lost = float(grid[np.argmin(np.linalg.norm(law - hold, axis=1))])  # the supervisor's tick
+    speeds = plan.flight.agent_max_speeds
+    latency, dt = 0.15, 0.05
+    previous, raw_steps, steps, sent = None, [], [], []
+    for t in np.arange(t_lost - 0.5, t_lost + 1.0, dt):
+        snap = before if t < t_lost + latency else after
+        raw = formation_at(plan.flight, snap, float(t))
+        out = slew_held(raw, previous, speeds, dt)
+        if previous is not None:
+            raw_steps.append(np.linalg.norm(raw.offsets.positions[2] - previous[2]))
+            steps.append(np.linalg.norm(out.offsets.positions - previous, axis=1))
+        if snap is after:
+            active = sup.active
+            np.testing.assert_array_equal(out.offsets.positions[active], raw.offsets.positions[active])
+        previous = out.offsets.positions
+        sent.append(previous[2])
+    steps = np.array(steps)
+    assert max(raw_steps) > speeds[2] * dt + 0.5  # taken at once, the hold would be a jump (SPEC 8)
+    assert steps[:, 2].max() <= speeds[2] * dt * (1 + 1e-9)
+    np.testing.assert_array_equal(sent[-1], hold)  # there, exactly, within a few ticks
+    assert steps[-5:, 2].max() == 0.0
+
+
 def test_the_mission_pauses_when_n_minus_1_would_break_max_altitude():
     alt4 = float(mission().config.camera.altitude(mission().config.swath / 4))  # 4 UAVs over L
     plan = mission(**{"limits.max_altitude": round(alt4 - 1.0, 3)})

@@ -19,13 +19,22 @@ import math
 import time
 from typing import Any
 
+import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, PolynomialTrajectory
 
-from ..core.execution.reference import FlightPlan, Formation, formation_at, formation_offsets, line_scale, with_fleet
+from ..core.execution.reference import (
+    FlightPlan,
+    Formation,
+    formation_at,
+    formation_offsets,
+    line_scale,
+    slew_held,
+    with_fleet,
+)
 from ..core.execution.snapshot import Phase, Snapshot, TransitionMode
 from ..core.execution.triggers import FlownFrames
 from ..core.formation import law as formation
@@ -59,6 +68,7 @@ class DistanceComputer(Node):
         self._plans: dict[str, FlightPlan] = {}
         self._snapshot: Snapshot | None = None
         self._paper: tuple[str, formation.FormationState, float] | None = None  # plan, state, tau
+        self._sent: tuple[str, float, np.ndarray] | None = None  # plan, stamp, positions last streamed
         self._offsets_pub = self.create_publisher(FormationOffsets, "formation/offsets", STREAM)
         self._footprint_pub = self.create_publisher(MarkerArray, "formation/footprints", STREAM)
         self._setpoint_pubs: list = []
@@ -206,6 +216,10 @@ class DistanceComputer(Node):
         else:
             self._paper = None
             out = formation_at(plan, snap, now)
+        sent = self._sent
+        if sent is not None and sent[0] == plan.plan_id:
+            out = slew_held(out, sent[2], plan.agent_max_speeds, now - sent[1])
+        self._sent = (plan.plan_id, now, out.offsets.positions)
         self._offsets_pub.publish(formation_cdr(out, now, plan.plan_id, snap.revision))
         for pub, raw in zip(self._setpoint_pubs, setpoints(out.offsets, now), strict=False):
             pub.publish(raw)

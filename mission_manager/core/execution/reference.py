@@ -223,6 +223,32 @@ def with_fleet(f: Formation, snap: Snapshot) -> Formation:
     return replace(f, offsets=_with_positions(f.offsets, held), active=fleet.active.copy())
 
 
+def slew_held(f: Formation, previous: np.ndarray | None, speeds: np.ndarray, dt: float) -> Formation:
+    """An inactive agent's setpoint on its way to its lost position (``with_fleet``) at no more
+    than its v_i, from ``previous`` (the agents' setpoints sent ``dt`` seconds before): SPEC
+    section 8's continuity bound kept where a loss arrives late. The supervisor fixes the hold
+    where the law had the agent at its tick; the stream went on with the law until that state
+    arrived, so a hold taken at once would step back by v_i times the delivery's latency (1.3 m,
+    0.13 s late at 10 m/s, on a loaded machine). Active agents, and everything with no previous
+    setpoints of the same shape, are as given."""
+    if f.active is None or previous is None:
+        return f
+    positions = f.offsets.positions
+    idle = ~np.asarray(f.active, dtype=bool)
+    if previous.shape != positions.shape or not idle.any() or not np.isfinite(previous[idle]).all():
+        return f
+    step = positions[idle] - previous[idle]
+    length = np.linalg.norm(step, axis=1)
+    reach = np.asarray(speeds, dtype=float)[idle] * max(dt, 0.0)
+    far = length > reach
+    if not far.any():
+        return f
+    slewed = positions.copy()
+    rows = np.flatnonzero(idle)[far]
+    slewed[rows] = previous[rows] + step[far] * (reach[far] / length[far])[:, None]
+    return replace(f, offsets=_with_positions(f.offsets, slewed))
+
+
 def _with_positions(off: formation.Offsets, positions: np.ndarray) -> formation.Offsets:
     """The offsets of the slots, with the camera centres where the agents actually are sent
     (join or hold): the chain offsets then describe the layout to be flown."""
