@@ -120,16 +120,19 @@ def test_demo_exits_at_once_and_not_zero_when_the_whole_fleet_is_lost(tmp_path):
     assert time.monotonic() - t0 < 120.0  # not the 240 s timeout
 
 
-def _pid(pattern: str) -> int:
-    out = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
-    assert out, f"no process matches {pattern!r}"
+def _pid(pattern: str, parent: int) -> int:
+    """The process of ``parent``'s children (the demo's nodes) whose command line matches."""
+    out = subprocess.run(["pgrep", "-P", str(parent), "-f", pattern], capture_output=True, text=True).stdout.split()
+    assert out, f"no child of {parent} matches {pattern!r}"
     return int(out[0])
 
 
 def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path):
-    """SIGSTOP of the supervisor, then of the monitor, for 3 s of wall time each while the mission
-    flies at 50x (150 s of simulated time each, 30 times the pose timeout): simulated time waits
-    for them (lock-step), so no UAV is lost, no pose sample is missed, and the run passes."""
+    """SIGSTOP of the supervisor, of the monitor, then of the distance computer, for 3 s of wall
+    time each while the mission flies (at 250x, 750 s of simulated time each, 150 times the pose
+    timeout): simulated time waits for them (lock-step), so no UAV is lost, no pose sample is
+    missed, the stream is never judged silent, and the run passes. (A starved distance computer
+    silent for 2 s once let simulated time run on without setpoints: UAV 2 lost at tau = 1.4 s.)"""
     out = tmp_path / "out"
     proc = subprocess.Popen(
         [str(executable("mission-demo")), str(TEST_DIR / "config" / "demo_short.yaml"), "--out", str(out)],
@@ -144,8 +147,8 @@ def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path
             if "ExecuteMission goal sent" in line:
                 break
         time.sleep(2.0)
-        for pattern in (f"mode_supervisor.*{out}", f"coverage_monitor.*{out}"):
-            pid = _pid(pattern)
+        for name in ("mode_supervisor", "coverage_monitor", "distance_computer"):
+            pid = _pid(name, proc.pid)
             os.kill(pid, signal.SIGSTOP)
             time.sleep(3.0)
             os.kill(pid, signal.SIGCONT)
@@ -159,6 +162,7 @@ def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path
     assert run["monitor"]["imaged_fraction"] >= 0.999
     assert all(all(active) for _, _, _, active in run["events"]), [e for e in run["events"] if not all(e[3])]
     assert not any("lost" in reason for _, _, reason, _ in run["events"])
+    assert not any("setpoint stream silent" in reason for _, _, reason, _ in run["events"]), run["events"]
 
 
 def test_the_photo_scenario_is_imaged_whole_in_frames_at_its_overlaps(tmp_path):

@@ -36,8 +36,9 @@ TOOLS: tuple[ParamSpec, ...] = (
     ),
     _p(
         "sim.stall_timeout",
-        2.0,
-        "wall seconds to wait for setpoints before running on without them (logged)",
+        10.0,
+        "wall seconds to wait for setpoints before running on without them (logged; a killed streaming node), "
+        "far above any stall of a busy machine",
         "s",
         0.1,
         600.0,
