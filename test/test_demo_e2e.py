@@ -34,6 +34,15 @@ def test_short_mission_covers_the_polygon(demo):
     assert run["goal"]["outcome"] == 1  # COMPLETED, through a real ExecuteMission goal
 
 
+def test_lock_step_never_waits_for_setpoints_that_cannot_come(demo):
+    """The simulator never ran on without setpoints (sim.stall_timeout): before its first
+    aligning step counted the held setpoints, most demos stood 2 s at the start waiting for a
+    tick of the distance computer's timer that lay beyond that step, then ran on without it."""
+    out, _, _ = demo
+    log = (out / "logs" / "fleet_simulator.log").read_text()
+    assert "simulating 5 UAVs" in log and "no setpoints for" not in log, log[-2000:]
+
+
 def test_inspection_area_imaged_at_its_gsd_measured_on_the_raster(demo):
     """Recomputed here from the monitor's raster and the request the demo made (centre, side,
     count): nothing of the planner's state."""

@@ -198,7 +198,10 @@ class FleetSimulator(Node):
         The setpoints held now count as the current step's: the streaming node's last ones are
         stamped at most one of its periods of real-speed time earlier, and its timer, on this
         clock, fires again only once the clock moves (waiting for a fresher stamp would stand
-        until sim.stall); from the first fast step on, each step waits for its own."""
+        until sim.stall_timeout). The first step, which aligns the steps on the mission's start
+        (``lockstep_offset``), may be shorter than a period and end before that timer's next
+        period: the held setpoints count for its end too (``_take_step``), and the next step,
+        a whole period, reaches the timer. From then on each step waits for its own."""
         if not self._locked:
             self._locked = True
             self._gate.start(time.monotonic())
@@ -263,6 +266,9 @@ class FleetSimulator(Node):
 
     def _take_step(self) -> float:
         step, self._next_step = self._next_step, self._period
+        if step < self._period * (1.0 - 1e-9):  # the aligning step (``_lock``): the held setpoints span it
+            spawned = self._fleet.spawned
+            self._setpoint_stamp[spawned] = np.maximum(self._setpoint_stamp[spawned], self._time + step)
         return step
 
     def _advance(self, advance: float) -> None:
