@@ -98,8 +98,13 @@ def pytest_collection_modifyitems(session, config, items) -> None:
     unknown = max(weights.values(), default=0.0)
     first: dict[str, int] = {}
     for i, item in enumerate(items):
-        first.setdefault(item.nodeid.split("::")[0], i)
-    items.sort(key=lambda it: (-weights.get(it.nodeid.split("::")[0], unknown), first[it.nodeid.split("::")[0]]))
+        first.setdefault(_file(item.nodeid), i)
+    items.sort(key=lambda it: (-weights.get(_file(it.nodeid), unknown), first[_file(it.nodeid)]))
+
+
+def _file(nodeid: str) -> str:
+    """The test file of a test id ("test/test_x.py::test_y[case]" -> "test/test_x.py")."""
+    return nodeid.split("::")[0]
 
 
 _took: Counter = Counter()
@@ -107,7 +112,7 @@ _took: Counter = Counter()
 
 def pytest_runtest_logreport(report) -> None:
     """Sum each file's setup, call and teardown time (for ``DURATIONS``)."""
-    _took[report.nodeid.split("::")[0]] += report.duration
+    _took[_file(report.nodeid)] += report.duration
 
 
 def pytest_sessionfinish(session, exitstatus) -> None:

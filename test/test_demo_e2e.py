@@ -140,8 +140,8 @@ def test_a_stalled_pose_consumer_slows_the_simulation_and_loses_nothing(tmp_path
     """SIGSTOP of the supervisor, of the monitor, then of the distance computer, for 3 s of wall
     time each while the mission flies (at 250x, 750 s of simulated time each, 150 times the pose
     timeout): simulated time waits for them (lock-step), so no UAV is lost, no pose sample is
-    missed, the stream is never judged silent, and the run passes. (A starved distance computer
-    silent for 2 s once let simulated time run on without setpoints: UAV 2 lost at tau = 1.4 s.)"""
+    missed, the stream is never judged silent, and the run passes (the distance computer's 3 s
+    are within sim.stall_timeout, after which the simulator would run on without setpoints)."""
     out = tmp_path / "out"
     proc = subprocess.Popen(
         [str(executable("mission-demo")), str(TEST_DIR / "config" / "demo_short.yaml"), "--out", str(out)],

@@ -200,14 +200,16 @@ class FleetSimulator(Node):
         clock, fires again only once the clock moves (waiting for a fresher stamp would stand
         until sim.stall_timeout). The first step, which aligns the steps on the mission's start
         (``lockstep_offset``), may be shorter than a period and end before that timer's next
-        period: the held setpoints count for its end too (``_take_step``), and the next step,
-        a whole period, reaches the timer. From then on each step waits for its own."""
+        period: the held setpoints count for its end too, and the next step, a whole period,
+        reaches the timer. From then on each step waits for its own."""
         if not self._locked:
             self._locked = True
             self._gate.start(time.monotonic())
-            spawned = self._fleet.spawned
-            self._setpoint_stamp[spawned] = np.maximum(self._setpoint_stamp[spawned], self._time)
             self._next_step = lockstep_offset(self._time, self._epoch, self._period)
+            aligning = self._next_step < self._period * (1.0 - 1e-9)
+            spawned = self._fleet.spawned
+            held_until = self._time + (self._next_step if aligning else 0.0)
+            self._setpoint_stamp[spawned] = np.maximum(self._setpoint_stamp[spawned], held_until)
         return True
 
     def _ready(self) -> bool:
@@ -266,9 +268,6 @@ class FleetSimulator(Node):
 
     def _take_step(self) -> float:
         step, self._next_step = self._next_step, self._period
-        if step < self._period * (1.0 - 1e-9):  # the aligning step (``_lock``): the held setpoints span it
-            spawned = self._fleet.spawned
-            self._setpoint_stamp[spawned] = np.maximum(self._setpoint_stamp[spawned], self._time + step)
         return step
 
     def _advance(self, advance: float) -> None:
