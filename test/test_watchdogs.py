@@ -11,6 +11,7 @@ from mission_manager.core.execution.restore import (
     adopt_decision,
     fleet_check_due,
     restore_decision,
+    stream_cadence,
     stream_silence,
     watch_stream,
     watchdog_due,
@@ -35,6 +36,25 @@ def test_a_return_home_holds_on_a_silent_stream_once_and_flies_on_when_it_is_bac
     assert watch_stream(Phase.RETURNING, fault, 0.01, None, 20.0, TIMEOUT, True) == (None, 20.0)
     assert watch_stream(Phase.RETURNING, fault, 0.01, 20.0, 20.0 + RESUME_DELAY, TIMEOUT, True) == ("resume", None)
     assert watch_stream(Phase.RETURNING, fault, 0.01, 20.0, 30.0, TIMEOUT, False)[0] is None  # the operator's resume
+
+
+@pytest.mark.parametrize(
+    ("stamps", "cadence"),
+    [
+        ([], 0.0),
+        ([5.0], 0.0),
+        ([1.0, 2.0, 3.0, 4.0, 5.0], 1.0),  # one message a lock-step step of 1 s
+        ([1.0, 2.0, 3.0, 4.0, 4.0, 4.0, 4.0], 1.0),  # ticks on state changes within the step: no period
+        ([10.0, 10.05, 10.1, 10.1, 10.15], 0.05),  # a 20 Hz stream, one extra tick
+        ([1.0, 2.0, 2.0, 4.0], 2.0),  # the widest spacing of the distinct stamps
+    ],
+)
+def test_the_streams_period_is_the_widest_spacing_of_its_latest_distinct_stamps(stamps, cadence):
+    """A burst of ticks at one clock time (mission/state changes) is not the stream's period:
+    counted, it made the period 0 and one clock step read as a silence (a pause under load)."""
+    assert stream_cadence(stamps) == pytest.approx(cadence)
+    # one clock step past the last message is no silence, however many ticks the step held
+    assert stream_silence(0.7, 1.0, stream_cadence([1.0, 2.0, 3.0, 4.0, 4.0, 4.0, 4.0])) == 0.0
 
 
 def test_on_real_time_the_silence_is_the_steady_time_since_the_last_message():

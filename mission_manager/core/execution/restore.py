@@ -343,6 +343,14 @@ def watchdog_due(since_last: float, period: float, timeout: float) -> bool:
 
 def stream_cadence(stamps: list[float]) -> float:
     """The setpoint stream's period in its own clock: the widest spacing of its latest
-    ``CADENCE_SPAN`` stamps (0 with fewer than two)."""
-    last = list(stamps)[-CADENCE_SPAN:]
-    return max((b - a for a, b in itertools.pairwise(last)), default=0.0)
+    ``CADENCE_SPAN`` distinct stamps (0 with fewer than two). The ticks the stream adds on a
+    change of mission/state carry the clock time of the step they fall in (a lock-step clock
+    stands between its steps): counted, a burst of them made the period 0, and the next step
+    of the clock alone read as a silence (seen under load while the stream's node was stopped)."""
+    distinct: list[float] = []
+    for stamp in reversed(list(stamps)):
+        if not distinct or stamp < distinct[-1]:
+            distinct.append(stamp)
+            if len(distinct) == CADENCE_SPAN:
+                break
+    return max((a - b for a, b in itertools.pairwise(distinct)), default=0.0)
