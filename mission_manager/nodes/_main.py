@@ -7,7 +7,6 @@ executable with one line on stderr naming the parameter and the rule, and exit s
 from __future__ import annotations
 
 import gc
-import signal
 import sys
 from collections.abc import Callable, Sequence
 
@@ -15,11 +14,12 @@ import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions, install_signal_handlers
 
 from ..errors import MissionError
 
 EXIT_CONFIG = 2
-rclpy_started = False  # rclpy.init has run in this process (read by entry._quiet)
+rclpy_started = False  # rclpy's SIGINT handler is in place (read by entry._quiet)
 SPIN_TIMEOUT = 0.25  # [s] the longest a wait of the executor lasts before the context is checked
 
 
@@ -61,8 +61,12 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
     global rclpy_started
     argv = sys.argv if args is None else args
     try:
-        rclpy.init(args=argv)
-        rclpy_started = True  # from here a SIGINT ends the spin loop (entry._quiet no longer exits at once)
+        # rclpy's own SIGINT handler only once the executor is made: it shuts the context down,
+        # and an executor made on a context gone half-makes itself (its guard condition refuses
+        # the context) and its __del__ prints a traceback at exit. Until then entry._quiet ends
+        # the process at once with status 0 (blocking SIGINT in this thread could not hold it
+        # back: the process-wide signal goes to any DDS thread, and Python runs it here)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # rcl parses --params-file itself: a YAML it cannot read ends here
         name = getattr(factories[0], "NAME", "node") if factories else "node"
         print(f"{name}: cannot start: {_rcl_reason(exc)}", file=sys.stderr, flush=True)
@@ -71,13 +75,9 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
     executor: Executor | None = None
     status = 0
     try:
-        # made with SIGINT held back: rclpy's handler interrupting the constructor leaves a half-made
-        # executor whose __del__ prints a traceback at exit (the signal is delivered right after)
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            executor = _executor(factories)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        executor = _executor(factories)
+        install_signal_handlers(SignalHandlerOptions.ALL)
+        rclpy_started = True  # from here a SIGINT ends the spin loop (entry._quiet no longer exits at once)
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
