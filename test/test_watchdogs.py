@@ -12,6 +12,7 @@ from mission_manager.core.execution.restore import (
     fleet_check_due,
     restore_decision,
     stream_cadence,
+    stream_heard_at,
     stream_silence,
     watch_stream,
     watchdog_due,
@@ -55,6 +56,25 @@ def test_the_streams_period_is_the_widest_spacing_of_its_latest_distinct_stamps(
     assert stream_cadence(stamps) == pytest.approx(cadence)
     # one clock step past the last message is no silence, however many ticks the step held
     assert stream_silence(0.7, 1.0, stream_cadence([1.0, 2.0, 3.0, 4.0, 4.0, 4.0, 4.0])) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("received_at", "stamp", "clock", "paused"),
+    [
+        (9.0, 10.0, 11.0, False),  # stamped 10, taken before /clock said 10: one step past it, none
+        (10.0, 10.0, 11.0, False),  # taken after /clock said 10: the same
+        (9.0, 10.0, 13.0, True),  # the clock three steps past the stamp: a silence
+        (10.0, 9.5, 13.0, True),  # a stream lagging its clock is heard as of its arrival: a silence
+    ],
+)
+def test_the_stream_is_heard_as_of_the_later_of_its_stamp_and_its_arrival(received_at, stamp, clock, paused):
+    """On a lock-step clock of 1 s steps, a stream stopped at the stamp 10 leaves the clock at
+    11 (the simulator waits for the stream). Its message, taken before the /clock message of
+    the same time, once made that clock 2 s past it, 1 s past its period: a silence of the whole
+    timeout, under load (test_demo_e2e's stopped distance computer)."""
+    heard = stream_heard_at(received_at, stamp)
+    silent = stream_silence(3.0, clock - heard, stream_cadence([7.0, 8.0, 9.0, 10.0]))
+    assert (watch_stream(Phase.EXECUTING, "", silent, None, 10.0, TIMEOUT, True)[0] == "pause") is paused
 
 
 def test_on_real_time_the_silence_is_the_steady_time_since_the_last_message():

@@ -47,6 +47,7 @@ from ..core.execution.reference import FlightPlan
 from ..core.execution.restore import (
     record_problem,
     stream_cadence,
+    stream_heard_at,
     stream_silence,
     watch_stream,
     watchdog_due,
@@ -233,7 +234,8 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, Node
         self._publish()
 
     def _on_offsets(self, raw: bytes) -> None:
-        self._recent_offsets.append((header_stamp(raw), raw))
+        stamp = header_stamp(raw)
+        self._recent_offsets.append((stamp, raw))
         wall = time.monotonic()
         if wall - self._stream_read_wall >= STREAM_READ_PERIOD or not self._stream_live_plan:
             self._stream_read_wall = wall
@@ -241,13 +243,13 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, Node
         plan = self._sup.plan
         restoring = self._record is not None or self._no_record is not None
         if (plan is not None and self._stream_live_plan == plan.plan_id) or restoring:
-            self._stream_heard(wall)
+            self._stream_heard(wall, stamp)
         if self._no_record is not None and self._pending_plan is not None:
             self._try_adopt()  # right on a fresh message: the hold is where the stream is now
 
-    def _stream_heard(self, wall: float) -> None:
+    def _stream_heard(self, wall: float, stamp: float = -float("inf")) -> None:
         self._stream_wall = wall
-        self._stream_clock = self._now()
+        self._stream_clock = stream_heard_at(self._now(), stamp)
 
     # --- commands -----------------------------------------------------------------------------
 

@@ -280,6 +280,17 @@ def restore_decision(
     return False if waited >= restore_wait else None
 
 
+def stream_heard_at(clock: float, stamp: float) -> float:
+    """Where on the node's clock the setpoint stream was last heard, a message of it arriving
+    at ``clock`` stamped ``stamp``: the later of the two. On simulated time the stream's message
+    stamped T and the /clock message that moves this node to T come on two topics, in either
+    order: counted from the node's clock alone (T minus one step), a lock-step clock standing
+    at its next step (T plus one) while the stream's node is stopped read as two steps past the
+    stream, one past its period, and as a silence of exactly the timeout at a step of 1 s (a
+    pause seen under load)."""
+    return max(clock, stamp)
+
+
 def stream_silence(wall_silent: float, clock_silent: float | None, cadence: float) -> float:
     """How long the setpoint stream has been silent, as the watchdog judges it (seconds).
 
