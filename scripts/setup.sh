@@ -48,4 +48,9 @@ if [ ! -f out/dem/hills.tif ] || [ "$(cat out/dem/.hills.sha256 2>/dev/null)" !=
   PYTHONPATH="$root${PYTHONPATH:+:$PYTHONPATH}" "$venv/bin/python" scripts/make_dem.py out/dem/hills.tif >/dev/null
   echo "$dem_stamp" >out/dem/.hills.sha256
 fi
+# 4. The package's bytecode, as pip compiles an installed package's: the symlink install runs
+#    the sources in place, and an environment with PYTHONDONTWRITEBYTECODE set (some CI images
+#    and shells) never caches them, so every node compiled its ~90 modules again at each start
+#    (~0.2 s of CPU each; make test starts ~270 nodes). Only the files changed since are compiled.
+"$venv/bin/python" -m compileall -q -j 0 mission_manager >/dev/null
 echo "setup: ready (source scripts/env.sh to use the workspace)"
