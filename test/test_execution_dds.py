@@ -224,14 +224,14 @@ def test_kill_9_of_each_pipeline_node_in_turn_keeps_tau_and_the_mission(start_mi
     m = start_mission()
     plan_id = m.state.plan_id
     m.execute()
-    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    m.spin_until(lambda: m.offsets[-1].mission_time > 2.5, 30, "the mission under way")
     for victim in ("coverage_planner", "trajectory_optimiser"):
         m.graph.kill(victim)
-        m.spin_for(2.0)
+        m.spin_for(1.0)  # the mission flies on without it
         m.graph.start(victim, m.config, m.args, log_name=f"{victim}-2")
         m.spin_until(lambda v=victim: "[INFO]" in m.graph.log(f"{v}-2"), 40, f"the restarted {victim}")
         tau = m.offsets[-1].mission_time
-        m.spin_until(lambda t=tau: m.offsets[-1].mission_time > t + 2.0, 20, f"tau running after {victim}")
+        m.spin_until(lambda t=tau: m.offsets[-1].mission_time > t + 1.0, 20, f"tau running after {victim}")
         assert m.state.plan_id == plan_id and m.state.phase == EXECUTING, (victim, m.state.reason)
         assert not m.recorder.violations, (victim, m.recorder.violations[:3])
     victim = "distance_computer"
@@ -275,7 +275,7 @@ def test_kill_9_of_the_supervisor_mid_inspection_keeps_tau_the_mission_and_the_i
     m = start_mission()
     plan_id = m.state.plan_id
     m.execute()
-    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    m.spin_until(lambda: m.offsets[-1].mission_time > 2.5, 30, "the mission under way")
     o = m.offsets[-1]
     x, y = ahead_of(o.leader_position.x, o.leader_position.y, o.formation_yaw, m.state.lane, 700.0, 80.0)
     answer = m.ask(center=Point(x=x, y=y), length=60.0, count=3)
@@ -324,7 +324,7 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     graph.start("bringup", SMALL_CONFIG, args)
     m.spin_until(lambda: m.state is not None and m.state.phase == READY, 60, "bringup READY")
     m.execute()
-    m.spin_until(lambda: m.offsets and m.offsets[-1].mission_time > 8.0, 30, "the mission under way")
+    m.spin_until(lambda: m.offsets and m.offsets[-1].mission_time > 3.0, 30, "the mission under way")
     m.spin_for(1.2)
     tau_kill = m.offsets[-1].mission_time
     graph.kill("bringup")
@@ -378,7 +378,7 @@ def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_
     supervisor holds the live stream PAUSED at its tau, and the resume joins and flies on."""
     m = start_mission()
     m.execute()
-    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 30, "the mission under way")
+    m.spin_until(lambda: m.offsets[-1].mission_time > 2.5, 30, "the mission under way")
     for k, how in enumerate(("garbage", "nan clock", "deleted"), start=2):
         name = f"mode_supervisor-{k}"
         m.spin_for(1.0)  # state-file writes (10 Hz)
@@ -394,7 +394,7 @@ def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_
         )
         assert "without a usable state file" in m.state.reason, how
         tau = m.state.mission_time
-        assert tau > 5.0, how  # the stream's tau, not 0
+        assert tau > 2.5, how  # the stream's tau, not 0
         # held where the stream was: every setpoint still, and no step of the stream across the
         # restart beyond the continuity bound (the recorder sees every setpoint)
         assert setpoints_still(m, 1.0), how
@@ -402,7 +402,7 @@ def test_a_supervisor_restart_without_a_usable_state_file_holds_the_live_stream_
         r = m.trigger(m.resume_client)
         assert r.success, (how, r.message)
         m.spin_until(
-            lambda t=tau: m.state.phase == EXECUTING and m.offsets[-1].mission_time > t + 2.0, 40, f"resumed ({how})"
+            lambda t=tau: m.state.phase == EXECUTING and m.offsets[-1].mission_time > t + 1.0, 40, f"resumed ({how})"
         )
         assert not m.recorder.violations, (how, m.recorder.violations[:3])
     assert all(m.graph.alive().values())

@@ -90,7 +90,7 @@ def test_plan_equals_mission_plan_for_the_same_yaml(start_mission, tmp_path):
 def test_offsets_follow_the_leader_reference_at_the_mission_time_and_tile(start_mission):
     m = start_mission()
     m.execute()
-    m.spin_until(lambda: m.offsets[-1].mission_time > 5.0, 20, "the mission under way")
+    m.spin_until(lambda: m.offsets[-1].mission_time > 3.0, 20, "the mission under way")  # past the start's ramp
     off = m.fresh_offsets()
     ref = msg_to_plan(m.trajectory).reference
     assert off.mode == FormationOffsets.MODE_SURVEILLANCE and off.plan_id == m.state.plan_id

@@ -64,7 +64,7 @@ def test_the_frame_at_the_end_of_the_plan_is_due_in_the_tick_that_finds_the_miss
 def test_triggers_come_once_each_where_the_setpoints_of_their_tick_send_the_uavs(probe, start_mission):
     from mission_manager.core.planning.frames import frame_schedule
 
-    speed = 8.0
+    speed = 16.0  # lock-step: the stream keeps up with the clock at any speed
     triggers: dict[int, list] = {i: [] for i in range(1, 6)}
     for i in triggers:
         probe.create_subscription(CameraTrigger, f"uav_{i}/camera_trigger", triggers[i].append, TRIGGERS)
