@@ -151,13 +151,13 @@ def start_on_sim_time(probe: Node, start_mission, speed: float, lockstep: bool =
     starved distance computer (a loaded machine) slows the simulation instead of hearing of a
     change after it took effect. Not for a test that stops the stream: its clock would stop."""
     params.setdefault("supervisor.clock_lead", LEAD_WALL * speed)
-    clock = ProbeClock(speed)
+    clock = ProbeClock(speed, lockstep=lockstep)
     mission: list[Mission] = []
     pub = probe.create_publisher(Clock, "/clock", 10)
 
     def tick() -> None:
         step = clock.speed * TICK
-        if lockstep and mission and not stream_current(mission[0], clock.t, step):
+        if clock.lockstep and mission and not stream_current(mission[0], clock.t, step):
             return
         clock.t += step
         pub.publish(Clock(clock=to_time(clock.t)))
@@ -171,12 +171,15 @@ def start_on_sim_time(probe: Node, start_mission, speed: float, lockstep: bool =
 @dataclass
 class ProbeClock:
     """The simulated time ``start_on_sim_time``'s probe publishes: ``t`` [s], advancing ``speed``
-    simulated seconds per wall second. A test may fly a stretch it checks nothing in faster and
-    go back to ``speed`` before the next check (the clock lead stays ``speed``'s: change the
-    speed only while nothing is announced ahead, with the clock running steadily)."""
+    simulated seconds per wall second, waiting for the stream with ``lockstep``. A test may fly
+    a stretch it checks nothing in faster and go back to ``speed`` before the next check (the
+    clock lead stays ``speed``'s: change the speed only while nothing is announced ahead, with
+    the clock running steadily); a test that stops the stream flies such a stretch lock-step
+    (the stream then keeps up at any speed) and goes back to its own clock before the stop."""
 
     speed: float
     t: float = 100.0
+    lockstep: bool = False
 
 
 def stream_current(m: Mission, now: float, step: float) -> bool:

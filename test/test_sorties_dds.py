@@ -17,6 +17,7 @@ from dds import start_on_sim_time
 pytestmark = pytest.mark.dds
 
 SPEED = 16.0  # simulated seconds per wall second: the mission's 14 min in about a minute
+FAST = 64.0  # ... lock-step, in the sorties' middles, where nothing changes or is checked
 RETURNING, LANDED, COMPLETE = MissionState.PHASE_RETURNING, MissionState.PHASE_LANDED, MissionState.PHASE_COMPLETE
 EXECUTING = MissionState.PHASE_EXECUTING
 
@@ -43,6 +44,7 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     m.spin_until(lambda: m.state.phase == EXECUTING, 30, "sortie 1 taking off")
     m.graph.kill("coverage_planner")
     m.graph.start("coverage_planner", m.config, m.args, log_name="coverage_planner-2")
+    fly_fast(m, 20.0, 200.0)  # the sortie ends at tau = 275 s
     m.spin_until(lambda: m.state.phase == RETURNING, 90, "the end of sortie 1: the return")
     assert "sortie 1 ends" in m.state.reason
     m.spin_for(1.0)
@@ -105,6 +107,7 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
     m.graph.kill("trajectory_optimiser")
     m.graph.start("trajectory_optimiser", m.config, m.args, log_name="trajectory_optimiser-3")
     m.spin_until(lambda: "[INFO]" in m.graph.log("trajectory_optimiser-3"), 40, "the restarted optimiser")
+    fly_fast(m, m.offsets[-1].mission_time, 360.0)  # the mission ends at tau = 422 s
     # kill -9 of the streaming node on the way home: the watchdog's fault pause holds the return
     # (sorties.hold_return) through the silence, and once the stream is back the return flies on
     # from where the UAVs were last told to be
@@ -135,6 +138,18 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
         first_new[i] = new[0][0]
     others = [(i, s) for i, s in m.recorder.violations if abs(s.stamp - first_new[i]) > 1e-9]
     assert not others, others[:3]
+
+
+def fly_fast(m, start: float, end: float) -> None:
+    """From mission time ``start`` to ``end`` at FAST, lock-step, then back on SPEED's own clock.
+    The stretch must lie a whole clock lead (LEAD_WALL at SPEED, 13 s) and FAST's overshoot
+    (the wall time the probe takes to see ``end``) before the next change announced ahead."""
+    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time >= start, 60, f"tau {start:.0f} s")
+    m.clock.speed, m.clock.lockstep = FAST, True
+    try:
+        m.spin_until(lambda: m.offsets[-1].mission_time > end, 60, f"tau {end:.0f} s at {FAST:g}x")
+    finally:
+        m.clock.speed, m.clock.lockstep = SPEED, False
 
 
 def restored_line(m, log_name: str) -> str:
