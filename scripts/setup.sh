@@ -52,5 +52,6 @@ fi
 #    the sources in place, and an environment with PYTHONDONTWRITEBYTECODE set (some CI images
 #    and shells) never caches them, so every node compiled its ~90 modules again at each start
 #    (~0.2 s of CPU each; make test starts ~270 nodes). Only the files changed since are compiled.
-"$venv/bin/python" -m compileall -q -j 0 mission_manager >/dev/null
+"$venv/bin/python" -m compileall -q -j 0 mission_manager >/dev/null \
+  || echo "setup: could not cache the package's bytecode (a read-only tree?): the nodes start slower" >&2
 echo "setup: ready (source scripts/env.sh to use the workspace)"

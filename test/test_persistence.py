@@ -2,10 +2,12 @@
 is not a record of ours is refused with a clear error."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from mission_manager import atomic
 from mission_manager.core.execution import persistence
 from mission_manager.core.execution.reference import formation_at
 from mission_manager.core.formation.inspection import InspectionRequest
@@ -49,7 +51,7 @@ def test_a_failed_write_leaves_the_previous_record(tmp_path, monkeypatch):
     def crash(*_args, **_kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(persistence.os, "replace", crash)
+    monkeypatch.setattr(atomic.os, "replace", crash)
     with pytest.raises(OSError):
         persistence.write(path, snap, 2.0)
     assert path.read_text() == before
@@ -202,12 +204,26 @@ def test_only_the_writes_that_record_a_change_are_synced(tmp_path, monkeypatch):
     """A record written with ``sync`` is on the disk before it replaces the old one; the
     periodic ones (the clock moving on) are not synced, and are still written whole."""
     synced = []
-    monkeypatch.setattr(persistence.os, "fsync", lambda fd: synced.append(fd))
+    monkeypatch.setattr(atomic.os, "fsync", lambda fd: synced.append(fd))
     path = tmp_path / "state.json"
-    persistence.atomic_write(path, '{"a": 1}', sync=False)
+    atomic.atomic_write(path, '{"a": 1}', sync=False)
     assert json.loads(path.read_text()) == {"a": 1} and synced == []
-    persistence.atomic_write(path, '{"a": 2}')
+    atomic.atomic_write(path, '{"a": 2}')
     assert json.loads(path.read_text()) == {"a": 2} and len(synced) == 1
+
+
+def test_bytes_are_written_whole_in_one_step(tmp_path, monkeypatch):
+    """The monitor's .npz record (bytes), as its summaries: the file appears whole, in one
+    rename (a reader polling for the monitor's summary once read it empty, mid-write:
+    test_frames_dds); a failed write leaves the old file (test_a_failed_write_...)."""
+    path = tmp_path / "monitor.npz"
+    atomic.atomic_write(path, b"\x00old", sync=False)
+    renames = []
+    real_replace = atomic.os.replace
+    monkeypatch.setattr(atomic.os, "replace", lambda a, b: (renames.append(Path(a).read_bytes()), real_replace(a, b)))
+    atomic.atomic_write(path, b"\x00\xffnew" * 1000, sync=False)
+    assert renames == [b"\x00\xffnew" * 1000] and path.read_bytes() == renames[0]
+    assert sorted(tmp_path.iterdir()) == [path]
 
 
 def test_the_writer_keeps_the_newest_text_and_syncs_it_if_any_it_replaced_asked_to(tmp_path):

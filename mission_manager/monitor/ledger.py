@@ -24,6 +24,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from ..atomic import atomic_write
 from .grid import CameraModel, rectangle
 
 BATCH = 256  # hulls united together before they join the imaged ground
@@ -191,7 +192,4 @@ def gaps_document(gaps: list[Polygon]) -> dict:
 
 
 def write_gaps(path: Path, gaps: list[Polygon]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(gaps_document(gaps), indent=1))
-    tmp.replace(path)
+    atomic_write(path, json.dumps(gaps_document(gaps), indent=1), sync=False)

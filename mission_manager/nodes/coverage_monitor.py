@@ -20,6 +20,7 @@ as a gap, and the summaries carry the front and side overlaps measured from the 
 from __future__ import annotations
 
 import bisect
+import io
 import json
 import time
 from collections import deque
@@ -35,6 +36,7 @@ from std_msgs.msg import String
 
 from formation_msgs.msg import CameraTrigger, CoverageGaps, CoverageSummary, MissionState
 
+from ..atomic import atomic_write
 from ..dem import read_dem, terrain_reach
 from ..errors import InvalidHoles, InvalidParameter
 from ..geo import GeoOrigin, area_in_map, read_area
@@ -326,10 +328,10 @@ class CoverageMonitor(Node):
         self._publish_coverage(final=True)
         summary = self.summary()
         summary["ledger"] = self._ledger.summary()
-        self._output.parent.mkdir(parents=True, exist_ok=True)
-        self._output.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+        # each file whole or not there (a reader may poll for it), the record before the summary
+        record = io.BytesIO()
         np.savez_compressed(
-            self._output.with_suffix(".npz"),
+            record,
             polygon=self._grid.polygon,
             best_gsd=self._grid.best_gsd,
             origin=self._grid.origin,
@@ -337,6 +339,8 @@ class CoverageMonitor(Node):
             **{f"uav_{i + 1}": np.asarray(track) for i, track in enumerate(self._tracks)},
             **({f"frames_uav_{i + 1}": self._frames.rows(i) for i in range(self._n)} if self._photo else {}),
         )
+        atomic_write(self._output.with_suffix(".npz"), record.getvalue(), sync=False)
+        atomic_write(self._output.with_suffix(".json"), json.dumps(summary, indent=2), sync=False)
         self._summary_pub.publish(String(data=json.dumps({**summary, "final": True, "plan_id": self._completed_plan})))
         self._written = True
         self.get_logger().info(

@@ -13,6 +13,7 @@ from rclpy.serialization import deserialize_message
 
 from formation_msgs.msg import FormationOffsets
 
+from ..atomic import atomic_write
 from ..core.execution import persistence
 from ..core.execution.restore import LiveSetpoints, adopt_decision, restore_decision
 from ..core.execution.snapshot import Phase, Snapshot
@@ -63,7 +64,7 @@ class SupervisorRestart:
         if not changed and wall - self._file_wall < FILE_PERIOD:
             return
         if self._writer is None:
-            self._writer = LatestWriter(self._file, persistence.atomic_write, self._write_failed)
+            self._writer = LatestWriter(self._file, atomic_write, self._write_failed)
         self._writer.submit(json.dumps(persistence.to_record(snap, time.time())), sync=changed)
         self._written_signature, self._file_wall = signature, wall
 

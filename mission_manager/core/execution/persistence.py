@@ -10,13 +10,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ...atomic import atomic_write
 from ...errors import MalformedMessage
 from .fields import from_fields, inspection_extra, to_fields
 from .snapshot import FleetStatus, Snapshot
@@ -78,23 +77,6 @@ def from_record(rec: dict[str, Any]) -> Snapshot:
 def write(path: Path, snap: Snapshot, wall_time: float) -> None:
     """Write the record of ``snap`` atomically."""
     atomic_write(path, json.dumps(to_record(snap, wall_time)))
-
-
-def atomic_write(path: Path, data: str, sync: bool = True) -> None:
-    """Write atomically: a reader sees the old file or the new one, never half of one; with
-    ``sync`` the new one is on the disk before it replaces the old one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(data)
-            fh.flush()
-            if sync:
-                os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read(path: Path) -> Snapshot:

@@ -25,11 +25,11 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
+from ...atomic import atomic_write
 from ...errors import ErrorCode, InvalidPolygon, MissionError
 from ..coverage.cells import plan_cells
 from ..coverage.lanes import CoveragePlan, Lane, SweepFrame, lane_headings, lane_stations, strip_intervals, sweep_frame
 from ..coverage.order import LaneBlock, Order, order_blocks
-from ..execution.persistence import atomic_write
 from ..mission.polygon import signed_area
 from .config import MissionConfig, mission_config
 from .plan import MissionPlan, plan_mission
