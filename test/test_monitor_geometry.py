@@ -78,3 +78,17 @@ def test_point_in_polygon_helpers():
     assert inside_convex(hull, x, y).tolist() == [True, False]
     l_shape = np.array([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]], float)
     assert inside_polygon(l_shape, np.array([0.5, 3.0, 3.0]), np.array([3.0, 0.5, 3.0])).tolist() == [True, True, False]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_polygon_test_over_a_raster_broadcasts_to_the_meshgrid_result_bit_for_bit(seed):
+    """The raster form (a row of x, a column of y) is the point form over the meshgrid, exactly:
+    the same crossings, computed once per row."""
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 9))
+    poly = np.c_[np.cos(angles), np.sin(angles)] * rng.uniform(20, 50, 9)[:, None]
+    poly[6, 1] = poly[7, 1]  # a horizontal edge
+    xs, ys = np.linspace(-55, 55, 301), np.linspace(-55, 55, 257)
+    gx, gy = np.meshgrid(xs, ys)
+    mask = inside_polygon(poly, xs[None, :], ys[:, None])
+    assert np.array_equal(mask, inside_polygon(poly, gx, gy)) and 0 < mask.sum() < mask.size

@@ -58,8 +58,8 @@ def _inspection_coverage(data, insp: dict, width_px: int) -> dict:
     square = rectangle(insp["center"][0], insp["center"][1], insp["lane_axis_yaw"], insp["length"], insp["length"])
     ys = origin[1] + (np.arange(best.shape[0]) + 0.5) * cell
     xs = origin[0] + (np.arange(best.shape[1]) + 0.5) * cell
-    gx, gy = np.meshgrid(xs, ys)
-    inside = inside_polygon(square, gx, gy) & inside_polygon(np.asarray(data["polygon"]), gx, gy)
+    inside = inside_polygon(square, xs[None, :], ys[:, None])
+    inside &= inside_polygon(np.asarray(data["polygon"]), xs[None, :], ys[:, None])
     gsd = insp["length"] / max(len(insp.get("assigned_ids", [])), 1) / width_px
     vals = best[inside]
     return {

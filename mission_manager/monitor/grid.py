@@ -92,8 +92,12 @@ def convex_rows(poly: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def inside_polygon(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Even-odd test for any simple polygon."""
-    inside = np.zeros(x.shape, dtype=bool)
+    """Even-odd test for any simple polygon at the points (x, y), which broadcast: for a raster
+    pass its column centres as a row and its row centres as a column, and each edge's crossing
+    of a row is computed once per row instead of once per cell (the monitor's 3.6 million cells
+    took it a second at start-up over a meshgrid; the result is the same, bit for bit)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    inside = np.zeros(np.broadcast_shapes(x.shape, y.shape), dtype=bool)
     n = len(poly)
     for k in range(n):
         ax, ay = poly[k]
@@ -171,10 +175,9 @@ class CoverageGrid:
         ys = lo[1] + (np.arange(self.shape[0]) + 0.5) * cell
         xs = lo[0] + (np.arange(self.shape[1]) + 0.5) * cell
         self.xs, self.ys = xs, ys
-        gx, gy = np.meshgrid(xs, ys)
-        self.mask = inside_polygon(self.polygon, gx, gy)
+        self.mask = inside_polygon(self.polygon, xs[None, :], ys[:, None])
         for ring in holes:  # holes need no imaging (SPEC section 11)
-            self.mask &= ~inside_polygon(np.asarray(ring, dtype=float), gx, gy)
+            self.mask &= ~inside_polygon(np.asarray(ring, dtype=float), xs[None, :], ys[:, None])
         self.holes = tuple(np.asarray(r, dtype=float) for r in holes)
         self.best_gsd = np.full(self.shape, np.inf)
         self.overlap_max = 0.0  # largest area seen by 2+ cameras at one instant [m^2]
@@ -242,8 +245,8 @@ class CoverageGrid:
     def area_mask(self, polygon: np.ndarray) -> tuple[tuple[slice, slice], np.ndarray]:
         """Cells of the grid inside ``polygon`` (a window and its mask), computed once per area."""
         rows, cols = self._window(np.asarray(polygon, dtype=float))
-        gx, gy = np.meshgrid(self.xs[cols], self.ys[rows])
-        return (rows, cols), inside_polygon(np.asarray(polygon, dtype=float), gx, gy) & self.mask[rows, cols]
+        inside = inside_polygon(np.asarray(polygon, dtype=float), self.xs[cols][None, :], self.ys[rows][:, None])
+        return (rows, cols), inside & self.mask[rows, cols]
 
     def summary(self, gsd_required: float) -> dict:
         inside = self.mask
