@@ -1,8 +1,8 @@
 """The executables' entry points (setup.py console_scripts): each imports its node module only
 once a SIGINT handler is in place, so Ctrl-C while the heavy imports run (rclpy, numpy, scipy,
-shapely: about a second) ends the executable quietly with status 0, as it does later. rclpy
-installs its own handler at ``rclpy.init``; ``_main.run_all`` makes the rest of the start-up and
-the shutdown exit 0 the same way."""
+shapely: about a second) ends the executable quietly with status 0, as it does later.
+``_main.run_all`` installs rclpy's own handler once its executor is made, and makes the rest of
+the start-up and the shutdown exit 0 the same way."""
 
 from __future__ import annotations
 
@@ -14,9 +14,10 @@ from collections.abc import Callable
 
 
 def _quiet(_signum: int, _frame) -> None:
-    """Ctrl-C: before rclpy runs, end the process at once with status 0 (nothing to clean up
+    """Ctrl-C: before rclpy's handler is in place (``_main.rclpy_started``: the imports,
+    ``rclpy.init``, the executor), end the process at once with status 0 (nothing to clean up
     yet; an exception raised here could land inside the import machinery's own callbacks,
-    which swallow it: seen 1 in 3 at 0.6 s, the executable then ran on). Once rclpy runs, its
+    which swallow it: seen 1 in 3 at 0.6 s, the executable then ran on). From then on rclpy's
     own handler (which calls this one after it) has shut the context down: the spin loop of
     ``_main.run_all`` ends and cleans up in order. Nothing is raised then: an exception in
     the middle of rclpy's calls left its handles half-released, and the process ended with
