@@ -141,10 +141,15 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
 
 
 def fly_fast(m, start: float, end: float) -> None:
-    """From mission time ``start`` to ``end`` at FAST, lock-step, then back on SPEED's own clock.
-    The stretch must lie a whole clock lead (LEAD_WALL at SPEED, 13 s) and FAST's overshoot
-    (the wall time the probe takes to see ``end``) before the next change announced ahead."""
-    m.spin_until(lambda: m.state.phase == EXECUTING and m.offsets[-1].mission_time >= start, 60, f"tau {start:.0f} s")
+    """From mission time ``start`` (the line joined) to ``end`` at FAST, lock-step, then back on
+    SPEED's own clock. The stretch must lie a whole clock lead (LEAD_WALL at SPEED, 13 s) and
+    FAST's overshoot (the wall time the probe takes to see ``end``) before the next change
+    announced ahead."""
+    m.spin_until(
+        lambda: m.state.phase == EXECUTING and not m.state.joining and m.offsets[-1].mission_time >= start,
+        60,
+        f"tau {start:.0f} s on the line",
+    )
     m.clock.speed, m.clock.lockstep = FAST, True
     try:
         m.spin_until(lambda: m.offsets[-1].mission_time > end, 60, f"tau {end:.0f} s at {FAST:g}x")
