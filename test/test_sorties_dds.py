@@ -142,9 +142,10 @@ def test_kill_9_in_the_sorties_and_on_the_ground_keeps_the_sorties_and_the_strea
 
 def fly_fast(m, start: float, end: float) -> None:
     """From mission time ``start`` (the line joined) to ``end`` at FAST, lock-step, then back on
-    SPEED's own clock. The stretch must lie a whole clock lead (LEAD_WALL at SPEED, 13 s) and
-    FAST's overshoot (the wall time the probe takes to see ``end``) before the next change
-    announced ahead."""
+    SPEED's own clock. The stretch must end a whole clock lead (LEAD_WALL at SPEED, 13 s) and
+    FAST's overshoot before the next change announced ahead: the probe ticks the clock itself and
+    lock-step holds it within two steps of the stream, so it runs a few 0.8 s steps past ``end``
+    at most."""
     m.spin_until(
         lambda: m.state.phase == EXECUTING and not m.state.joining and m.offsets[-1].mission_time >= start,
         60,

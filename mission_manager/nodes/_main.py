@@ -19,7 +19,7 @@ from rclpy.signals import SignalHandlerOptions, install_signal_handlers
 from ..errors import MissionError
 
 EXIT_CONFIG = 2
-rclpy_started = False  # rclpy's SIGINT handler is in place (read by entry._quiet)
+rclpy_handles_sigint = False  # rclpy's SIGINT handler is in place (read by entry._quiet)
 SPIN_TIMEOUT = 0.25  # [s] the longest a wait of the executor lasts before the context is checked
 
 
@@ -58,7 +58,7 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
     callbacks are still one at a time (its default, mutually exclusive callback group), but one
     node's long callback (the supervisor taking in an 18 000-segment plan, ~0.1 s) no longer
     holds back another's timer (the setpoint stream)."""
-    global rclpy_started
+    global rclpy_handles_sigint
     argv = sys.argv if args is None else args
     try:
         # rclpy's own SIGINT handler only once the executor is made: it shuts the context down,
@@ -77,7 +77,7 @@ def run_all(factories: Sequence[Callable[[], Node]], args: list[str] | None = No
     try:
         executor = _executor(factories)
         install_signal_handlers(SignalHandlerOptions.ALL)
-        rclpy_started = True  # from here a SIGINT ends the spin loop (entry._quiet no longer exits at once)
+        rclpy_handles_sigint = True  # from here a SIGINT ends the spin loop (entry._quiet no longer exits at once)
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 
 def _quiet(_signum: int, _frame) -> None:
-    """Ctrl-C: before rclpy's handler is in place (``_main.rclpy_started``: the imports,
+    """Ctrl-C: before rclpy's handler is in place (``_main.rclpy_handles_sigint``: the imports,
     ``rclpy.init``, the executor), end the process at once with status 0 (nothing to clean up
     yet; an exception raised here could land inside the import machinery's own callbacks,
     which swallow it: seen 1 in 3 at 0.6 s, the executable then ran on). From then on rclpy's
@@ -23,7 +23,7 @@ def _quiet(_signum: int, _frame) -> None:
     the middle of rclpy's calls left its handles half-released, and the process ended with
     SIGSEGV (1 run of the shutdown test in 17)."""
     main = sys.modules.get("mission_manager.nodes._main")
-    if not getattr(main, "rclpy_started", False):
+    if not getattr(main, "rclpy_handles_sigint", False):
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()
