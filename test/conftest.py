@@ -133,10 +133,11 @@ def rclpy_context():
 
 @pytest.fixture
 def probe(rclpy_context, request):
-    """A test-side rclpy node (wall clock)."""
-    from rclpy.node import Node
+    """A test-side rclpy node (wall clock), with no QoS-event handlers (``ros.node.QuietNode``:
+    the harness subscribes to every setpoint, and its executor polled two handlers a topic)."""
+    from mission_manager.ros.node import QuietNode
 
-    node = Node("probe_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
+    node = QuietNode("probe_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
     yield node
     executor = getattr(node, "test_executor", None)  # dds.spin_once's
     if executor is not None:

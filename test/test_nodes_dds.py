@@ -117,9 +117,16 @@ def test_offsets_follow_the_leader_reference_at_the_mission_time_and_tile(start_
 
 
 def test_late_joiner_receives_the_plans_and_the_state(start_mission, rclpy_context):
+    """... and a pose publisher with a QoS the supervisor cannot take (best effort, where it
+    asks for reliable) is reported in its log: the first of the pose family keeps rclpy's
+    QoS-event handlers (``ros.node.QuietNode``)."""
     from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     m = start_mission()
+    mismatched = m.node.create_publisher(
+        PoseStamped, "uav_1/pose", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    )
     late = Node("late_joiner")
     got = {}
     late.create_subscription(Path, "mission/waypoints", lambda msg: got.__setitem__("waypoints", msg), LATCHED)
@@ -131,6 +138,10 @@ def test_late_joiner_receives_the_plans_and_the_state(start_mission, rclpy_conte
     assert got["trajectory"] == m.trajectory  # byte-identical content
     assert got["state"].plan_id == m.trajectory.plan_id
     late.destroy_node()
+    m.spin_until(
+        lambda: "uav_1/pose', offering incompatible QoS" in m.graph.log("mode_supervisor"), 20, "the QoS warning"
+    )
+    m.node.destroy_publisher(mismatched)
 
 
 def test_inspection_descends_spreads_tiles_and_returns(probe, start_mission):

@@ -126,11 +126,12 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy  # only after the environment is set
     from rclpy.executors import SingleThreadedExecutor
 
+    from ..ros.node import QuietNode
     from . import report
     from .session import DemoSession
 
     rclpy.init()
-    node = rclpy.create_node("mission_demo")
+    node = QuietNode("mission_demo")  # its many subscriptions without QoS-event handlers
     # one executor for the whole run: rclpy.spin_once(node) adds and removes the node at every
     # call, so its wait set is rebuilt for each message
     executor = SingleThreadedExecutor()

@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Point32, Polygon, PoseStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from std_msgs.msg import String
 
 from formation_msgs.msg import CameraTrigger, CoverageGaps, CoverageSummary, MissionState
@@ -50,6 +49,7 @@ from ..parameters.holes import file_hole_kinds, hole_rings
 from ..ros import params
 from ..ros.files import mission_home
 from ..ros.lockstep import PoseAcknowledger
+from ..ros.node import QuietNode
 from ..ros.qos import LATCHED, POSES, TRIGGERS, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw
 from ._main import run
@@ -125,7 +125,7 @@ def monitored_ground(p: dict[str, Any], polygon: np.ndarray, width_px: int) -> G
     return Ground(dem.x0, dem.y0, dem.step, dem.heights)
 
 
-class CoverageMonitor(Node):
+class CoverageMonitor(QuietNode):
     NAME = NAME
     EVENTS_EXECUTOR = True  # subscriptions, services, steady timers only (nodes/_main._executor)
 

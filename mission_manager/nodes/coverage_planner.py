@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 from nav_msgs.msg import Path
-from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_srvs.srv import Trigger
 
@@ -47,13 +46,14 @@ from ..ros.background import Background
 from ..ros.conversions import geometry_to_msg, waypoints_digest, waypoints_to_msg
 from ..ros.files import mission_file
 from ..ros.lock import PlanLock
+from ..ros.node import QuietNode
 from ..ros.qos import LATCHED
 from ._main import run
 
 NAME = COVERAGE
 
 
-class CoveragePlanner(Node):
+class CoveragePlanner(QuietNode):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:

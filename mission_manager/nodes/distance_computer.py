@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
-from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from formation_msgs.msg import CameraTrigger, FormationOffsets, MissionState, PolynomialTrajectory
@@ -47,6 +46,7 @@ from ..ros.background import Background
 from ..ros.conversions import msg_to_plan
 from ..ros.markers import footprints
 from ..ros.mission_state import msg_to_snapshot
+from ..ros.node import QuietNode
 from ..ros.qos import LATCHED, STREAM, TRIGGERS, family_publisher
 from ..ros.stamps import header
 from ..ros.stream import formation_cdr, setpoints
@@ -59,7 +59,7 @@ KEEP_PLANS = 4  # plans kept by id: the executing one survives a newer one arriv
 FOOTPRINT_RATE = 10.0
 
 
-class DistanceComputer(Node):
+class DistanceComputer(QuietNode):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:

@@ -24,7 +24,6 @@ import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState
 
@@ -37,6 +36,7 @@ from ..errors import InvalidParameter
 from ..geo import GeoOrigin
 from ..parameters import SIMULATOR
 from ..ros import params
+from ..ros.node import QuietNode
 from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, TRIGGERS, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.battery import Batteries
@@ -60,7 +60,7 @@ def world_ground(p: dict[str, Any]) -> GridTerrain | None:
     return GridTerrain.of(read_dem_extent(path, GeoOrigin(*(float(v) for v in origin)) if origin else None))
 
 
-class FleetSimulator(Node):
+class FleetSimulator(QuietNode):
     NAME = NAME
     EVENTS_EXECUTOR = True  # subscriptions, services, steady timers only (nodes/_main._executor)
 
@@ -107,7 +107,10 @@ class FleetSimulator(Node):
             for i in range(1, self._n + 1)
         ]
         self._battery_pubs = (
-            [self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM) for i in range(1, self._n + 1)]
+            [
+                self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM, event_callbacks=family_publisher(i - 1))
+                for i in range(1, self._n + 1)
+            ]
             if self._batteries is not None
             else []
         )

@@ -24,7 +24,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
 from formation_msgs.msg import CameraTrigger, FormationOffsets
@@ -35,6 +34,7 @@ from ..core.vehicle.offboard import Link, VehicleState, image_capture, vehicle_t
 from ..mavlink_link import MAV_AUTOPILOT_INVALID, VehicleConnection
 from ..parameters import BRIDGE
 from ..ros import params
+from ..ros.node import QuietNode
 from ..ros.qos import POSES, STREAM, TRIGGERS, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, yaw_quaternion
 from ._main import run
@@ -48,7 +48,7 @@ LEVELS = {
 }
 
 
-class MavlinkBridge(Node):
+class MavlinkBridge(QuietNode):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:
@@ -83,7 +83,8 @@ class MavlinkBridge(Node):
             for i in range(1, len(self._vehicles) + 1)
         ]
         self._battery_pubs = [
-            self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM) for i in range(1, len(self._vehicles) + 1)
+            self.create_publisher(BatteryState, f"uav_{i}/battery", STREAM, event_callbacks=family_publisher(i - 1))
+            for i in range(1, len(self._vehicles) + 1)
         ]
         self._battery_status = [False] * len(self._vehicles)  # BATTERY_STATUS heard: SYS_STATUS ignored
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)

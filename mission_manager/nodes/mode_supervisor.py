@@ -33,7 +33,6 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from std_srvs.srv import Trigger
@@ -61,6 +60,7 @@ from ..ros.conversions import acceptance_to_response, msg_to_plan, msg_to_reques
 from ..ros.files import LatestWriter, mission_file
 from ..ros.lockstep import PoseAcknowledger
 from ..ros.mission_state import snapshot_to_msg
+from ..ros.node import QuietNode
 from ..ros.path_cdr import header_stamp
 from ..ros.qos import LATCHED, QUIET_SUBSCRIPTION, STREAM
 from ._main import run
@@ -77,7 +77,7 @@ REFLY_WAIT = 10.0  # [s] for coverage_planner's answer to a re-fly
 REFLY_RESEND = 1.0  # [s] between repeats of the re-fly request while no answer has come
 
 
-class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, Node):
+class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, QuietNode):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:

@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 from nav_msgs.msg import Path
-from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
@@ -46,6 +45,7 @@ from ..ros.conversions import (
     waypoints_from_arrays,
 )
 from ..ros.lock import PlanLock
+from ..ros.node import QuietNode
 from ..ros.path_cdr import read_path
 from ..ros.qos import LATCHED
 from ._main import run
@@ -115,7 +115,7 @@ def resample(solved: Solved, values: dict[str, Any]) -> Solved:
     return Solved(solved.raw, solved.settings, solved.msg, solved.trajectory, path, "", solved.sorties)
 
 
-class TrajectoryOptimiser(Node):
+class TrajectoryOptimiser(QuietNode):
     NAME = NAME
 
     def __init__(self, **kwargs: Any) -> None:

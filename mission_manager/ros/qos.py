@@ -47,22 +47,25 @@ LATEST_POSE = QoSProfile(
 
 
 #: rclpy gives every publisher and subscription two QoS-event handlers (incompatible QoS, type)
-#: that its executor polls on every wake-up. A per-UAV family of topics keeps them on UAV 1's
-#: (a mismatched bridge or controller is reported there; the family shares one configuration)
-#: and drops them on the others, as on the high-rate internal topics: at N = 7 they were most of
-#: the pose consumers' executor time.
+#: that its executor polls on every wake-up (``node.QuietNode`` creates none unless asked). A
+#: per-UAV family of topics keeps them on UAV 1's (a mismatched bridge or controller is reported
+#: there; the family shares one configuration) and drops them on the others, as on the package's
+#: own topics: at N = 7 they were most of the pose consumers' executor time.
 QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
 QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+#: rclpy's default handlers (a warning on an incompatible QoS or type), asked for explicitly.
+REPORTED_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=True)
+REPORTED_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=True)
 
 
-def family_subscription(index: int) -> SubscriptionEventCallbacks | None:
+def family_subscription(index: int) -> SubscriptionEventCallbacks:
     """Event callbacks of the subscription to UAV ``index`` (0-based) of a per-UAV family."""
-    return None if index == 0 else QUIET_SUBSCRIPTION
+    return REPORTED_SUBSCRIPTION if index == 0 else QUIET_SUBSCRIPTION
 
 
-def family_publisher(index: int) -> PublisherEventCallbacks | None:
+def family_publisher(index: int) -> PublisherEventCallbacks:
     """Event callbacks of the publisher of UAV ``index`` (0-based) of a per-UAV family."""
-    return None if index == 0 else QUIET_PUBLISHER
+    return REPORTED_PUBLISHER if index == 0 else QUIET_PUBLISHER
 
 
 def uav_subscriptions(node, msg_type, topic: str, callback, qos: QoSProfile, indices: range) -> list:
