@@ -13,7 +13,7 @@ from formation_msgs.msg import MissionState
 from mission_manager.core.execution.persistence import VERSION
 from mission_manager.ros.stamps import from_time
 
-from dds import NODES, set_param
+from dds import set_param
 
 pytestmark = pytest.mark.dds
 EXECUTING, PAUSING, PAUSED, ABORTED, READY = (
@@ -345,19 +345,33 @@ def test_restarted_bringup_comes_back_paused_at_the_recorded_tau(probe, graph, t
     m.spin_until(lambda: m.offsets[-1].mission_time > tau + 2.0, 30, "tau running after resume")
 
 
-@pytest.mark.parametrize("content", [None, "{corrupt", json.dumps({"version": VERSION})])
-def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_mission, content):
-    m = start_mission(wait_ready=False, nodes=())  # only the harness; write the file first
-    if content is not None:
-        m.state_file.write_text(content)
-    for name in NODES:
-        m.graph.start(name, m.config, m.args)
-    m.wait_phase(READY, 60)
-    log = m.graph.log("mode_supervisor")
-    assert "no execution state restored" in log
-    if content is not None:
-        assert "ERROR" in log and ("not JSON" in log or "corrupt" in log)
-    assert all(m.graph.alive().values())
+def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_mission):
+    """A supervisor started over no state file, over one that is not JSON and over one with no
+    state in it: each time a clear line (an ERROR for a damaged file), no execution state
+    restored, and READY on the plan. Three fresh starts of the supervisor beside one planner and
+    optimiser: with no setpoint stream there is no live mission to adopt, so each start is the
+    fresh start of a new graph (the restart beside a live stream is the test below)."""
+    m = start_mission(wait_ready=False, nodes=("coverage_planner", "trajectory_optimiser"))
+    for k, content in enumerate((None, "{corrupt", json.dumps({"version": VERSION}))):
+        name = f"mode_supervisor-{k}"
+        if k:
+            m.graph.kill("mode_supervisor")
+        if content is None:
+            m.state_file.unlink(missing_ok=True)
+        else:
+            m.state_file.write_text(content)
+        m.state = None  # the state of this start's supervisor, not of the one before
+        m.graph.start("mode_supervisor", m.config, m.args, log_name=name)
+        m.spin_until(
+            lambda n=name: m.state is not None and m.state.phase == READY and "ready" in m.graph.log(n),
+            60,
+            f"READY over {content!r}",
+        )
+        log = m.graph.log(name)
+        assert "no execution state restored" in log, content
+        if content is not None:
+            assert "ERROR" in log and ("not JSON" in log or "corrupt" in log), (content, log)
+        assert all(m.graph.alive().values()), content
 
 
 def _damage(path, how: str) -> None:
