@@ -17,4 +17,8 @@ set -u
 echo "test: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
 ruff check .
 ruff format --check .
-python -m pytest -p no:cacheprovider -n "${PYTEST_WORKERS:-2}" --dist loadfile --no-loadscope-reorder "$@"
+# One worker more than the cores (8 at most): a DDS test waits on discovery and on its wall clock
+# part of the time, and a third worker on two cores fills that (7 min 38 s -> 6 min 11 s warm).
+cores=$(nproc)
+workers=${PYTEST_WORKERS:-$(( cores + 1 < 8 ? cores + 1 : 8 ))}
+python -m pytest -p no:cacheprovider -n "$workers" --dist loadfile --no-loadscope-reorder "$@"
