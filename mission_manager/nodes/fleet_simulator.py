@@ -37,7 +37,7 @@ from ..geo import GeoOrigin
 from ..parameters import SIMULATOR
 from ..ros import params
 from ..ros.node import QuietNode
-from ..ros.qos import LATCHED, POSES, QUIET_SUBSCRIPTION, STREAM, TRIGGERS, family_publisher, uav_subscriptions
+from ..ros.qos import LATCHED, POSES, STREAM, TRIGGERS, family_publisher, uav_subscriptions
 from ..ros.stamps import from_time, header, quaternion_yaw, to_time, yaw_quaternion
 from ..sim.battery import Batteries
 from ..sim.camera import PoseHistory
@@ -100,7 +100,7 @@ class FleetSimulator(QuietNode):
         if self._gate.consumers:
             from ..ros.lockstep import ACK_QOS
 
-            self.create_subscription(PoseAck, "sim/ack", self._on_ack, ACK_QOS, event_callbacks=QUIET_SUBSCRIPTION)
+            self.create_subscription(PoseAck, "sim/ack", self._on_ack, ACK_QOS)
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
         self._pose_pubs = [
             self.create_publisher(PoseStamped, f"uav_{i}/pose", POSES, event_callbacks=family_publisher(i - 1))

@@ -62,7 +62,7 @@ from ..ros.lockstep import PoseAcknowledger
 from ..ros.mission_state import snapshot_to_msg
 from ..ros.node import QuietNode
 from ..ros.path_cdr import header_stamp
-from ..ros.qos import LATCHED, QUIET_SUBSCRIPTION, STREAM
+from ..ros.qos import LATCHED, STREAM
 from ._main import run
 from .supervisor_fleet import SupervisorFleet
 from .supervisor_restart import FILE_PERIOD, SupervisorRestart
@@ -118,14 +118,7 @@ class ModeSupervisor(SupervisorRestart, SupervisorFleet, SupervisorSorties, Quie
         self.create_subscription(PolynomialTrajectory, "mission/leader_trajectory", self._on_trajectory, LATCHED)
         # The stream watchdog needs the arrival of every offsets message but the content of only a
         # few: take them serialised, read the plan id a few times a second.
-        self.create_subscription(
-            FormationOffsets,
-            "formation/offsets",
-            self._on_offsets,
-            STREAM,
-            raw=True,
-            event_callbacks=QUIET_SUBSCRIPTION,
-        )
+        self.create_subscription(FormationOffsets, "formation/offsets", self._on_offsets, STREAM, raw=True)
         self.create_service(RequestInspection, "mission/request_inspection", self._on_request)
         self.create_service(Trigger, "mission/cancel_inspection", self._on_cancel_inspection)
         self.create_service(Trigger, "mission/pause", self._on_pause)

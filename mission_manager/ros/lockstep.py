@@ -7,13 +7,12 @@ from __future__ import annotations
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from formation_msgs.msg import PoseAck
 
 from ..sim.lockstep import AckWave
-from .qos import QUIET_PUBLISHER
+from .node import QuietNode
 from .stamps import header
 
 ACK_PERIOD = 0.02  # [s] steady: an incomplete wave (a silent UAV) is acknowledged this late at most
@@ -28,14 +27,14 @@ ACK_QOS = QoSProfile(
 class PoseAcknowledger:
     """``seen(uav, stamp)`` after a pose is processed (0-based uav, stamp in seconds)."""
 
-    def __init__(self, node: Node, size: int, enabled: bool) -> None:
+    def __init__(self, node: QuietNode, size: int, enabled: bool) -> None:
         self.enabled = bool(enabled)
         if not self.enabled:
             return
         self._node = node
         self._wave = AckWave(size)
         self._last_seen = 0.0
-        self._pub = node.create_publisher(PoseAck, "sim/ack", ACK_QOS, event_callbacks=QUIET_PUBLISHER)
+        self._pub = node.create_publisher(PoseAck, "sim/ack", ACK_QOS)  # no QoS-event handlers
         node.create_timer(ACK_PERIOD, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def seen(self, uav: int, stamp: float) -> None:

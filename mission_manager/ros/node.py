@@ -2,9 +2,9 @@
 
 rclpy gives every publisher and subscription two QoS-event handlers (incompatible QoS,
 incompatible type), and its wait-set executor polls each of them in Python on every wake-up:
-with the twenty-odd topics of a flight node they were more than half of its executor's time
-(a node of 22 topics: 780 us a spin with them, 300 us without). ``QuietNode`` creates them only
-where a caller passes ``event_callbacks`` (``qos.REPORTED``, the per-UAV families' first
+with the twenty-odd topics of a flight node they were two thirds of its executor's time
+(``bench/bench_events.py``). ``QuietNode`` creates them only where a caller passes
+``event_callbacks`` (``qos.family_subscription`` / ``family_publisher``: a per-UAV family's first
 member): the interface topics an outside bridge or controller publishes or reads, where a
 mismatch is a configuration error to report. The package's own topics between its own nodes
 have their QoS from one place (``qos``), and an outside tool that subscribes to one with an
@@ -15,7 +15,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
 
 from .qos import QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 
@@ -24,8 +27,12 @@ class QuietNode(Node):
     """rclpy's Node whose publishers and subscriptions have no QoS-event handlers unless the
     caller passes ``event_callbacks`` (rclpy's own: /parameter_events, /clock, included)."""
 
-    def create_publisher(self, *args: Any, event_callbacks=None, **kwargs: Any):
+    def create_publisher(
+        self, *args: Any, event_callbacks: PublisherEventCallbacks | None = None, **kwargs: Any
+    ) -> Publisher:
         return super().create_publisher(*args, event_callbacks=event_callbacks or QUIET_PUBLISHER, **kwargs)
 
-    def create_subscription(self, *args: Any, event_callbacks=None, **kwargs: Any):
+    def create_subscription(
+        self, *args: Any, event_callbacks: SubscriptionEventCallbacks | None = None, **kwargs: Any
+    ) -> Subscription:
         return super().create_subscription(*args, event_callbacks=event_callbacks or QUIET_SUBSCRIPTION, **kwargs)
