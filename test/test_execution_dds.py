@@ -363,7 +363,7 @@ def test_missing_or_corrupt_state_file_gives_a_clear_line_and_ready(start_missio
         m.state = None  # the state of this start's supervisor, not of the one before
         m.graph.start("mode_supervisor", m.config, m.args, log_name=name)
         m.spin_until(
-            lambda n=name: m.state is not None and m.state.phase == READY and "ready" in m.graph.log(n),
+            lambda n=name: m.state is not None and m.state.phase == READY and "ready: waiting for" in m.graph.log(n),
             60,
             f"READY over {content!r}",
         )

@@ -117,9 +117,9 @@ def test_offsets_follow_the_leader_reference_at_the_mission_time_and_tile(start_
 
 
 def test_late_joiner_receives_the_plans_and_the_state(start_mission, rclpy_context):
-    """... and a pose publisher with a QoS the supervisor cannot take (best effort, where it
-    asks for reliable) is reported in its log: the first of the pose family keeps rclpy's
-    QoS-event handlers (``ros.node.QuietNode``)."""
+    """The latched plans and state reach a node that joins late; and a pose publisher with a QoS
+    the supervisor cannot take (best effort, where it asks for reliable) is reported in its log:
+    the first of the pose family keeps rclpy's QoS-event handlers (``ros.node.QuietNode``)."""
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 

@@ -28,8 +28,8 @@ def test_a_quiet_node_has_event_handlers_only_on_each_familys_first_topic(rclpy_
         assert [len(e.event_handlers) for e in own] == [0, 0]
         assert [len(s.event_handlers) for s in poses] == [2, 0, 0]
         assert [len(p.event_handlers) for p in setpoints] == [2, 0, 0]
-        # rclpy's own publisher (/parameter_events) too; the node's only waitables are the two
-        # families' first members' handlers
+        # rclpy's own publisher (/parameter_events) has none either: the node's only waitables
+        # are the four handlers of the two families' first members
         assert sum(len(p.event_handlers) for p in quiet.publishers) == 2
         assert len(list(quiet.waitables)) == 4
         # the reference: rclpy's Node gives every topic its two
